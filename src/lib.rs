@@ -1,0 +1,19 @@
+//! thermogran: DEM of spheres against STL triangle-mesh walls with contact thermomechanics.
+//!
+//! The folders are the stages of the data flow (DESIGN.md §3):
+//! case file → [`case`] → [`setup`] (Scene) → every step: [`neighbor`] → [`contact`] →
+//! [`laws`] → [`heat`] → [`integrate`] → [`output`]; [`post`] renders results.
+
+pub mod case;
+pub mod contact;
+pub mod heat;
+pub mod integrate;
+pub mod laws;
+pub mod mesh;
+pub mod neighbor;
+pub mod output;
+pub mod particles;
+pub mod post;
+pub mod setup;
+pub mod sim;
+pub mod cli;

@@ -1,0 +1,1 @@
+//! Reproducible generators for the project meshes.
