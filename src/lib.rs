@@ -6,6 +6,7 @@
 
 pub mod case;
 pub mod contact;
+pub mod error;
 pub mod heat;
 pub mod integrate;
 pub mod laws;

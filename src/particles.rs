@@ -1,1 +1,93 @@
-//! particles
+//! Particle state, struct-of-arrays, with stable ids (DESIGN.md §3).
+//!
+//! State that an effect needs is allocated only when the effect is on: `thermal` is `None`
+//! without heat transfer, `heating` is `None` unless `track_heating = "yes"`.
+
+use crate::laws::V3;
+
+/// Per-particle thermal state (present only with `[enable_heat_transfer]`).
+#[derive(Debug, Clone, Default)]
+pub struct ParticleThermal {
+    /// Temperature (K).
+    pub temperature: Vec<f64>,
+    /// Heat capacity m c (J/K).
+    pub capacity: Vec<f64>,
+    /// Heat received this step (J): conduction + heating share.
+    pub dq: Vec<f64>,
+    /// Σ h_c over the particle's contacts this step (W/K), for the stability check.
+    pub conductance: Vec<f64>,
+}
+
+/// All particles. Index order changes at neighbour rebuilds (spatial sort, removal);
+/// `id` is stable.
+#[derive(Debug, Clone, Default)]
+pub struct Particles {
+    pub id: Vec<u64>,
+    pub x: Vec<V3>,
+    pub v: Vec<V3>,
+    pub omega: Vec<V3>,
+    pub force: Vec<V3>,
+    pub torque: Vec<V3>,
+    pub radius: Vec<f64>,
+    pub mass: Vec<f64>,
+    /// Moment of inertia of a solid sphere, 2/5 m R² (kg m²).
+    pub inertia: Vec<f64>,
+    pub material: Vec<u16>,
+    pub thermal: Option<ParticleThermal>,
+    /// The six accumulated energies of `track_heating` (J), seed order (DESIGN.md §1.5).
+    pub heating: Option<Vec<[f64; 6]>>,
+}
+
+impl Particles {
+    pub fn len(&self) -> usize {
+        self.id.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.id.is_empty()
+    }
+
+    /// Reorder (and drop) particles: the new particle k is the old `order[k]`.
+    pub fn permute(&mut self, order: &[u32]) {
+        fn take<T: Copy>(v: &mut Vec<T>, order: &[u32]) {
+            *v = order.iter().map(|&k| v[k as usize]).collect();
+        }
+        take(&mut self.id, order);
+        take(&mut self.x, order);
+        take(&mut self.v, order);
+        take(&mut self.omega, order);
+        take(&mut self.force, order);
+        take(&mut self.torque, order);
+        take(&mut self.radius, order);
+        take(&mut self.mass, order);
+        take(&mut self.inertia, order);
+        take(&mut self.material, order);
+        if let Some(t) = &mut self.thermal {
+            take(&mut t.temperature, order);
+            take(&mut t.capacity, order);
+            take(&mut t.dq, order);
+            take(&mut t.conductance, order);
+        }
+        if let Some(h) = &mut self.heating {
+            take(h, order);
+        }
+    }
+
+    /// Translational + rotational kinetic energy (J), summed in index order.
+    pub fn kinetic_energy(&self) -> f64 {
+        let mut e = 0.0;
+        for k in 0..self.len() {
+            e += 0.5 * self.mass[k] * self.v[k].norm_squared()
+                + 0.5 * self.inertia[k] * self.omega[k].norm_squared();
+        }
+        e
+    }
+
+    /// Potential energy in gravity `g` relative to the origin, −Σ m g·x (J).
+    pub fn potential_energy(&self, g: &V3) -> f64 {
+        let mut e = 0.0;
+        for k in 0..self.len() {
+            e -= self.mass[k] * g.dot(&self.x[k]);
+        }
+        e
+    }
+}

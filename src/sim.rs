@@ -1,1 +1,351 @@
-//! sim
+//! `Simulation::step`: the stages of DESIGN.md §3 in order. The contact model is composed
+//! once here from the case (one exhaustive `match` into the generic stages), so the
+//! per-contact loops contain only the effects the scene asks for.
+
+use crate::contact::pair_stage::{PairStage, PairStageDyn, StepCtx};
+use crate::contact::wall_stage::{WallStage, WallStageDyn};
+use crate::error::{Error, Result};
+use crate::heat::{particles as heat_particles, Cold, Conduct, HeatMode, HeatTally, Heated};
+use crate::integrate::{kick, kick_drift, MAX_TRAVEL_FRACTION};
+use crate::laws::normal::{Hertz, Hooke, NormalLaw};
+use crate::laws::pair::PairCoeff;
+use crate::laws::tangential::{History, NoHistory, TangentialLaw};
+use crate::laws::V3;
+use crate::mesh::wall::WallMesh;
+use crate::neighbor::{spatial_order, NeighborList};
+use crate::particles::Particles;
+use crate::setup::{HeatSpec, ModelSpec, NormalKind, Scene, TangentialKind};
+use std::time::{Duration, Instant};
+
+/// A particle that left the domain.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Removed {
+    pub id: u64,
+    pub time: f64,
+    pub step: u64,
+    pub x: V3,
+    pub v: V3,
+}
+
+/// Wall-clock time spent per stage.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct StageTimes {
+    pub neighbor: Duration,
+    pub walls: Duration,
+    pub pairs: Duration,
+    pub integrate: Duration,
+    pub heat: Duration,
+}
+
+pub struct Simulation {
+    pub particles: Particles,
+    pub meshes: Vec<WallMesh>,
+    pub nl: NeighborList,
+    pub ctx: StepCtx,
+    pub gravity: V3,
+    pub domain_min: V3,
+    pub domain_max: V3,
+    pub skin: f64,
+    pub cell: f64,
+    pub end_time: f64,
+    pub time: f64,
+    pub step: u64,
+    pub heat: Option<HeatSpec>,
+    pub particle_model: ModelSpec,
+    pub wall_model: ModelSpec,
+    pub tally: HeatTally,
+    pub removed: Vec<Removed>,
+    pub times: StageTimes,
+    pub pp: Box<dyn PairStageDyn>,
+    pub wall: Box<dyn WallStageDyn>,
+}
+
+fn with_heat<S, FC, FD, FH, FT>(heat: Option<HeatSpec>, cold: FC, cond: FD, heated: FH, tracked: FT) -> S
+where
+    FC: FnOnce() -> S,
+    FD: FnOnce() -> S,
+    FH: FnOnce() -> S,
+    FT: FnOnce() -> S,
+{
+    match heat {
+        None => cold(),
+        Some(h) if !h.heating => cond(),
+        Some(h) if h.track => tracked(),
+        Some(_) => heated(),
+    }
+}
+
+fn pair_stage<N: NormalLaw, T: TangentialLaw>(law: N, heat: Option<HeatSpec>) -> Box<dyn PairStageDyn> {
+    fn mk<N: NormalLaw, T: TangentialLaw, H: HeatMode>(law: N) -> Box<dyn PairStageDyn> {
+        Box::new(PairStage::<N, T, H>::new(law))
+    }
+    with_heat(heat, || mk::<N, T, Cold>(law), || mk::<N, T, Conduct>(law), || mk::<N, T, Heated<false>>(law), || mk::<N, T, Heated<true>>(law))
+}
+
+fn wall_stage<N: NormalLaw, T: TangentialLaw>(law: N, heat: Option<HeatSpec>) -> Box<dyn WallStageDyn> {
+    fn mk<N: NormalLaw, T: TangentialLaw, H: HeatMode>(law: N) -> Box<dyn WallStageDyn> {
+        Box::new(WallStage::<N, T, H>::new(law))
+    }
+    with_heat(heat, || mk::<N, T, Cold>(law), || mk::<N, T, Conduct>(law), || mk::<N, T, Heated<false>>(law), || mk::<N, T, Heated<true>>(law))
+}
+
+/// The one exhaustive match from the case's model names to the composed stages.
+pub fn compose(pm: ModelSpec, wm: ModelSpec, heat: Option<HeatSpec>, hooke_v: f64) -> (Box<dyn PairStageDyn>, Box<dyn WallStageDyn>) {
+    let hooke = Hooke { characteristic_velocity: hooke_v };
+    let pp = match (pm.normal, pm.tangential) {
+        (NormalKind::Hertz, TangentialKind::History) => pair_stage::<Hertz, History>(Hertz, heat),
+        (NormalKind::Hertz, TangentialKind::NoHistory) => pair_stage::<Hertz, NoHistory>(Hertz, heat),
+        (NormalKind::Hooke, TangentialKind::History) => pair_stage::<Hooke, History>(hooke, heat),
+        (NormalKind::Hooke, TangentialKind::NoHistory) => pair_stage::<Hooke, NoHistory>(hooke, heat),
+    };
+    let wall = match (wm.normal, wm.tangential) {
+        (NormalKind::Hertz, TangentialKind::History) => wall_stage::<Hertz, History>(Hertz, heat),
+        (NormalKind::Hertz, TangentialKind::NoHistory) => wall_stage::<Hertz, NoHistory>(Hertz, heat),
+        (NormalKind::Hooke, TangentialKind::History) => wall_stage::<Hooke, History>(hooke, heat),
+        (NormalKind::Hooke, TangentialKind::NoHistory) => wall_stage::<Hooke, NoHistory>(hooke, heat),
+    };
+    (pp, wall)
+}
+
+impl Simulation {
+    pub fn new(scene: &Scene) -> Simulation {
+        let nm = scene.materials.len();
+        let zero = PairCoeff { y_star: 0.0, g_star: 0.0, beta_e: 0.0, e: 1.0, mu: 0.0, beta_i: 0.5, lambda_eff: 0.0 };
+        let coeff = scene.pairs.iter().map(|p| p.unwrap_or(zero)).collect();
+        let ctx = StepCtx { dt: scene.dt, clip: scene.clip_normal_force, coeff, nm };
+        let (pp, wall) = compose(scene.particle_model, scene.wall_model, scene.heat, scene.hooke_velocity);
+        let r_max = scene.particles.radius.iter().cloned().fold(0.0, f64::max);
+        let mut sim = Simulation {
+            particles: scene.particles.clone(),
+            meshes: scene.meshes.clone(),
+            nl: NeighborList::default(),
+            ctx,
+            gravity: scene.gravity,
+            domain_min: scene.domain_min,
+            domain_max: scene.domain_max,
+            skin: scene.skin,
+            cell: (2.0 * r_max + scene.skin).max(1e-9),
+            end_time: scene.end_time,
+            time: 0.0,
+            step: 0,
+            heat: scene.heat,
+            particle_model: scene.particle_model,
+            wall_model: scene.wall_model,
+            tally: HeatTally::default(),
+            removed: Vec::new(),
+            times: StageTimes::default(),
+            pp,
+            wall,
+        };
+        for m in &mut sim.meshes {
+            if let Some(tr) = m.thermal.as_mut().and_then(|t| t.tracked.as_mut()) {
+                tr.substeps = crate::setup::wall_substeps(tr, scene.dt);
+            }
+        }
+        sim.update_meshes();
+        sim.rebuild();
+        sim
+    }
+
+    pub fn dt(&self) -> f64 {
+        self.ctx.dt
+    }
+
+    fn update_meshes(&mut self) {
+        for m in &mut self.meshes {
+            if !m.motion.is_static() {
+                m.pose = m.motion.pose(self.time);
+            }
+            if let Some(t) = m.remove_at {
+                if self.time >= t {
+                    m.removed = true;
+                }
+            }
+        }
+    }
+
+    /// Remove particles outside the domain, sort spatially, rebuild the lists, keep histories.
+    pub fn rebuild(&mut self) {
+        let t0 = Instant::now();
+        let p = &self.particles;
+        let (lo, hi) = (self.domain_min, self.domain_max);
+        let keep: Vec<bool> = p
+            .x
+            .iter()
+            .map(|x| x.iter().all(|c| c.is_finite()) && (0..3).all(|a| x[a] >= lo[a] && x[a] <= hi[a]))
+            .collect();
+        for k in 0..p.len() {
+            if !keep[k] {
+                self.removed.push(Removed { id: p.id[k], time: self.time, step: self.step, x: p.x[k], v: p.v[k] });
+            }
+        }
+        let order = spatial_order(&p.x, &p.id, &keep, &lo, self.cell);
+        let old_ids = p.id.clone();
+        let old_nl = std::mem::take(&mut self.nl);
+        self.particles.permute(&order);
+        self.wall.permute(&order);
+        let builds = old_nl.builds;
+        self.nl = NeighborList::build(&self.particles.x, &self.particles.radius, &lo, self.cell, self.skin, &self.meshes, self.time);
+        self.nl.builds = builds + 1;
+        self.pp.remap(&old_nl, &old_ids, &self.nl, &self.particles.id);
+        self.times.neighbor += t0.elapsed();
+    }
+
+    fn mesh_displacement(&self) -> f64 {
+        self.meshes
+            .iter()
+            .filter(|m| !m.removed && !m.motion.is_static())
+            .map(|m| m.motion.max_displacement(self.nl.t_build, self.time, m.reach))
+            .fold(0.0, f64::max)
+    }
+
+    fn stopped(&self, message: String) -> Error {
+        Error::Stopped { step: self.step, time: self.time, message }
+    }
+
+    /// Advance one time step.
+    pub fn step(&mut self) -> Result<()> {
+        let dt = self.ctx.dt;
+        let t0 = Instant::now();
+        let drift = kick_drift(&mut self.particles, dt, &self.nl.x_build, &self.domain_min, &self.domain_max);
+        if drift.max_travel > MAX_TRAVEL_FRACTION {
+            let k = drift.worst;
+            let p = &self.particles;
+            return Err(self.stopped(format!(
+                "particle {} at {:?} moves {:.3} of its radius per step (speed {:.4} m/s, limit {MAX_TRAVEL_FRACTION}): it could tunnel through a thin wall; use a smaller timestep",
+                p.id[k],
+                p.x[k].as_slice(),
+                drift.max_travel,
+                p.v[k].norm()
+            )));
+        }
+        self.time = (self.step + 1) as f64 * dt;
+        self.update_meshes();
+        self.times.integrate += t0.elapsed();
+        let disp = drift.max_disp_sq.sqrt();
+        if drift.left_domain || 2.0 * disp > self.skin || disp + self.mesh_displacement() > self.skin {
+            self.rebuild();
+        }
+        let t1 = Instant::now();
+        self.wall.compute(&self.ctx, &mut self.particles, &self.nl, &self.meshes, &self.gravity);
+        let t2 = Instant::now();
+        self.pp.compute(&self.ctx, &self.particles, &self.nl);
+        self.pp.gather(&mut self.particles, &self.nl);
+        let t3 = Instant::now();
+        let bad = kick(&mut self.particles, dt);
+        self.step += 1;
+        self.times.walls += t2 - t1;
+        self.times.pairs += t3 - t2;
+        if let Some(k) = bad {
+            return Err(self.non_finite(k, "velocity or angular velocity"));
+        }
+        let t4 = Instant::now();
+        self.times.integrate += t4 - t3;
+        if self.heat.is_some() {
+            let (hn, ht) = (self.particle_model.heat_normal, self.particle_model.heat_tangential);
+            let cols = self.pp.heat(&self.ctx, &mut self.particles, &self.nl, hn, ht);
+            for c in 0..3 {
+                self.tally.particle_columns[c] += cols[c];
+            }
+            let (hn, ht) = (self.wall_model.heat_normal, self.wall_model.heat_tangential);
+            self.wall.heat(&self.ctx, &mut self.particles, &mut self.meshes, hn, ht, &mut self.tally);
+            if let Some((k, ratio)) = heat_particles::check_stability(&self.particles, dt) {
+                let p = &self.particles;
+                let th = p.thermal.as_ref().expect("thermal");
+                return Err(self.stopped(format!(
+                    "the explicit temperature update of particle {} is unstable: dt Σh_c / (m c) = {ratio:.3} ≥ 1 (m c = {:.3e} J/K, Σh_c = {:.3e} W/K); use a timestep below {:.3e} s or less conductive materials",
+                    p.id[k],
+                    th.capacity[k],
+                    th.conductance[k],
+                    th.capacity[k] / th.conductance[k]
+                )));
+            }
+            heat_particles::update_temperatures(&mut self.particles);
+            if let Some(th) = &self.particles.thermal {
+                if let Some(k) = th.temperature.iter().position(|t| !t.is_finite()) {
+                    return Err(self.non_finite(k, "temperature"));
+                }
+            }
+            for m in &mut self.meshes {
+                m.update_temperature(dt);
+            }
+        }
+        self.times.heat += t4.elapsed();
+        Ok(())
+    }
+
+    fn non_finite(&self, k: usize, what: &str) -> Error {
+        let p = &self.particles;
+        self.stopped(format!(
+            "particle {} has a non-finite {what} (x = {:?}, v = {:?}, ω = {:?}); the contact forces exploded: check the time step and the material stiffness",
+            p.id[k],
+            p.x[k].as_slice(),
+            p.v[k].as_slice(),
+            p.omega[k].as_slice()
+        ))
+    }
+
+    /// Run until `end_time` (or `steps` steps, whichever first), calling `every` after each step.
+    pub fn run_steps(&mut self, steps: u64) -> Result<()> {
+        for _ in 0..steps {
+            self.step()?;
+        }
+        Ok(())
+    }
+
+    /// Stored elastic energy of all contacts (normal springs + tangential springs) (J).
+    pub fn elastic_energy(&self) -> f64 {
+        self.pp.stored_energy(&self.ctx, &self.particles, &self.nl) + self.wall.stored_energy(&self.ctx, &self.particles, &self.meshes)
+    }
+
+    pub fn kinetic_energy(&self) -> f64 {
+        self.particles.kinetic_energy()
+    }
+
+    pub fn potential_energy(&self) -> f64 {
+        self.particles.potential_energy(&self.gravity)
+    }
+
+    /// Index of a particle by id.
+    pub fn index_of(&self, id: u64) -> Option<usize> {
+        self.particles.id.iter().position(|&i| i == id)
+    }
+
+    /// A status quantity by name (DESIGN.md §4, cases/README.md).
+    pub fn quantity(&self, name: &str) -> Option<f64> {
+        let p = &self.particles;
+        let th = p.thermal.as_ref();
+        Some(match name {
+            "time" => self.time,
+            "step" => self.step as f64,
+            "particles" => p.len() as f64,
+            "kinetic_energy" => self.kinetic_energy(),
+            "potential_energy" => self.potential_energy(),
+            "elastic_energy" => self.elastic_energy(),
+            "heat_to_particles" => self.tally.to_particles(),
+            "heat_to_walls" => self.tally.to_walls(),
+            "heat_generated" => self.tally.generated(),
+            "wall_heat" => self.meshes.iter().filter_map(|m| m.thermal.as_ref()).map(|t| t.heat_received.iter().map(|h| h[0] + h[1] + h[2]).sum::<f64>() + t.conduction.iter().sum::<f64>()).sum(),
+            "mean_temperature" => {
+                let t = &th?.temperature;
+                if t.is_empty() {
+                    f64::NAN
+                } else {
+                    t.iter().sum::<f64>() / t.len() as f64
+                }
+            }
+            "max_temperature" => th?.temperature.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
+            "removed" => self.removed.len() as f64,
+            "contacts" => self.pp.contacts() as f64,
+            "wall_contacts" => self.wall.contacts() as f64,
+            s if s.starts_with("surfaceHeating_") => {
+                let c: usize = s["surfaceHeating_".len()..].parse().ok()?;
+                if !(1..=6).contains(&c) {
+                    return None;
+                }
+                self.tally.particle_columns[c - 1]
+            }
+            _ => return None,
+        })
+    }
+}

@@ -46,8 +46,11 @@ pub struct Simulation {
     pub end_time: f64,
     /// `"auto"` (default) or seconds.
     pub timestep: Option<Timestep>,
-    /// Fraction of min(Rayleigh time, Hertz time / 10) that `auto` picks (default 0.1).
+    /// `auto` picks min(timestep_fraction × Rayleigh time, Hertz time / steps_per_contact);
+    /// default 0.15.
     pub timestep_fraction: Option<f64>,
+    /// Steps per Hertz contact time at the largest velocity that `auto` guarantees (default 20).
+    pub steps_per_contact: Option<f64>,
     /// Downgrade the refusal of an unsafe explicit time step to a warning (default false).
     pub allow_unsafe_timestep: Option<bool>,
     /// Gravity (m/s²), default [0, 0, -9.81].

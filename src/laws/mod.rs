@@ -1,1 +1,14 @@
-//! stage: laws
+//! Stage 3: contact laws as pure kernels (DESIGN.md §1.2–1.6).
+//!
+//! Every function here is a stateless function of explicit arguments with its equation in
+//! the doc comment; composition into a contact model happens in [`crate::sim`] through the
+//! [`normal::NormalLaw`] and [`tangential::TangentialLaw`] types.
+
+pub mod conduction;
+pub mod normal;
+pub mod pair;
+pub mod partition;
+pub mod tangential;
+
+pub use nalgebra::Vector3;
+pub type V3 = Vector3<f64>;

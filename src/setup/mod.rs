@@ -1,1 +1,424 @@
-//! stage: setup
+//! Stage 2: from a validated case to a resolved [`Scene`]: materials and the pair table,
+//! meshes loaded through the doctor, particles inserted, the time step chosen and checked.
+//! Everything is checked here once, before step 1.
+
+pub mod insertion;
+pub mod timestep;
+
+use crate::case::schema::{self, CaseFile};
+use crate::case::{Case, CaseError};
+use crate::error::{Error, Result};
+use crate::laws::conduction::lambda_factor;
+use crate::laws::pair::{beta_e, effective_shear, effective_youngs, PairCoeff};
+use crate::laws::partition::beta;
+use crate::laws::V3;
+use crate::mesh::import::{load_stl, DoctorReport, LoadOptions};
+use crate::mesh::motion::{Motion, Rotation, Translation};
+use crate::mesh::wall::{TrackedWall, WallMesh, WallThermal};
+use crate::particles::{ParticleThermal, Particles};
+use nalgebra::Unit;
+use std::path::PathBuf;
+
+/// Normal law of a contact model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum NormalKind {
+    Hertz,
+    Hooke,
+}
+
+/// Tangential law of a contact model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TangentialKind {
+    History,
+    NoHistory,
+}
+
+/// A resolved contact model (`particle_contact_model` or `wall_contact_model`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ModelSpec {
+    pub normal: NormalKind,
+    pub tangential: TangentialKind,
+    /// `heating_normal_hertz` / `heating_normal_hooke` on.
+    pub heat_normal: bool,
+    /// `heating_tangential_history` on.
+    pub heat_tangential: bool,
+}
+
+/// Resolved material.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MaterialProps {
+    pub name: String,
+    pub youngs: f64,
+    pub poisson: f64,
+    pub density: f64,
+    pub conductivity: f64,
+    pub capacity: f64,
+    pub resistivity: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HeatSpec {
+    pub initial_temperature: f64,
+    /// surface heating on
+    pub heating: bool,
+    /// track_heating = yes
+    pub track: bool,
+}
+
+#[derive(Debug, Clone)]
+pub struct OutputSpec {
+    pub directory: PathBuf,
+    pub every: f64,
+    pub status_every: f64,
+    pub status: Vec<String>,
+    pub probes: Vec<u64>,
+    pub checkpoint_every: Option<f64>,
+}
+
+/// Everything the simulation needs, checked.
+#[derive(Debug, Clone)]
+pub struct Scene {
+    pub case: Case,
+    pub materials: Vec<MaterialProps>,
+    /// Pair table over all materials (n × n, symmetric in the mechanical terms; `beta_i` is
+    /// the share of the row material). `None` where no interaction was given.
+    pub pairs: Vec<Option<PairCoeff>>,
+    pub particle_model: ModelSpec,
+    pub wall_model: ModelSpec,
+    pub gravity: V3,
+    pub domain_min: V3,
+    pub domain_max: V3,
+    pub dt: f64,
+    pub end_time: f64,
+    pub timestep: timestep::TimestepReport,
+    pub skin: f64,
+    pub clip_normal_force: bool,
+    pub hooke_velocity: f64,
+    pub heat: Option<HeatSpec>,
+    pub heating_id: String,
+    pub particles: Particles,
+    pub next_id: u64,
+    pub meshes: Vec<WallMesh>,
+    pub mesh_reports: Vec<DoctorReport>,
+    pub output: OutputSpec,
+    pub warnings: Vec<String>,
+}
+
+impl Scene {
+    #[inline]
+    pub fn pair(&self, a: u16, b: u16) -> &PairCoeff {
+        self.pairs[a as usize * self.materials.len() + b as usize]
+            .as_ref()
+            .expect("pair checked at setup")
+    }
+}
+
+fn on(settings: &std::collections::BTreeMap<String, String>, key: &str) -> bool {
+    settings.get(key).map(|v| v == "on").unwrap_or(false)
+}
+
+fn model(file: &PathBuf, key: &str, m: &Option<schema::ContactModel>) -> std::result::Result<ModelSpec, CaseError> {
+    let Some(m) = m else {
+        return Ok(ModelSpec { normal: NormalKind::Hertz, tangential: TangentialKind::History, heat_normal: false, heat_tangential: false });
+    };
+    let normal = match m.normal.as_deref().unwrap_or("hertz") {
+        "hertz" => NormalKind::Hertz,
+        "hooke" => NormalKind::Hooke,
+        other => return Err(CaseError::invalid(file, format!("{key}.normal"), format!("must be \"hertz\" or \"hooke\", found \"{other}\""))),
+    };
+    let tangential = match m.tangential.as_deref().unwrap_or("history") {
+        "history" => TangentialKind::History,
+        "no_history" => TangentialKind::NoHistory,
+        other => return Err(CaseError::invalid(file, format!("{key}.tangential"), format!("must be \"history\" or \"no_history\", found \"{other}\""))),
+    };
+    let heat_normal = match normal {
+        NormalKind::Hertz => on(&m.settings, "heating_normal_hertz"),
+        NormalKind::Hooke => on(&m.settings, "heating_normal_hooke"),
+    };
+    let heat_tangential = tangential == TangentialKind::History && on(&m.settings, "heating_tangential_history");
+    Ok(ModelSpec { normal, tangential, heat_normal, heat_tangential })
+}
+
+/// Resolve a validated case into a scene: load meshes, insert particles, choose dt.
+pub fn build_scene(case: Case) -> Result<Scene> {
+    let f: &CaseFile = &case.file;
+    let file = case.path.clone();
+    let inv = |key: String, rule: String| Error::Case(CaseError::invalid(&file, key, rule));
+    let heat_on = f.enable_heat_transfer.is_some();
+    let materials: Vec<MaterialProps> = f
+        .material
+        .iter()
+        .map(|m| MaterialProps {
+            name: m.name.clone(),
+            youngs: m.youngs_modulus,
+            poisson: m.poissons_ratio,
+            density: m.density,
+            conductivity: m.thermal_conductivity.unwrap_or(0.0),
+            capacity: m.thermal_capacity.unwrap_or(0.0),
+            resistivity: m.electrical_resistivity.unwrap_or(0.0),
+        })
+        .collect();
+    let mat_index = |name: &str, key: String| -> Result<u16> {
+        materials
+            .iter()
+            .position(|m| m.name == name)
+            .map(|p| p as u16)
+            .ok_or_else(|| inv(key, format!("no [[material]] named \"{name}\"")))
+    };
+    let nm = materials.len();
+    let mut pairs: Vec<Option<PairCoeff>> = vec![None; nm * nm];
+    for (k, it) in f.interaction.iter().enumerate() {
+        let a = mat_index(&it.materials[0], format!("interaction[{k}].materials"))?;
+        let b = mat_index(&it.materials[1], format!("interaction[{k}].materials"))?;
+        for (i, j) in [(a, b), (b, a)] {
+            let (mi, mj) = (&materials[i as usize], &materials[j as usize]);
+            pairs[i as usize * nm + j as usize] = Some(PairCoeff {
+                y_star: effective_youngs(mi.youngs, mi.poisson, mj.youngs, mj.poisson),
+                g_star: effective_shear(mi.youngs, mi.poisson, mj.youngs, mj.poisson),
+                beta_e: beta_e(it.coefficient_restitution),
+                e: it.coefficient_restitution,
+                mu: it.coefficient_friction,
+                beta_i: beta(mi.resistivity, mi.conductivity, mj.resistivity, mj.conductivity),
+                lambda_eff: lambda_factor(mi.conductivity, mj.conductivity),
+            });
+        }
+    }
+    let particle_model = model(&file, "particle_contact_model", &f.particle_contact_model)?;
+    let wall_model = model(&file, "wall_contact_model", &f.wall_contact_model)?;
+    let heating = f.enable_surface_heating.is_some();
+    if heating && !heat_on {
+        return Err(inv("enable_surface_heating".into(), "surface heating needs heat transfer: add an [enable_heat_transfer] section".into()));
+    }
+    let heat = f.enable_heat_transfer.as_ref().map(|h| HeatSpec {
+        initial_temperature: h.initial_temperature.unwrap_or(293.15),
+        heating,
+        track: f
+            .enable_surface_heating
+            .as_ref()
+            .and_then(|s| s.track_heating.as_deref())
+            .map(|t| t == "yes")
+            .unwrap_or(false),
+    });
+    let s = &f.simulation;
+    let gravity = V3::from(s.gravity.unwrap_or([0.0, 0.0, -9.81]));
+    let domain_min = V3::from(s.domain.min);
+    let domain_max = V3::from(s.domain.max);
+    let coplanar = s.coplanar_tolerance.unwrap_or(0.25);
+    let t0 = heat.map(|h| h.initial_temperature).unwrap_or(293.15);
+
+    // meshes
+    let mut meshes = Vec::new();
+    let mut mesh_reports = Vec::new();
+    for (k, m) in f.mesh.iter().enumerate() {
+        let material = mat_index(&m.material, format!("mesh[{k}].material"))?;
+        let path = case.dir.join(&m.file);
+        let opts = LoadOptions {
+            scale: m.scale.unwrap_or(1.0),
+            rotate: m.rotate.as_ref().map(|r| (r.axis, r.angle)),
+            translate: m.translate.unwrap_or([0.0; 3]),
+            weld_tolerance: m.weld_tolerance,
+        };
+        let (raw, report) = load_stl(&path, &opts)?;
+        let mut motion = Motion::default();
+        if let Some(mo) = &m.motion {
+            if let Some(r) = &mo.rotation {
+                let axis = V3::from(r.axis);
+                if !(axis.norm() > 0.0) {
+                    return Err(inv(format!("mesh[{k}].motion.rotation.axis"), "must be a non-zero vector".into()));
+                }
+                motion.rotation = Some(Rotation { axis: Unit::new_normalize(axis), origin: V3::from(r.origin), omega: r.angular_velocity, start: r.start_time.unwrap_or(0.0) });
+            }
+            if let Some(t) = &mo.translation {
+                motion.translation = Some(Translation { velocity: V3::from(t.velocity), start: t.start_time.unwrap_or(0.0) });
+            }
+        }
+        let mut wall = WallMesh::new(m.id.clone(), material, &raw, coplanar, motion).map_err(|e| Error::io(&path, e))?;
+        wall.remove_at = m.remove_at;
+        if heat_on {
+            let nt = wall.triangle_count();
+            let temp = m.temperature.unwrap_or(t0);
+            let tracked = match &m.heat_transfer {
+                None => None,
+                Some(h) => Some(tracked_wall(&wall, &materials[material as usize], h, temp, s.timestep.as_ref(), &file, k)?),
+            };
+            wall.thermal = Some(WallThermal {
+                temperature: vec![temp; nt],
+                heat_received: vec![[0.0; 3]; nt],
+                conduction: vec![0.0; nt],
+                step_in: vec![0.0; nt],
+                since_frame: vec![0.0; nt],
+                tracked,
+            });
+        }
+        meshes.push(wall);
+        mesh_reports.push(report);
+    }
+
+    // particles: explicit first, then insertions
+    let mut particles = Particles::default();
+    let mut ids_used = std::collections::BTreeSet::new();
+    let mut next_auto = 1u64;
+    let mut temps = Vec::new();
+    for (k, p) in f.particle.iter().enumerate() {
+        let material = mat_index(&p.material, format!("particle[{k}].material"))?;
+        let id = match p.id {
+            Some(id) => id,
+            None => {
+                while ids_used.contains(&next_auto) {
+                    next_auto += 1;
+                }
+                next_auto
+            }
+        };
+        if !ids_used.insert(id) {
+            return Err(inv(format!("particle[{k}].id"), format!("id {id} is used twice")));
+        }
+        if !(p.radius > 0.0) {
+            return Err(inv(format!("particle[{k}].radius"), format!("must be positive, found {}", p.radius)));
+        }
+        push_particle(&mut particles, &materials, id, V3::from(p.position), V3::from(p.velocity.unwrap_or([0.0; 3])), V3::from(p.omega.unwrap_or([0.0; 3])), p.radius, material);
+        temps.push(p.temperature.unwrap_or(t0));
+    }
+    let mut next_id = ids_used.iter().next_back().map(|m| m + 1).unwrap_or(1);
+    for (k, ins) in f.insertion.iter().enumerate() {
+        let material = mat_index(&ins.material, format!("insertion[{k}].material"))?;
+        let placed = insertion::insert(ins, k, &file, &particles, &meshes)?;
+        for (x, r) in placed {
+            push_particle(&mut particles, &materials, next_id, x, V3::from(ins.velocity.unwrap_or([0.0; 3])), V3::zeros(), r, material);
+            temps.push(ins.temperature.unwrap_or(t0));
+            next_id += 1;
+        }
+    }
+    // every pair in contact needs an interaction
+    let mut pmats: Vec<u16> = particles.material.clone();
+    pmats.sort_unstable();
+    pmats.dedup();
+    for &a in &pmats {
+        for &b in pmats.iter().chain(meshes.iter().map(|m| &m.material)) {
+            if pairs[a as usize * nm + b as usize].is_none() {
+                return Err(inv(
+                    "interaction".into(),
+                    format!("no [[interaction]] for the pair \"{}\" – \"{}\": add one with coefficientRestitution and coefficientFriction", materials[a as usize].name, materials[b as usize].name),
+                ));
+            }
+        }
+    }
+    if let Some(h) = &heat {
+        for &a in &pmats {
+            let m = &materials[a as usize];
+            if !(m.capacity > 0.0) {
+                return Err(inv(format!("material \"{}\".thermalCapacity", m.name), "heat transfer needs thermalCapacity > 0 for every particle material".into()));
+            }
+        }
+        particles.thermal = Some(ParticleThermal {
+            capacity: (0..particles.len()).map(|k| particles.mass[k] * materials[particles.material[k] as usize].capacity).collect(),
+            temperature: temps,
+            dq: vec![0.0; particles.len()],
+            conductance: vec![0.0; particles.len()],
+        });
+        if h.track {
+            particles.heating = Some(vec![[0.0; 6]; particles.len()]);
+        }
+    }
+
+    let ts = timestep::analyse(f, &file, &materials, &pairs, &particles, &meshes, domain_min, domain_max, gravity)?;
+    let r_max = particles.radius.iter().cloned().fold(0.0, f64::max);
+    let skin = s.skin.unwrap_or(0.5) * if r_max > 0.0 { r_max } else { 1e-3 };
+    let out = f.output.as_ref();
+    let stem = case.path.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_else(|| "case".into());
+    let output = OutputSpec {
+        directory: PathBuf::from(out.and_then(|o| o.directory.clone()).unwrap_or_else(|| format!("out/{stem}"))),
+        every: out.and_then(|o| o.every).unwrap_or(s.end_time / 100.0),
+        status_every: out.and_then(|o| o.status_every).unwrap_or(s.end_time / 100.0),
+        status: out.and_then(|o| o.status.clone()).unwrap_or_else(|| vec!["time".into(), "step".into(), "particles".into(), "kinetic_energy".into()]),
+        probes: out.map(|o| o.probes.clone()).unwrap_or_default(),
+        checkpoint_every: out.and_then(|o| o.checkpoint_every),
+    };
+    let warnings = ts.warnings.clone();
+    Ok(Scene {
+        heating_id: f.enable_surface_heating.as_ref().and_then(|s| s.id.clone()).unwrap_or_else(|| "surfaceHeating".into()),
+        materials,
+        pairs,
+        particle_model,
+        wall_model,
+        gravity,
+        domain_min,
+        domain_max,
+        dt: ts.dt,
+        end_time: s.end_time,
+        timestep: ts,
+        skin,
+        clip_normal_force: s.clip_normal_force.unwrap_or(false),
+        hooke_velocity: s.characteristic_velocity.unwrap_or(1.0),
+        heat,
+        particles,
+        next_id,
+        meshes,
+        mesh_reports,
+        output,
+        warnings,
+        case,
+    })
+}
+
+#[allow(clippy::too_many_arguments)]
+fn push_particle(p: &mut Particles, mats: &[MaterialProps], id: u64, x: V3, v: V3, w: V3, r: f64, material: u16) {
+    let m = mats[material as usize].density * 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
+    p.id.push(id);
+    p.x.push(x);
+    p.v.push(v);
+    p.omega.push(w);
+    p.force.push(V3::zeros());
+    p.torque.push(V3::zeros());
+    p.radius.push(r);
+    p.mass.push(m);
+    p.inertia.push(0.4 * m * r * r);
+    p.material.push(material);
+}
+
+fn tracked_wall(wall: &WallMesh, mat: &MaterialProps, h: &schema::WallHeatTransfer, temp: f64, _ts: Option<&schema::Timestep>, file: &PathBuf, k: usize) -> Result<TrackedWall> {
+    if !(mat.capacity > 0.0) {
+        return Err(Error::Case(CaseError::invalid(file, format!("mesh[{k}].heat_transfer"), format!("a tracked wall needs thermalCapacity > 0 in material \"{}\"", mat.name))));
+    }
+    let topo = &wall.topo;
+    let capacity: Vec<f64> = topo.area.iter().map(|a| mat.density * mat.capacity * h.thickness * a).collect();
+    let mut links = Vec::new();
+    if h.in_plane_conduction.unwrap_or(false) {
+        for (a, nbs) in topo.edge_neighbor.iter().enumerate() {
+            for (kk, nb) in nbs.iter().enumerate() {
+                if let Some(b) = *nb {
+                    if (a as u32) < b {
+                        let t = &wall.triangles[a];
+                        let len = (wall.ref_vertices[t[kk] as usize] - wall.ref_vertices[t[(kk + 1) % 3] as usize]).norm();
+                        let dist = (topo.centroid[a] - topo.centroid[b as usize]).norm();
+                        if dist > 0.0 {
+                            links.push((a as u32, b, mat.conductivity * h.thickness * len / dist));
+                        }
+                    }
+                }
+            }
+        }
+    }
+    let h_out = h.h_out.unwrap_or(0.0);
+    let outside: Vec<f64> = if h_out > 0.0 { topo.area.iter().map(|a| h_out * a).collect() } else { Vec::new() };
+    Ok(TrackedWall { capacity, links, outside, t_out: h.t_out.unwrap_or(temp), substeps: 1 })
+}
+
+/// Sub-steps for the explicit wall update so that each sub-step is below half the
+/// smallest `C / ΣG` of the wall's triangles.
+pub fn wall_substeps(tr: &TrackedWall, dt: f64) -> u32 {
+    let mut g = vec![0.0; tr.capacity.len()];
+    for &(a, b, c) in &tr.links {
+        g[a as usize] += c;
+        g[b as usize] += c;
+    }
+    for (k, o) in tr.outside.iter().enumerate() {
+        g[k] += o;
+    }
+    let tmin = tr.capacity.iter().zip(&g).filter(|(_, &g)| g > 0.0).map(|(c, g)| c / g).fold(f64::INFINITY, f64::min);
+    if tmin.is_finite() {
+        ((dt / (0.5 * tmin)).ceil() as u32).max(1)
+    } else {
+        1
+    }
+}

@@ -1,0 +1,306 @@
+//! Particle–wall contacts of one step, composed as `WallStage<Normal, Tangential, HeatMode>`.
+//!
+//! Parallel over particles: each particle finds its contacts with the meshes (in each
+//! mesh's reference frame, [`sphere_mesh_contacts`]), applies the laws with the exact
+//! surface velocity of the wall at the contact point, and writes only its own force,
+//! torque and contact records. The wall's heat shares are then added to the triangles in
+//! particle order (sequential, deterministic). The history of a contact is keyed by
+//! (mesh, patch): it follows the contact across coplanar neighbours and restarts only when
+//! the contact really ends.
+
+use super::pair_stage::StepCtx;
+use super::wall::{sphere_mesh_contacts, WallHit};
+use crate::heat::{split, HeatMode, HeatTally};
+use crate::laws::conduction::{conductance, overlap_circle_sq_wall};
+use crate::laws::normal::{normal_force, NormalLaw};
+use crate::laws::tangential::{history_step, no_history_force, TangentialLaw};
+use crate::laws::V3;
+use crate::mesh::wall::WallMesh;
+use crate::neighbor::NeighborList;
+use crate::particles::Particles;
+use rayon::prelude::*;
+use smallvec::SmallVec;
+use std::marker::PhantomData;
+
+/// The history of one wall contact.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WallSpring {
+    pub mesh: u16,
+    pub patch: u32,
+    pub spring: V3,
+}
+
+/// What the heat pass needs of one wall contact.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct WallRec {
+    pub mesh: u16,
+    pub tri: u32,
+    pub n: V3,
+    pub point: V3,
+    pub lever: f64,
+    pub f_nd: f64,
+    pub f_td: V3,
+    pub e_slip: f64,
+    /// Conduction into the particle (W).
+    pub q: f64,
+    pub h: f64,
+    /// Particle's share of the partition.
+    pub beta_p: f64,
+    /// The wall's shares of this step (J), filled by the heat pass.
+    pub e_wall: [f64; 3],
+}
+
+pub type Springs = SmallVec<[WallSpring; 2]>;
+pub type Recs = SmallVec<[WallRec; 2]>;
+
+pub trait WallStageDyn: Send + Sync {
+    /// Sets `force = m g + wall forces` and `torque = wall torques` for every particle.
+    fn compute(&mut self, ctx: &StepCtx, p: &mut Particles, nl: &NeighborList, meshes: &[WallMesh], gravity: &V3);
+    /// Heat of the step after the final velocities; adds the wall shares to the triangles.
+    fn heat(&mut self, ctx: &StepCtx, p: &mut Particles, meshes: &mut [WallMesh], heat_n: bool, heat_t: bool, tally: &mut HeatTally);
+    /// Reorder per-particle state after a rebuild (new k = old order[k]).
+    fn permute(&mut self, order: &[u32]);
+    fn stored_energy(&self, ctx: &StepCtx, p: &Particles, meshes: &[WallMesh]) -> f64;
+    fn springs(&self) -> &[Springs];
+    fn set_springs(&mut self, s: Vec<Springs>);
+    fn contacts(&self) -> usize;
+}
+
+pub struct WallStage<N: NormalLaw, T: TangentialLaw, H: HeatMode> {
+    pub law: N,
+    pub springs: Vec<Springs>,
+    pub recs: Vec<Recs>,
+    /// Contacts found in the last step, per particle (for diagnostics and the energy budget).
+    pub hits: Vec<SmallVec<[(u16, f64); 2]>>,
+    _m: PhantomData<(T, H)>,
+}
+
+impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStage<N, T, H> {
+    pub fn new(law: N) -> Self {
+        WallStage { law, springs: Vec::new(), recs: Vec::new(), hits: Vec::new(), _m: PhantomData }
+    }
+}
+
+impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, T, H> {
+    fn compute(&mut self, ctx: &StepCtx, p: &mut Particles, nl: &NeighborList, meshes: &[WallMesh], gravity: &V3) {
+        let n = p.len();
+        if T::HISTORY {
+            self.springs.resize(n, Springs::new());
+        }
+        if H::CONDUCTION {
+            self.recs.resize(n, Recs::new());
+        }
+        self.hits.resize(n, SmallVec::new());
+        let law = self.law;
+        let dt = ctx.dt;
+        let mut force = std::mem::take(&mut p.force);
+        let mut torque = std::mem::take(&mut p.torque);
+        let pp = &*p;
+        let temps = pp.thermal.as_ref().map(|t| &t.temperature[..]);
+        let springs = &mut self.springs;
+        let recs = &mut self.recs;
+        let hits_out = &mut self.hits;
+        let body = |i: usize, f: &mut V3, tq: &mut V3, spr: Option<&mut Springs>, rec: Option<&mut Recs>, hit_log: &mut SmallVec<[(u16, f64); 2]>, raw: &mut Vec<WallHit>, hits: &mut Vec<WallHit>, cands: &mut Vec<u32>| {
+            *f = *gravity * pp.mass[i];
+            *tq = V3::zeros();
+            hit_log.clear();
+            let list = nl.walls_of(i);
+            let old: Springs = match &spr {
+                Some(s) => (*s).clone(),
+                None => Springs::new(),
+            };
+            let mut new_springs = Springs::new();
+            let mut new_recs = Recs::new();
+            let ri = pp.radius[i];
+            let mut start = 0;
+            while start < list.len() {
+                let m = list[start].0;
+                let mut end = start;
+                cands.clear();
+                while end < list.len() && list[end].0 == m {
+                    cands.push(list[end].1);
+                    end += 1;
+                }
+                start = end;
+                let mesh = &meshes[m as usize];
+                if mesh.removed {
+                    continue;
+                }
+                let c_ref = mesh.pose.inverse_apply(&pp.x[i]);
+                sphere_mesh_contacts(mesh, &c_ref, ri, cands, raw, hits);
+                let pc = ctx.pair(pp.material[i], mesh.material);
+                for h in hits.iter() {
+                    let nrm = mesh.pose.apply_vector(&h.normal);
+                    let point = mesh.pose.apply(&h.point);
+                    let delta = ri - h.dist;
+                    let lever = h.dist;
+                    let vw = mesh.pose.surface_velocity(&point);
+                    let vr = pp.v[i] - vw;
+                    let vn = vr.dot(&nrm);
+                    let vt = (vr - nrm * vn) - (pp.omega[i] * lever).cross(&nrm);
+                    let c = law.coeffs(pc, delta, ri, pp.mass[i]);
+                    let f_n = normal_force(&c, vn, ctx.clip);
+                    let (f_t, f_td, slip) = if T::HISTORY {
+                        let s0 = old.iter().find(|s| s.mesh == m && s.patch == h.patch).map(|s| s.spring).unwrap_or_else(V3::zeros);
+                        let st = history_step(s0, nrm, vt, dt, c.k_t, c.gamma_t, pc.mu, f_n.abs());
+                        new_springs.push(WallSpring { mesh: m, patch: h.patch, spring: st.spring });
+                        (st.f_t, st.f_damp, st.slip_distance)
+                    } else {
+                        let ft = no_history_force(vt, c.gamma_t, pc.mu, f_n.abs());
+                        (ft, ft, 0.0)
+                    };
+                    *f += nrm * f_n + f_t;
+                    *tq += -nrm.cross(&f_t) * lever;
+                    hit_log.push((m, delta));
+                    if H::CONDUCTION {
+                        let (q, hc) = match (&mesh.thermal, temps) {
+                            (Some(wt), Some(t)) => {
+                                let hc = conductance(pc.lambda_eff, overlap_circle_sq_wall(ri, delta));
+                                (hc * (wt.temperature[h.tri as usize] - t[i]), hc)
+                            }
+                            _ => (0.0, 0.0),
+                        };
+                        new_recs.push(WallRec {
+                            mesh: m,
+                            tri: h.tri,
+                            n: nrm,
+                            point,
+                            lever,
+                            f_nd: f_n - c.f_elastic,
+                            f_td,
+                            e_slip: pc.mu * f_n.abs() * slip,
+                            q,
+                            h: hc,
+                            beta_p: pc.beta_i,
+                            e_wall: [0.0; 3],
+                        });
+                    }
+                }
+            }
+            if let Some(s) = spr {
+                *s = new_springs;
+            }
+            if let Some(r) = rec {
+                *r = new_recs;
+            }
+        };
+        type Scratch = (Vec<WallHit>, Vec<WallHit>, Vec<u32>);
+        let init = || -> Scratch { (Vec::new(), Vec::new(), Vec::new()) };
+        let it = force.par_iter_mut().zip(torque.par_iter_mut()).zip(hits_out.par_iter_mut()).enumerate().with_min_len(128);
+        match (T::HISTORY, H::CONDUCTION) {
+            (true, true) => it.zip(springs.par_iter_mut()).zip(recs.par_iter_mut()).for_each_init(init, |sc, (((i, ((f, t), hl)), s), r)| body(i, f, t, Some(s), Some(r), hl, &mut sc.0, &mut sc.1, &mut sc.2)),
+            (true, false) => it.zip(springs.par_iter_mut()).for_each_init(init, |sc, ((i, ((f, t), hl)), s)| body(i, f, t, Some(s), None, hl, &mut sc.0, &mut sc.1, &mut sc.2)),
+            (false, true) => it.zip(recs.par_iter_mut()).for_each_init(init, |sc, ((i, ((f, t), hl)), r)| body(i, f, t, None, Some(r), hl, &mut sc.0, &mut sc.1, &mut sc.2)),
+            (false, false) => it.for_each_init(init, |sc, (i, ((f, t), hl))| body(i, f, t, None, None, hl, &mut sc.0, &mut sc.1, &mut sc.2)),
+        }
+        p.force = force;
+        p.torque = torque;
+    }
+
+    fn heat(&mut self, ctx: &StepCtx, p: &mut Particles, meshes: &mut [WallMesh], heat_n: bool, heat_t: bool, tally: &mut HeatTally) {
+        if !H::CONDUCTION {
+            return;
+        }
+        let dt = ctx.dt;
+        let poses: Vec<_> = meshes.iter().map(|m| m.pose).collect();
+        let (v, omega) = (&p.v, &p.omega);
+        // particle side, parallel: dq and conductance of each particle, wall shares into recs
+        let per: Vec<(f64, f64, [f64; 3])> = self
+            .recs
+            .par_iter_mut()
+            .enumerate()
+            .with_min_len(256)
+            .map(|(i, recs)| {
+                let (mut dq, mut g, mut m) = (0.0, 0.0, [0.0; 3]);
+                for r in recs.iter_mut() {
+                    dq += r.q * dt;
+                    g += r.h;
+                    if H::HEATING {
+                        let vw = poses[r.mesh as usize].surface_velocity(&r.point);
+                        let vc = v[i] - vw - (omega[i] * r.lever).cross(&r.n);
+                        let e_nd = if heat_n { -r.f_nd * vc.dot(&r.n) * dt } else { 0.0 };
+                        let (e_td, e_sl) = if heat_t { (-r.f_td.dot(&vc) * dt, r.e_slip) } else { (0.0, 0.0) };
+                        let (sp, sw) = split(&[e_nd, e_td, e_sl], r.beta_p);
+                        r.e_wall = sw;
+                        for c in 0..3 {
+                            m[c] += sp[c];
+                        }
+                    }
+                }
+                (dq, g, m)
+            })
+            .collect();
+        let th = p.thermal.as_mut().expect("thermal state");
+        let mut track = p.heating.as_mut();
+        for (i, (dq, g, m)) in per.into_iter().enumerate() {
+            th.dq[i] += dq + m[0] + m[1] + m[2];
+            th.conductance[i] += g;
+            tally.wall_conduction_to_particles += dq;
+            if H::HEATING {
+                for c in 0..3 {
+                    tally.particle_columns[3 + c] += m[c];
+                }
+                if H::TRACK {
+                    if let Some(t) = track.as_deref_mut() {
+                        for c in 0..3 {
+                            t[i][3 + c] += m[c];
+                        }
+                    }
+                }
+            }
+        }
+        // wall side, sequential in particle order
+        for recs in &self.recs {
+            for r in recs {
+                let Some(wt) = meshes[r.mesh as usize].thermal.as_mut() else { continue };
+                let t = r.tri as usize;
+                let cond = -r.q * dt;
+                let heat: f64 = r.e_wall.iter().sum();
+                for c in 0..3 {
+                    wt.heat_received[t][c] += r.e_wall[c];
+                    tally.wall_modes[c] += r.e_wall[c];
+                }
+                wt.conduction[t] += cond;
+                wt.step_in[t] += heat + cond;
+                wt.since_frame[t] += heat + cond;
+            }
+        }
+    }
+
+    fn permute(&mut self, order: &[u32]) {
+        if T::HISTORY && !self.springs.is_empty() {
+            self.springs = order.iter().map(|&k| self.springs.get(k as usize).cloned().unwrap_or_default()).collect();
+        }
+        self.recs.clear();
+        self.hits.clear();
+    }
+
+    fn stored_energy(&self, ctx: &StepCtx, p: &Particles, meshes: &[WallMesh]) -> f64 {
+        let mut e = 0.0;
+        for (i, hl) in self.hits.iter().enumerate() {
+            for (k, &(m, delta)) in hl.iter().enumerate() {
+                let pc = ctx.pair(p.material[i], meshes[m as usize].material);
+                e += self.law.stored_energy(pc, delta, p.radius[i], p.mass[i]);
+                if T::HISTORY {
+                    let kt = self.law.coeffs(pc, delta, p.radius[i], p.mass[i]).k_t;
+                    if let Some(s) = self.springs.get(i).and_then(|s| s.get(k)) {
+                        e += 0.5 * kt * s.spring.norm_squared();
+                    }
+                }
+            }
+        }
+        e
+    }
+
+    fn springs(&self) -> &[Springs] {
+        &self.springs
+    }
+    fn set_springs(&mut self, s: Vec<Springs>) {
+        if T::HISTORY {
+            self.springs = s;
+        }
+    }
+    fn contacts(&self) -> usize {
+        self.hits.iter().map(|h| h.len()).sum()
+    }
+}

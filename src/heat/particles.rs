@@ -1,0 +1,28 @@
+//! Particle temperature update: `m c dT/dt = Σ Q_cond + Σ heating shares`, explicit, once per
+//! mechanical step, with the stability check `dt < m c / Σ h_c` (DESIGN.md §1.6, §1.8).
+
+use crate::particles::Particles;
+
+/// Stable if `dt Σh_c / (m c) < 1`; returns the worst particle index and ratio if not.
+pub fn check_stability(p: &Particles, dt: f64) -> Option<(usize, f64)> {
+    let th = p.thermal.as_ref()?;
+    let mut worst: Option<(usize, f64)> = None;
+    for k in 0..p.len() {
+        let ratio = dt * th.conductance[k] / th.capacity[k];
+        if ratio >= 1.0 && worst.is_none_or(|(_, w)| ratio > w) {
+            worst = Some((k, ratio));
+        }
+    }
+    worst
+}
+
+/// `T += dq / (m c)`, then clear the step's accumulators.
+pub fn update_temperatures(p: &mut Particles) {
+    if let Some(th) = &mut p.thermal {
+        for k in 0..th.temperature.len() {
+            th.temperature[k] += th.dq[k] / th.capacity[k];
+            th.dq[k] = 0.0;
+            th.conductance[k] = 0.0;
+        }
+    }
+}

@@ -1,0 +1,151 @@
+//! Normal contact laws (DESIGN.md §1.3). Composed as types: [`Hertz`] or [`Hooke`].
+
+use super::pair::PairCoeff;
+
+/// The coefficients of a normal law at one overlap.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NormalCoeffs {
+    /// Elastic force magnitude `k_n δ` (N)
+    pub f_elastic: f64,
+    /// Normal damping coefficient γ_n (kg/s); the damping force is `−γ_n v_n`.
+    pub gamma_n: f64,
+    /// Tangential stiffness k_t (N/m)
+    pub k_t: f64,
+    /// Tangential damping coefficient γ_t (kg/s)
+    pub gamma_t: f64,
+}
+
+/// A normal contact law, evaluated at an overlap δ > 0.
+pub trait NormalLaw: Copy + Send + Sync + 'static {
+    const NAME: &'static str;
+    /// Coefficients at overlap `delta` (m) for effective radius `r_star` (m) and mass `m_star` (kg).
+    fn coeffs(&self, p: &PairCoeff, delta: f64, r_star: f64, m_star: f64) -> NormalCoeffs;
+    /// Elastic energy stored at overlap δ (J), for the energy budget.
+    fn stored_energy(&self, p: &PairCoeff, delta: f64, r_star: f64, m_star: f64) -> f64;
+}
+
+/// Hertz–Mindlin with LIGGGHTS damping:
+/// `S_n = 2 Y* sqrt(R* δ)`, `k_n = 4/3 Y* sqrt(R* δ)`, `S_t = 8 G* sqrt(R* δ)`, `k_t = S_t`,
+/// `γ_n = −2 sqrt(5/6) β_e sqrt(S_n m*)`, `γ_t = −2 sqrt(5/6) β_e sqrt(S_t m*)`.
+/// Stored energy `∫ k_n δ dδ = 8/15 Y* sqrt(R*) δ^(5/2)`.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Hertz;
+
+impl NormalLaw for Hertz {
+    const NAME: &'static str = "hertz";
+    #[inline(always)]
+    fn coeffs(&self, p: &PairCoeff, delta: f64, r_star: f64, m_star: f64) -> NormalCoeffs {
+        let sqrt_rd = (r_star * delta).sqrt();
+        let s_n = 2.0 * p.y_star * sqrt_rd;
+        let s_t = 8.0 * p.g_star * sqrt_rd;
+        let k_n = 4.0 / 3.0 * p.y_star * sqrt_rd;
+        // 2 sqrt(5/6)
+        const C: f64 = 1.825_741_858_350_553_8;
+        NormalCoeffs {
+            f_elastic: k_n * delta,
+            gamma_n: -C * p.beta_e * (s_n * m_star).sqrt(),
+            k_t: s_t,
+            gamma_t: -C * p.beta_e * (s_t * m_star).sqrt(),
+        }
+    }
+    fn stored_energy(&self, p: &PairCoeff, delta: f64, r_star: f64, _m_star: f64) -> f64 {
+        8.0 / 15.0 * p.y_star * r_star.sqrt() * delta.powf(2.5)
+    }
+}
+
+/// Linear spring–dashpot with stiffness from a characteristic velocity V (m/s):
+/// `k_n = 16/15 sqrt(R*) Y* (15 m* V² / (16 sqrt(R*) Y*))^(1/5)`, `k_t = k_n`,
+/// `γ_n = sqrt(4 m* k_n ln²e / (ln²e + π²))`, `γ_t = γ_n`. Stored energy `½ k_n δ²`.
+#[derive(Debug, Clone, Copy)]
+pub struct Hooke {
+    pub characteristic_velocity: f64,
+}
+
+impl Hooke {
+    #[inline(always)]
+    fn k_n(&self, p: &PairCoeff, r_star: f64, m_star: f64) -> f64 {
+        let v = self.characteristic_velocity;
+        let sr = r_star.sqrt();
+        16.0 / 15.0 * sr * p.y_star * (15.0 * m_star * v * v / (16.0 * sr * p.y_star)).powf(0.2)
+    }
+}
+
+impl NormalLaw for Hooke {
+    const NAME: &'static str = "hooke";
+    #[inline(always)]
+    fn coeffs(&self, p: &PairCoeff, delta: f64, r_star: f64, m_star: f64) -> NormalCoeffs {
+        let k_n = self.k_n(p, r_star, m_star);
+        // β_e² = ln²e / (ln²e + π²)
+        let gamma = (4.0 * m_star * k_n * p.beta_e * p.beta_e).sqrt();
+        NormalCoeffs {
+            f_elastic: k_n * delta,
+            gamma_n: gamma,
+            k_t: k_n,
+            gamma_t: gamma,
+        }
+    }
+    fn stored_energy(&self, p: &PairCoeff, delta: f64, r_star: f64, m_star: f64) -> f64 {
+        0.5 * self.k_n(p, r_star, m_star) * delta * delta
+    }
+}
+
+/// Total normal force magnitude along n: `F_n = k_n δ − γ_n v_n` (v_n < 0 approaching),
+/// optionally clipped at zero (`clip`).
+#[inline(always)]
+pub fn normal_force(c: &NormalCoeffs, v_n: f64, clip: bool) -> f64 {
+    let f = c.f_elastic - c.gamma_n * v_n;
+    if clip {
+        f.max(0.0)
+    } else {
+        f
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::laws::pair::*;
+
+    fn glass() -> PairCoeff {
+        PairCoeff {
+            y_star: effective_youngs(48e9, 0.2, 48e9, 0.2),
+            g_star: effective_shear(48e9, 0.2, 48e9, 0.2),
+            beta_e: beta_e(0.5),
+            e: 0.5,
+            mu: 0.0,
+            beta_i: 0.5,
+            lambda_eff: 0.0,
+        }
+    }
+
+    #[test]
+    fn hertz_force_is_four_thirds_y_sqrt_r_delta_three_halves() {
+        let p = glass();
+        let (r, d) = (0.005, 1e-4);
+        let c = Hertz.coeffs(&p, d, r, 1.0);
+        let expect = 4.0 / 3.0 * p.y_star * r.sqrt() * d.powf(1.5);
+        assert!((c.f_elastic - expect).abs() / expect < 1e-14);
+        // stored energy is the integral of the force: check by a fine trapezoid sum
+        let n = 20000;
+        let mut w = 0.0;
+        for k in 0..n {
+            let (a, b) = (d * k as f64 / n as f64, d * (k + 1) as f64 / n as f64);
+            w += 0.5 * (Hertz.coeffs(&p, a.max(1e-30), r, 1.0).f_elastic + Hertz.coeffs(&p, b, r, 1.0).f_elastic) * (b - a);
+        }
+        let e = Hertz.stored_energy(&p, d, r, 1.0);
+        assert!((w - e).abs() / e < 1e-6, "{w} vs {e}");
+    }
+
+    #[test]
+    fn hooke_damping_gives_critical_ratio_from_restitution() {
+        // Linear spring-dashpot: e = exp(−π ζ / sqrt(1−ζ²)), ζ = γ / (2 sqrt(m k)).
+        let p = glass();
+        let law = Hooke { characteristic_velocity: 1.0 };
+        let (r, m) = (0.005, 0.01);
+        let c = law.coeffs(&p, 1e-5, r, m);
+        let zeta = c.gamma_n / (2.0 * (m * c.k_t).sqrt());
+        let e = (-std::f64::consts::PI * zeta / (1.0 - zeta * zeta).sqrt()).exp();
+        assert!((e - 0.5).abs() < 1e-12);
+        assert_eq!(c.f_elastic, c.k_t * 1e-5);
+    }
+}

@@ -1,0 +1,143 @@
+//! Tangential contact laws (DESIGN.md §1.4). Composed as types: [`History`] or [`NoHistory`].
+
+use super::V3;
+
+/// A tangential law; `HISTORY` says whether a spring displacement is kept per contact.
+pub trait TangentialLaw: Copy + Send + Sync + Default + 'static {
+    const HISTORY: bool;
+    const NAME: &'static str;
+}
+
+/// Spring with history and Coulomb cap (Mindlin, LIGGGHTS `tangential history`).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct History;
+impl TangentialLaw for History {
+    const HISTORY: bool = true;
+    const NAME: &'static str = "history";
+}
+
+/// Viscous tangential force capped by Coulomb, no spring (`tangential no_history`).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct NoHistory;
+impl TangentialLaw for NoHistory {
+    const HISTORY: bool = false;
+    const NAME: &'static str = "no_history";
+}
+
+/// Result of one tangential step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TangentialStep {
+    /// Tangential force on body i (N).
+    pub f_t: V3,
+    /// Damping part of `f_t` (zero in slip steps) (N).
+    pub f_damp: V3,
+    /// Spring displacement to keep (m).
+    pub spring: V3,
+    /// Distance slipped this step, `|s_trial − s_reset|` (m); zero when sticking.
+    pub slip_distance: f64,
+}
+
+/// Rotate the spring `s` into the tangent plane of the unit normal `n`, keeping its length:
+/// `s' = (s − (s·n) n) |s| / |s − (s·n) n|`.
+#[inline(always)]
+pub fn rotate_into_plane(s: V3, n: V3) -> V3 {
+    let len2 = s.norm_squared();
+    if len2 == 0.0 {
+        return s;
+    }
+    let p = s - n * s.dot(&n);
+    let p2 = p.norm_squared();
+    if p2 == 0.0 {
+        return V3::zeros();
+    }
+    p * (len2 / p2).sqrt()
+}
+
+/// One step of the history law (DESIGN.md §1.4):
+/// 1. `s ← rot(s) + v_t dt`; 2. `F_el = −k_t s`;
+/// 3. slip if `|F_el| > μ|F_n|`: `F_t = μ|F_n| F_el/|F_el|`, `s ← −F_t/k_t`, slipped `|s_trial − s|`;
+/// 4. stick: `F_t = F_el − γ_t v_t`.
+#[inline(always)]
+pub fn history_step(
+    s_old: V3,
+    n: V3,
+    v_t: V3,
+    dt: f64,
+    k_t: f64,
+    gamma_t: f64,
+    mu: f64,
+    f_n_abs: f64,
+) -> TangentialStep {
+    let s_trial = rotate_into_plane(s_old, n) + v_t * dt;
+    let f_el = s_trial * (-k_t);
+    let cap = mu * f_n_abs;
+    let f_el2 = f_el.norm_squared();
+    if f_el2 > cap * cap {
+        let f_t = if f_el2 > 0.0 { f_el * (cap / f_el2.sqrt()) } else { V3::zeros() };
+        let spring = f_t * (-1.0 / k_t);
+        TangentialStep {
+            f_t,
+            f_damp: V3::zeros(),
+            spring,
+            slip_distance: (s_trial - spring).norm(),
+        }
+    } else {
+        let f_damp = v_t * (-gamma_t);
+        TangentialStep {
+            f_t: f_el + f_damp,
+            f_damp,
+            spring: s_trial,
+            slip_distance: 0.0,
+        }
+    }
+}
+
+/// The no-history law: `F_t = −γ_t v_t`, capped at `μ|F_n|`.
+#[inline(always)]
+pub fn no_history_force(v_t: V3, gamma_t: f64, mu: f64, f_n_abs: f64) -> V3 {
+    let f = v_t * (-gamma_t);
+    let cap = mu * f_n_abs;
+    let f2 = f.norm_squared();
+    if f2 > cap * cap {
+        f * (cap / f2.sqrt())
+    } else {
+        f
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rotation_keeps_length_and_lies_in_plane() {
+        let s = V3::new(1.0, 0.0, 0.5);
+        let n = V3::new(0.0, 0.0, 1.0);
+        let r = rotate_into_plane(s, n);
+        assert!((r.norm() - s.norm()).abs() < 1e-15);
+        assert_eq!(r.dot(&n), 0.0);
+    }
+
+    #[test]
+    fn steady_sliding_slips_at_velocity_times_dt() {
+        // Spring already on the Coulomb circle, sliding at v: each step slips exactly |v| dt.
+        let (k, mu, fnn, dt) = (1000.0, 0.5, 10.0, 1e-4);
+        let v = V3::new(0.2, 0.0, 0.0);
+        let n = V3::new(0.0, 0.0, 1.0);
+        let s0 = V3::new(mu * fnn / k, 0.0, 0.0);
+        let st = history_step(s0, n, v, dt, k, 3.0, mu, fnn);
+        assert!((st.f_t.norm() - mu * fnn).abs() < 1e-12);
+        assert!((st.slip_distance - 0.2 * dt).abs() < 1e-15);
+        assert_eq!(st.f_damp, V3::zeros());
+    }
+
+    #[test]
+    fn stick_is_spring_plus_damping() {
+        let n = V3::new(0.0, 0.0, 1.0);
+        let v = V3::new(1e-3, 0.0, 0.0);
+        let st = history_step(V3::zeros(), n, v, 1e-4, 1000.0, 2.0, 0.5, 10.0);
+        assert_eq!(st.spring, v * 1e-4);
+        assert!((st.f_t - (v * 1e-4 * -1000.0 - v * 2.0)).norm() < 1e-18);
+        assert_eq!(st.slip_distance, 0.0);
+    }
+}

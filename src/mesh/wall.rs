@@ -1,0 +1,136 @@
+//! A mesh wall in the simulation: reference geometry, topology, BVH, motion, material and
+//! the per-triangle thermal field (DESIGN.md §1.7).
+
+use super::import::RawMesh;
+use super::motion::{Motion, Pose};
+use super::topology::Topology;
+use crate::laws::V3;
+use parry3d_f64::bounding_volume::Aabb;
+use parry3d_f64::math::Point;
+use parry3d_f64::shape::TriMesh;
+
+/// Lumped thermal masses of a tracked wall (`heat_transfer` on the mesh).
+#[derive(Debug, Clone)]
+pub struct TrackedWall {
+    /// C = ρ_w c_w · thickness · area (J/K) per triangle.
+    pub capacity: Vec<f64>,
+    /// In-plane conductances between edge neighbours: (a, b, G) with a < b (W/K).
+    pub links: Vec<(u32, u32, f64)>,
+    /// h_out · area (W/K) per triangle; empty when h_out = 0.
+    pub outside: Vec<f64>,
+    pub t_out: f64,
+    /// Sub-steps of the explicit wall update per mechanical step (stability).
+    pub substeps: u32,
+}
+
+/// Per-triangle temperatures and received energies.
+#[derive(Debug, Clone)]
+pub struct WallThermal {
+    pub temperature: Vec<f64>,
+    /// Cumulative heating share received per mode (J): normal damping, tangential damping, slip.
+    pub heat_received: Vec<[f64; 3]>,
+    /// Cumulative heat conducted from particles into the triangle (J).
+    pub conduction: Vec<f64>,
+    /// Energy received this step (J), used by the tracked update.
+    pub step_in: Vec<f64>,
+    /// Energy received since the last output frame (J), for the heat-flux density.
+    pub since_frame: Vec<f64>,
+    pub tracked: Option<TrackedWall>,
+}
+
+#[derive(Debug, Clone)]
+pub struct WallMesh {
+    pub id: String,
+    pub material: u16,
+    pub ref_vertices: Vec<V3>,
+    pub triangles: Vec<[u32; 3]>,
+    pub topo: Topology,
+    /// BVH over the reference triangles (parry).
+    pub shape: TriMesh,
+    pub motion: Motion,
+    pub pose: Pose,
+    pub remove_at: Option<f64>,
+    pub removed: bool,
+    /// Largest distance of a vertex from the rotation origin (m), for displacement bounds.
+    pub reach: f64,
+    pub thermal: Option<WallThermal>,
+}
+
+impl WallMesh {
+    pub fn new(id: String, material: u16, raw: &RawMesh, coplanar_deg: f64, motion: Motion) -> Result<Self, String> {
+        let ref_vertices: Vec<V3> = raw.vertices.iter().map(|v| V3::new(v[0], v[1], v[2])).collect();
+        let topo = Topology::build(&ref_vertices, &raw.triangles, coplanar_deg);
+        let pts: Vec<Point<f64>> = ref_vertices.iter().map(|v| Point::from(*v)).collect();
+        let shape = TriMesh::new(pts, raw.triangles.clone()).map_err(|e| format!("mesh `{id}`: {e}"))?;
+        let origin = motion.rotation.map(|r| r.origin).unwrap_or_else(V3::zeros);
+        let reach = ref_vertices.iter().map(|v| (v - origin).norm()).fold(0.0, f64::max);
+        Ok(WallMesh {
+            id,
+            material,
+            ref_vertices,
+            triangles: raw.triangles.clone(),
+            topo,
+            shape,
+            motion,
+            pose: motion.pose(0.0),
+            remove_at: None,
+            removed: false,
+            reach,
+            thermal: None,
+        })
+    }
+
+    pub fn triangle_count(&self) -> usize {
+        self.triangles.len()
+    }
+
+    /// Triangles whose bounding boxes meet the cube of half-width `reach` around the
+    /// reference-frame point `c_ref` (parry BVH query).
+    pub fn candidates(&self, c_ref: &V3, reach: f64, out: &mut Vec<u32>) {
+        let r = V3::new(reach, reach, reach);
+        let aabb = Aabb::new(Point::from(c_ref - r), Point::from(c_ref + r));
+        out.extend(self.shape.bvh().intersect_aabb(&aabb));
+    }
+
+    /// Current vertex positions (for output).
+    pub fn current_vertices(&self) -> Vec<[f64; 3]> {
+        self.ref_vertices
+            .iter()
+            .map(|v| {
+                let p = self.pose.apply(v);
+                [p.x, p.y, p.z]
+            })
+            .collect()
+    }
+
+    /// Explicit update of a tracked wall over `dt`: each triangle gains the energy it
+    /// received this step, exchanges `G (T_b − T_a)` with edge neighbours and
+    /// `h_out A (T_out − T)` with the outside: `C dT/dt = Σ Q`.
+    pub fn update_temperature(&mut self, dt: f64) {
+        let Some(th) = &mut self.thermal else { return };
+        if let Some(tr) = &th.tracked {
+            for k in 0..th.temperature.len() {
+                th.temperature[k] += th.step_in[k] / tr.capacity[k];
+            }
+            if !tr.links.is_empty() || !tr.outside.is_empty() {
+                let h = dt / tr.substeps as f64;
+                let mut flow = vec![0.0; th.temperature.len()];
+                for _ in 0..tr.substeps {
+                    flow.iter_mut().for_each(|f| *f = 0.0);
+                    for &(a, b, g) in &tr.links {
+                        let q = g * (th.temperature[b as usize] - th.temperature[a as usize]);
+                        flow[a as usize] += q;
+                        flow[b as usize] -= q;
+                    }
+                    for (k, &ga) in tr.outside.iter().enumerate() {
+                        flow[k] += ga * (tr.t_out - th.temperature[k]);
+                    }
+                    for k in 0..flow.len() {
+                        th.temperature[k] += h * flow[k] / tr.capacity[k];
+                    }
+                }
+            }
+        }
+        th.step_in.iter_mut().for_each(|q| *q = 0.0);
+    }
+}
