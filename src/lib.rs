@@ -5,6 +5,7 @@
 //! [`laws`] → [`heat`] → [`integrate`] → [`output`]; [`post`] renders results.
 
 pub mod case;
+pub mod cli;
 pub mod contact;
 pub mod heat;
 pub mod integrate;
@@ -16,4 +17,3 @@ pub mod particles;
 pub mod post;
 pub mod setup;
 pub mod sim;
-pub mod cli;

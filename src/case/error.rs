@@ -24,7 +24,11 @@ pub enum CaseError {
 }
 
 impl CaseError {
-    pub fn invalid(file: impl Into<PathBuf>, key: impl Into<String>, rule: impl Into<String>) -> Self {
+    pub fn invalid(
+        file: impl Into<PathBuf>,
+        key: impl Into<String>,
+        rule: impl Into<String>,
+    ) -> Self {
         CaseError::Invalid {
             file: file.into(),
             key: key.into(),

@@ -5,6 +5,7 @@
 
 pub mod error;
 pub mod schema;
+mod syntax;
 pub mod validate;
 
 pub use error::CaseError;

@@ -1,16 +1,944 @@
 //! Parsing with key-naming messages, and the value rules.
+//!
+//! [`parse`] gives the shape (unknown keys, wrong types, missing keys) with the line, the
+//! key path and a suggestion; [`validate`] checks every value and every cross-reference,
+//! and returns the first broken rule in file order as [`CaseError::Invalid`] with the full
+//! dotted key (`material[1].poissonsRatio`) and a sentence giving the rule and the value.
+
+use super::schema::*;
 use super::{CaseError, CaseFile};
+use std::collections::{BTreeSet, HashMap};
 use std::path::Path;
 
 /// Parse TOML into the raw schema.
 pub fn parse(text: &str, path: &Path) -> Result<CaseFile, CaseError> {
     toml::from_str(text).map_err(|e| CaseError::Syntax {
         file: path.to_path_buf(),
-        message: e.to_string(),
+        message: super::syntax::message(text, &e),
     })
 }
 
 /// Check every value against its rule.
-pub fn validate(_file: &CaseFile, _path: &Path) -> Result<(), CaseError> {
+pub fn validate(file: &CaseFile, path: &Path) -> Result<(), CaseError> {
+    let v = Checker { path };
+    v.version(file)?;
+    v.simulation(&file.simulation)?;
+    v.materials(file)?;
+    v.interactions(file)?;
+    v.contact_models(file)?;
+    v.heat_sections(file)?;
+    v.meshes(file)?;
+    v.insertions(file)?;
+    v.particles(file)?;
+    v.required_interactions(file)?;
+    v.thermal_properties(file)?;
+    v.output(file)?;
     Ok(())
+}
+
+/// The candidate closest to `word` by edit distance (case-insensitive), if close enough to
+/// be a plausible typo: at most 1 + (longer length) / 4 edits. Ties go to the first candidate.
+pub fn nearest<'a>(word: &str, candidates: &[&'a str]) -> Option<&'a str> {
+    let w: Vec<char> = word.to_lowercase().chars().collect();
+    let mut best: Option<(usize, &'a str)> = None;
+    for &c in candidates {
+        let cl: Vec<char> = c.to_lowercase().chars().collect();
+        let d = levenshtein(&w, &cl);
+        let limit = 1 + w.len().max(cl.len()) / 4;
+        if d <= limit && best.is_none_or(|(bd, _)| d < bd) {
+            best = Some((d, c));
+        }
+    }
+    best.map(|(_, c)| c)
+}
+
+fn levenshtein(a: &[char], b: &[char]) -> usize {
+    let mut prev: Vec<usize> = (0..=b.len()).collect();
+    let mut cur = vec![0; b.len() + 1];
+    for (i, ca) in a.iter().enumerate() {
+        cur[0] = i + 1;
+        for (j, cb) in b.iter().enumerate() {
+            let sub = prev[j] + usize::from(ca != cb);
+            cur[j + 1] = sub.min(prev[j + 1] + 1).min(cur[j] + 1);
+        }
+        std::mem::swap(&mut prev, &mut cur);
+    }
+    prev[b.len()]
+}
+
+/// The ids of the explicit `[[particle]]` entries, in file order: the id given, or the
+/// 1-based position in the file when none is given.
+pub fn explicit_particle_ids(file: &CaseFile) -> Vec<u64> {
+    file.particle
+        .iter()
+        .enumerate()
+        .map(|(i, p)| p.id.unwrap_or(i as u64 + 1))
+        .collect()
+}
+
+/// The ids inserted particles get: the next free ids after the largest explicit id, in
+/// insertion order (`insertion[0]` first). Returns the inclusive range, empty if no insertion.
+pub fn inserted_particle_ids(file: &CaseFile) -> std::ops::RangeInclusive<u64> {
+    let first = explicit_particle_ids(file).into_iter().max().unwrap_or(0) + 1;
+    let total: u64 = file.insertion.iter().map(|i| i.count as u64).sum();
+    if total == 0 {
+        #[allow(clippy::reversed_empty_ranges)]
+        return 1..=0;
+    }
+    first..=first.saturating_add(total - 1)
+}
+
+/// Status quantities of `[output] status`.
+pub const STATUS_QUANTITIES: &[&str] = &[
+    "time",
+    "step",
+    "particles",
+    "kinetic_energy",
+    "potential_energy",
+    "heat_to_particles",
+    "heat_to_walls",
+    "heat_generated",
+    "surfaceHeating_1",
+    "surfaceHeating_2",
+    "surfaceHeating_3",
+    "surfaceHeating_4",
+    "surfaceHeating_5",
+    "surfaceHeating_6",
+    "mean_temperature",
+    "max_temperature",
+    "removed",
+    "wall_heat",
+];
+
+/// Keys of a contact model's `settings`.
+pub const HEATING_SETTINGS: &[&str] = &[
+    "heating_normal_hertz",
+    "heating_normal_hooke",
+    "heating_tangential_history",
+];
+
+pub const NORMAL_MODELS: &[&str] = &["hertz", "hooke"];
+pub const TANGENTIAL_MODELS: &[&str] = &["history", "no_history"];
+
+type R = Result<(), CaseError>;
+
+struct Checker<'p> {
+    path: &'p Path,
+}
+
+/// `0.5`, `1e-12`, `inf`: floats as a user reads them.
+fn num(v: f64) -> String {
+    format!("{v:?}")
+}
+
+fn quoted_list(items: &[&str]) -> String {
+    items
+        .iter()
+        .map(|s| format!("\"{s}\""))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+fn did_you_mean(word: &str, candidates: &[&str]) -> String {
+    match nearest(word, candidates) {
+        Some(n) => format!("; did you mean \"{n}\"?"),
+        None => String::new(),
+    }
+}
+
+const AXES: [&str; 3] = ["x", "y", "z"];
+
+impl Checker<'_> {
+    fn err(&self, key: impl Into<String>, rule: impl Into<String>) -> CaseError {
+        CaseError::invalid(self.path, key, rule)
+    }
+
+    fn finite(&self, key: &str, v: f64) -> R {
+        if v.is_finite() {
+            Ok(())
+        } else {
+            Err(self.err(key, format!("must be a finite number (found {})", num(v))))
+        }
+    }
+
+    fn finite3(&self, key: &str, v: &[f64]) -> R {
+        for (i, x) in v.iter().enumerate() {
+            self.finite(&format!("{key}[{i}]"), *x)?;
+        }
+        Ok(())
+    }
+
+    fn positive(&self, key: &str, v: f64) -> R {
+        self.finite(key, v)?;
+        if v > 0.0 {
+            Ok(())
+        } else {
+            Err(self.err(key, format!("must be positive (found {})", num(v))))
+        }
+    }
+
+    fn non_negative(&self, key: &str, v: f64) -> R {
+        self.finite(key, v)?;
+        if v >= 0.0 {
+            Ok(())
+        } else {
+            Err(self.err(key, format!("must be zero or positive (found {})", num(v))))
+        }
+    }
+
+    fn opt<T: Copy>(&self, key: &str, v: Option<T>, f: impl Fn(&Self, &str, T) -> R) -> R {
+        match v {
+            Some(x) => f(self, key, x),
+            None => Ok(()),
+        }
+    }
+
+    fn nonzero_axis(&self, key: &str, axis: &[f64; 3]) -> R {
+        self.finite3(key, axis)?;
+        if axis.iter().all(|x| *x == 0.0) {
+            return Err(self.err(key, "must be a non-zero vector (found [0, 0, 0])"));
+        }
+        Ok(())
+    }
+
+    fn min_below_max(&self, key: &str, min: &[f64; 3], max: &[f64; 3]) -> R {
+        self.finite3(&format!("{key}.min"), min)?;
+        self.finite3(&format!("{key}.max"), max)?;
+        for i in 0..3 {
+            if min[i] >= max[i] {
+                return Err(self.err(
+                    key,
+                    format!(
+                        "min must be below max in every coordinate, but in {} min = {} and max = {}",
+                        AXES[i],
+                        num(min[i]),
+                        num(max[i])
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    fn material_exists(&self, key: &str, name: &str, file: &CaseFile) -> R {
+        if file.material.iter().any(|m| m.name == name) {
+            return Ok(());
+        }
+        let names: Vec<&str> = file.material.iter().map(|m| m.name.as_str()).collect();
+        let known = if names.is_empty() {
+            "no [[material]] is defined".to_string()
+        } else {
+            format!("the materials are {}", quoted_list(&names))
+        };
+        Err(self.err(
+            key,
+            format!(
+                "unknown material \"{name}\"; {known}{}",
+                did_you_mean(name, &names)
+            ),
+        ))
+    }
+
+    fn version(&self, file: &CaseFile) -> R {
+        if file.version != 1 {
+            return Err(self.err(
+                "version",
+                format!(
+                    "must be 1 (found {}); this version of thermogran reads case files of version 1",
+                    file.version
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    fn simulation(&self, s: &Simulation) -> R {
+        self.positive("simulation.end_time", s.end_time)?;
+        match &s.timestep {
+            None => {}
+            Some(Timestep::Seconds(dt)) => {
+                let key = "simulation.timestep";
+                if !(dt.is_finite() && *dt > 0.0) {
+                    return Err(self.err(
+                        key,
+                        format!(
+                            "must be \"auto\" or a positive time step in seconds (found {})",
+                            num(*dt)
+                        ),
+                    ));
+                }
+            }
+            Some(Timestep::Word(w)) if w == "auto" => {}
+            Some(Timestep::Word(w)) => {
+                return Err(self.err(
+                    "simulation.timestep",
+                    format!(
+                        "must be \"auto\" or a positive time step in seconds, e.g. 1e-5 (found \"{w}\"){}",
+                        did_you_mean(w, &["auto"])
+                    ),
+                ));
+            }
+        }
+        if let Some(f) = s.timestep_fraction {
+            let key = "simulation.timestep_fraction";
+            self.finite(key, f)?;
+            if !(f > 0.0 && f <= 1.0) {
+                return Err(self.err(
+                    key,
+                    format!("must be above 0 and at most 1 (found {})", num(f)),
+                ));
+            }
+        }
+        if let Some(g) = &s.gravity {
+            self.finite3("simulation.gravity", g)?;
+        }
+        self.min_below_max("simulation.domain", &s.domain.min, &s.domain.max)?;
+        self.opt("simulation.skin", s.skin, Self::positive)?;
+        self.opt(
+            "simulation.characteristic_velocity",
+            s.characteristic_velocity,
+            Self::positive,
+        )?;
+        self.opt("simulation.max_velocity", s.max_velocity, Self::positive)?;
+        if let Some(t) = s.coplanar_tolerance {
+            let key = "simulation.coplanar_tolerance";
+            self.finite(key, t)?;
+            if !(0.0..=10.0).contains(&t) {
+                return Err(self.err(
+                    key,
+                    format!("must be between 0 and 10 degrees (found {})", num(t)),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    fn materials(&self, file: &CaseFile) -> R {
+        let mut seen: HashMap<&str, usize> = HashMap::new();
+        for (i, m) in file.material.iter().enumerate() {
+            let k = |f: &str| format!("material[{i}].{f}");
+            if m.name.trim().is_empty() {
+                return Err(self.err(k("name"), "must be a non-empty name"));
+            }
+            if let Some(j) = seen.insert(m.name.as_str(), i) {
+                return Err(self.err(
+                    k("name"),
+                    format!(
+                        "material names must be unique, but \"{}\" is also the name of material[{j}]",
+                        m.name
+                    ),
+                ));
+            }
+            self.positive(&k("youngsModulus"), m.youngs_modulus)?;
+            let nu = m.poissons_ratio;
+            self.finite(&k("poissonsRatio"), nu)?;
+            if nu >= 0.5 {
+                return Err(self.err(
+                    k("poissonsRatio"),
+                    format!(
+                        "must be below 0.5 (found {}); ν ≥ 0.5 makes the contact stiffness undefined",
+                        num(nu)
+                    ),
+                ));
+            }
+            if nu <= -1.0 {
+                return Err(self.err(
+                    k("poissonsRatio"),
+                    format!("must be above -1 (found {})", num(nu)),
+                ));
+            }
+            self.positive(&k("density"), m.density)?;
+            self.opt(
+                &k("thermalConductivity"),
+                m.thermal_conductivity,
+                Self::non_negative,
+            )?;
+            self.opt(&k("thermalCapacity"), m.thermal_capacity, Self::positive)?;
+            self.opt(
+                &k("electricalResistivity"),
+                m.electrical_resistivity,
+                Self::non_negative,
+            )?;
+        }
+        Ok(())
+    }
+
+    fn interactions(&self, file: &CaseFile) -> R {
+        let mut seen: HashMap<(String, String), usize> = HashMap::new();
+        for (i, it) in file.interaction.iter().enumerate() {
+            let k = |f: &str| format!("interaction[{i}].{f}");
+            for (j, name) in it.materials.iter().enumerate() {
+                self.material_exists(&k(&format!("materials[{j}]")), name, file)?;
+            }
+            let e = it.coefficient_restitution;
+            self.finite(&k("coefficientRestitution"), e)?;
+            if !(e > 0.0 && e <= 1.0) {
+                return Err(self.err(
+                    k("coefficientRestitution"),
+                    format!(
+                        "must be above 0 and at most 1 (found {}); use a small value such as 0.01 for an almost plastic contact",
+                        num(e)
+                    ),
+                ));
+            }
+            self.non_negative(&k("coefficientFriction"), it.coefficient_friction)?;
+            let [a, b] = &it.materials;
+            let pair = if a <= b {
+                (a.clone(), b.clone())
+            } else {
+                (b.clone(), a.clone())
+            };
+            if let Some(j) = seen.insert(pair, i) {
+                return Err(self.err(
+                    k("materials"),
+                    format!(
+                        "the pair (\"{a}\", \"{b}\") is already given by interaction[{j}]; give each material pair once (pairs are symmetric)"
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    fn has_interaction(file: &CaseFile, a: &str, b: &str) -> bool {
+        file.interaction.iter().any(|it| {
+            let [x, y] = &it.materials;
+            (x == a && y == b) || (x == b && y == a)
+        })
+    }
+
+    /// Materials of particles (insertions, then explicit particles), in order of appearance.
+    fn particle_materials(file: &CaseFile) -> Vec<&str> {
+        let mut out: Vec<&str> = Vec::new();
+        let names = file
+            .insertion
+            .iter()
+            .map(|i| i.material.as_str())
+            .chain(file.particle.iter().map(|p| p.material.as_str()));
+        for n in names {
+            if !out.contains(&n) {
+                out.push(n);
+            }
+        }
+        out
+    }
+
+    fn required_interactions(&self, file: &CaseFile) -> R {
+        let pm = Self::particle_materials(file);
+        let missing = |a: &str, b: &str, what: String| {
+            self.err(
+                "interaction",
+                format!(
+                    "no [[interaction]] for the material pair (\"{a}\", \"{b}\"), which come into contact ({what}); add an [[interaction]] with materials = [\"{a}\", \"{b}\"], coefficientRestitution and coefficientFriction"
+                ),
+            )
+        };
+        for (i, a) in pm.iter().enumerate() {
+            for b in &pm[i..] {
+                if !Self::has_interaction(file, a, b) {
+                    return Err(missing(a, b, "particle against particle".into()));
+                }
+            }
+        }
+        for a in &pm {
+            for mesh in &file.mesh {
+                let b = mesh.material.as_str();
+                if !Self::has_interaction(file, a, b) {
+                    return Err(missing(
+                        a,
+                        b,
+                        format!("particles of \"{a}\" against mesh \"{}\"", mesh.id),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn contact_models(&self, file: &CaseFile) -> R {
+        for (section, model) in [
+            ("particle_contact_model", &file.particle_contact_model),
+            ("wall_contact_model", &file.wall_contact_model),
+        ] {
+            let Some(m) = model else { continue };
+            let normal = m.normal.as_deref().unwrap_or("hertz");
+            let tangential = m.tangential.as_deref().unwrap_or("history");
+            if !NORMAL_MODELS.contains(&normal) {
+                return Err(self.err(
+                    format!("{section}.normal"),
+                    format!(
+                        "unknown normal model \"{normal}\"; the normal models are {}{}",
+                        quoted_list(NORMAL_MODELS),
+                        did_you_mean(normal, NORMAL_MODELS)
+                    ),
+                ));
+            }
+            if !TANGENTIAL_MODELS.contains(&tangential) {
+                return Err(self.err(
+                    format!("{section}.tangential"),
+                    format!(
+                        "unknown tangential model \"{tangential}\"; the tangential models are {}{}",
+                        quoted_list(TANGENTIAL_MODELS),
+                        did_you_mean(tangential, TANGENTIAL_MODELS)
+                    ),
+                ));
+            }
+            for (key, value) in &m.settings {
+                let full = format!("{section}.settings.{key}");
+                if !HEATING_SETTINGS.contains(&key.as_str()) {
+                    let hint = match nearest(key, HEATING_SETTINGS) {
+                        Some(n) => format!("; did you mean `{n}`?"),
+                        None => String::new(),
+                    };
+                    return Err(self.err(
+                        full,
+                        format!(
+                            "unknown setting `{key}`; the settings are {}{hint}",
+                            HEATING_SETTINGS
+                                .iter()
+                                .map(|s| format!("`{s}`"))
+                                .collect::<Vec<_>>()
+                                .join(", ")
+                        ),
+                    ));
+                }
+                if value != "on" && value != "off" {
+                    return Err(self.err(
+                        full,
+                        format!("must be \"on\" or \"off\" (found \"{value}\")"),
+                    ));
+                }
+                let (belongs, what, model_key) = match key.as_str() {
+                    "heating_normal_hertz" => (normal == "hertz", "hertz", "normal"),
+                    "heating_normal_hooke" => (normal == "hooke", "hooke", "normal"),
+                    _ => (tangential == "history", "history", "tangential"),
+                };
+                if !belongs {
+                    let current = if model_key == "normal" {
+                        normal
+                    } else {
+                        tangential
+                    };
+                    return Err(self.err(
+                        full,
+                        format!(
+                            "`{key}` belongs to the {model_key} model \"{what}\", but this model has {model_key} = \"{current}\"; remove `{key}` or set {model_key} = \"{what}\""
+                        ),
+                    ));
+                }
+                if value == "on" && file.enable_surface_heating.is_none() {
+                    return Err(self.err(
+                        full,
+                        format!(
+                            "`{key}` = \"on\" needs surface heating: add an `[enable_surface_heating]` section (which also needs `[enable_heat_transfer]`), or set it to \"off\""
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn heat_sections(&self, file: &CaseFile) -> R {
+        if let Some(h) = &file.enable_heat_transfer {
+            self.opt(
+                "enable_heat_transfer.initial_temperature",
+                h.initial_temperature,
+                Self::positive,
+            )?;
+        }
+        if let Some(s) = &file.enable_surface_heating {
+            if file.enable_heat_transfer.is_none() {
+                return Err(self.err(
+                    "enable_surface_heating",
+                    "surface heating requires heat transfer: add an `[enable_heat_transfer]` section (e.g. with initial_temperature = 293.15)",
+                ));
+            }
+            if let Some(id) = &s.id {
+                let ok =
+                    !id.is_empty() && id.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
+                if !ok {
+                    return Err(self.err(
+                        "enable_surface_heating.id",
+                        format!(
+                            "must be a non-empty name of letters, digits and underscores (found \"{id}\")"
+                        ),
+                    ));
+                }
+            }
+            if let Some(t) = &s.track_heating {
+                if t != "yes" && t != "no" {
+                    return Err(self.err(
+                        "enable_surface_heating.track_heating",
+                        format!("must be \"yes\" or \"no\" (found \"{t}\")"),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn meshes(&self, file: &CaseFile) -> R {
+        let mut seen: HashMap<&str, usize> = HashMap::new();
+        for (i, m) in file.mesh.iter().enumerate() {
+            let k = |f: &str| format!("mesh[{i}].{f}");
+            if m.id.trim().is_empty() {
+                return Err(self.err(k("id"), "must be a non-empty name"));
+            }
+            if let Some(j) = seen.insert(m.id.as_str(), i) {
+                return Err(self.err(
+                    k("id"),
+                    format!(
+                        "mesh ids must be unique, but \"{}\" is also the id of mesh[{j}]",
+                        m.id
+                    ),
+                ));
+            }
+            if m.file.trim().is_empty() {
+                return Err(self.err(
+                    k("file"),
+                    "must name an STL file (relative to the case file)",
+                ));
+            }
+            self.material_exists(&k("material"), &m.material, file)?;
+            self.opt(&k("scale"), m.scale, Self::positive)?;
+            if let Some(r) = &m.rotate {
+                self.nonzero_axis(&k("rotate.axis"), &r.axis)?;
+                self.finite(&k("rotate.angle"), r.angle)?;
+            }
+            if let Some(t) = &m.translate {
+                self.finite3(&k("translate"), t)?;
+            }
+            self.opt(&k("weld_tolerance"), m.weld_tolerance, Self::non_negative)?;
+            self.opt(&k("temperature"), m.temperature, Self::positive)?;
+            if let Some(h) = &m.heat_transfer {
+                if file.enable_heat_transfer.is_none() {
+                    return Err(self.err(
+                        k("heat_transfer"),
+                        "tracking the wall temperature needs heat transfer: add an `[enable_heat_transfer]` section, or remove heat_transfer from this mesh",
+                    ));
+                }
+                self.positive(&k("heat_transfer.thickness"), h.thickness)?;
+                self.opt(&k("heat_transfer.h_out"), h.h_out, Self::non_negative)?;
+                self.opt(&k("heat_transfer.t_out"), h.t_out, Self::positive)?;
+            }
+            if let Some(mo) = &m.motion {
+                if let Some(r) = &mo.rotation {
+                    self.nonzero_axis(&k("motion.rotation.axis"), &r.axis)?;
+                    self.finite3(&k("motion.rotation.origin"), &r.origin)?;
+                    self.finite(&k("motion.rotation.angular_velocity"), r.angular_velocity)?;
+                    self.opt(
+                        &k("motion.rotation.start_time"),
+                        r.start_time,
+                        Self::non_negative,
+                    )?;
+                }
+                if let Some(t) = &mo.translation {
+                    self.finite3(&k("motion.translation.velocity"), &t.velocity)?;
+                    self.opt(
+                        &k("motion.translation.start_time"),
+                        t.start_time,
+                        Self::non_negative,
+                    )?;
+                }
+            }
+            self.opt(&k("remove_at"), m.remove_at, Self::non_negative)?;
+        }
+        Ok(())
+    }
+
+    fn insertions(&self, file: &CaseFile) -> R {
+        for (i, ins) in file.insertion.iter().enumerate() {
+            let k = |f: &str| format!("insertion[{i}].{f}");
+            match (&ins.region.box_, &ins.region.cylinder) {
+                (Some(_), Some(_)) => {
+                    return Err(self.err(
+                        k("region"),
+                        "give exactly one of `box` and `cylinder` (found both)",
+                    ))
+                }
+                (None, None) => {
+                    return Err(self.err(
+                        k("region"),
+                        "give exactly one of `box` and `cylinder` (found neither)",
+                    ))
+                }
+                (Some(b), None) => self.min_below_max(&k("region.box"), &b.min, &b.max)?,
+                (None, Some(c)) => {
+                    if !AXES.contains(&c.axis.as_str()) {
+                        return Err(self.err(
+                            k("region.cylinder.axis"),
+                            format!("must be \"x\", \"y\" or \"z\" (found \"{}\")", c.axis),
+                        ));
+                    }
+                    self.finite3(&k("region.cylinder.center"), &c.center)?;
+                    self.positive(&k("region.cylinder.radius"), c.radius)?;
+                    self.finite(&k("region.cylinder.zmin"), c.zmin)?;
+                    self.finite(&k("region.cylinder.zmax"), c.zmax)?;
+                    if c.zmin >= c.zmax {
+                        return Err(self.err(
+                            k("region.cylinder"),
+                            format!(
+                                "zmin must be below zmax (found zmin = {}, zmax = {})",
+                                num(c.zmin),
+                                num(c.zmax)
+                            ),
+                        ));
+                    }
+                }
+            }
+            if ins.count < 1 {
+                return Err(self.err(k("count"), "must be at least 1 (found 0)"));
+            }
+            self.material_exists(&k("material"), &ins.material, file)?;
+            let r = &ins.radius;
+            let given = [
+                r.constant.is_some(),
+                r.uniform.is_some(),
+                r.discrete.is_some(),
+            ]
+            .iter()
+            .filter(|b| **b)
+            .count();
+            if given != 1 {
+                return Err(self.err(
+                    k("radius"),
+                    format!(
+                        "give exactly one of `constant`, `uniform` and `discrete` (found {})",
+                        if given == 0 { "none" } else { "several" }
+                    ),
+                ));
+            }
+            if let Some(c) = r.constant {
+                self.positive(&k("radius.constant"), c)?;
+            }
+            if let Some([lo, hi]) = r.uniform {
+                self.positive(&k("radius.uniform[0]"), lo)?;
+                self.positive(&k("radius.uniform[1]"), hi)?;
+                if lo > hi {
+                    return Err(self.err(
+                        k("radius.uniform"),
+                        format!(
+                            "is [lo, hi] with lo ≤ hi, but lo = {} > hi = {}",
+                            num(lo),
+                            num(hi)
+                        ),
+                    ));
+                }
+            }
+            if let Some(d) = &r.discrete {
+                if d.is_empty() {
+                    return Err(self.err(
+                        k("radius.discrete"),
+                        "must list at least one [radius, weight] pair",
+                    ));
+                }
+                for (j, [rad, w]) in d.iter().enumerate() {
+                    self.positive(&k(&format!("radius.discrete[{j}][0]")), *rad)?;
+                    self.positive(&k(&format!("radius.discrete[{j}][1]")), *w)?;
+                }
+            }
+            if let Some(v) = &ins.velocity {
+                self.finite3(&k("velocity"), v)?;
+            }
+            self.opt(&k("temperature"), ins.temperature, Self::positive)?;
+        }
+        Ok(())
+    }
+
+    fn particles(&self, file: &CaseFile) -> R {
+        let ids = explicit_particle_ids(file);
+        let mut seen: HashMap<u64, usize> = HashMap::new();
+        for (i, p) in file.particle.iter().enumerate() {
+            let k = |f: &str| format!("particle[{i}].{f}");
+            self.finite3(&k("position"), &p.position)?;
+            if let Some(v) = &p.velocity {
+                self.finite3(&k("velocity"), v)?;
+            }
+            if let Some(w) = &p.omega {
+                self.finite3(&k("omega"), w)?;
+            }
+            self.positive(&k("radius"), p.radius)?;
+            self.material_exists(&k("material"), &p.material, file)?;
+            self.opt(&k("temperature"), p.temperature, Self::positive)?;
+            if p.id == Some(0) {
+                return Err(self.err(k("id"), "must be at least 1 (found 0)"));
+            }
+            let id = ids[i];
+            if let Some(j) = seen.insert(id, i) {
+                let how = if p.id.is_some() {
+                    String::new()
+                } else {
+                    format!(" (particle[{i}] has no id, so it gets {id}, its position in the file)")
+                };
+                return Err(self.err(
+                    k("id"),
+                    format!(
+                        "particle ids must be unique, but id {id} is also the id of particle[{j}]{how}"
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    fn thermal_properties(&self, file: &CaseFile) -> R {
+        let heat = file.enable_heat_transfer.is_some();
+        let surf = file.enable_surface_heating.is_some();
+        if !heat && !surf {
+            return Ok(());
+        }
+        let find = |name: &str| file.material.iter().position(|m| m.name == name);
+        let need = |name: &str, what: &str, key: &str, unit: &str, why: &str| -> R {
+            let Some(i) = find(name) else { return Ok(()) };
+            let m = &file.material[i];
+            let present = match key {
+                "thermalConductivity" => m.thermal_conductivity.is_some(),
+                "thermalCapacity" => m.thermal_capacity.is_some(),
+                _ => m.electrical_resistivity.is_some(),
+            };
+            if present {
+                return Ok(());
+            }
+            Err(self.err(
+                format!("material[{i}].{key}"),
+                format!(
+                    "{why}, and material \"{name}\" is used by {what}: add {key} ({unit}) to it"
+                ),
+            ))
+        };
+        const HT: &str = "heat transfer is on ([enable_heat_transfer])";
+        const SH: &str = "surface heating is on ([enable_surface_heating]; the partition of the heat uses electricalResistivity and thermalConductivity)";
+        let pm = Self::particle_materials(file);
+        if heat {
+            for name in &pm {
+                need(name, "particles", "thermalConductivity", "W/(m K)", HT)?;
+                need(name, "particles", "thermalCapacity", "J/(kg K)", HT)?;
+            }
+            for mesh in &file.mesh {
+                let what = format!("mesh \"{}\"", mesh.id);
+                need(&mesh.material, &what, "thermalConductivity", "W/(m K)", HT)?;
+                if mesh.heat_transfer.is_some() {
+                    let what = format!("mesh \"{}\", which has heat_transfer", mesh.id);
+                    need(&mesh.material, &what, "thermalCapacity", "J/(kg K)", HT)?;
+                }
+            }
+        }
+        if surf {
+            let involved = pm
+                .iter()
+                .map(|n| (n.to_string(), "particles".to_string()))
+                .chain(
+                    file.mesh
+                        .iter()
+                        .map(|m| (m.material.clone(), format!("mesh \"{}\"", m.id))),
+                );
+            for (name, what) in involved {
+                need(&name, &what, "electricalResistivity", "Ω m", SH)?;
+                need(&name, &what, "thermalConductivity", "W/(m K)", SH)?;
+            }
+        }
+        Ok(())
+    }
+
+    fn output(&self, file: &CaseFile) -> R {
+        let Some(o) = &file.output else {
+            return Ok(());
+        };
+        if let Some(d) = &o.directory {
+            if d.trim().is_empty() {
+                return Err(self.err("output.directory", "must be a non-empty path"));
+            }
+        }
+        self.opt("output.every", o.every, Self::positive)?;
+        self.opt("output.status_every", o.status_every, Self::positive)?;
+        self.opt(
+            "output.checkpoint_every",
+            o.checkpoint_every,
+            Self::positive,
+        )?;
+        let heat = file.enable_heat_transfer.is_some();
+        let surf = file.enable_surface_heating.as_ref();
+        let tracked = surf.and_then(|s| s.track_heating.as_deref()) == Some("yes");
+        let mut seen = BTreeSet::new();
+        for (i, q) in o.status.iter().flatten().enumerate() {
+            let key = format!("output.status[{i}]");
+            if !STATUS_QUANTITIES.contains(&q.as_str()) {
+                return Err(self.err(
+                    key,
+                    format!(
+                        "unknown status quantity \"{q}\"; the quantities are {}{}",
+                        STATUS_QUANTITIES.join(", "),
+                        did_you_mean(q, STATUS_QUANTITIES)
+                    ),
+                ));
+            }
+            if !seen.insert(q.as_str()) {
+                return Err(self.err(key, format!("\"{q}\" is listed twice")));
+            }
+            let needs = if q.starts_with("surfaceHeating_") {
+                (!tracked).then_some(
+                    "needs tracked surface heating: add `[enable_surface_heating]` with track_heating = \"yes\"",
+                )
+            } else if q.starts_with("heat_") || q == "wall_heat" {
+                surf.is_none()
+                    .then_some("needs surface heating: add an `[enable_surface_heating]` section")
+            } else if q == "mean_temperature" || q == "max_temperature" {
+                (!heat).then_some("needs heat transfer: add an `[enable_heat_transfer]` section")
+            } else {
+                None
+            };
+            if let Some(n) = needs {
+                return Err(self.err(key, format!("\"{q}\" {n}")));
+            }
+        }
+        let explicit = explicit_particle_ids(file);
+        let inserted = inserted_particle_ids(file);
+        let mut seen = BTreeSet::new();
+        for (i, id) in o.probes.iter().enumerate() {
+            let key = format!("output.probes[{i}]");
+            if !explicit.contains(id) && !inserted.contains(id) {
+                let mut have = Vec::new();
+                if !explicit.is_empty() {
+                    let mut e = explicit.clone();
+                    e.sort_unstable();
+                    let list: Vec<String> = e.iter().take(10).map(|x| x.to_string()).collect();
+                    let more = if e.len() > 10 { ", …" } else { "" };
+                    have.push(format!(
+                        "the [[particle]] ids are {}{more}",
+                        list.join(", ")
+                    ));
+                }
+                if !inserted.is_empty() {
+                    have.push(format!(
+                        "inserted particles get ids {} to {}",
+                        inserted.start(),
+                        inserted.end()
+                    ));
+                }
+                let have = if have.is_empty() {
+                    "the case has no particles".to_string()
+                } else {
+                    have.join(" and ")
+                };
+                return Err(self.err(key, format!("no particle has id {id}: {have}")));
+            }
+            if !seen.insert(*id) {
+                return Err(self.err(key, format!("particle {id} is probed twice")));
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn nearest_basics() {
+        assert_eq!(nearest("glas", &["steel", "glass"]), Some("glass"));
+        assert_eq!(nearest("fast", &["auto"]), None);
+        assert_eq!(nearest("x", &[]), None);
+    }
 }

@@ -17,7 +17,12 @@ pub struct LoadOptions {
 
 impl Default for LoadOptions {
     fn default() -> Self {
-        LoadOptions { scale: 1.0, rotate: None, translate: [0.0; 3], weld_tolerance: None }
+        LoadOptions {
+            scale: 1.0,
+            rotate: None,
+            translate: [0.0; 3],
+            weld_tolerance: None,
+        }
     }
 }
 

@@ -1,3 +1,3 @@
 //! STL import, mesh doctor, topology, motion, wall thermal field.
-pub mod import;
 pub mod generate;
+pub mod import;

@@ -1,0 +1,166 @@
+//! Case-file errors: every bad case under `tests/golden/bad_cases/NAME.toml` must fail with
+//! a message that names the file and contains every line of `NAME.expected`; the good case
+//! must pass.
+
+use std::path::{Path, PathBuf};
+use thermogran::case::validate::nearest;
+use thermogran::case::{parse_case, CaseError};
+
+fn golden() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden")
+}
+
+fn good_text() -> String {
+    std::fs::read_to_string(golden().join("good_case.toml")).expect("good_case.toml")
+}
+
+#[test]
+fn good_case_passes() {
+    let path = golden().join("good_case.toml");
+    let case = parse_case(&good_text(), &path);
+    assert!(case.is_ok(), "good case rejected: {}", case.unwrap_err());
+}
+
+#[test]
+fn bad_cases_fail_with_the_expected_message() {
+    let dir = golden().join("bad_cases");
+    let mut names: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .expect("bad_cases directory")
+        .map(|e| e.expect("entry").path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    names.sort();
+    assert!(names.len() >= 20, "only {} bad cases", names.len());
+    let mut failures = Vec::new();
+    for case in &names {
+        let text = std::fs::read_to_string(case).expect("bad case");
+        let expected_path = case.with_extension("expected");
+        let expected = std::fs::read_to_string(&expected_path)
+            .unwrap_or_else(|_| panic!("missing {}", expected_path.display()));
+        let msg = match parse_case(&text, case) {
+            Ok(_) => {
+                failures.push(format!("{}: accepted", case.display()));
+                continue;
+            }
+            Err(e) => e.to_string(),
+        };
+        let file_name = case.file_name().unwrap().to_string_lossy().to_string();
+        if !msg.contains(&file_name) {
+            failures.push(format!(
+                "{}: message does not name the file:\n{msg}",
+                case.display()
+            ));
+        }
+        for line in expected.lines().map(str::trim).filter(|l| !l.is_empty()) {
+            if !msg.contains(line) {
+                failures.push(format!(
+                    "{}: message lacks {line:?}; message:\n{msg}",
+                    case.display()
+                ));
+            }
+        }
+    }
+    assert!(failures.is_empty(), "\n{}", failures.join("\n\n"));
+}
+
+#[test]
+fn invalid_errors_carry_the_dotted_key() {
+    let text = good_text().replace("poissonsRatio = 0.29", "poissonsRatio = 0.7");
+    match parse_case(&text, Path::new("x.toml")) {
+        Err(CaseError::Invalid { key, rule, file }) => {
+            assert_eq!(key, "material[1].poissonsRatio");
+            assert!(rule.contains("below 0.5") && rule.contains("0.7"), "{rule}");
+            assert_eq!(file, PathBuf::from("x.toml"));
+        }
+        other => panic!("expected Invalid, got {other:?}"),
+    }
+}
+
+#[test]
+fn syntax_error_names_line_and_key_path() {
+    let text = good_text().replace("thermalCapacity = 470.0", "thermalCapacty = 470.0");
+    let line = text
+        .lines()
+        .position(|l| l.starts_with("thermalCapacty"))
+        .unwrap()
+        + 1;
+    match parse_case(&text, Path::new("x.toml")) {
+        Err(CaseError::Syntax { message, .. }) => {
+            assert!(
+                message.contains(&format!("line {line}, column 1")),
+                "{message}"
+            );
+            assert!(
+                message.contains("unknown key `thermalCapacty` in `material[1]`; did you mean `thermalCapacity`?"),
+                "{message}"
+            );
+        }
+        other => panic!("expected Syntax, got {other:?}"),
+    }
+}
+
+#[test]
+fn never_panics_on_mangled_cases() {
+    let good = good_text();
+    let lines: Vec<&str> = good.lines().collect();
+    let path = Path::new("mangled.toml");
+    for i in 0..lines.len() {
+        // The file cut after line i, line i removed, and line i's value replaced.
+        let _ = parse_case(&lines[..i].join("\n"), path);
+        let mut without = lines.clone();
+        without.remove(i);
+        let _ = parse_case(&without.join("\n"), path);
+        if let Some((key, _)) = lines[i].split_once('=') {
+            for v in [
+                "-1",
+                "0",
+                "nan",
+                "inf",
+                "-inf",
+                "\"x\"",
+                "[]",
+                "{}",
+                "1979-05-27",
+                "[1e400]",
+            ] {
+                let mut changed = lines.clone();
+                let replaced = format!("{key}= {v}");
+                changed[i] = &replaced;
+                let _ = parse_case(&changed.join("\n"), path);
+            }
+        }
+    }
+    for text in [
+        "",
+        "\u{0}",
+        "[",
+        "version = 1\n[simulation",
+        "é = 1",
+        "a.b.c = 1\n[a]\n",
+    ] {
+        assert!(parse_case(text, path).is_err());
+    }
+}
+
+#[test]
+fn nearest_suggests_plausible_typos() {
+    let keys = ["name", "youngsModulus", "poissonsRatio", "density"];
+    assert_eq!(nearest("youngModulus", &keys), Some("youngsModulus"));
+    assert_eq!(nearest("poissonRatio", &keys), Some("poissonsRatio"));
+    assert_eq!(nearest("Density", &keys), Some("density"));
+    assert_eq!(nearest("densty", &keys), Some("density"));
+    assert_eq!(nearest("name", &keys), Some("name"));
+    assert_eq!(nearest("colour", &keys), None);
+    assert_eq!(nearest("fast", &["auto"]), None);
+    assert_eq!(nearest("hertzz", &["hertz", "hooke"]), Some("hertz"));
+    assert_eq!(
+        nearest(
+            "kinetic_enrgy",
+            &["time", "kinetic_energy", "potential_energy"]
+        ),
+        Some("kinetic_energy")
+    );
+    assert_eq!(nearest("anything", &[]), None);
+    // Ties go to the first candidate.
+    assert_eq!(nearest("ab", &["ax", "ay"]), Some("ax"));
+}
