@@ -79,8 +79,15 @@ pub fn explicit_particle_ids(file: &CaseFile) -> Vec<u64> {
 /// The ids inserted particles get: the next free ids after the largest explicit id, in
 /// insertion order (`insertion[0]` first). Returns the inclusive range, empty if no insertion.
 pub fn inserted_particle_ids(file: &CaseFile) -> std::ops::RangeInclusive<u64> {
-    let first = explicit_particle_ids(file).into_iter().max().unwrap_or(0) + 1;
-    let total: u64 = file.insertion.iter().map(|i| i.count as u64).sum();
+    let first = explicit_particle_ids(file)
+        .into_iter()
+        .max()
+        .unwrap_or(0)
+        .saturating_add(1);
+    let total = file
+        .insertion
+        .iter()
+        .fold(0u64, |sum, i| sum.saturating_add(i.count as u64));
     if total == 0 {
         #[allow(clippy::reversed_empty_ranges)]
         return 1..=0;

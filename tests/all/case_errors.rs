@@ -65,7 +65,9 @@ fn bad_cases_fail_with_the_expected_message() {
 
 #[test]
 fn invalid_errors_carry_the_dotted_key() {
-    let text = good_text().replace("poissonsRatio = 0.29", "poissonsRatio = 0.7");
+    let text = good_text()
+        .replace("probes = [1, 2, 3, 112]", "probes = [50, 51]")
+        .replace("poissonsRatio = 0.29", "poissonsRatio = 0.7");
     match parse_case(&text, Path::new("x.toml")) {
         Err(CaseError::Invalid { key, rule, file }) => {
             assert_eq!(key, "material[1].poissonsRatio");
@@ -78,7 +80,9 @@ fn invalid_errors_carry_the_dotted_key() {
 
 #[test]
 fn syntax_error_names_line_and_key_path() {
-    let text = good_text().replace("thermalCapacity = 470.0", "thermalCapacty = 470.0");
+    let text = good_text()
+        .replace("probes = [1, 2, 3, 112]", "probes = [50, 51]")
+        .replace("thermalCapacity = 470.0", "thermalCapacty = 470.0");
     let line = text
         .lines()
         .position(|l| l.starts_with("thermalCapacty"))
@@ -122,6 +126,7 @@ fn never_panics_on_mangled_cases() {
                 "{}",
                 "1979-05-27",
                 "[1e400]",
+                "9223372036854775807",
             ] {
                 let mut changed = lines.clone();
                 let replaced = format!("{key}= {v}");
@@ -163,4 +168,22 @@ fn nearest_suggests_plausible_typos() {
     assert_eq!(nearest("anything", &[]), None);
     // Ties go to the first candidate.
     assert_eq!(nearest("ab", &["ax", "ay"]), Some("ax"));
+}
+
+#[test]
+fn particle_id_rules() {
+    use thermogran::case::validate::{explicit_particle_ids, inserted_particle_ids};
+    let case = parse_case(&good_text(), Path::new("good.toml")).expect("good case");
+    assert_eq!(explicit_particle_ids(&case.file), vec![1, 2]);
+    assert_eq!(inserted_particle_ids(&case.file), 3..=112);
+    // Explicit ids move the inserted range past the largest one.
+    let text = good_text()
+        .replace("probes = [1, 2, 3, 112]", "probes = [50, 51]")
+        .replace(
+            "[[particle]]\nposition = [0.01",
+            "[[particle]]\nid = 50\nposition = [0.01",
+        );
+    let case = parse_case(&text, Path::new("ids.toml")).expect("ids case");
+    assert_eq!(explicit_particle_ids(&case.file), vec![1, 50]);
+    assert_eq!(inserted_particle_ids(&case.file), 51..=160);
 }
