@@ -5,6 +5,7 @@
 //! [`laws`] → [`heat`] → [`integrate`] → [`output`]; [`post`] renders results.
 
 pub mod case;
+pub mod cli;
 pub mod contact;
 pub mod error;
 pub mod heat;
@@ -17,4 +18,3 @@ pub mod particles;
 pub mod post;
 pub mod setup;
 pub mod sim;
-pub mod cli;
