@@ -1,1 +1,52 @@
-//! cli
+//! The command line (DESIGN.md §4): `run`, `check`, `mesh-info`, `make-meshes`, `bench`.
+
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+
+#[derive(Debug, Parser)]
+#[command(name = "thermogran", version, about = "DEM of spheres against STL walls with contact heating")]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run a case.
+    Run {
+        case: PathBuf,
+        /// Output directory (default: the case's [output] directory).
+        #[arg(long)]
+        output: Option<PathBuf>,
+        /// Worker threads (default: all cores). Results are identical for any count.
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Replace the output of an earlier run in the same directory.
+        #[arg(long)]
+        overwrite: bool,
+        /// No status lines.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Validate a case, print the time-step analysis and the mesh report.
+    Check { case: PathBuf },
+    /// The mesh doctor on its own.
+    MeshInfo { file: PathBuf },
+    /// Write the project meshes (hopper, gate, drum) into DIR.
+    MakeMeshes { dir: PathBuf },
+    /// Particle-steps per second of the 10,000-sphere settling benchmark.
+    Bench {
+        /// Particles (default 10000).
+        #[arg(long, default_value_t = 10000)]
+        particles: usize,
+        /// Steps to time (after settling).
+        #[arg(long, default_value_t = 2000)]
+        steps: u64,
+        /// Thread counts to measure.
+        #[arg(long, value_delimiter = ',', default_value = "1,2")]
+        threads: Vec<usize>,
+        /// Thermal variant: off | conduction | heating | tracked
+        #[arg(long, default_value = "off")]
+        heat: String,
+    },
+}

@@ -7,6 +7,7 @@
 pub mod case;
 pub mod cli;
 pub mod contact;
+pub mod driver;
 pub mod error;
 pub mod heat;
 pub mod integrate;

@@ -1,1 +1,82 @@
-fn main() {}
+//! The `thermogran` binary: parse arguments, call the library, map errors to exit codes.
+
+use anyhow::{Context, Result};
+use clap::Parser;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use thermogran::cli::{Cli, Command};
+
+fn main() {
+    let cli = Cli::parse();
+    if let Err(e) = real_main(cli) {
+        eprintln!("error: {e:#}");
+        std::process::exit(1);
+    }
+}
+
+fn real_main(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Run { case, output, threads, overwrite, quiet } => {
+            set_threads(threads)?;
+            let scene = thermogran::setup::build_scene(thermogran::case::load_case(&case)?)?;
+            for w in &scene.warnings {
+                eprintln!("warning: {w}");
+            }
+            let stop = Arc::new(AtomicBool::new(false));
+            let s2 = stop.clone();
+            ctrlc::set_handler(move || s2.store(true, Ordering::Relaxed)).context("installing the Ctrl-C handler")?;
+            let opts = thermogran::driver::RunOptions { output, overwrite, quiet };
+            let sum = thermogran::driver::run(&scene, &opts, stop)?;
+            eprintln!(
+                "{} {} steps to t = {:.6} s in {:.1} s; {} particles left, {} removed; output in {}",
+                if sum.interrupted { "interrupted after" } else { "finished" },
+                sum.steps,
+                sum.time,
+                sum.wall_seconds,
+                sum.particles,
+                sum.removed,
+                sum.directory.display()
+            );
+            Ok(())
+        }
+        Command::Check { case } => {
+            let scene = thermogran::setup::build_scene(thermogran::case::load_case(&case)?)?;
+            println!("{}: valid", case.display());
+            println!("{} particles, {} meshes", scene.particles.len(), scene.meshes.len());
+            println!("{}", scene.timestep);
+            for w in &scene.warnings {
+                println!("warning: {w}");
+            }
+            for r in &scene.mesh_reports {
+                println!("{r}");
+            }
+            Ok(())
+        }
+        Command::MeshInfo { file } => {
+            println!("{}", thermogran::mesh::import::mesh_info(&file)?);
+            Ok(())
+        }
+        Command::MakeMeshes { dir } => {
+            std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+            for p in thermogran::mesh::generate::write_project_meshes(&dir).with_context(|| format!("writing meshes into {}", dir.display()))? {
+                println!("wrote {}", p.display());
+            }
+            Ok(())
+        }
+        Command::Bench { particles, steps, threads, heat } => {
+            for t in threads {
+                let pool = rayon::ThreadPoolBuilder::new().num_threads(t).build()?;
+                let r = pool.install(|| thermogran::bench::settle_benchmark(particles, steps, &heat))?;
+                println!("{t} thread(s): {}", r);
+            }
+            Ok(())
+        }
+    }
+}
+
+fn set_threads(n: Option<usize>) -> Result<()> {
+    if let Some(n) = n {
+        rayon::ThreadPoolBuilder::new().num_threads(n).build_global().context("setting the thread count")?;
+    }
+    Ok(())
+}

@@ -115,6 +115,9 @@ pub const STATUS_QUANTITIES: &[&str] = &[
     "max_temperature",
     "removed",
     "wall_heat",
+    "elastic_energy",
+    "contacts",
+    "wall_contacts",
 ];
 
 /// Keys of a contact model's `settings`.

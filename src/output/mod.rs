@@ -1,1 +1,2 @@
 //! stage: output
+pub mod csv;

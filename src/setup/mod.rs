@@ -256,30 +256,15 @@ pub fn build_scene(case: Case) -> Result<Scene> {
 
     // particles: explicit first, then insertions
     let mut particles = Particles::default();
-    let mut ids_used = std::collections::BTreeSet::new();
-    let mut next_auto = 1u64;
+    let explicit_ids = crate::case::validate::explicit_particle_ids(f);
     let mut temps = Vec::new();
     for (k, p) in f.particle.iter().enumerate() {
         let material = mat_index(&p.material, format!("particle[{k}].material"))?;
-        let id = match p.id {
-            Some(id) => id,
-            None => {
-                while ids_used.contains(&next_auto) {
-                    next_auto += 1;
-                }
-                next_auto
-            }
-        };
-        if !ids_used.insert(id) {
-            return Err(inv(format!("particle[{k}].id"), format!("id {id} is used twice")));
-        }
-        if !(p.radius > 0.0) {
-            return Err(inv(format!("particle[{k}].radius"), format!("must be positive, found {}", p.radius)));
-        }
+        let id = explicit_ids[k];
         push_particle(&mut particles, &materials, id, V3::from(p.position), V3::from(p.velocity.unwrap_or([0.0; 3])), V3::from(p.omega.unwrap_or([0.0; 3])), p.radius, material);
         temps.push(p.temperature.unwrap_or(t0));
     }
-    let mut next_id = ids_used.iter().next_back().map(|m| m + 1).unwrap_or(1);
+    let mut next_id = *crate::case::validate::inserted_particle_ids(f).start();
     for (k, ins) in f.insertion.iter().enumerate() {
         let material = mat_index(&ins.material, format!("insertion[{k}].material"))?;
         let placed = insertion::insert(ins, k, &file, &particles, &meshes)?;
