@@ -414,8 +414,8 @@ fn rodrigues(p: [f64; 3], k: [f64; 3], cos: f64, sin: f64) -> [f64; 3] {
 
 /// Apply `opts` to every corner: scale, then rotate about the origin (axis and
 /// degrees, right-hand rule), then translate. Checks the options (scale finite and
-/// > 0, axis finite and non-zero, finite angle and translation) and that the result
-/// is finite. `-0.0` results are canonicalised to `0.0`.
+/// positive, axis finite and non-zero, finite angle and translation) and that the
+/// result is finite. `-0.0` results are canonicalised to `0.0`.
 pub fn transform_triangles(triangles: &mut [Triangle], opts: &LoadOptions) -> Result<(), String> {
     let s = opts.scale;
     if !(s.is_finite() && s > 0.0) {

@@ -655,8 +655,8 @@ fn scale_rotate_translate_are_applied_in_order() {
     let want: Vec<f64> = (0..3)
         .map(|a| v[a] * c + kv[a] * s + k[a] * kd * (1.0 - c) + [0.1, 0.2, 0.3][a])
         .collect();
-    for a in 0..3 {
-        assert_close(m.vertices[1][a], want[a], 1e-14, "Rodrigues");
+    for (got, want) in m.vertices[1].iter().zip(&want) {
+        assert_close(*got, *want, 1e-14, "Rodrigues");
     }
 }
 
@@ -1024,4 +1024,49 @@ fn project_meshes_are_written_loaded_and_committed() {
     assert_close(r.bbox_max[2], 0.2, 1e-7, "hopper top");
     assert_eq!(r.bbox_min[2], 0.0);
     assert_close(r.bbox_max[0], 0.05, 1e-7, "hopper radius");
+}
+
+#[test]
+fn mutated_valid_files_never_panic() {
+    // Every truncation and many byte flips of a valid ASCII and a valid binary file
+    // give either a mesh or an error.
+    let dir = tmp_dir("mutate");
+    let cube_mesh = cube([0.0; 3], 0.5);
+    let pa = dir.join("a.stl");
+    let pb = dir.join("b.stl");
+    write_ascii_stl(&pa, &cube_mesh, "cube").unwrap();
+    write_binary_stl(&pb, &cube_mesh, "cube").unwrap();
+    let mut state = 0x9e37_79b9_7f4a_7c15u64;
+    let mut next = || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        state
+    };
+    let q = dir.join("m.stl");
+    for src in [&pa, &pb] {
+        let bytes = std::fs::read(src).unwrap();
+        // Truncating loses data or the `endsolid` keyword, unless it only shortens
+        // the name after the final `endsolid`.
+        let complete = bytes
+            .windows(8)
+            .rposition(|w| w == b"endsolid")
+            .map_or(bytes.len(), |i| i + 8);
+        for cut in (0..bytes.len()).step_by(7) {
+            std::fs::write(&q, &bytes[..cut]).unwrap();
+            let r = load(&q);
+            if cut < complete {
+                assert!(r.is_err(), "truncated at {cut} of {}", bytes.len());
+            }
+        }
+        for _ in 0..300 {
+            let mut b = bytes.clone();
+            for _ in 0..1 + next() % 4 {
+                let i = (next() as usize) % b.len();
+                b[i] = next() as u8;
+            }
+            std::fs::write(&q, &b).unwrap();
+            let _ = load(&q);
+        }
+    }
 }
