@@ -253,7 +253,13 @@ fn parse_ascii(bytes: &[u8]) -> Result<Vec<Triangle>, String> {
     let text = String::from_utf8_lossy(bytes);
     let text = strip_bom(&text);
     let mut toks = Vec::new();
-    for (i, line) in text.lines().enumerate() {
+    // Lines end with `\n` or `\r\n`; old files may use a bare `\r`.
+    let lines: Vec<&str> = if text.contains('\n') {
+        text.lines().collect()
+    } else {
+        text.split('\r').collect()
+    };
+    for (i, line) in lines.iter().enumerate() {
         for t in line.split_whitespace() {
             toks.push(Tok {
                 line: i + 1,
@@ -266,11 +272,15 @@ fn parse_ascii(bytes: &[u8]) -> Result<Vec<Triangle>, String> {
     let mut out: Vec<Triangle> = Vec::new();
     let mut i = 0usize;
     let mut solids = 0usize;
-    // Skip the rest of the line of token `i` (a solid's name).
-    let skip_line = |i: usize| -> usize {
+    // Skip the name after `solid` or `endsolid` (token `i`): the rest of its line, up
+    // to a keyword that starts the next item when everything is on one line.
+    let skip_name = |i: usize, next: &[&str]| -> usize {
         let line = toks.get(i).map_or(0, |t| t.line);
         let mut j = i + 1;
-        while toks.get(j).is_some_and(|t| t.line == line) {
+        while toks
+            .get(j)
+            .is_some_and(|t| t.line == line && !next.iter().any(|k| kw(t, k)))
+        {
             j += 1;
         }
         j
@@ -297,7 +307,7 @@ fn parse_ascii(bytes: &[u8]) -> Result<Vec<Triangle>, String> {
         }
         solids += 1;
         let solid_line = t.line;
-        i = skip_line(i);
+        i = skip_name(i, &["facet", "endsolid"]);
         loop {
             let Some(t) = toks.get(i) else {
                 return Err(format!(
@@ -306,7 +316,7 @@ fn parse_ascii(bytes: &[u8]) -> Result<Vec<Triangle>, String> {
                 ));
             };
             if kw(t, "endsolid") {
-                i = skip_line(i);
+                i = skip_name(i, &["solid"]);
                 break;
             }
             if !kw(t, "facet") {

@@ -395,6 +395,23 @@ fn ascii_variants_one_line_facets_and_bom() {
     assert_eq!(r.format, "ascii");
     assert_eq!(m.triangles.len(), 1);
     assert_eq!(m.vertices[1], [1.0, 0.0, 0.0]);
+
+    // Everything on one line, two solids; then old Mac `\r` line endings; then CRLF.
+    let facet = "facet normal 0 0 1 outer loop vertex 0 0 0 vertex 1 0 0 vertex 0 1 0 \
+                 endloop endfacet";
+    let facet2 = "facet normal 0 0 1 outer loop vertex 1 0 0 vertex 1 1 0 vertex 0 1 0 \
+                  endloop endfacet";
+    let one_line = format!("solid a {facet} endsolid a solid b {facet2} endsolid b");
+    let lines = format!("solid a\n{facet}\nendsolid a\nsolid b\n{facet2}\nendsolid b\n");
+    let cr = lines.replace('\n', "\r");
+    let crlf = lines.replace('\n', "\r\n");
+    for (k, text) in [one_line, cr, crlf].iter().enumerate() {
+        let p = write_bytes("ascii", &format!("layout{k}.stl"), text.as_bytes());
+        let (m, r) = load(&p).unwrap_or_else(|e| panic!("layout {k}: {e}"));
+        assert_eq!(r.triangles_read, 2, "layout {k}");
+        assert_eq!(m.vertices.len(), 4, "layout {k}");
+        assert_eq!(r.inconsistent_winding_edges, 0);
+    }
 }
 
 #[test]
