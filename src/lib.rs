@@ -4,6 +4,7 @@
 //! case file → [`case`] → [`setup`] (Scene) → every step: [`neighbor`] → [`contact`] →
 //! [`laws`] → [`heat`] → [`integrate`] → [`output`]; [`post`] renders results.
 
+pub mod bench;
 pub mod case;
 pub mod cli;
 pub mod contact;

@@ -1,0 +1,135 @@
+//! The settling benchmark (issue: mechanical core): 10,000 spheres (r = 1 mm, ρ = 2500,
+//! E = 1e7 Pa, ν = 0.3, e = 0.5, μ = 0.5, hertz + history, dt = 1e-5 s) poured into an
+//! open STL box and settled, then timed. Reports particle-steps per second. The case goes
+//! through the public path (case text → validation → scene), so it measures what users run.
+
+use crate::error::{Error, Result};
+use crate::mesh::generate::box_open_top;
+use crate::mesh::import::write_binary_stl;
+use crate::sim::Simulation;
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// Measured figures of one benchmark run.
+#[derive(Debug, Clone)]
+pub struct BenchResult {
+    pub particles: usize,
+    pub steps: u64,
+    pub seconds: f64,
+    pub particle_steps_per_second: f64,
+    pub pair_contacts: usize,
+    pub wall_contacts: usize,
+}
+
+impl std::fmt::Display for BenchResult {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} particles, {} steps in {:.2} s: {:.3e} particle-steps/s ({} pair contacts, {} wall contacts)",
+            self.particles, self.steps, self.seconds, self.particle_steps_per_second, self.pair_contacts, self.wall_contacts
+        )
+    }
+}
+
+/// The benchmark case text; `heat`: off | conduction | heating | tracked.
+pub fn bench_case(n: usize, heat: &str) -> Result<String> {
+    let side = 0.04;
+    let height = (n as f64 * 4.19e-9 / 0.30 / (side * side)).max(0.01);
+    let thermal = match heat {
+        "off" => "",
+        "conduction" => "[enable_heat_transfer]\ninitial_temperature = 293.15\n",
+        "heating" => "[enable_heat_transfer]\ninitial_temperature = 293.15\n[enable_surface_heating]\nid = \"surfaceHeating\"\ntrack_heating = \"no\"\n",
+        "tracked" => "[enable_heat_transfer]\ninitial_temperature = 293.15\n[enable_surface_heating]\nid = \"surfaceHeating\"\ntrack_heating = \"yes\"\n",
+        other => return Err(Error::Output(format!("bench --heat: expected off, conduction, heating or tracked, found \"{other}\""))),
+    };
+    let settings = if heat == "heating" || heat == "tracked" { "settings = { heating_normal_hertz = \"on\", heating_tangential_history = \"on\" }" } else { "" };
+    let wall_ht = if heat == "tracked" { "heat_transfer = { thickness = 0.002 }" } else { "" };
+    Ok(format!(
+        r#"version = 1
+[simulation]
+end_time = 1.0
+timestep = 1.0e-5
+gravity = [0.0, 0.0, -9.81]
+domain = {{ min = [-0.03, -0.03, -0.01], max = [0.03, 0.03, {top}] }}
+[[material]]
+name = "glass"
+youngsModulus = 1.0e7
+poissonsRatio = 0.3
+density = 2500.0
+thermalConductivity = 1.0
+thermalCapacity = 840.0
+electricalResistivity = 1.0e12
+[[material]]
+name = "steel"
+youngsModulus = 1.0e7
+poissonsRatio = 0.3
+density = 7800.0
+thermalConductivity = 50.0
+thermalCapacity = 500.0
+electricalResistivity = 1.0e-7
+[[interaction]]
+materials = ["glass", "glass"]
+coefficientRestitution = 0.5
+coefficientFriction = 0.5
+[[interaction]]
+materials = ["glass", "steel"]
+coefficientRestitution = 0.5
+coefficientFriction = 0.5
+[particle_contact_model]
+normal = "hertz"
+tangential = "history"
+{settings}
+[wall_contact_model]
+normal = "hertz"
+tangential = "history"
+{settings}
+{thermal}
+[[mesh]]
+id = "box"
+file = "box.stl"
+material = "steel"
+{wall_ht}
+[[insertion]]
+region = {{ box = {{ min = [{lo}, {lo}, 0.0], max = [{hi}, {hi}, {height}] }} }}
+count = {n}
+radius = {{ constant = 0.001 }}
+material = "glass"
+seed = 1
+"#,
+        top = height + 0.05,
+        lo = -side / 2.0,
+        hi = side / 2.0,
+    ))
+}
+
+/// Build the benchmark simulation in a scratch directory.
+pub fn bench_simulation(n: usize, heat: &str) -> Result<Simulation> {
+    let dir: PathBuf = std::env::temp_dir().join(format!("thermogran-bench-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
+    let side = 0.04;
+    let mesh = box_open_top([-side / 2.0, -side / 2.0, 0.0], [side / 2.0, side / 2.0, 0.2], 8);
+    let stl = dir.join("box.stl");
+    write_binary_stl(&stl, &mesh, "bench box").map_err(|e| Error::io(&stl, e))?;
+    let case_path = dir.join("bench.toml");
+    let text = bench_case(n, heat)?;
+    let case = crate::case::parse_case(&text, &case_path)?;
+    let scene = crate::setup::build_scene(case)?;
+    Ok(Simulation::new(&scene))
+}
+
+/// Settle (pour) for 0.1 s, then time `steps` steps in the current rayon pool.
+pub fn settle_benchmark(n: usize, steps: u64, heat: &str) -> Result<BenchResult> {
+    let mut sim = bench_simulation(n, heat)?;
+    sim.run_steps(10_000)?;
+    let start = Instant::now();
+    sim.run_steps(steps)?;
+    let seconds = start.elapsed().as_secs_f64();
+    Ok(BenchResult {
+        particles: sim.particles.len(),
+        steps,
+        seconds,
+        particle_steps_per_second: sim.particles.len() as f64 * steps as f64 / seconds,
+        pair_contacts: sim.quantity("contacts").unwrap_or(0.0) as usize,
+        wall_contacts: sim.quantity("wall_contacts").unwrap_or(0.0) as usize,
+    })
+}
