@@ -1,3 +1,5 @@
 //! The one test binary: each module is a behaviour area.
 mod case_errors;
+mod chung_ooi;
+mod common;
 mod mesh_doctor;
