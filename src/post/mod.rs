@@ -1,1 +1,3 @@
-//! stage: post
+//! stage: post — rendering results.
+
+pub mod map;

@@ -1,0 +1,1209 @@
+//! Per-triangle wall maps: a mesh's temperature or heat flux rendered to a PNG.
+//!
+//! [`render_map`] draws every triangle filled with the colour of its value (the
+//! viridis colour map, see [`colormap`]), a colour bar at the right with tick labels and
+//! the quantity with its units, labelled axes and the title
+//! `"<mesh_id>: <quantity> at t = <time> s"`. The image is exactly `width`×`height`.
+//! Text is drawn with the DejaVu Sans font shipped in `assets/` (compiled in and
+//! registered with plotters at run time), so no system font library is needed.
+//!
+//! # Views
+//!
+//! * [`View::Unrolled`] — for drums and cones. A point `p` is shown at
+//!   (θ, s): `s = (p − origin)·axis` (axial position, m, on y) and θ (degrees,
+//!   −180..180, on x) the angle of the radial part of `p − origin`, measured from `e1`
+//!   towards `e2 = axis × e1`, where `e1` is the coordinate axis that follows the
+//!   axis' dominant component cyclically (x → y, y → z, z → x), made perpendicular to
+//!   the axis. For a drum about +y that is θ = atan2(x, z); about +z, θ = atan2(y, x).
+//!   Triangles that straddle the θ = ±180° seam are unwrapped around their own centroid
+//!   and drawn twice, shifted by ±360° and clipped to the map, so no band crosses it.
+//!   **End caps are omitted**: triangles whose unit normal has |n·axis| ≥ 0.9 (flat
+//!   ends of a drum, and triangles touching the axis) are not drawn; the image says how
+//!   many were left out and [`MapInfo::hidden_triangles`] counts them.
+//! * [`View::Orthographic`] — projection on the plane perpendicular to `normal`, with
+//!   equal scales on both axes. For a normal along a coordinate axis the axes are the two
+//!   other coordinates in order (normal x: y, z; normal y: x, z; normal z: x, y),
+//!   labelled `"x [m]"` etc.; otherwise `u` is world x (or y when the normal is close to
+//!   x) made perpendicular to the normal, `v = normal × u`, and the labels give `u`, `v`.
+//!   Overlapping triangles are painted far to near.
+//! * [`View::Auto`] — detects a surface of revolution. Candidate axes are x, y, z and
+//!   the principal axes of the surface's second moment (nalgebra's `SymmetricEigen`).
+//!   For each candidate, the "mantle" triangles (|n·axis| < 0.9) must be at least 30 %
+//!   of the area; a least-squares fit `|q − c|² = k0 + k1 s + k2 s²` of their vertices
+//!   (q the position across the axis, c the axis' position) gives the axis line and a
+//!   radius profile r(s) (cylinders, cones, spheres are exact); it is accepted when the
+//!   rms radial residual is below 3 % of the mean radius, the facet normals are nearly
+//!   free of a tangential component (area-weighted mean |n·t̂| < 0.2) and the mantle
+//!   covers at least 90° of θ. The best accepted candidate gives an `Unrolled` view
+//!   (origin: the point of the axis nearest the world origin, so for a drum about y the
+//!   axial position is y); if none is accepted, `Orthographic` along the principal
+//!   direction of smallest extent.
+//!
+//! # Pixels
+//!
+//! [`MapInfo`] returns the resolved view, the data ranges and the plotting rectangle, and
+//! [`MapInfo::project`] / [`MapInfo::data_to_pixel`] map a 3-D point to the pixel where
+//! it is drawn (the same arithmetic as plotters' f64 axes).
+
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+use nalgebra::{DMatrix, DVector, Matrix3, SymmetricEigen, Vector3};
+use plotters::coord::ranged1d::{DefaultFormatting, KeyPointHint};
+use plotters::prelude::*;
+use plotters::style::{FontFamily, FontStyle};
+
+/// The font shipped with the crate (DejaVu Sans, licence in `assets/FONT-LICENSE`).
+static FONT_TTF: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
+
+/// Which picture of the mesh to draw.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum View {
+    /// Unrolled for a surface of revolution, orthographic otherwise (see the module doc).
+    Auto,
+    /// (angle about `axis` in degrees, axial position in m) through `origin`.
+    Unrolled { axis: [f64; 3], origin: [f64; 3] },
+    /// Projection on the plane perpendicular to `normal`.
+    Orthographic { normal: [f64; 3] },
+}
+
+/// What to draw and where.
+#[derive(Debug, Clone)]
+pub struct MapRequest<'a> {
+    pub vertices: &'a [[f64; 3]],
+    pub triangles: &'a [[u32; 3]],
+    /// One value per triangle.
+    pub values: &'a [f64],
+    /// "temperature" (K) | "heat_flux" (W/m²) | other: shown as is.
+    pub quantity: &'a str,
+    /// Units for the colour bar; empty: K for temperature, W/m² for heat_flux.
+    pub units: &'a str,
+    pub mesh_id: &'a str,
+    /// Simulation time of the data, s.
+    pub time: f64,
+    pub view: View,
+    pub width: u32,
+    pub height: u32,
+    /// Colour-bar limits; default min..max of the values.
+    pub range: Option<(f64, f64)>,
+}
+
+/// A pixel rectangle, `left..right` × `top..bottom` (right and bottom exclusive).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PixelRect {
+    pub left: i32,
+    pub top: i32,
+    pub right: i32,
+    pub bottom: i32,
+}
+
+/// What [`render_map`] drew.
+#[derive(Debug, Clone)]
+pub struct MapInfo {
+    /// Smallest and largest value of the data.
+    pub min: f64,
+    pub max: f64,
+    /// Limits of the colour bar (the request's range, or min..max widened slightly when
+    /// all values are equal). `bar_range.0` has `colormap(0.0)`, `bar_range.1` `colormap(1.0)`.
+    pub bar_range: (f64, f64),
+    /// "unrolled about axis (..) through (..)" or "orthographic along (..)".
+    pub view_used: String,
+    /// The view actually used (never `Auto`).
+    pub view: View,
+    /// The colour map: t in 0..1 → sRGB.
+    pub colormap: fn(f64) -> [u8; 3],
+    /// Data ranges of the map's axes (x: θ in degrees or u in m; y: axial position or v).
+    pub x_range: (f64, f64),
+    pub y_range: (f64, f64),
+    /// The map's plotting rectangle.
+    pub plot_area: PixelRect,
+    /// The colour bar's rectangle: top row `colormap(1.0)`, bottom row `colormap(0.0)`.
+    pub bar_area: PixelRect,
+    /// Triangles not drawn (end caps in the unrolled view).
+    pub hidden_triangles: usize,
+    // plotters' pixel limits of the axes: x (left, right), y (bottom, top)
+    px_x: (i32, i32),
+    px_y: (i32, i32),
+    proj: Projection,
+}
+
+impl MapInfo {
+    /// Map coordinates (x, y) of a 3-D point in the view used (θ is in −180..180).
+    pub fn project(&self, p: [f64; 3]) -> [f64; 2] {
+        self.proj.map(Vector3::from(p))
+    }
+
+    /// The pixel where map coordinates (x, y) are drawn.
+    pub fn data_to_pixel(&self, x: f64, y: f64) -> (i32, i32) {
+        (
+            axis_map(x, self.x_range, self.px_x),
+            axis_map(y, self.y_range, self.px_y),
+        )
+    }
+
+    /// Position of a value on the colour bar, 0 (bottom) ..= 1 (top), clamped.
+    pub fn value_to_t(&self, v: f64) -> f64 {
+        let (lo, hi) = self.bar_range;
+        ((v - lo) / (hi - lo)).clamp(0.0, 1.0)
+    }
+}
+
+/// Why a map could not be drawn. Every message names the output file.
+#[derive(Debug, thiserror::Error)]
+pub enum MapError {
+    #[error("map {}: the mesh has no triangles", .path.display())]
+    EmptyMesh { path: PathBuf },
+    #[error("map {}: {values} values for {triangles} triangles", .path.display())]
+    LengthMismatch {
+        path: PathBuf,
+        values: usize,
+        triangles: usize,
+    },
+    #[error("map {}: the value of triangle {index} is not finite ({value})", .path.display())]
+    NonFiniteValue {
+        path: PathBuf,
+        index: usize,
+        value: f64,
+    },
+    #[error("map {}: vertex {index} has a non-finite coordinate", .path.display())]
+    NonFiniteVertex { path: PathBuf, index: usize },
+    #[error("map {}: triangle {triangle} refers to vertex {vertex}, but there are {count} vertices", .path.display())]
+    BadIndex {
+        path: PathBuf,
+        triangle: usize,
+        vertex: u32,
+        count: usize,
+    },
+    #[error("map {}: invalid colour range {lo}..{hi} (needs finite lo < hi)", .path.display())]
+    BadRange { path: PathBuf, lo: f64, hi: f64 },
+    #[error("map {}: invalid view: {reason}", .path.display())]
+    BadView { path: PathBuf, reason: String },
+    #[error("map {}: image size {width}x{height} is too small (at least {MIN_W}x{MIN_H})", .path.display())]
+    BadSize {
+        path: PathBuf,
+        width: u32,
+        height: u32,
+    },
+    #[error("map {}: the output file name must end in .png", .path.display())]
+    NotPng { path: PathBuf },
+    #[error("map {}: nothing to draw: {reason}", .path.display())]
+    NothingToDraw { path: PathBuf, reason: String },
+    #[error("map {}: cannot draw or write the image: {message}", .path.display())]
+    Render { path: PathBuf, message: String },
+}
+
+const MIN_W: u32 = 200;
+const MIN_H: u32 = 150;
+/// |n·axis| at and above which a triangle is an end cap (not part of the mantle).
+const CAP_COS: f64 = 0.9;
+
+/// Viridis, t in 0..1 (clamped; NaN → 0) → sRGB, linear interpolation between control
+/// points.
+///
+/// Control points: the 10 evenly spaced samples of matplotlib's viridis colour map
+/// (Stéfan van der Walt and Nathaniel Smith, 2015, <https://bids.github.io/colormap/>),
+/// as published by the R package viridisLite, `viridis(10)`.
+pub fn colormap(t: f64) -> [u8; 3] {
+    const CP: [[u8; 3]; 10] = [
+        [0x44, 0x01, 0x54],
+        [0x48, 0x28, 0x78],
+        [0x3E, 0x4A, 0x89],
+        [0x31, 0x68, 0x8E],
+        [0x26, 0x82, 0x8E],
+        [0x1F, 0x9E, 0x89],
+        [0x35, 0xB7, 0x79],
+        [0x6D, 0xCD, 0x59],
+        [0xB4, 0xDE, 0x2C],
+        [0xFD, 0xE7, 0x25],
+    ];
+    let t = if t.is_nan() { 0.0 } else { t.clamp(0.0, 1.0) };
+    let x = t * (CP.len() - 1) as f64;
+    let i = (x.floor() as usize).min(CP.len() - 2);
+    let f = x - i as f64;
+    let mut out = [0u8; 3];
+    for (k, o) in out.iter_mut().enumerate() {
+        let a = CP[i][k] as f64;
+        let b = CP[i + 1][k] as f64;
+        *o = (a + (b - a) * f).round() as u8;
+    }
+    out
+}
+
+/// Render `req` to the PNG file `out`.
+pub fn render_map(req: &MapRequest, out: &Path) -> Result<MapInfo, MapError> {
+    let path = || out.to_path_buf();
+    validate(req, out)?;
+
+    let (min, max) = req
+        .values
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+            (a.min(v), b.max(v))
+        });
+    let bar_range = match req.range {
+        Some((lo, hi)) => {
+            if !(lo.is_finite() && hi.is_finite()) || lo > hi {
+                return Err(MapError::BadRange {
+                    path: path(),
+                    lo,
+                    hi,
+                });
+            }
+            widen(lo, hi)
+        }
+        None => widen(min, max),
+    };
+
+    let geom = Geometry::new(req.vertices, req.triangles);
+    let proj = match req.view {
+        View::Auto => detect(&geom),
+        View::Unrolled { axis, origin } => {
+            let a = unit(axis).ok_or_else(|| MapError::BadView {
+                path: path(),
+                reason: format!("unrolled axis {axis:?} is not a finite non-zero vector"),
+            })?;
+            if !origin.iter().all(|c| c.is_finite()) {
+                return Err(MapError::BadView {
+                    path: path(),
+                    reason: format!("unrolled origin {origin:?} is not finite"),
+                });
+            }
+            Projection::unrolled(a, Vector3::from(origin))
+        }
+        View::Orthographic { normal } => {
+            let n = unit(normal).ok_or_else(|| MapError::BadView {
+                path: path(),
+                reason: format!("orthographic normal {normal:?} is not a finite non-zero vector"),
+            })?;
+            Projection::orthographic(n)
+        }
+    };
+
+    // Polygons in map coordinates, with the triangle index, in drawing order.
+    let mut polys: Vec<(usize, Vec<(f64, f64)>)> = Vec::with_capacity(req.triangles.len());
+    let mut hidden = 0usize;
+    match &proj {
+        Projection::Unrolled { a, .. } => {
+            for t in 0..req.triangles.len() {
+                if geom.normals[t].dot(a).abs() >= CAP_COS {
+                    hidden += 1;
+                    continue;
+                }
+                let pts = unrolled_triangle(&proj, &geom, t);
+                let lo = pts.iter().map(|p| p.0).fold(f64::INFINITY, f64::min);
+                let hi = pts.iter().map(|p| p.0).fold(f64::NEG_INFINITY, f64::max);
+                if hi > 180.0 {
+                    polys.push((t, clip_x(&shift(&pts, -360.0), -180.0, 180.0)));
+                }
+                if lo < -180.0 {
+                    polys.push((t, clip_x(&shift(&pts, 360.0), -180.0, 180.0)));
+                }
+                polys.push((t, clip_x(&pts, -180.0, 180.0)));
+            }
+        }
+        Projection::Ortho { toward, .. } => {
+            let mut order: Vec<usize> = (0..req.triangles.len()).collect();
+            let depth: Vec<f64> = geom.centroids.iter().map(|c| c.dot(toward)).collect();
+            order.sort_by(|&i, &j| depth[i].total_cmp(&depth[j]));
+            for t in order {
+                let tri = req.triangles[t];
+                let pts = tri
+                    .iter()
+                    .map(|&i| {
+                        let m = proj.map(Vector3::from(req.vertices[i as usize]));
+                        (m[0], m[1])
+                    })
+                    .collect();
+                polys.push((t, pts));
+            }
+        }
+    }
+    polys.retain(|(_, p)| p.len() >= 3);
+    if polys.is_empty() {
+        return Err(MapError::NothingToDraw {
+            path: path(),
+            reason: format!(
+                "all {} triangles are end caps (normals along the unrolling axis)",
+                req.triangles.len()
+            ),
+        });
+    }
+
+    // Data ranges.
+    let (mut ylo, mut yhi) = (f64::INFINITY, f64::NEG_INFINITY);
+    let (mut xlo, mut xhi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for (_, p) in &polys {
+        for &(x, y) in p {
+            xlo = xlo.min(x);
+            xhi = xhi.max(x);
+            ylo = ylo.min(y);
+            yhi = yhi.max(y);
+        }
+    }
+    let unrolled = matches!(proj, Projection::Unrolled { .. });
+    let (xr, yr) = if unrolled {
+        ((-180.0, 180.0), pad_range(ylo, yhi, 0.0))
+    } else {
+        (pad_range(xlo, xhi, 0.03), pad_range(ylo, yhi, 0.03))
+    };
+
+    let ctx = DrawCtx {
+        req,
+        proj: &proj,
+        polys: &polys,
+        bar_range,
+        xr,
+        yr,
+        hidden,
+    };
+    let drawn = ctx.draw(out).map_err(|message| MapError::Render {
+        path: path(),
+        message,
+    })?;
+
+    Ok(MapInfo {
+        min,
+        max,
+        bar_range,
+        view_used: proj.describe(),
+        view: proj.view(),
+        colormap,
+        x_range: drawn.xr,
+        y_range: drawn.yr,
+        plot_area: drawn.plot_area,
+        bar_area: drawn.bar_area,
+        hidden_triangles: hidden,
+        px_x: drawn.px_x,
+        px_y: drawn.px_y,
+        proj,
+    })
+}
+
+fn validate(req: &MapRequest, out: &Path) -> Result<(), MapError> {
+    let path = || out.to_path_buf();
+    let is_png = out
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("png"));
+    if !is_png {
+        return Err(MapError::NotPng { path: path() });
+    }
+    if req.width < MIN_W || req.height < MIN_H {
+        return Err(MapError::BadSize {
+            path: path(),
+            width: req.width,
+            height: req.height,
+        });
+    }
+    if req.triangles.is_empty() {
+        return Err(MapError::EmptyMesh { path: path() });
+    }
+    if req.values.len() != req.triangles.len() {
+        return Err(MapError::LengthMismatch {
+            path: path(),
+            values: req.values.len(),
+            triangles: req.triangles.len(),
+        });
+    }
+    if let Some((index, &value)) = req.values.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+        return Err(MapError::NonFiniteValue {
+            path: path(),
+            index,
+            value,
+        });
+    }
+    for (triangle, tri) in req.triangles.iter().enumerate() {
+        for &vertex in tri {
+            if vertex as usize >= req.vertices.len() {
+                return Err(MapError::BadIndex {
+                    path: path(),
+                    triangle,
+                    vertex,
+                    count: req.vertices.len(),
+                });
+            }
+            if !req.vertices[vertex as usize].iter().all(|c| c.is_finite()) {
+                return Err(MapError::NonFiniteVertex {
+                    path: path(),
+                    index: vertex as usize,
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Colour-bar limits: equal limits get a tiny range around the value.
+fn widen(lo: f64, hi: f64) -> (f64, f64) {
+    if hi > lo {
+        (lo, hi)
+    } else {
+        let d = (lo.abs() * 1e-6).max(1e-9);
+        (lo - d, hi + d)
+    }
+}
+
+/// A data range with `frac` padding on both ends; degenerate ranges get a small width.
+fn pad_range(lo: f64, hi: f64, frac: f64) -> (f64, f64) {
+    if hi > lo {
+        let d = (hi - lo) * frac;
+        (lo - d, hi + d)
+    } else {
+        let d = (lo.abs() * 0.05).max(1e-3);
+        (lo - d, hi + d)
+    }
+}
+
+fn unit(v: [f64; 3]) -> Option<Vector3<f64>> {
+    let v = Vector3::from(v);
+    let n = v.norm();
+    (n.is_finite() && n > 0.0).then(|| v / n)
+}
+
+/// plotters' mapping of an f64 axis value to a pixel (`RangedCoordf64::map`).
+fn axis_map(v: f64, (lo, hi): (f64, f64), (p0, p1): (i32, i32)) -> i32 {
+    let len = p1 - p0;
+    let f = (v - lo) / (hi - lo);
+    if len > 0 {
+        p0 + (len as f64 * f + 1e-3).floor() as i32
+    } else {
+        p0 + (len as f64 * f - 1e-3).ceil() as i32
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Geometry and views
+
+struct Geometry {
+    centroids: Vec<Vector3<f64>>,
+    /// Unit normals (zero for degenerate triangles).
+    normals: Vec<Vector3<f64>>,
+    areas: Vec<f64>,
+    verts: Vec<[Vector3<f64>; 3]>,
+}
+
+impl Geometry {
+    fn new(vertices: &[[f64; 3]], triangles: &[[u32; 3]]) -> Self {
+        let n = triangles.len();
+        let mut g = Geometry {
+            centroids: Vec::with_capacity(n),
+            normals: Vec::with_capacity(n),
+            areas: Vec::with_capacity(n),
+            verts: Vec::with_capacity(n),
+        };
+        for tri in triangles {
+            let p = tri.map(|i| Vector3::from(vertices[i as usize]));
+            let c = (p[0] + p[1] + p[2]) / 3.0;
+            let cr = (p[1] - p[0]).cross(&(p[2] - p[0]));
+            let len = cr.norm();
+            g.centroids.push(c);
+            g.normals.push(if len > 0.0 {
+                cr / len
+            } else {
+                Vector3::zeros()
+            });
+            g.areas.push(0.5 * len);
+            g.verts.push(p);
+        }
+        g
+    }
+}
+
+#[derive(Debug, Clone)]
+enum Projection {
+    Unrolled {
+        a: Vector3<f64>,
+        e1: Vector3<f64>,
+        e2: Vector3<f64>,
+        origin: Vector3<f64>,
+    },
+    Ortho {
+        n: Vector3<f64>,
+        u: Vector3<f64>,
+        v: Vector3<f64>,
+        /// Toward the viewer (u × v).
+        toward: Vector3<f64>,
+        labels: (String, String),
+    },
+}
+
+const AXES: [[f64; 3]; 3] = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+const AXIS_NAMES: [&str; 3] = ["x", "y", "z"];
+
+fn dominant(v: &Vector3<f64>) -> usize {
+    let a = v.abs();
+    if a.x >= a.y && a.x >= a.z {
+        0
+    } else if a.y >= a.z {
+        1
+    } else {
+        2
+    }
+}
+
+impl Projection {
+    fn unrolled(a: Vector3<f64>, origin: Vector3<f64>) -> Self {
+        let r = Vector3::from(AXES[(dominant(&a) + 1) % 3]);
+        let e1 = (r - a * r.dot(&a)).normalize();
+        let e2 = a.cross(&e1);
+        Projection::Unrolled { a, e1, e2, origin }
+    }
+
+    fn orthographic(n: Vector3<f64>) -> Self {
+        let d = dominant(&n);
+        let (u, v, labels) = if n[d].abs() > 1.0 - 1e-12 {
+            let (i, j) = match d {
+                0 => (1, 2),
+                1 => (0, 2),
+                _ => (0, 1),
+            };
+            (
+                Vector3::from(AXES[i]),
+                Vector3::from(AXES[j]),
+                (
+                    format!("{} [m]", AXIS_NAMES[i]),
+                    format!("{} [m]", AXIS_NAMES[j]),
+                ),
+            )
+        } else {
+            let r = Vector3::from(AXES[if d == 0 { 1 } else { 0 }]);
+            let u = (r - n * r.dot(&n)).normalize();
+            let v = n.cross(&u);
+            (
+                u,
+                v,
+                (
+                    format!("u [m], u = {}", fmt_vec(&u)),
+                    format!("v [m], v = {}", fmt_vec(&v)),
+                ),
+            )
+        };
+        Projection::Ortho {
+            n,
+            u,
+            v,
+            toward: u.cross(&v),
+            labels,
+        }
+    }
+
+    fn map(&self, p: Vector3<f64>) -> [f64; 2] {
+        match self {
+            Projection::Unrolled { a, e1, e2, origin } => {
+                let r = p - origin;
+                [r.dot(e2).atan2(r.dot(e1)).to_degrees(), r.dot(a)]
+            }
+            Projection::Ortho { u, v, .. } => [p.dot(u), p.dot(v)],
+        }
+    }
+
+    fn view(&self) -> View {
+        match self {
+            Projection::Unrolled { a, origin, .. } => View::Unrolled {
+                axis: (*a).into(),
+                origin: (*origin).into(),
+            },
+            Projection::Ortho { n, .. } => View::Orthographic {
+                normal: (*n).into(),
+            },
+        }
+    }
+
+    fn describe(&self) -> String {
+        match self {
+            Projection::Unrolled { a, origin, .. } => format!(
+                "unrolled about axis {} through {}",
+                fmt_vec(a),
+                fmt_vec(origin)
+            ),
+            Projection::Ortho { n, .. } => format!("orthographic along {}", fmt_vec(n)),
+        }
+    }
+
+    fn labels(&self) -> (String, String) {
+        match self {
+            Projection::Unrolled { .. } => (
+                "angle about axis [deg]".to_string(),
+                "axial position [m]".to_string(),
+            ),
+            Projection::Ortho { labels, .. } => labels.clone(),
+        }
+    }
+}
+
+fn fmt_vec(v: &Vector3<f64>) -> String {
+    let c = |x: f64| {
+        let x = if x.abs() < 5e-13 { 0.0 } else { x };
+        let s = format!("{x:.3}");
+        let s = s.trim_end_matches('0').trim_end_matches('.').to_string();
+        if s == "-0" {
+            "0".to_string()
+        } else {
+            s
+        }
+    };
+    format!("({}, {}, {})", c(v.x), c(v.y), c(v.z))
+}
+
+/// Triangle `t` in (θ, s), θ unwrapped around the centroid's angle (so it may leave
+/// −180..180 by less than half a turn). A vertex on the axis takes the centroid's angle.
+fn unrolled_triangle(proj: &Projection, geom: &Geometry, t: usize) -> Vec<(f64, f64)> {
+    let Projection::Unrolled { a, e1, e2, origin } = proj else {
+        unreachable!("unrolled_triangle needs an unrolled projection")
+    };
+    let angle = |r: Vector3<f64>| r.dot(e2).atan2(r.dot(e1)).to_degrees();
+    let c = geom.centroids[t] - origin;
+    let tc = angle(c);
+    let tiny = 1e-12 * (1.0 + c.norm());
+    geom.verts[t]
+        .iter()
+        .map(|v| {
+            let r = v - origin;
+            let s = r.dot(a);
+            let radial = r - a * s;
+            let th = if radial.norm() <= tiny {
+                tc
+            } else {
+                tc + (angle(r) - tc + 180.0).rem_euclid(360.0) - 180.0
+            };
+            (th, s)
+        })
+        .collect()
+}
+
+fn shift(p: &[(f64, f64)], dx: f64) -> Vec<(f64, f64)> {
+    p.iter().map(|&(x, y)| (x + dx, y)).collect()
+}
+
+/// Sutherland–Hodgman clipping of a polygon to `lo <= x <= hi`.
+fn clip_x(p: &[(f64, f64)], lo: f64, hi: f64) -> Vec<(f64, f64)> {
+    fn half(p: &[(f64, f64)], inside: impl Fn(f64) -> bool, edge: f64) -> Vec<(f64, f64)> {
+        let mut out = Vec::with_capacity(p.len() + 2);
+        for i in 0..p.len() {
+            let a = p[i];
+            let b = p[(i + 1) % p.len()];
+            let (ia, ib) = (inside(a.0), inside(b.0));
+            if ia {
+                out.push(a);
+            }
+            if ia != ib {
+                let f = (edge - a.0) / (b.0 - a.0);
+                out.push((edge, a.1 + f * (b.1 - a.1)));
+            }
+        }
+        out
+    }
+    if p.iter().all(|q| q.0 >= lo && q.0 <= hi) {
+        return p.to_vec();
+    }
+    let p = half(p, |x| x >= lo, lo);
+    if p.is_empty() {
+        return p;
+    }
+    half(&p, |x| x <= hi, hi)
+}
+
+/// View::Auto: a surface of revolution → Unrolled, otherwise Orthographic along the
+/// direction of smallest extent (see the module doc).
+fn detect(g: &Geometry) -> Projection {
+    let total: f64 = g.areas.iter().sum();
+    if !(total > 0.0) {
+        return Projection::orthographic(Vector3::z());
+    }
+    let mut m = Vector3::zeros();
+    for (c, &a) in g.centroids.iter().zip(&g.areas) {
+        m += c * a;
+    }
+    m /= total;
+    // Second moment of the surface about m: ∫ d dᵀ dA = A/12 (Σ dᵢdᵢᵀ + s sᵀ), s = Σ dᵢ.
+    let mut cov = Matrix3::zeros();
+    for (v, &a) in g.verts.iter().zip(&g.areas) {
+        let d = v.map(|p| p - m);
+        let s = d[0] + d[1] + d[2];
+        let mut acc = s * s.transpose();
+        for di in &d {
+            acc += di * di.transpose();
+        }
+        cov += acc * (a / 12.0);
+    }
+    cov /= total;
+    let scale = cov.trace().sqrt().max(f64::MIN_POSITIVE);
+    let eig = SymmetricEigen::new(cov);
+
+    let snap = |v: Vector3<f64>| -> Vector3<f64> {
+        let d = dominant(&v);
+        let v = if v[d] < 0.0 { -v } else { v };
+        if v[d] > 1.0f64.to_radians().cos() {
+            Vector3::from(AXES[d])
+        } else {
+            v
+        }
+    };
+    let mut cands: Vec<Vector3<f64>> = AXES.iter().map(|&a| Vector3::from(a)).collect();
+    for i in 0..3 {
+        let v = snap(eig.eigenvectors.column(i).into_owned());
+        if cands.iter().all(|c| c.dot(&v).abs() < 1.0 - 1e-9) {
+            cands.push(v);
+        }
+    }
+    let mut best: Option<(f64, Projection)> = None;
+    for a in cands {
+        if let Some((score, origin)) = revolution_fit(g, a, m, scale, total) {
+            // strict improvement needed: ties favour the coordinate axes (tried first)
+            if best.as_ref().is_none_or(|(b, _)| score < b - 1e-6) {
+                best = Some((score, Projection::unrolled(a, origin)));
+            }
+        }
+    }
+    if let Some((_, p)) = best {
+        return p;
+    }
+    let imin = (0..3)
+        .min_by(|&i, &j| eig.eigenvalues[i].total_cmp(&eig.eigenvalues[j]))
+        .unwrap_or(2);
+    Projection::orthographic(snap(eig.eigenvectors.column(imin).into_owned()))
+}
+
+/// Does the surface look like a surface of revolution about direction `a`? Returns a
+/// score (lower is better) and the axis' point nearest the world origin.
+fn revolution_fit(
+    g: &Geometry,
+    a: Vector3<f64>,
+    m: Vector3<f64>,
+    scale: f64,
+    total: f64,
+) -> Option<(f64, Vector3<f64>)> {
+    let Projection::Unrolled { e1, e2, .. } = Projection::unrolled(a, Vector3::zeros()) else {
+        unreachable!()
+    };
+    let mantle: Vec<usize> = (0..g.areas.len())
+        .filter(|&t| g.areas[t] > 0.0 && g.normals[t].dot(&a).abs() < CAP_COS)
+        .collect();
+    let mantle_area: f64 = mantle.iter().map(|&t| g.areas[t]).sum();
+    if mantle_area < 0.3 * total || mantle.len() < 2 {
+        return None;
+    }
+    // local coordinates: q across the axis, s along it, scaled to O(1)
+    let local = |p: &Vector3<f64>| {
+        let d = (p - m) / scale;
+        (d.dot(&e1), d.dot(&e2), d.dot(&a))
+    };
+    let rows = mantle.len() * 3;
+    let mut mat = DMatrix::<f64>::zeros(rows, 5);
+    let mut rhs = DVector::<f64>::zeros(rows);
+    let mut pts = Vec::with_capacity(rows);
+    for (k, &t) in mantle.iter().enumerate() {
+        for (j, v) in g.verts[t].iter().enumerate() {
+            let (q1, q2, s) = local(v);
+            let r = 3 * k + j;
+            mat.row_mut(r)
+                .copy_from_slice(&[2.0 * q1, 2.0 * q2, 1.0, s, s * s]);
+            rhs[r] = q1 * q1 + q2 * q2;
+            pts.push((q1, q2, s));
+        }
+    }
+    let x = mat.svd(true, true).solve(&rhs, 1e-12).ok()?;
+    let (c1, c2) = (x[0], x[1]);
+    let (mut sum_d, mut sum_r2) = (0.0, 0.0);
+    for &(q1, q2, s) in &pts {
+        let d = (q1 - c1).hypot(q2 - c2);
+        let r = (c1 * c1 + c2 * c2 + x[2] + x[3] * s + x[4] * s * s)
+            .max(0.0)
+            .sqrt();
+        sum_d += d;
+        sum_r2 += (d - r) * (d - r);
+    }
+    let n = pts.len() as f64;
+    let mean_r = sum_d / n;
+    if !(mean_r > 1e-9) {
+        return None;
+    }
+    let rms = (sum_r2 / n).sqrt() / mean_r;
+    if !(rms < 0.03) {
+        return None;
+    }
+    let mut tang = 0.0;
+    let mut bins = [false; 36];
+    for &t in &mantle {
+        let (q1, q2, _) = local(&g.centroids[t]);
+        let (r1, r2) = (q1 - c1, q2 - c2);
+        let len = r1.hypot(r2);
+        if len <= 0.0 {
+            tang += g.areas[t];
+            continue;
+        }
+        let radial = (e1 * r1 + e2 * r2) / len;
+        tang += g.areas[t] * g.normals[t].dot(&a.cross(&radial)).abs();
+        let th = r2.atan2(r1).to_degrees();
+        bins[(((th + 180.0) / 10.0) as usize).min(35)] = true;
+    }
+    let tang = tang / mantle_area;
+    if !(tang < 0.2) || bins.iter().filter(|&&b| b).count() < 9 {
+        return None;
+    }
+    let o = m + (e1 * c1 + e2 * c2) * scale;
+    Some((rms + tang, o - a * o.dot(&a)))
+}
+
+// ---------------------------------------------------------------------------------------
+// Drawing
+
+struct DrawCtx<'a> {
+    req: &'a MapRequest<'a>,
+    proj: &'a Projection,
+    polys: &'a [(usize, Vec<(f64, f64)>)],
+    bar_range: (f64, f64),
+    xr: (f64, f64),
+    yr: (f64, f64),
+    hidden: usize,
+}
+
+struct Drawn {
+    xr: (f64, f64),
+    yr: (f64, f64),
+    plot_area: PixelRect,
+    bar_area: PixelRect,
+    px_x: (i32, i32),
+    px_y: (i32, i32),
+}
+
+fn ensure_font() -> Result<(), String> {
+    static FONT: OnceLock<Result<(), String>> = OnceLock::new();
+    FONT.get_or_init(|| {
+        plotters::style::register_font("sans-serif", FontStyle::Normal, FONT_TTF)
+            .map_err(|_| "the shipped font assets/DejaVuSans.ttf could not be loaded".to_string())
+    })
+    .clone()
+}
+
+/// An f64 axis with given tick positions (plotters' `WithKeyPoints` cannot take a label
+/// formatter); it maps values exactly like plotters' f64 axes.
+struct Ticked {
+    lo: f64,
+    hi: f64,
+    ticks: Vec<f64>,
+}
+
+impl Ticked {
+    fn new((lo, hi): (f64, f64), ticks: Vec<f64>) -> Self {
+        Ticked { lo, hi, ticks }
+    }
+}
+
+impl Ranged for Ticked {
+    type FormatOption = DefaultFormatting;
+    type ValueType = f64;
+    fn map(&self, v: &f64, limit: (i32, i32)) -> i32 {
+        axis_map(*v, (self.lo, self.hi), limit)
+    }
+    fn key_points<H: KeyPointHint>(&self, hint: H) -> Vec<f64> {
+        if hint.max_num_points() == 0 {
+            Vec::new()
+        } else {
+            self.ticks.clone()
+        }
+    }
+    fn range(&self) -> std::ops::Range<f64> {
+        self.lo..self.hi
+    }
+}
+
+fn rect_of(r: (std::ops::Range<i32>, std::ops::Range<i32>)) -> PixelRect {
+    PixelRect {
+        left: r.0.start,
+        right: r.0.end,
+        top: r.1.start,
+        bottom: r.1.end,
+    }
+}
+
+fn rgb(c: [u8; 3]) -> RGBColor {
+    RGBColor(c[0], c[1], c[2])
+}
+
+impl DrawCtx<'_> {
+    fn draw(&self, out: &Path) -> Result<Drawn, String> {
+        let e = |e: &dyn std::fmt::Display| e.to_string();
+        ensure_font()?;
+        let req = self.req;
+        let (w, h) = (req.width, req.height);
+        let k = (w.min(h) as f64 / 600.0).clamp(0.6, 2.5);
+        let px = |v: f64| (v * k).round() as u32;
+        let font = |size: f64| (FontFamily::SansSerif, size * k).into_font();
+        let tick_font = font(14.0);
+        let desc_font = font(16.0);
+        let text_w = |s: &str| {
+            tick_font
+                .box_size(s)
+                .map(|b| b.0)
+                .unwrap_or(s.len() as u32 * px(8.0))
+        };
+        let labels_w = |ticks: &[f64], step: f64, scale: f64| {
+            ticks
+                .iter()
+                .map(|&v| text_w(&fmt_tick(v, step, scale)))
+                .max()
+                .unwrap_or(0)
+        };
+        let tick_len = px(5.0);
+        let margin = px(14.0);
+        let xlab = px(56.0);
+        // a label area: tick, gap, tick labels, gap, rotated axis description
+        let label_area = |lw: u32| tick_len + px(6.0) + lw + px(10.0) + px(22.0);
+
+        let root = BitMapBackend::new(out, (w, h)).into_drawing_area();
+        root.fill(&WHITE).map_err(|x| e(&x))?;
+        let title = format!(
+            "{}: {} at t = {} s",
+            req.mesh_id,
+            quantity_name(req.quantity),
+            fmt_time(req.time)
+        );
+        let body = root
+            .margin(px(8.0), 0, 0, 0)
+            .titled(&title, font(21.0).color(&BLACK))
+            .map_err(|x| e(&x))?;
+        // Height of both plotting areas (the bar is aligned with the map).
+        let ph = (body.dim_in_pixel().1 as i32 - 2 * margin as i32 - xlab as i32).max(1);
+
+        // colour bar: ticks first, then its width from the widest label
+        let (lo, hi) = self.bar_range;
+        let (bticks, bstep) = nice_ticks(lo, hi, (ph / px(45.0).max(1) as i32).max(2) as usize);
+        let bscale = lo.abs().max(hi.abs());
+        let strip = px(24.0);
+        let bar_label_area = label_area(labels_w(&bticks, bstep, bscale));
+        let bar_w = (px(10.0) + strip + bar_label_area + px(6.0)).min(w / 3);
+        let (main, bar) = body.split_horizontally(w - bar_w);
+
+        // main chart: the y label area depends on the y labels, which (for equal scales)
+        // depend on the plot width: two passes settle it
+        let (xdesc, ydesc) = self.proj.labels();
+        let unrolled = matches!(self.proj, Projection::Unrolled { .. });
+        let main_w = main.dim_in_pixel().0 as i32;
+        let mut ylab = px(84.0);
+        let mut layout = None;
+        for _ in 0..2 {
+            let pw = (main_w - margin as i32 - px(8.0) as i32 - ylab as i32).max(1);
+            let (mut xr, mut yr) = (self.xr, self.yr);
+            if !unrolled {
+                let s = ((xr.1 - xr.0) / pw as f64).max((yr.1 - yr.0) / ph as f64);
+                let grow = |r: (f64, f64), n: i32| {
+                    let c = 0.5 * (r.0 + r.1);
+                    (c - 0.5 * s * n as f64, c + 0.5 * s * n as f64)
+                };
+                xr = grow(xr, pw);
+                yr = grow(yr, ph);
+            }
+            let (xticks, xstep) = if unrolled {
+                let step = if pw >= 9 * px(50.0) as i32 {
+                    45.0
+                } else {
+                    90.0
+                };
+                let n = (360.0 / step) as i32;
+                ((0..=n).map(|i| -180.0 + step * i as f64).collect(), step)
+            } else {
+                nice_ticks(xr.0, xr.1, (pw / px(90.0).max(1) as i32).max(2) as usize)
+            };
+            let (yticks, ystep) =
+                nice_ticks(yr.0, yr.1, (ph / px(55.0).max(1) as i32).max(2) as usize);
+            let yscale = yr.0.abs().max(yr.1.abs());
+            ylab = label_area(labels_w(&yticks, ystep, yscale));
+            layout = Some((xr, yr, xticks, xstep, yticks, ystep));
+        }
+        let (xr, yr, xticks, xstep, yticks, ystep) = layout.expect("two layout passes");
+        let xscale = xr.0.abs().max(xr.1.abs());
+        let yscale = yr.0.abs().max(yr.1.abs());
+        let xfmt = move |v: &f64| fmt_tick(*v, xstep, xscale);
+        let yfmt = move |v: &f64| fmt_tick(*v, ystep, yscale);
+
+        let mut chart = ChartBuilder::on(&main)
+            .margin(margin)
+            .margin_right(px(8.0))
+            .x_label_area_size(xlab)
+            .y_label_area_size(ylab)
+            .build_cartesian_2d(Ticked::new(xr, xticks), Ticked::new(yr, yticks))
+            .map_err(|x| e(&x))?;
+        let values = req.values;
+        // Each triangle is filled and outlined in its colour: plotters' polygon fill
+        // leaves out the last scan line, which would otherwise show as hairlines.
+        for (t, p) in self.polys {
+            let c = rgb(colormap((values[*t] - lo) / (hi - lo)));
+            let mut ring = p.clone();
+            ring.push(p[0]);
+            chart
+                .draw_series([
+                    Polygon::new(p.clone(), c.filled()).into_dyn(),
+                    PathElement::new(ring, c.stroke_width(1)).into_dyn(),
+                ])
+                .map_err(|x| e(&x))?;
+        }
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .set_all_tick_mark_size(tick_len)
+            .x_desc(xdesc)
+            .y_desc(ydesc)
+            .label_style(tick_font.clone())
+            .axis_desc_style(desc_font.clone())
+            .x_label_formatter(&xfmt)
+            .y_label_formatter(&yfmt)
+            .draw()
+            .map_err(|x| e(&x))?;
+        let plot_area = rect_of(chart.plotting_area().get_pixel_range());
+        let p0 = chart.backend_coord(&(xr.0, yr.0));
+        let p1 = chart.backend_coord(&(xr.1, yr.1));
+
+        // colour bar, aligned with the plotting area; one pixel row per colour
+        let bfmt = move |v: &f64| fmt_tick(*v, bstep, bscale);
+        let mut bchart = ChartBuilder::on(&bar)
+            .margin_top(margin)
+            .margin_bottom(margin)
+            .margin_left(px(10.0))
+            .margin_right(px(6.0))
+            .x_label_area_size(xlab)
+            .right_y_label_area_size(bar_label_area)
+            .build_cartesian_2d(0f64..1f64, Ticked::new((lo, hi), bticks))
+            .map_err(|x| e(&x))?;
+        let strip_area = bchart.plotting_area().strip_coord_spec();
+        let (sw, sh) = strip_area.dim_in_pixel();
+        let (sw, sh) = (sw as i32, sh as i32);
+        for row in 0..sh {
+            let t = if sh > 1 {
+                1.0 - row as f64 / (sh - 1) as f64
+            } else {
+                0.5
+            };
+            strip_area
+                .draw(&Rectangle::new(
+                    [(0, row), (sw, row + 1)],
+                    rgb(colormap(t)).filled(),
+                ))
+                .map_err(|x| e(&x))?;
+        }
+        bchart
+            .configure_mesh()
+            .disable_mesh()
+            .disable_x_axis()
+            .x_labels(0)
+            .set_all_tick_mark_size(tick_len)
+            .y_desc(bar_label(req.quantity, req.units))
+            .label_style(tick_font.clone())
+            .axis_desc_style(desc_font.clone())
+            .y_label_formatter(&bfmt)
+            .draw()
+            .map_err(|x| e(&x))?;
+        let bar_area = rect_of(bchart.plotting_area().get_pixel_range());
+        // a thin frame around the strip
+        let frame = BLACK.stroke_width(1);
+        strip_area
+            .draw(&Rectangle::new([(0, 0), (sw - 1, sh - 1)], frame))
+            .map_err(|x| e(&x))?;
+
+        if self.hidden > 0 {
+            let note = format!(
+                "{} end-cap triangle{} (normal along the axis) not shown",
+                self.hidden,
+                if self.hidden == 1 { "" } else { "s" }
+            );
+            root.draw_text(
+                &note,
+                &font(12.0).color(&RGBColor(90, 90, 90)),
+                (px(6.0) as i32, h as i32 - px(16.0) as i32),
+            )
+            .map_err(|x| e(&x))?;
+        }
+        root.present().map_err(|x| e(&x))?;
+        Ok(Drawn {
+            xr,
+            yr,
+            plot_area,
+            bar_area,
+            px_x: (p0.0, p1.0),
+            px_y: (p0.1, p1.1),
+        })
+    }
+}
+
+fn quantity_name(q: &str) -> String {
+    match q {
+        "heat_flux" => "heat flux".to_string(),
+        other => other.to_string(),
+    }
+}
+
+fn bar_label(q: &str, units: &str) -> String {
+    let units = match (units, q) {
+        ("", "temperature") => "K",
+        ("", "heat_flux") => "W/m²",
+        (u, _) => u,
+    };
+    if units.is_empty() {
+        quantity_name(q)
+    } else {
+        format!("{} [{}]", quantity_name(q), units)
+    }
+}
+
+fn fmt_time(t: f64) -> String {
+    let a = t.abs();
+    if t == 0.0 {
+        "0".to_string()
+    } else if (0.01..1e5).contains(&a) {
+        format!("{t:.3}")
+    } else {
+        format!("{t:.3e}")
+    }
+}
+
+/// Round tick positions in lo..=hi, about `n` of them, and their step.
+fn nice_ticks(lo: f64, hi: f64, n: usize) -> (Vec<f64>, f64) {
+    let span = hi - lo;
+    let raw = span / n.max(1) as f64;
+    let mag = 10f64.powf(raw.log10().floor());
+    let f = raw / mag;
+    let step = mag
+        * if f <= 1.0 {
+            1.0
+        } else if f <= 2.0 {
+            2.0
+        } else if f <= 2.5 {
+            2.5
+        } else if f <= 5.0 {
+            5.0
+        } else {
+            10.0
+        };
+    let first = (lo / step).ceil() as i64;
+    let last = (hi / step).floor() as i64;
+    let ticks = (first..=last)
+        .map(|i| {
+            let v = i as f64 * step;
+            if v.abs() < step * 1e-9 {
+                0.0
+            } else {
+                v.clamp(lo, hi)
+            }
+        })
+        .collect();
+    (ticks, step)
+}
+
+/// A tick label with as many decimals as the step needs; scientific for very large or
+/// very small magnitudes.
+fn fmt_tick(v: f64, step: f64, scale: f64) -> String {
+    let v = if v.abs() < step * 1e-6 { 0.0 } else { v };
+    if scale >= 1e5 || (scale > 0.0 && scale < 1e-3) {
+        let digits = ((scale / step).log10().ceil().max(0.0) as usize).min(8);
+        return format!("{v:.digits$e}");
+    }
+    let mut d = 0usize;
+    while d < 10 {
+        let x = step * 10f64.powi(d as i32);
+        if (x - x.round()).abs() < 1e-6 * x.max(1.0) {
+            break;
+        }
+        d += 1;
+    }
+    format!("{v:.d$}")
+}

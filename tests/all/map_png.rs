@@ -1,0 +1,359 @@
+//! Wall maps: per-triangle values rendered to PNG (src/post/map.rs).
+
+use std::path::PathBuf;
+
+use thermogran::post::map::{colormap, render_map, MapError, MapInfo, MapRequest, View};
+
+fn out(name: &str) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("map_png");
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+/// Open cylinder about +y, radius `r`, y in -0.1..0.1, `nt` facets around, `na` rows.
+/// Facet k spans φ = φ0 + 2π k/nt .. φ0 + 2π (k+1)/nt, vertex (r sin φ, y, r cos φ): in
+/// the unrolled view about +y (θ = atan2(x, z)) θ = φ. Triangles 2·(row·nt + k) and +1.
+/// With `caps`, both flat ends are closed by fans around a centre vertex.
+fn drum(r: f64, nt: usize, na: usize, phi0: f64, caps: bool) -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
+    let mut v = Vec::new();
+    for j in 0..=na {
+        let y = -0.1 + 0.2 * j as f64 / na as f64;
+        for k in 0..nt {
+            let phi = phi0 + std::f64::consts::TAU * k as f64 / nt as f64;
+            v.push([r * phi.sin(), y, r * phi.cos()]);
+        }
+    }
+    let id = |j: usize, k: usize| (j * nt + k % nt) as u32;
+    let mut t = Vec::new();
+    for j in 0..na {
+        for k in 0..nt {
+            // outward normals
+            t.push([id(j, k), id(j, k + 1), id(j + 1, k + 1)]);
+            t.push([id(j, k), id(j + 1, k + 1), id(j + 1, k)]);
+        }
+    }
+    if caps {
+        for (j, y) in [(0, -0.1), (na, 0.1)] {
+            let c = v.len() as u32;
+            v.push([0.0, y, 0.0]);
+            for k in 0..nt {
+                t.push([c, id(j, k), id(j, k + 1)]);
+            }
+        }
+    }
+    (v, t)
+}
+
+/// Flat plate z = 0, x in 0..1, y in 0..0.5, nx × ny quads of two triangles.
+fn plate(nx: usize, ny: usize) -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
+    let mut v = Vec::new();
+    for j in 0..=ny {
+        for i in 0..=nx {
+            v.push([i as f64 / nx as f64, 0.5 * j as f64 / ny as f64, 0.0]);
+        }
+    }
+    let id = |i: usize, j: usize| (j * (nx + 1) + i) as u32;
+    let mut t = Vec::new();
+    for j in 0..ny {
+        for i in 0..nx {
+            t.push([id(i, j), id(i + 1, j), id(i + 1, j + 1)]);
+            t.push([id(i, j), id(i + 1, j + 1), id(i, j + 1)]);
+        }
+    }
+    (v, t)
+}
+
+fn centroid(v: &[[f64; 3]], t: &[u32; 3]) -> [f64; 3] {
+    let mut c = [0.0; 3];
+    for &i in t {
+        for d in 0..3 {
+            c[d] += v[i as usize][d] / 3.0;
+        }
+    }
+    c
+}
+
+fn request<'a>(
+    v: &'a [[f64; 3]],
+    t: &'a [[u32; 3]],
+    values: &'a [f64],
+    view: View,
+) -> MapRequest<'a> {
+    MapRequest {
+        vertices: v,
+        triangles: t,
+        values,
+        quantity: "temperature",
+        units: "K",
+        mesh_id: "drum",
+        time: 1.234,
+        view,
+        width: 800,
+        height: 600,
+        range: None,
+    }
+}
+
+fn pixel(img: &image::RgbImage, (x, y): (i32, i32)) -> [u8; 3] {
+    img.get_pixel(x as u32, y as u32).0
+}
+
+fn close(a: [u8; 3], b: [u8; 3], tol: i32) -> bool {
+    (0..3).all(|i| (a[i] as i32 - b[i] as i32).abs() <= tol)
+}
+
+/// Position of a colour on the colour map, 0..=1 (nearest of 1001 samples).
+fn colour_index(c: [u8; 3]) -> f64 {
+    let d = |s: [u8; 3]| {
+        (0..3)
+            .map(|i| (s[i] as i32 - c[i] as i32).pow(2))
+            .sum::<i32>()
+    };
+    let best = (0..=1000)
+        .min_by_key(|&i| d(colormap(i as f64 / 1000.0)))
+        .unwrap();
+    best as f64 / 1000.0
+}
+
+fn pixel_at(info: &MapInfo, p: [f64; 3]) -> (i32, i32) {
+    let [x, y] = info.project(p);
+    info.data_to_pixel(x, y)
+}
+
+/// Drum field: the centroid's angle θ = atan2(x, z) in degrees (the unrolled view's
+/// angle about +y), plus a little per row: monotone in θ along a row.
+fn drum_values(v: &[[f64; 3]], t: &[[u32; 3]]) -> Vec<f64> {
+    t.iter()
+        .map(|tr| {
+            let c = centroid(v, tr);
+            300.0 + c[0].atan2(c[2]).to_degrees() / 2.0 + 10.0 * c[1]
+        })
+        .collect()
+}
+
+#[test]
+fn drum_unrolled_hot_and_cold_pixels_match_the_bar_ends() {
+    let (nt, na) = (48, 4);
+    let (v, t) = drum(0.1, nt, na, -std::f64::consts::PI, false);
+    let vals = drum_values(&v, &t);
+    let path = out("drum.png");
+    let info = render_map(&request(&v, &t, &vals, View::Auto), &path).unwrap();
+    assert!(info.view_used.starts_with("unrolled"), "{}", info.view_used);
+    let View::Unrolled { axis, .. } = info.view else {
+        panic!("{:?}", info.view)
+    };
+    assert!((axis[1] - 1.0).abs() < 1e-9, "axis {axis:?}");
+    assert_eq!(info.hidden_triangles, 0);
+
+    let img = image::open(&path).unwrap().to_rgb8();
+    assert_eq!(img.dimensions(), (800, 600));
+
+    let hot = (0..vals.len())
+        .max_by(|&a, &b| vals[a].total_cmp(&vals[b]))
+        .unwrap();
+    let cold = (0..vals.len())
+        .min_by(|&a, &b| vals[a].total_cmp(&vals[b]))
+        .unwrap();
+    let bar = info.bar_area;
+    let bx = (bar.left + bar.right) / 2;
+    let bar_top = pixel(&img, (bx, bar.top + 1));
+    let bar_bottom = pixel(&img, (bx, bar.bottom - 2));
+    assert!(close(bar_top, colormap(1.0), 3), "{bar_top:?}");
+    assert!(close(bar_bottom, colormap(0.0), 3), "{bar_bottom:?}");
+
+    let ph = pixel(&img, pixel_at(&info, centroid(&v, &t[hot])));
+    let pc = pixel(&img, pixel_at(&info, centroid(&v, &t[cold])));
+    assert!(close(ph, bar_top, 3), "hot {ph:?} vs bar top {bar_top:?}");
+    assert!(
+        close(pc, bar_bottom, 3),
+        "cold {pc:?} vs bar bottom {bar_bottom:?}"
+    );
+}
+
+#[test]
+fn drum_colours_are_monotone_along_theta() {
+    let (nt, na) = (48, 4);
+    let (v, t) = drum(0.1, nt, na, -std::f64::consts::PI, false);
+    let vals = drum_values(&v, &t);
+    let path = out("drum_monotone.png");
+    let info = render_map(&request(&v, &t, &vals, View::Auto), &path).unwrap();
+    let img = image::open(&path).unwrap().to_rgb8();
+    // along the middle of the second row
+    let y = -0.1 + 0.2 * 1.5 / na as f64;
+    let mut last = -1.0;
+    let mut first = None;
+    for i in 0..=356 {
+        let theta = -178.0 + i as f64;
+        let c = pixel(&img, info.data_to_pixel(theta, y));
+        let ci = colour_index(c);
+        assert!(
+            ci >= last - 0.002,
+            "θ = {theta}: colour index {ci} after {last}"
+        );
+        last = ci;
+        first.get_or_insert(ci);
+    }
+    assert!(first.unwrap() < 0.05 && last > 0.95, "{first:?} .. {last}");
+}
+
+#[test]
+fn drum_seam_triangles_do_not_band_across_the_map() {
+    // facets straddle θ = ±180°: facet nt-1 spans 176.25° .. 183.75°
+    let (nt, na) = (48, 4);
+    let phi0 = -std::f64::consts::PI + 0.5 * std::f64::consts::TAU / nt as f64;
+    let (v, t) = drum(0.1, nt, na, phi0, true);
+    let caps = t.len() - 2 * nt * na;
+    let mut vals = vec![300.0; t.len()];
+    for j in 0..na {
+        for s in 0..2 {
+            vals[2 * (j * nt + nt - 1) + s] = 400.0;
+        }
+    }
+    let path = out("drum_seam.png");
+    let info = render_map(&request(&v, &t, &vals, View::Auto), &path).unwrap();
+    assert!(info.view_used.starts_with("unrolled"), "{}", info.view_used);
+    assert_eq!(info.hidden_triangles, caps, "end caps are left out");
+    let img = image::open(&path).unwrap().to_rgb8();
+    let hot = colormap(1.0);
+    let cold = colormap(0.0);
+    for row in 0..na {
+        let y = -0.1 + 0.2 * (row as f64 + 0.5) / na as f64;
+        for theta in [-179.0, -177.0, 177.0, 179.0] {
+            let c = pixel(&img, info.data_to_pixel(theta, y));
+            assert!(close(c, hot, 3), "θ {theta}, y {y}: {c:?}");
+        }
+        for theta in [-170.0, -90.0, 0.0, 90.0, 170.0] {
+            let c = pixel(&img, info.data_to_pixel(theta, y));
+            assert!(close(c, cold, 3), "θ {theta}, y {y}: {c:?} (seam band?)");
+        }
+    }
+}
+
+#[test]
+fn flat_plate_is_orthographic_with_colour_increasing_in_x() {
+    let (v, t) = plate(20, 10);
+    let vals: Vec<f64> = t.iter().map(|tr| 1e4 * centroid(&v, tr)[0]).collect();
+    let path = out("plate.png");
+    let mut req = request(&v, &t, &vals, View::Auto);
+    req.quantity = "heat_flux";
+    req.units = "W/m²";
+    req.mesh_id = "plate";
+    let info = render_map(&req, &path).unwrap();
+    assert!(
+        info.view_used.starts_with("orthographic"),
+        "{}",
+        info.view_used
+    );
+    let View::Orthographic { normal } = info.view else {
+        panic!("{:?}", info.view)
+    };
+    assert!((normal[2].abs() - 1.0).abs() < 1e-9, "{normal:?}");
+    let img = image::open(&path).unwrap().to_rgb8();
+    assert_eq!(img.dimensions(), (800, 600));
+    let mut last = -1.0;
+    for i in 0..=98 {
+        let x = 0.005 + 0.01 * i as f64;
+        let c = pixel(&img, pixel_at(&info, [x, 0.26, 0.0]));
+        let ci = colour_index(c);
+        assert!(
+            ci >= last - 0.002,
+            "x = {x}: colour index {ci} after {last}"
+        );
+        last = ci;
+    }
+    let left = colour_index(pixel(&img, pixel_at(&info, [0.01, 0.25, 0.0])));
+    let right = colour_index(pixel(&img, pixel_at(&info, [0.99, 0.25, 0.0])));
+    assert!(left < 0.05 && right > 0.95, "{left} .. {right}");
+}
+
+#[test]
+fn explicit_views_and_sizes() {
+    let (v, t) = drum(0.1, 24, 3, 0.0, false);
+    let vals: Vec<f64> = (0..t.len()).map(|i| i as f64).collect();
+    let path = out("drum_ortho.png");
+    let mut req = request(
+        &v,
+        &t,
+        &vals,
+        View::Orthographic {
+            normal: [0.0, 0.0, 1.0],
+        },
+    );
+    req.width = 640;
+    req.height = 480;
+    let info = render_map(&req, &path).unwrap();
+    assert!(info.view_used.starts_with("orthographic"));
+    assert_eq!(
+        image::open(&path).unwrap().to_rgb8().dimensions(),
+        (640, 480)
+    );
+
+    let path = out("drum_unrolled_wide.png");
+    req.view = View::Unrolled {
+        axis: [0.0, 1.0, 0.0],
+        origin: [0.0, 0.0, 0.0],
+    };
+    req.width = 1000;
+    req.height = 400;
+    render_map(&req, &path).unwrap();
+    assert_eq!(
+        image::open(&path).unwrap().to_rgb8().dimensions(),
+        (1000, 400)
+    );
+}
+
+#[test]
+fn constant_values_still_render() {
+    let (v, t) = drum(0.1, 48, 4, 0.0, false);
+    let vals = vec![320.0; t.len()];
+    let path = out("drum_constant.png");
+    let info = render_map(&request(&v, &t, &vals, View::Auto), &path).unwrap();
+    assert_eq!((info.min, info.max), (320.0, 320.0));
+    assert!(info.bar_range.0 < 320.0 && info.bar_range.1 > 320.0);
+    assert!(info.bar_range.1 - info.bar_range.0 < 1e-2);
+    let img = image::open(&path).unwrap().to_rgb8();
+    let c = pixel(&img, pixel_at(&info, centroid(&v, &t[10])));
+    assert!(close(c, colormap(0.5), 3), "{c:?}");
+}
+
+#[test]
+fn bad_input_is_an_error_naming_the_file() {
+    let (v, t) = plate(4, 2);
+    let good: Vec<f64> = vec![1.0; t.len()];
+    let path = out("bad.png");
+    let name = "bad.png";
+
+    let mut nan = good.clone();
+    nan[3] = f64::NAN;
+    let e = render_map(&request(&v, &t, &nan, View::Auto), &path).unwrap_err();
+    assert!(
+        matches!(e, MapError::NonFiniteValue { index: 3, .. }),
+        "{e}"
+    );
+    assert!(e.to_string().contains(name), "{e}");
+
+    let short = &good[1..];
+    let e = render_map(&request(&v, &t, short, View::Auto), &path).unwrap_err();
+    assert!(matches!(e, MapError::LengthMismatch { .. }), "{e}");
+    assert!(e.to_string().contains(name), "{e}");
+
+    let e = render_map(&request(&[], &[], &[], View::Auto), &path).unwrap_err();
+    assert!(matches!(e, MapError::EmptyMesh { .. }), "{e}");
+    assert!(e.to_string().contains(name), "{e}");
+
+    let bad_tri = [[0u32, 1, 99]];
+    let e = render_map(&request(&v, &bad_tri, &[1.0], View::Auto), &path).unwrap_err();
+    assert!(matches!(e, MapError::BadIndex { .. }), "{e}");
+
+    let e = render_map(
+        &request(&v, &t, &good, View::Orthographic { normal: [0.0; 3] }),
+        &path,
+    )
+    .unwrap_err();
+    assert!(matches!(e, MapError::BadView { .. }), "{e}");
+
+    let unwritable = PathBuf::from("/nonexistent-dir-for-map-test/sub/map.png");
+    let e = render_map(&request(&v, &t, &good, View::Auto), &unwritable).unwrap_err();
+    assert!(matches!(e, MapError::Render { .. }), "{e}");
+    assert!(e.to_string().contains("map.png"), "{e}");
+}
