@@ -17,9 +17,10 @@
 //!   the axis. For a drum about +y that is θ = atan2(x, z); about +z, θ = atan2(y, x).
 //!   Triangles that straddle the θ = ±180° seam are unwrapped around their own centroid
 //!   and drawn twice, shifted by ±360° and clipped to the map, so no band crosses it.
-//!   **End caps are omitted**: triangles whose unit normal has |n·axis| ≥ 0.9 (flat
-//!   ends of a drum, and triangles touching the axis) are not drawn; the image says how
-//!   many were left out and [`MapInfo::hidden_triangles`] counts them.
+//!   **End caps are omitted**: triangles whose unit normal has |n·axis| ≥ 0.9 (the flat
+//!   ends of a drum) are not drawn; a note at the bottom of the image says how many were
+//!   left out and [`MapInfo::hidden_triangles`] counts them. A vertex on the axis (a cone's
+//!   tip) takes its triangle's centroid angle.
 //! * [`View::Orthographic`] — projection on the plane perpendicular to `normal`, with
 //!   equal scales on both axes. For a normal along a coordinate axis the axes are the two
 //!   other coordinates in order (normal x: y, z; normal y: x, z; normal z: x, y),
@@ -927,7 +928,8 @@ impl DrawCtx<'_> {
         ensure_font()?;
         let req = self.req;
         let (w, h) = (req.width, req.height);
-        let k = (w.min(h) as f64 / 600.0).clamp(0.6, 2.5);
+        // text and spacing scale with the image (1 at 800×600), never below readable
+        let k = ((w as f64 * h as f64).sqrt() / 690.0).clamp(0.75, 2.5);
         let px = |v: f64| (v * k).round() as u32;
         let font = |size: f64| (FontFamily::SansSerif, size * k).into_font();
         let tick_font = font(14.0);
@@ -959,9 +961,18 @@ impl DrawCtx<'_> {
             quantity_name(req.quantity),
             fmt_time(req.time)
         );
+        // shrink a title that would not fit the width
+        let mut title_size = 21.0;
+        if let Ok((tw, _)) = font(title_size).box_size(&title) {
+            let room = w.saturating_sub(px(12.0)).max(1);
+            if tw > room {
+                title_size *= room as f64 / tw as f64;
+            }
+        }
+        let title_font = font(title_size);
         let body = root
             .margin(px(8.0), 0, 0, 0)
-            .titled(&title, font(21.0).color(&BLACK))
+            .titled(&title, title_font.color(&BLACK))
             .map_err(|x| e(&x))?;
         // Height of both plotting areas (the bar is aligned with the map).
         let ph = (body.dim_in_pixel().1 as i32 - 2 * margin as i32 - xlab as i32).max(1);

@@ -300,6 +300,18 @@ fn explicit_views_and_sizes() {
         image::open(&path).unwrap().to_rgb8().dimensions(),
         (1000, 400)
     );
+
+    for (w, h) in [(200, 150), (1920, 1080)] {
+        let path = out(&format!("drum_{w}x{h}.png"));
+        req.width = w;
+        req.height = h;
+        req.view = View::Auto;
+        render_map(&req, &path).unwrap();
+        assert_eq!(image::open(&path).unwrap().to_rgb8().dimensions(), (w, h));
+    }
+    req.width = 199;
+    let e = render_map(&req, &out("too_small.png")).unwrap_err();
+    assert!(matches!(e, MapError::BadSize { .. }), "{e}");
 }
 
 #[test]
@@ -356,4 +368,87 @@ fn bad_input_is_an_error_naming_the_file() {
     let e = render_map(&request(&v, &t, &good, View::Auto), &unwritable).unwrap_err();
     assert!(matches!(e, MapError::Render { .. }), "{e}");
     assert!(e.to_string().contains("map.png"), "{e}");
+}
+
+/// Cone frustum about a tilted axis: r = 0.05 + 0.2 s, s in 0..0.3, 36 × 6 facets.
+fn tilted_cone() -> (Vec<[f64; 3]>, Vec<[u32; 3]>, [f64; 3]) {
+    let s2 = std::f64::consts::FRAC_1_SQRT_2;
+    let a = [s2, s2, 0.0];
+    let e1 = [0.0, 0.0, 1.0];
+    let e2 = [s2, -s2, 0.0]; // a × e1 up to sign: any perpendicular pair will do
+    let base = [0.3, -0.2, 0.1];
+    let (nt, na) = (36, 6);
+    let mut v = Vec::new();
+    for j in 0..=na {
+        let s = 0.3 * j as f64 / na as f64;
+        let r = 0.05 + 0.2 * s;
+        for k in 0..nt {
+            let phi = std::f64::consts::TAU * k as f64 / nt as f64;
+            let (c, sn) = (r * phi.cos(), r * phi.sin());
+            v.push([0, 1, 2].map(|d| base[d] + s * a[d] + c * e1[d] + sn * e2[d]));
+        }
+    }
+    let id = |j: usize, k: usize| (j * nt + k % nt) as u32;
+    let mut t = Vec::new();
+    for j in 0..na {
+        for k in 0..nt {
+            t.push([id(j, k), id(j, k + 1), id(j + 1, k + 1)]);
+            t.push([id(j, k), id(j + 1, k + 1), id(j + 1, k)]);
+        }
+    }
+    (v, t, a)
+}
+
+#[test]
+fn auto_finds_a_tilted_cone_and_rejects_a_cube() {
+    let (v, t, a) = tilted_cone();
+    // hotter towards the wide end
+    let vals: Vec<f64> = t
+        .iter()
+        .map(|tr| {
+            let c = centroid(&v, tr);
+            (0..3).map(|d| c[d] * a[d]).sum::<f64>()
+        })
+        .collect();
+    let path = out("cone.png");
+    let mut req = request(&v, &t, &vals, View::Auto);
+    req.mesh_id = "cone";
+    let info = render_map(&req, &path).unwrap();
+    let View::Unrolled { axis, .. } = info.view else {
+        panic!("{}", info.view_used)
+    };
+    let dot: f64 = (0..3).map(|d| axis[d] * a[d]).sum();
+    assert!(dot.abs() > 0.999, "axis {axis:?}");
+    let img = image::open(&path).unwrap().to_rgb8();
+    let hot = (0..vals.len())
+        .max_by(|&i, &j| vals[i].total_cmp(&vals[j]))
+        .unwrap();
+    let c = pixel(&img, pixel_at(&info, centroid(&v, &t[hot])));
+    assert!(close(c, colormap(1.0), 3), "{c:?}");
+
+    // a cube is no surface of revolution
+    let cv: Vec<[f64; 3]> = (0..8)
+        .map(|i| [(i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64])
+        .collect();
+    let ct: Vec<[u32; 3]> = vec![
+        [0, 2, 3],
+        [0, 3, 1],
+        [4, 5, 7],
+        [4, 7, 6],
+        [0, 1, 5],
+        [0, 5, 4],
+        [2, 6, 7],
+        [2, 7, 3],
+        [0, 4, 6],
+        [0, 6, 2],
+        [1, 3, 7],
+        [1, 7, 5],
+    ];
+    let cvals: Vec<f64> = (0..12).map(|i| i as f64).collect();
+    let info = render_map(&request(&cv, &ct, &cvals, View::Auto), &out("cube.png")).unwrap();
+    assert!(
+        info.view_used.starts_with("orthographic"),
+        "{}",
+        info.view_used
+    );
 }
