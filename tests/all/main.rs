@@ -2,4 +2,5 @@
 mod case_errors;
 mod chung_ooi;
 mod common;
+mod map_png;
 mod mesh_doctor;
