@@ -104,7 +104,9 @@ seed = 1
 
 /// Build the benchmark simulation in a scratch directory.
 pub fn bench_simulation(n: usize, heat: &str) -> Result<Simulation> {
-    let dir: PathBuf = std::env::temp_dir().join(format!("thermogran-bench-{}", std::process::id()));
+    static RUN: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let run = RUN.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let dir: PathBuf = std::env::temp_dir().join(format!("thermogran-bench-{}-{run}", std::process::id()));
     std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
     let side = 0.04;
     let mesh = box_open_top([-side / 2.0, -side / 2.0, 0.0], [side / 2.0, side / 2.0, 0.2], 8);

@@ -2,5 +2,7 @@
 mod case_errors;
 mod chung_ooi;
 mod common;
+mod determinism;
 mod map_png;
+mod mesh_contacts;
 mod mesh_doctor;
