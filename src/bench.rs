@@ -123,9 +123,21 @@ pub fn bench_simulation(n: usize, heat: &str) -> Result<Simulation> {
 pub fn settle_benchmark(n: usize, steps: u64, heat: &str) -> Result<BenchResult> {
     let mut sim = bench_simulation(n, heat)?;
     sim.run_steps(10_000)?;
+    sim.times = Default::default();
+    let builds0 = sim.nl.builds;
     let start = Instant::now();
     sim.run_steps(steps)?;
     let seconds = start.elapsed().as_secs_f64();
+    let t = &sim.times;
+    eprintln!(
+        "stages: neighbour {:.3} s ({} builds), walls {:.3} s, pairs {:.3} s, integrate {:.3} s, heat {:.3} s",
+        t.neighbor.as_secs_f64(),
+        sim.nl.builds - builds0,
+        t.walls.as_secs_f64(),
+        t.pairs.as_secs_f64(),
+        t.integrate.as_secs_f64(),
+        t.heat.as_secs_f64()
+    );
     Ok(BenchResult {
         particles: sim.particles.len(),
         steps,

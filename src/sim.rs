@@ -110,7 +110,7 @@ pub fn compose(pm: ModelSpec, wm: ModelSpec, heat: Option<HeatSpec>, hooke_v: f6
 impl Simulation {
     pub fn new(scene: &Scene) -> Simulation {
         let nm = scene.materials.len();
-        let zero = PairCoeff { y_star: 0.0, g_star: 0.0, beta_e: 0.0, e: 1.0, mu: 0.0, beta_i: 0.5, lambda_eff: 0.0 };
+        let zero = PairCoeff::mix(1.0, 0.0, 1.0, 0.0, 1.0, 0.0, 0.5, 0.0);
         let coeff = scene.pairs.iter().map(|p| p.unwrap_or(zero)).collect();
         let ctx = StepCtx { dt: scene.dt, clip: scene.clip_normal_force, coeff, nm };
         let (pp, wall) = compose(scene.particle_model, scene.wall_model, scene.heat, scene.hooke_velocity);

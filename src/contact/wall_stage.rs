@@ -105,6 +105,16 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
             *tq = V3::zeros();
             hit_log.clear();
             let list = nl.walls_of(i);
+            if list.is_empty() {
+                // nothing near: no contact, no history, no records
+                if let Some(s) = spr {
+                    s.clear();
+                }
+                if let Some(r) = rec {
+                    r.clear();
+                }
+                return;
+            }
             let old: Springs = match &spr {
                 Some(s) => (*s).clone(),
                 None => Springs::new(),

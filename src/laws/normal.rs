@@ -36,16 +36,18 @@ impl NormalLaw for Hertz {
     #[inline(always)]
     fn coeffs(&self, p: &PairCoeff, delta: f64, r_star: f64, m_star: f64) -> NormalCoeffs {
         let sqrt_rd = (r_star * delta).sqrt();
-        let s_n = 2.0 * p.y_star * sqrt_rd;
         let s_t = 8.0 * p.g_star * sqrt_rd;
         let k_n = 4.0 / 3.0 * p.y_star * sqrt_rd;
         // 2 sqrt(5/6)
         const C: f64 = 1.825_741_858_350_553_8;
+        // sqrt(S_n m*) = sqrt(2 Y* m*) (R* δ)^(1/4), sqrt(S_t m*) = sqrt(8 G* m*) (R* δ)^(1/4):
+        // three square roots instead of four
+        let q = sqrt_rd.sqrt() * m_star.sqrt() * (-C * p.beta_e);
         NormalCoeffs {
             f_elastic: k_n * delta,
-            gamma_n: -C * p.beta_e * (s_n * m_star).sqrt(),
+            gamma_n: q * p.sqrt_2y,
             k_t: s_t,
-            gamma_t: -C * p.beta_e * (s_t * m_star).sqrt(),
+            gamma_t: q * p.sqrt_8g,
         }
     }
     fn stored_energy(&self, p: &PairCoeff, delta: f64, r_star: f64, _m_star: f64) -> f64 {
@@ -107,15 +109,7 @@ mod tests {
     use crate::laws::pair::*;
 
     fn glass() -> PairCoeff {
-        PairCoeff {
-            y_star: effective_youngs(48e9, 0.2, 48e9, 0.2),
-            g_star: effective_shear(48e9, 0.2, 48e9, 0.2),
-            beta_e: beta_e(0.5),
-            e: 0.5,
-            mu: 0.0,
-            beta_i: 0.5,
-            lambda_eff: 0.0,
-        }
+        PairCoeff::mix(48e9, 0.2, 48e9, 0.2, 0.5, 0.0, 0.5, 0.0)
     }
 
     #[test]

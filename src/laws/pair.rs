@@ -51,6 +51,30 @@ pub struct PairCoeff {
     pub beta_i: f64,
     /// Contact conductance factor `4 λ_i λ_j / (λ_i + λ_j)` (W/(m K)); 0 when unknown.
     pub lambda_eff: f64,
+    /// Hertz damping factors, precomputed: sqrt(2 Y*), sqrt(8 G*).
+    pub sqrt_2y: f64,
+    pub sqrt_8g: f64,
+}
+
+impl PairCoeff {
+    /// Mix a pair from the two materials' (Y, ν), the pair's e and μ, the partition share
+    /// of body i and the conductance factor.
+    #[allow(clippy::too_many_arguments)]
+    pub fn mix(y_i: f64, nu_i: f64, y_j: f64, nu_j: f64, e: f64, mu: f64, beta_i: f64, lambda_eff: f64) -> Self {
+        let y_star = effective_youngs(y_i, nu_i, y_j, nu_j);
+        let g_star = effective_shear(y_i, nu_i, y_j, nu_j);
+        PairCoeff {
+            y_star,
+            g_star,
+            beta_e: beta_e(e),
+            e,
+            mu,
+            beta_i,
+            lambda_eff,
+            sqrt_2y: (2.0 * y_star).sqrt(),
+            sqrt_8g: (8.0 * g_star).sqrt(),
+        }
+    }
 }
 
 #[cfg(test)]

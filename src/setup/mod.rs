@@ -9,7 +9,7 @@ use crate::case::schema::{self, CaseFile};
 use crate::case::{Case, CaseError};
 use crate::error::{Error, Result};
 use crate::laws::conduction::lambda_factor;
-use crate::laws::pair::{beta_e, effective_shear, effective_youngs, PairCoeff};
+use crate::laws::pair::PairCoeff;
 use crate::laws::partition::beta;
 use crate::laws::V3;
 use crate::mesh::import::{load_stl, DoctorReport, LoadOptions};
@@ -172,15 +172,16 @@ pub fn build_scene(case: Case) -> Result<Scene> {
         let b = mat_index(&it.materials[1], format!("interaction[{k}].materials"))?;
         for (i, j) in [(a, b), (b, a)] {
             let (mi, mj) = (&materials[i as usize], &materials[j as usize]);
-            pairs[i as usize * nm + j as usize] = Some(PairCoeff {
-                y_star: effective_youngs(mi.youngs, mi.poisson, mj.youngs, mj.poisson),
-                g_star: effective_shear(mi.youngs, mi.poisson, mj.youngs, mj.poisson),
-                beta_e: beta_e(it.coefficient_restitution),
-                e: it.coefficient_restitution,
-                mu: it.coefficient_friction,
-                beta_i: beta(mi.resistivity, mi.conductivity, mj.resistivity, mj.conductivity),
-                lambda_eff: lambda_factor(mi.conductivity, mj.conductivity),
-            });
+            pairs[i as usize * nm + j as usize] = Some(PairCoeff::mix(
+                mi.youngs,
+                mi.poisson,
+                mj.youngs,
+                mj.poisson,
+                it.coefficient_restitution,
+                it.coefficient_friction,
+                beta(mi.resistivity, mi.conductivity, mj.resistivity, mj.conductivity),
+                lambda_factor(mi.conductivity, mj.conductivity),
+            ));
         }
     }
     let particle_model = model(&file, "particle_contact_model", &f.particle_contact_model)?;
