@@ -1,1 +1,16 @@
-//! stage: output
+//! stage: output — the run's result files (layout in `docs/output.md`).
+//!
+//! One HDF5 file per run (`result.h5`), grown one frame group at a time through
+//! hdf5-pure's in-place editor, plus two XDMF descriptions beside it
+//! (`particles.xdmf`, `walls.xdmf`) that ParaView opens as time series.
+//!
+//! [`ResultWriter`] is what the simulation calls; [`read_wall_info`],
+//! [`read_wall_frame`] and [`list_meshes`] are what post-processing reads back.
+
+mod hdf5;
+mod xdmf;
+
+pub use self::hdf5::{
+    list_meshes, read_wall_frame, read_wall_info, OutputError, ParticleFrame, ResultWriter,
+    WallFrame, WallGeometry, WallSeries, FORMAT_VERSION, PARTICLES_XDMF, RESULT_FILE, WALLS_XDMF,
+};

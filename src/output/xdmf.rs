@@ -1,0 +1,335 @@
+//! `particles.xdmf` and `walls.xdmf`: light XML descriptions of `result.h5` that
+//! ParaView opens as time series (Xdmf3 reader), rewritten whole after every frame
+//! through a temporary file and a rename, so a killed run never leaves half an XML.
+//!
+//! Particles: a Temporal collection of Uniform grids, one per frame, each a
+//! `Polyvertex` topology whose connectivity is the frame's `index` dataset, with
+//! `XYZ` geometry from `position`. Walls: one Temporal collection per mesh, each
+//! frame a `Triangle` topology (the static `geometry/triangles`) over that frame's
+//! `vertices`, with per-triangle (`Center="Cell"`) attributes. Columns of the N×6
+//! and T×3 datasets are exposed as scalars through `HyperSlab` data items.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use super::hdf5::{frame_name, OutputError};
+
+/// What the XDMF files need to know about a mesh.
+#[derive(Debug, Clone)]
+pub(crate) struct MeshMeta {
+    pub id: String,
+    pub vertices: usize,
+    pub triangles: usize,
+}
+
+/// A mesh present in a frame.
+#[derive(Debug, Clone)]
+pub(crate) struct WallRecord {
+    pub id: String,
+}
+
+/// What the XDMF files need to know about a written frame.
+#[derive(Debug, Clone)]
+pub(crate) struct FrameRecord {
+    pub index: usize,
+    pub time: f64,
+    pub particles: usize,
+    pub temperature: bool,
+    pub surface_heating: bool,
+    pub walls: Vec<WallRecord>,
+}
+
+/// Names of the per-column scalars of `surfaceHeating` (N×6).
+pub const SURFACE_HEATING_NAMES: [&str; 6] = [
+    "surfaceHeating_1",
+    "surfaceHeating_2",
+    "surfaceHeating_3",
+    "surfaceHeating_4",
+    "surfaceHeating_5",
+    "surfaceHeating_6",
+];
+/// Names of the per-column scalars of a wall's `heat_received` (T×3).
+pub const HEAT_RECEIVED_NAMES: [&str; 3] = [
+    "heat_received_normal",
+    "heat_received_tangential",
+    "heat_received_slip",
+];
+
+pub(crate) fn escape(s: &str) -> String {
+    let mut o = String::with_capacity(s.len());
+    for c in s.chars() {
+        match c {
+            '&' => o.push_str("&amp;"),
+            '<' => o.push_str("&lt;"),
+            '>' => o.push_str("&gt;"),
+            '"' => o.push_str("&quot;"),
+            '\'' => o.push_str("&apos;"),
+            c => o.push(c),
+        }
+    }
+    o
+}
+
+const HEADER: &str = "<?xml version=\"1.0\" ?>\n<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n<Xdmf Version=\"3.0\">\n  <Domain>\n";
+const FOOTER: &str = "  </Domain>\n</Xdmf>\n";
+
+/// Number type of an HDF data item.
+#[derive(Clone, Copy)]
+enum Num {
+    F64,
+    U64,
+    U32,
+}
+
+impl Num {
+    fn attrs(self) -> &'static str {
+        match self {
+            Num::F64 => "NumberType=\"Float\" Precision=\"8\"",
+            Num::U64 => "NumberType=\"UInt\" Precision=\"8\"",
+            Num::U32 => "NumberType=\"UInt\" Precision=\"4\"",
+        }
+    }
+}
+
+fn dims(d: &[usize]) -> String {
+    d.iter()
+        .map(|x| x.to_string())
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+fn hdf_item(o: &mut String, ind: &str, h5: &str, path: &str, d: &[usize], num: Num) {
+    let _ = writeln!(
+        o,
+        "{ind}<DataItem Dimensions=\"{}\" {} Format=\"HDF\">{}:{}</DataItem>",
+        dims(d),
+        num.attrs(),
+        escape(h5),
+        escape(path)
+    );
+}
+
+/// Column `col` of a rows×cols HDF dataset, as a rows×1 hyperslab.
+fn column_item(
+    o: &mut String,
+    ind: &str,
+    h5: &str,
+    path: &str,
+    rows: usize,
+    cols: usize,
+    col: usize,
+) {
+    let _ = writeln!(
+        o,
+        "{ind}<DataItem ItemType=\"HyperSlab\" Dimensions=\"{rows} 1\" Type=\"HyperSlab\">"
+    );
+    let _ = writeln!(
+        o,
+        "{ind}  <DataItem Dimensions=\"3 2\" Format=\"XML\">0 {col} 1 1 {rows} 1</DataItem>"
+    );
+    hdf_item(o, &format!("{ind}  "), h5, path, &[rows, cols], Num::F64);
+    let _ = writeln!(o, "{ind}</DataItem>");
+}
+
+fn attribute(o: &mut String, name: &str, kind: &str, center: &str, body: impl FnOnce(&mut String)) {
+    let _ = writeln!(
+        o,
+        "        <Attribute Name=\"{}\" AttributeType=\"{kind}\" Center=\"{center}\">",
+        escape(name)
+    );
+    body(o);
+    o.push_str("        </Attribute>\n");
+}
+
+const IND: &str = "          ";
+
+/// The whole of `particles.xdmf`.
+pub(crate) fn particles_xml(h5: &str, frames: &[FrameRecord]) -> String {
+    let mut o = String::from(HEADER);
+    o.push_str(
+        "    <Grid Name=\"particles\" GridType=\"Collection\" CollectionType=\"Temporal\">\n",
+    );
+    for f in frames {
+        let name = frame_name(f.index);
+        let base = format!("/particles/frames/{name}");
+        let n = f.particles;
+        let _ = writeln!(
+            o,
+            "      <Grid Name=\"particles_{name}\" GridType=\"Uniform\">"
+        );
+        let _ = writeln!(o, "        <Time Value=\"{:?}\"/>", f.time);
+        let _ = writeln!(
+            o,
+            "        <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"{n}\" NodesPerElement=\"1\">"
+        );
+        if n > 0 {
+            hdf_item(&mut o, IND, h5, &format!("{base}/index"), &[n], Num::U64);
+        }
+        o.push_str("        </Topology>\n");
+        o.push_str("        <Geometry GeometryType=\"XYZ\">\n");
+        if n > 0 {
+            hdf_item(
+                &mut o,
+                IND,
+                h5,
+                &format!("{base}/position"),
+                &[n, 3],
+                Num::F64,
+            );
+        } else {
+            // An empty frame (every particle gone): an empty inline array, no HDF reference.
+            let _ = writeln!(
+                o,
+                "{IND}<DataItem Dimensions=\"0 3\" {} Format=\"XML\"></DataItem>",
+                Num::F64.attrs()
+            );
+        }
+        o.push_str("        </Geometry>\n");
+        if n > 0 {
+            for (ds, kind) in [("velocity", "Vector"), ("omega", "Vector")] {
+                attribute(&mut o, ds, kind, "Node", |o| {
+                    hdf_item(o, IND, h5, &format!("{base}/{ds}"), &[n, 3], Num::F64)
+                });
+            }
+            attribute(&mut o, "radius", "Scalar", "Node", |o| {
+                hdf_item(o, IND, h5, &format!("{base}/radius"), &[n], Num::F64)
+            });
+            attribute(&mut o, "id", "Scalar", "Node", |o| {
+                hdf_item(o, IND, h5, &format!("{base}/id"), &[n], Num::U64)
+            });
+            if f.temperature {
+                attribute(&mut o, "temperature", "Scalar", "Node", |o| {
+                    hdf_item(o, IND, h5, &format!("{base}/temperature"), &[n], Num::F64)
+                });
+            }
+            if f.surface_heating {
+                for (col, label) in SURFACE_HEATING_NAMES.iter().enumerate() {
+                    attribute(&mut o, label, "Scalar", "Node", |o| {
+                        column_item(o, IND, h5, &format!("{base}/surfaceHeating"), n, 6, col)
+                    });
+                }
+            }
+        }
+        o.push_str("      </Grid>\n");
+    }
+    o.push_str("    </Grid>\n");
+    o.push_str(FOOTER);
+    o
+}
+
+/// The whole of `walls.xdmf`: one Temporal collection per mesh.
+pub(crate) fn walls_xml(h5: &str, meshes: &[MeshMeta], frames: &[FrameRecord]) -> String {
+    let mut o = String::from(HEADER);
+    for m in meshes {
+        let id = &m.id;
+        let (nv, nt) = (m.vertices, m.triangles);
+        let _ = writeln!(
+            o,
+            "    <Grid Name=\"{}\" GridType=\"Collection\" CollectionType=\"Temporal\">",
+            escape(id)
+        );
+        for f in frames
+            .iter()
+            .filter(|f| f.walls.iter().any(|w| &w.id == id))
+        {
+            let name = frame_name(f.index);
+            let base = format!("/walls/{id}/frames/{name}");
+            let _ = writeln!(
+                o,
+                "      <Grid Name=\"{}_{name}\" GridType=\"Uniform\">",
+                escape(id)
+            );
+            let _ = writeln!(o, "        <Time Value=\"{:?}\"/>", f.time);
+            let _ = writeln!(
+                o,
+                "        <Topology TopologyType=\"Triangle\" NumberOfElements=\"{nt}\" NodesPerElement=\"3\">"
+            );
+            hdf_item(
+                &mut o,
+                IND,
+                h5,
+                &format!("/walls/{id}/geometry/triangles"),
+                &[nt, 3],
+                Num::U32,
+            );
+            o.push_str("        </Topology>\n");
+            o.push_str("        <Geometry GeometryType=\"XYZ\">\n");
+            hdf_item(
+                &mut o,
+                IND,
+                h5,
+                &format!("{base}/vertices"),
+                &[nv, 3],
+                Num::F64,
+            );
+            o.push_str("        </Geometry>\n");
+            for ds in ["temperature", "heat_flux", "conduction"] {
+                attribute(&mut o, ds, "Scalar", "Cell", |o| {
+                    hdf_item(o, IND, h5, &format!("{base}/{ds}"), &[nt], Num::F64)
+                });
+            }
+            for (col, label) in HEAT_RECEIVED_NAMES.iter().enumerate() {
+                attribute(&mut o, label, "Scalar", "Cell", |o| {
+                    column_item(o, IND, h5, &format!("{base}/heat_received"), nt, 3, col)
+                });
+            }
+            o.push_str("      </Grid>\n");
+        }
+        o.push_str("    </Grid>\n");
+    }
+    o.push_str(FOOTER);
+    o
+}
+
+/// Writes `text` to `path` through `path.tmp` and a rename.
+pub(crate) fn write_atomic(path: &Path, text: &str) -> Result<(), OutputError> {
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(".tmp");
+    let tmp = std::path::PathBuf::from(tmp);
+    let io = |source| OutputError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    std::fs::write(&tmp, text).map_err(io)?;
+    std::fs::rename(&tmp, path).map_err(io)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn frame(index: usize, n: usize) -> FrameRecord {
+        FrameRecord {
+            index,
+            time: index as f64 * 0.5,
+            particles: n,
+            temperature: true,
+            surface_heating: true,
+            walls: vec![WallRecord { id: "a&b".into() }],
+        }
+    }
+
+    #[test]
+    fn output_xdmf_particles_names_frame_datasets() {
+        let x = particles_xml("result.h5", &[frame(0, 4), frame(1, 0)]);
+        assert!(x.contains("result.h5:/particles/frames/000000/position"));
+        assert!(x.contains("NumberOfElements=\"4\""));
+        assert!(x.contains("<Time Value=\"0.5\"/>"));
+        assert!(!x.contains("/particles/frames/000001/position"));
+        assert_eq!(x.matches("surfaceHeating_").count(), 6);
+        assert_eq!(x.matches("<Grid").count(), x.matches("</Grid>").count());
+    }
+
+    #[test]
+    fn output_xdmf_walls_escape_ids() {
+        let m = MeshMeta {
+            id: "a&b".into(),
+            vertices: 3,
+            triangles: 1,
+        };
+        let x = walls_xml("result.h5", &[m], &[frame(0, 1)]);
+        assert!(x.contains("Name=\"a&amp;b\""));
+        assert!(x.contains("Center=\"Cell\""));
+        assert!(x.contains("heat_received_slip"));
+    }
+}
