@@ -599,3 +599,91 @@ fn output_h5_survives_sigkill() {
     );
     run_check_h5(&dir, false);
 }
+
+/// Scale check, run by hand: `cargo test --test all output_h5_scale -- --ignored --nocapture`.
+#[test]
+#[ignore]
+fn output_h5_scale() {
+    let dir = out_dir("output_h5_scale");
+    let n = 10_000usize;
+    let grid = |k: usize| -> Mesh {
+        let side = 32u32; // 32×32 vertices, 2·31² = 1922 triangles
+        let vertices = (0..side * side)
+            .map(|i| [(i % side) as f64, (i / side) as f64, k as f64])
+            .collect();
+        let mut triangles = Vec::new();
+        for y in 0..side - 1 {
+            for x in 0..side - 1 {
+                let v = y * side + x;
+                triangles.push([v, v + 1, v + side]);
+                triangles.push([v + 1, v + side + 1, v + side]);
+            }
+        }
+        Mesh {
+            id: ["hopper", "gate"][k],
+            vertices,
+            triangles,
+        }
+    };
+    let ms = vec![grid(0), grid(1)];
+    let mut w = ResultWriter::create(&dir, CASE, &geometry(&ms), true).unwrap();
+    let start = Instant::now();
+    let frames = 150;
+    for frame in 0..frames {
+        let p = particles((1..=n as u64).collect(), frame);
+        let data: Vec<WallData> = ms.iter().map(|m| wall_data(m, frame)).collect();
+        let walls: Vec<WallFrame> = ms
+            .iter()
+            .zip(&data)
+            .map(|(m, d)| wall_frame(m.id, d))
+            .collect();
+        w.write_frame(frame as f64 * 0.01, frame as u64, &p.frame(), &walls)
+            .unwrap();
+    }
+    let per_frame = start.elapsed() / frames as u32;
+    w.finish().unwrap();
+    let size = std::fs::metadata(dir.join(RESULT_FILE)).unwrap().len();
+    eprintln!(
+        "{frames} frames of {n} particles + 2 meshes of 1922 triangles: {per_frame:?} per frame, \
+         result.h5 {:.1} MB ({:.0} kB/frame), particles.xdmf {} kB",
+        size as f64 / 1e6,
+        size as f64 / 1e3 / frames as f64,
+        std::fs::metadata(dir.join(PARTICLES_XDMF)).unwrap().len() / 1000
+    );
+    assert_eq!(check_xdmf(&dir, PARTICLES_XDMF), frames);
+}
+
+#[test]
+fn output_h5_compressed_frames_read_back() {
+    let dir = out_dir("output_h5_compressed");
+    let ms = meshes();
+    let mut w = ResultWriter::create(&dir, CASE, &geometry(&ms), true).unwrap();
+    w.set_compression(Some(4));
+    for (frame, n) in [(0usize, 20_000u64), (1, 0), (2, 17)] {
+        let p = particles((1..=n).collect(), frame);
+        let d = wall_data(&ms[0], frame);
+        w.write_frame(
+            frame as f64,
+            frame as u64,
+            &p.frame(),
+            &[wall_frame("hopper", &d)],
+        )
+        .unwrap();
+    }
+    w.finish().unwrap();
+    let file = File::open(dir.join(RESULT_FILE)).unwrap();
+    let pos = file.dataset("particles/frames/000000/position").unwrap();
+    assert_eq!(pos.chunk_shape().unwrap(), Some(vec![16_384, 3]));
+    let data = pos.read_f64().unwrap();
+    assert_eq!(data[3 * 19_999..], pos_of(20_000, 0));
+    let ids = file
+        .dataset("particles/frames/000002/id")
+        .unwrap()
+        .read_u64()
+        .unwrap();
+    assert_eq!(ids, (1..=17).collect::<Vec<_>>());
+    let size = std::fs::metadata(dir.join(RESULT_FILE)).unwrap().len();
+    assert!(size < 20_000 * 160, "compressed size {size}");
+    assert_eq!(check_xdmf(&dir, PARTICLES_XDMF), 3);
+    run_check_h5(&dir, false);
+}
