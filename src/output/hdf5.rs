@@ -14,10 +14,11 @@ use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
 use hdf5_pure::{
-    AttrValue, DatasetBuilder, File, FileAccessProperties, FileBuilder, StagedGroup, SyncPolicy,
+    AttrValue, DatasetBuilder, File, FileAccessProperties, FileBuilder, MetadataCacheConfig,
+    StagedGroup, SyncPolicy,
 };
 
-use super::xdmf::{self, FrameRecord, MeshMeta, WallRecord};
+use super::xdmf::{FrameRecord, MeshMeta, WallRecord, XdmfCache};
 
 /// Name of the HDF5 file inside the output directory.
 pub const RESULT_FILE: &str = "result.h5";
@@ -30,6 +31,9 @@ pub const FORMAT_VERSION: i64 = 1;
 
 /// Rows per chunk when compression is on (any chunk dimension must stay ≤ 65,535).
 const CHUNK_ROWS: usize = 16_384;
+
+/// Metadata cache of the writing session (object headers, group links).
+const METADATA_CACHE_BYTES: usize = 64 << 20;
 
 /// A wall mesh's static geometry, written once at creation.
 #[derive(Debug, Clone, Copy)]
@@ -201,6 +205,7 @@ pub struct ResultWriter {
     frames: Vec<FrameRecord>,
     status_names: BTreeSet<String>,
     compression: Option<u32>,
+    xdmf: XdmfCache,
 }
 
 impl std::fmt::Debug for ResultWriter {
@@ -213,7 +218,12 @@ impl std::fmt::Debug for ResultWriter {
 }
 
 fn open_session(path: &Path) -> Result<File, OutputError> {
-    let props = FileAccessProperties::new().with_sync_policy(SyncPolicy::OnClose);
+    // The metadata cache matters: every commit that rebuilds a group walks the
+    // file's whole link graph (hdf5-pure's hard-link count), so without a cache each
+    // frame re-reads every object header written so far.
+    let props = FileAccessProperties::new()
+        .with_sync_policy(SyncPolicy::OnClose)
+        .with_metadata_cache(MetadataCacheConfig::new(METADATA_CACHE_BYTES));
     File::open_rw_with_options(path, props).map_err(h5err(path))
 }
 
@@ -290,7 +300,7 @@ impl ResultWriter {
         std::fs::rename(&tmp, &h5_path).map_err(ioerr(&h5_path))?;
         let file = open_session(&h5_path)?;
 
-        let meshes = walls
+        let meshes: Vec<MeshMeta> = walls
             .iter()
             .map(|w| MeshMeta {
                 id: w.id.to_string(),
@@ -298,6 +308,7 @@ impl ResultWriter {
                 triangles: w.triangles.len(),
             })
             .collect();
+        let xdmf = XdmfCache::new(RESULT_FILE, &meshes, &[]);
         let w = ResultWriter {
             dir: dir.to_path_buf(),
             h5_path,
@@ -307,6 +318,7 @@ impl ResultWriter {
             frames: Vec::new(),
             status_names: BTreeSet::new(),
             compression: None,
+            xdmf,
         };
         w.write_xdmf()?;
         Ok(w)
@@ -359,12 +371,14 @@ impl ResultWriter {
             }
             file.commit().map_err(h5err(&h5_path))?;
         }
-        let frames = scan
+        let frames: Vec<FrameRecord> = scan
             .frames
             .into_iter()
             .filter(|f| f.index < next_frame)
             .collect();
+        let xdmf = XdmfCache::new(RESULT_FILE, &scan.meshes, &frames);
         let w = ResultWriter {
+            xdmf,
             dir: dir.to_path_buf(),
             h5_path,
             file: Some(file),
@@ -495,14 +509,16 @@ impl ResultWriter {
         }
         file.commit().map_err(h5err(&path))?;
 
-        self.frames.push(FrameRecord {
+        let record = FrameRecord {
             index: self.next_frame,
             time,
             particles: n,
             temperature: particles.temperature.is_some(),
             surface_heating: particles.surface_heating.is_some(),
             walls: wall_records,
-        });
+        };
+        self.xdmf.push(RESULT_FILE, &self.meshes, &record);
+        self.frames.push(record);
         self.next_frame += 1;
         self.write_xdmf()
     }
@@ -580,14 +596,8 @@ impl ResultWriter {
     }
 
     fn write_xdmf(&self) -> Result<(), OutputError> {
-        xdmf::write_atomic(
-            &self.dir.join(PARTICLES_XDMF),
-            &xdmf::particles_xml(RESULT_FILE, &self.frames),
-        )?;
-        xdmf::write_atomic(
-            &self.dir.join(WALLS_XDMF),
-            &xdmf::walls_xml(RESULT_FILE, &self.meshes, &self.frames),
-        )
+        self.xdmf
+            .write(&self.dir, &self.meshes, PARTICLES_XDMF, WALLS_XDMF)
     }
 
     /// Status time series: one 1-D dataset per quantity under /status/<name>, with a

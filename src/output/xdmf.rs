@@ -143,142 +143,201 @@ fn attribute(o: &mut String, name: &str, kind: &str, center: &str, body: impl Fn
 
 const IND: &str = "          ";
 
-/// The whole of `particles.xdmf`.
-pub(crate) fn particles_xml(h5: &str, frames: &[FrameRecord]) -> String {
-    let mut o = String::from(HEADER);
+/// The grid of one particle frame (a child of the Temporal collection).
+pub(crate) fn particle_grid(h5: &str, f: &FrameRecord) -> String {
+    let mut o = String::new();
+    let name = frame_name(f.index);
+    let base = format!("/particles/frames/{name}");
+    let n = f.particles;
+    let _ = writeln!(
+        o,
+        "      <Grid Name=\"particles_{name}\" GridType=\"Uniform\">"
+    );
+    let _ = writeln!(o, "        <Time Value=\"{:?}\"/>", f.time);
+    let _ = writeln!(
+        o,
+        "        <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"{n}\" NodesPerElement=\"1\">"
+    );
+    if n > 0 {
+        hdf_item(&mut o, IND, h5, &format!("{base}/index"), &[n], Num::U64);
+    }
+    o.push_str("        </Topology>\n");
+    o.push_str("        <Geometry GeometryType=\"XYZ\">\n");
+    if n > 0 {
+        hdf_item(
+            &mut o,
+            IND,
+            h5,
+            &format!("{base}/position"),
+            &[n, 3],
+            Num::F64,
+        );
+    } else {
+        // An empty frame (every particle gone): an empty inline array, no HDF reference.
+        let _ = writeln!(
+            o,
+            "{IND}<DataItem Dimensions=\"0 3\" {} Format=\"XML\"></DataItem>",
+            Num::F64.attrs()
+        );
+    }
+    o.push_str("        </Geometry>\n");
+    if n > 0 {
+        for (ds, kind) in [("velocity", "Vector"), ("omega", "Vector")] {
+            attribute(&mut o, ds, kind, "Node", |o| {
+                hdf_item(o, IND, h5, &format!("{base}/{ds}"), &[n, 3], Num::F64)
+            });
+        }
+        attribute(&mut o, "radius", "Scalar", "Node", |o| {
+            hdf_item(o, IND, h5, &format!("{base}/radius"), &[n], Num::F64)
+        });
+        attribute(&mut o, "id", "Scalar", "Node", |o| {
+            hdf_item(o, IND, h5, &format!("{base}/id"), &[n], Num::U64)
+        });
+        if f.temperature {
+            attribute(&mut o, "temperature", "Scalar", "Node", |o| {
+                hdf_item(o, IND, h5, &format!("{base}/temperature"), &[n], Num::F64)
+            });
+        }
+        if f.surface_heating {
+            for (col, label) in SURFACE_HEATING_NAMES.iter().enumerate() {
+                attribute(&mut o, label, "Scalar", "Node", |o| {
+                    column_item(o, IND, h5, &format!("{base}/surfaceHeating"), n, 6, col)
+                });
+            }
+        }
+    }
+    o.push_str("      </Grid>\n");
+    o
+}
+
+/// The grid of one mesh in one frame (a child of the mesh's Temporal collection).
+pub(crate) fn wall_grid(h5: &str, m: &MeshMeta, f: &FrameRecord) -> String {
+    let mut o = String::new();
+    let id = &m.id;
+    let (nv, nt) = (m.vertices, m.triangles);
+    let name = frame_name(f.index);
+    let base = format!("/walls/{id}/frames/{name}");
+    let _ = writeln!(
+        o,
+        "      <Grid Name=\"{}_{name}\" GridType=\"Uniform\">",
+        escape(id)
+    );
+    let _ = writeln!(o, "        <Time Value=\"{:?}\"/>", f.time);
+    let _ = writeln!(
+        o,
+        "        <Topology TopologyType=\"Triangle\" NumberOfElements=\"{nt}\" NodesPerElement=\"3\">"
+    );
+    hdf_item(
+        &mut o,
+        IND,
+        h5,
+        &format!("/walls/{id}/geometry/triangles"),
+        &[nt, 3],
+        Num::U32,
+    );
+    o.push_str("        </Topology>\n");
+    o.push_str("        <Geometry GeometryType=\"XYZ\">\n");
+    hdf_item(
+        &mut o,
+        IND,
+        h5,
+        &format!("{base}/vertices"),
+        &[nv, 3],
+        Num::F64,
+    );
+    o.push_str("        </Geometry>\n");
+    for ds in ["temperature", "heat_flux", "conduction"] {
+        attribute(&mut o, ds, "Scalar", "Cell", |o| {
+            hdf_item(o, IND, h5, &format!("{base}/{ds}"), &[nt], Num::F64)
+        });
+    }
+    for (col, label) in HEAT_RECEIVED_NAMES.iter().enumerate() {
+        attribute(&mut o, label, "Scalar", "Cell", |o| {
+            column_item(o, IND, h5, &format!("{base}/heat_received"), nt, 3, col)
+        });
+    }
+    o.push_str("      </Grid>\n");
+    o
+}
+
+/// `particles.xdmf` from the frames' grids, in order.
+pub(crate) fn assemble_particles(grids: &[String]) -> String {
+    let mut o = String::with_capacity(grids.iter().map(String::len).sum::<usize>() + 512);
+    o.push_str(HEADER);
     o.push_str(
         "    <Grid Name=\"particles\" GridType=\"Collection\" CollectionType=\"Temporal\">\n",
     );
-    for f in frames {
-        let name = frame_name(f.index);
-        let base = format!("/particles/frames/{name}");
-        let n = f.particles;
-        let _ = writeln!(
-            o,
-            "      <Grid Name=\"particles_{name}\" GridType=\"Uniform\">"
-        );
-        let _ = writeln!(o, "        <Time Value=\"{:?}\"/>", f.time);
-        let _ = writeln!(
-            o,
-            "        <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"{n}\" NodesPerElement=\"1\">"
-        );
-        if n > 0 {
-            hdf_item(&mut o, IND, h5, &format!("{base}/index"), &[n], Num::U64);
-        }
-        o.push_str("        </Topology>\n");
-        o.push_str("        <Geometry GeometryType=\"XYZ\">\n");
-        if n > 0 {
-            hdf_item(
-                &mut o,
-                IND,
-                h5,
-                &format!("{base}/position"),
-                &[n, 3],
-                Num::F64,
-            );
-        } else {
-            // An empty frame (every particle gone): an empty inline array, no HDF reference.
-            let _ = writeln!(
-                o,
-                "{IND}<DataItem Dimensions=\"0 3\" {} Format=\"XML\"></DataItem>",
-                Num::F64.attrs()
-            );
-        }
-        o.push_str("        </Geometry>\n");
-        if n > 0 {
-            for (ds, kind) in [("velocity", "Vector"), ("omega", "Vector")] {
-                attribute(&mut o, ds, kind, "Node", |o| {
-                    hdf_item(o, IND, h5, &format!("{base}/{ds}"), &[n, 3], Num::F64)
-                });
-            }
-            attribute(&mut o, "radius", "Scalar", "Node", |o| {
-                hdf_item(o, IND, h5, &format!("{base}/radius"), &[n], Num::F64)
-            });
-            attribute(&mut o, "id", "Scalar", "Node", |o| {
-                hdf_item(o, IND, h5, &format!("{base}/id"), &[n], Num::U64)
-            });
-            if f.temperature {
-                attribute(&mut o, "temperature", "Scalar", "Node", |o| {
-                    hdf_item(o, IND, h5, &format!("{base}/temperature"), &[n], Num::F64)
-                });
-            }
-            if f.surface_heating {
-                for (col, label) in SURFACE_HEATING_NAMES.iter().enumerate() {
-                    attribute(&mut o, label, "Scalar", "Node", |o| {
-                        column_item(o, IND, h5, &format!("{base}/surfaceHeating"), n, 6, col)
-                    });
-                }
-            }
-        }
-        o.push_str("      </Grid>\n");
-    }
+    grids.iter().for_each(|g| o.push_str(g));
     o.push_str("    </Grid>\n");
     o.push_str(FOOTER);
     o
 }
 
-/// The whole of `walls.xdmf`: one Temporal collection per mesh.
-pub(crate) fn walls_xml(h5: &str, meshes: &[MeshMeta], frames: &[FrameRecord]) -> String {
-    let mut o = String::from(HEADER);
-    for m in meshes {
-        let id = &m.id;
-        let (nv, nt) = (m.vertices, m.triangles);
+/// `walls.xdmf` from each mesh's grids, one Temporal collection per mesh.
+pub(crate) fn assemble_walls(meshes: &[MeshMeta], grids: &[Vec<String>]) -> String {
+    let total: usize = grids.iter().flatten().map(String::len).sum();
+    let mut o = String::with_capacity(total + 512);
+    o.push_str(HEADER);
+    for (m, gs) in meshes.iter().zip(grids) {
         let _ = writeln!(
             o,
             "    <Grid Name=\"{}\" GridType=\"Collection\" CollectionType=\"Temporal\">",
-            escape(id)
+            escape(&m.id)
         );
-        for f in frames
-            .iter()
-            .filter(|f| f.walls.iter().any(|w| &w.id == id))
-        {
-            let name = frame_name(f.index);
-            let base = format!("/walls/{id}/frames/{name}");
-            let _ = writeln!(
-                o,
-                "      <Grid Name=\"{}_{name}\" GridType=\"Uniform\">",
-                escape(id)
-            );
-            let _ = writeln!(o, "        <Time Value=\"{:?}\"/>", f.time);
-            let _ = writeln!(
-                o,
-                "        <Topology TopologyType=\"Triangle\" NumberOfElements=\"{nt}\" NodesPerElement=\"3\">"
-            );
-            hdf_item(
-                &mut o,
-                IND,
-                h5,
-                &format!("/walls/{id}/geometry/triangles"),
-                &[nt, 3],
-                Num::U32,
-            );
-            o.push_str("        </Topology>\n");
-            o.push_str("        <Geometry GeometryType=\"XYZ\">\n");
-            hdf_item(
-                &mut o,
-                IND,
-                h5,
-                &format!("{base}/vertices"),
-                &[nv, 3],
-                Num::F64,
-            );
-            o.push_str("        </Geometry>\n");
-            for ds in ["temperature", "heat_flux", "conduction"] {
-                attribute(&mut o, ds, "Scalar", "Cell", |o| {
-                    hdf_item(o, IND, h5, &format!("{base}/{ds}"), &[nt], Num::F64)
-                });
-            }
-            for (col, label) in HEAT_RECEIVED_NAMES.iter().enumerate() {
-                attribute(&mut o, label, "Scalar", "Cell", |o| {
-                    column_item(o, IND, h5, &format!("{base}/heat_received"), nt, 3, col)
-                });
-            }
-            o.push_str("      </Grid>\n");
-        }
+        gs.iter().for_each(|g| o.push_str(g));
         o.push_str("    </Grid>\n");
     }
     o.push_str(FOOTER);
     o
+}
+
+/// Incrementally kept XDMF text: each frame's grids are rendered once.
+#[derive(Debug, Default)]
+pub(crate) struct XdmfCache {
+    particles: Vec<String>,
+    walls: Vec<Vec<String>>,
+}
+
+impl XdmfCache {
+    pub(crate) fn new(h5: &str, meshes: &[MeshMeta], frames: &[FrameRecord]) -> Self {
+        let mut c = XdmfCache {
+            particles: Vec::new(),
+            walls: vec![Vec::new(); meshes.len()],
+        };
+        frames.iter().for_each(|f| c.push(h5, meshes, f));
+        c
+    }
+
+    pub(crate) fn push(&mut self, h5: &str, meshes: &[MeshMeta], f: &FrameRecord) {
+        self.particles.push(particle_grid(h5, f));
+        for (m, gs) in meshes.iter().zip(&mut self.walls) {
+            if f.walls.iter().any(|w| w.id == m.id) {
+                gs.push(wall_grid(h5, m, f));
+            }
+        }
+    }
+
+    /// Rewrites both files (each through a temporary file and a rename).
+    pub(crate) fn write(
+        &self,
+        dir: &Path,
+        meshes: &[MeshMeta],
+        particles: &str,
+        walls: &str,
+    ) -> Result<(), OutputError> {
+        write_atomic(&dir.join(particles), &assemble_particles(&self.particles))?;
+        write_atomic(&dir.join(walls), &assemble_walls(meshes, &self.walls))
+    }
+}
+
+#[cfg(test)]
+pub(crate) fn particles_xml(h5: &str, frames: &[FrameRecord]) -> String {
+    assemble_particles(&XdmfCache::new(h5, &[], frames).particles)
+}
+
+#[cfg(test)]
+pub(crate) fn walls_xml(h5: &str, meshes: &[MeshMeta], frames: &[FrameRecord]) -> String {
+    assemble_walls(meshes, &XdmfCache::new(h5, meshes, frames).walls)
 }
 
 /// Writes `text` to `path` through `path.tmp` and a rename.

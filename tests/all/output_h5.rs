@@ -687,3 +687,44 @@ fn output_h5_compressed_frames_read_back() {
     assert_eq!(check_xdmf(&dir, PARTICLES_XDMF), 3);
     run_check_h5(&dir, false);
 }
+
+/// Many small frames, run by hand: the cost of a frame must not grow much with their
+/// number (each commit rebuilds the `frames` group header, which lists every frame).
+#[test]
+#[ignore]
+fn output_h5_many_frames() {
+    let dir = out_dir("output_h5_many_frames");
+    let ms = meshes();
+    let mut w = ResultWriter::create(&dir, CASE, &geometry(&ms), true).unwrap();
+    let frames: usize = std::env::var("THERMOGRAN_FRAMES").map_or(1000, |v| v.parse().unwrap());
+    let mut lap = Instant::now();
+    for frame in 0..frames {
+        let p = particles((1..=10).collect(), frame);
+        let d = wall_data(&ms[0], frame);
+        w.write_frame(
+            frame as f64,
+            frame as u64,
+            &p.frame(),
+            &[wall_frame("hopper", &d)],
+        )
+        .unwrap();
+        if (frame + 1) % 500 == 0 {
+            eprintln!(
+                "frames {}..{}: {:?} per frame",
+                frame - 499,
+                frame,
+                lap.elapsed() / 500
+            );
+            lap = Instant::now();
+        }
+    }
+    w.finish().unwrap();
+    let size = std::fs::metadata(dir.join(RESULT_FILE)).unwrap().len();
+    eprintln!("result.h5 {:.1} MB", size as f64 / 1e6);
+    assert_eq!(
+        read_wall_info(&dir.join(RESULT_FILE), "hopper")
+            .unwrap()
+            .frames,
+        frames
+    );
+}
