@@ -636,6 +636,13 @@ impl ResultWriter {
                 format!("status name `{bad}` is empty or contains `/`"),
             ));
         }
+        let mut seen = BTreeSet::new();
+        if let Some(dup) = names.iter().find(|n| !seen.insert(n.as_str())) {
+            return Err(OutputError::invalid(
+                &path,
+                format!("status name `{dup}` given twice"),
+            ));
+        }
         let file = self.file();
         let root = file.root();
         for (j, (name, unit)) in names.iter().zip(units).enumerate() {
@@ -894,6 +901,7 @@ pub fn read_wall_info(path: &Path, mesh: &str) -> Result<WallSeries, OutputError
 /// (the sum of the three heat_received columns) | "conduction". `frame`: the position in
 /// this mesh's frame list (0-based, see [`WallSeries::frame_numbers`]), or `None` for
 /// the last. Returns (time, vertices of that frame, per-triangle values).
+#[allow(clippy::type_complexity)] // the signature the map command was promised
 pub fn read_wall_frame(
     path: &Path,
     mesh: &str,
@@ -957,6 +965,12 @@ mod tests {
         let d = std::env::temp_dir().join(format!("thermogran-{name}-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&d);
         d
+    }
+
+    #[test]
+    fn output_error_is_send_sync() {
+        fn check<T: Send + Sync + 'static + std::error::Error>() {}
+        check::<OutputError>();
     }
 
     #[test]

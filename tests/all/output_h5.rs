@@ -407,7 +407,7 @@ fn output_h5_sample_round_trip() {
     assert_eq!(check_xdmf(&dir, WALLS_XDMF), 6 + 3);
     let px = std::fs::read_to_string(dir.join(PARTICLES_XDMF)).unwrap();
     assert!(px.contains("TopologyType=\"Polyvertex\" NumberOfElements=\"0\""));
-    assert!(px.contains("result.h5:/particles/frames/000003/") == false);
+    assert!(!px.contains("result.h5:/particles/frames/000003/"));
     let wx = std::fs::read_to_string(dir.join(WALLS_XDMF)).unwrap();
     assert!(wx.contains("Center=\"Cell\"") && wx.contains("TopologyType=\"Triangle\""));
 
@@ -471,30 +471,20 @@ fn output_h5_append_after_restart() {
     let ms = meshes();
     let geo = geometry(&ms);
     let mut w = ResultWriter::create(&dir, CASE, &geo, true).unwrap();
-    for frame in 0..4 {
+    for (frame, &t) in TIMES.iter().enumerate().take(4) {
         let p = particles(ids_of_frame(frame), frame);
         let d = wall_data(&ms[0], frame);
-        w.write_frame(
-            TIMES[frame],
-            frame as u64,
-            &p.frame(),
-            &[wall_frame("hopper", &d)],
-        )
-        .unwrap();
+        w.write_frame(t, frame as u64, &p.frame(), &[wall_frame("hopper", &d)])
+            .unwrap();
     }
     w.finish().unwrap();
     // restart from a checkpoint taken after frame 1: frames 2 and 3 are written again
     let mut w = ResultWriter::append(&dir, 2).unwrap();
-    for frame in 2..6 {
+    for (frame, &t) in TIMES.iter().enumerate().skip(2) {
         let p = particles(ids_of_frame(frame), frame);
         let d = wall_data(&ms[0], frame);
-        w.write_frame(
-            TIMES[frame],
-            frame as u64,
-            &p.frame(),
-            &[wall_frame("hopper", &d)],
-        )
-        .unwrap();
+        w.write_frame(t, frame as u64, &p.frame(), &[wall_frame("hopper", &d)])
+            .unwrap();
     }
     w.finish().unwrap();
     let h5 = dir.join(RESULT_FILE);
