@@ -6,3 +6,4 @@ mod determinism;
 mod map_png;
 mod mesh_contacts;
 mod mesh_doctor;
+mod output_h5;
