@@ -32,6 +32,25 @@ pub enum Command {
     Check { case: PathBuf },
     /// The mesh doctor on its own.
     MeshInfo { file: PathBuf },
+    /// Render a mesh's per-triangle temperature or heat flux to a PNG.
+    Map {
+        /// The run's output directory (or its result.h5).
+        result: PathBuf,
+        #[arg(long)]
+        mesh: String,
+        /// temperature | heat_flux | heat_received_total | conduction
+        #[arg(long, default_value = "temperature")]
+        quantity: String,
+        /// Frame index of this mesh, or "last".
+        #[arg(long, default_value = "last")]
+        frame: String,
+        #[arg(short = 'o', long = "output")]
+        output: PathBuf,
+        #[arg(long, default_value_t = 1200)]
+        width: u32,
+        #[arg(long, default_value_t = 800)]
+        height: u32,
+    },
     /// Write the project meshes (hopper, gate, drum) into DIR.
     MakeMeshes { dir: PathBuf },
     /// Particle-steps per second of the 10,000-sphere settling benchmark.

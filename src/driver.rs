@@ -48,6 +48,9 @@ pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<Ru
     }
     std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
     let mut sim = Simulation::new(scene);
+    let mut frames = Frames::create(&dir, &scene.case.text, &sim, opts.overwrite)?;
+    let frame_every = ((scene.output.every / sim.dt()).round() as u64).max(1);
+    let mut rows: Vec<Vec<f64>> = Vec::new();
     let names = scene.output.status.clone();
     let mut status = CsvOut::create(&status_path, &names.join(","))?;
     let mut probes = if scene.output.probes.is_empty() {
@@ -69,9 +72,10 @@ pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<Ru
     };
     let start = Instant::now();
     let mut written_removed = 0;
-    let write_status = |sim: &Simulation, status: &mut CsvOut, probes: &mut Option<CsvOut>, removed: &mut CsvOut, written: &mut usize| -> Result<()> {
+    let write_status = |sim: &Simulation, status: &mut CsvOut, probes: &mut Option<CsvOut>, removed: &mut CsvOut, written: &mut usize, rows: &mut Vec<Vec<f64>>| -> Result<()> {
         let row = status_row(sim, &names);
         status.line(&fmt_row(&row))?;
+        rows.push(row.clone());
         if let Some(pr) = probes.as_mut() {
             for r in probe_rows(sim, &scene.output.probes) {
                 pr.line(&r)?;
@@ -90,20 +94,33 @@ pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<Ru
         }
         Ok(())
     };
-    write_status(&sim, &mut status, &mut probes, &mut removed, &mut written_removed)?;
+    write_status(&sim, &mut status, &mut probes, &mut removed, &mut written_removed, &mut rows)?;
+    frames.write(&mut sim)?;
     let mut interrupted = false;
+    let mut failure = None;
     while sim.step < total_steps {
-        sim.step()?;
+        if let Err(e) = sim.step() {
+            failure = Some(e);
+            break;
+        }
+        if sim.step % frame_every == 0 {
+            frames.write(&mut sim)?;
+        }
         if sim.step % status_every == 0 || sim.step == total_steps {
-            write_status(&sim, &mut status, &mut probes, &mut removed, &mut written_removed)?;
+            write_status(&sim, &mut status, &mut probes, &mut removed, &mut written_removed, &mut rows)?;
         }
         if stop.load(Ordering::Relaxed) {
             interrupted = true;
-            write_status(&sim, &mut status, &mut probes, &mut removed, &mut written_removed)?;
+            write_status(&sim, &mut status, &mut probes, &mut removed, &mut written_removed, &mut rows)?;
             break;
         }
     }
     bar.finish_and_clear();
+    // whatever happened, close the files so every finished frame and row stays readable
+    frames.finish(&names, &rows)?;
+    if let Some(e) = failure {
+        return Err(e);
+    }
     Ok(RunSummary {
         steps: sim.step,
         time: sim.time,
@@ -113,4 +130,86 @@ pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<Ru
         interrupted,
         directory: dir,
     })
+}
+
+/// HDF5 frames of a running simulation.
+pub struct Frames {
+    writer: crate::output::ResultWriter,
+    last_time: f64,
+}
+
+fn out_err(e: crate::output::OutputError) -> Error {
+    Error::Output(e.to_string())
+}
+
+impl Frames {
+    pub fn create(dir: &std::path::Path, case_text: &str, sim: &Simulation, overwrite: bool) -> Result<Self> {
+        let verts: Vec<Vec<[f64; 3]>> = sim.meshes.iter().map(|m| m.ref_vertices.iter().map(|v| [v.x, v.y, v.z]).collect()).collect();
+        let geoms: Vec<crate::output::WallGeometry> = sim
+            .meshes
+            .iter()
+            .zip(&verts)
+            .map(|(m, v)| crate::output::WallGeometry { id: &m.id, vertices: v, triangles: &m.triangles })
+            .collect();
+        let writer = crate::output::ResultWriter::create(dir, case_text, &geoms, overwrite).map_err(out_err)?;
+        Ok(Frames { writer, last_time: 0.0 })
+    }
+
+    /// Write the current state as a frame; the heat flux is the energy received since the
+    /// previous frame over the triangle area and the elapsed time.
+    pub fn write(&mut self, sim: &mut Simulation) -> Result<()> {
+        let p = &sim.particles;
+        let arr = |v: &[crate::laws::V3]| -> Vec<[f64; 3]> { v.iter().map(|x| [x.x, x.y, x.z]).collect() };
+        let (x, v, w) = (arr(&p.x), arr(&p.v), arr(&p.omega));
+        let frame = crate::output::ParticleFrame {
+            ids: &p.id,
+            position: &x,
+            velocity: &v,
+            omega: &w,
+            radius: &p.radius,
+            temperature: p.thermal.as_ref().map(|t| &t.temperature[..]),
+            surface_heating: p.heating.as_deref(),
+        };
+        let elapsed = sim.time - self.last_time;
+        struct WallData {
+            vertices: Vec<[f64; 3]>,
+            temperature: Vec<f64>,
+            heat: Vec<[f64; 3]>,
+            conduction: Vec<f64>,
+            flux: Vec<f64>,
+        }
+        let data: Vec<WallData> = sim
+            .meshes
+            .iter_mut()
+            .filter(|m| !m.removed)
+            .map(|m| {
+                let nt = m.triangle_count();
+                let vertices = m.current_vertices();
+                match m.thermal.as_mut() {
+                    Some(th) => {
+                        let flux = th.since_frame.iter().zip(&m.topo.area).map(|(e, a)| if elapsed > 0.0 && *a > 0.0 { e / (a * elapsed) } else { 0.0 }).collect();
+                        th.since_frame.iter_mut().for_each(|e| *e = 0.0);
+                        WallData { vertices, temperature: th.temperature.clone(), heat: th.heat_received.clone(), conduction: th.conduction.clone(), flux }
+                    }
+                    None => WallData { vertices, temperature: vec![f64::NAN; nt], heat: vec![[0.0; 3]; nt], conduction: vec![0.0; nt], flux: vec![0.0; nt] },
+                }
+            })
+            .collect();
+        let walls: Vec<crate::output::WallFrame> = sim
+            .meshes
+            .iter()
+            .filter(|m| !m.removed)
+            .zip(&data)
+            .map(|(m, d)| crate::output::WallFrame { id: &m.id, vertices: &d.vertices, temperature: &d.temperature, heat_received: &d.heat, conduction: &d.conduction, heat_flux: &d.flux })
+            .collect();
+        self.writer.write_frame(sim.time, sim.step, &frame, &walls).map_err(out_err)?;
+        self.last_time = sim.time;
+        Ok(())
+    }
+
+    pub fn finish(mut self, names: &[String], rows: &[Vec<f64>]) -> Result<()> {
+        let units: Vec<&str> = names.iter().map(|n| crate::output::csv::unit_of(n)).collect();
+        self.writer.write_status(names, &units, rows).map_err(out_err)?;
+        self.writer.finish().map_err(out_err)
+    }
 }

@@ -56,6 +56,31 @@ fn real_main(cli: Cli) -> Result<()> {
             println!("{}", thermogran::mesh::import::mesh_info(&file)?);
             Ok(())
         }
+        Command::Map { result, mesh, quantity, frame, output, width, height } => {
+            let file = if result.is_dir() { result.join(thermogran::output::RESULT_FILE) } else { result };
+            let frame = match frame.as_str() {
+                "last" => None,
+                n => Some(n.parse::<usize>().with_context(|| format!("--frame: expected a frame number or \"last\", found \"{n}\""))?),
+            };
+            let info = thermogran::output::read_wall_info(&file, &mesh)?;
+            let (time, vertices, values) = thermogran::output::read_wall_frame(&file, &mesh, &quantity, frame)?;
+            let req = thermogran::post::map::MapRequest {
+                vertices: &vertices,
+                triangles: &info.triangles,
+                values: &values,
+                quantity: &quantity,
+                units: "",
+                mesh_id: &mesh,
+                time,
+                view: thermogran::post::map::View::Auto,
+                width,
+                height,
+                range: None,
+            };
+            let m = thermogran::post::map::render_map(&req, &output)?;
+            println!("wrote {} ({}; {} {:.6e} .. {:.6e})", output.display(), m.view_used, quantity, m.min, m.max);
+            Ok(())
+        }
         Command::MakeMeshes { dir } => {
             std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
             for p in thermogran::mesh::generate::write_project_meshes(&dir).with_context(|| format!("writing meshes into {}", dir.display()))? {
