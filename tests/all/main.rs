@@ -3,6 +3,7 @@ mod case_errors;
 mod chung_ooi;
 mod common;
 mod determinism;
+mod heating;
 mod map_png;
 mod mesh_contacts;
 mod mesh_doctor;
