@@ -221,75 +221,61 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
             return [0.0; 3];
         }
         let dt = ctx.dt;
-        // per-pair energies with end-of-step velocities
-        let e: Vec<ModeEnergies> = if H::HEATING {
-            let pp = &*p;
-            (0..nl.pairs.len())
-                .into_par_iter()
-                .with_min_len(1024)
-                .map(|k| {
-                    let h = &self.heat[k];
-                    if !h.in_contact {
-                        return [0.0; 3];
-                    }
-                    let [i, j] = nl.pairs[k];
-                    let o = &self.out[k];
-                    let vc = contact_velocity(pp, i as usize, j as usize, &h.n, o.ci, o.cj);
-                    let e_nd = if heat_n { -h.f_nd * vc.dot(&h.n) * dt } else { 0.0 };
-                    let (e_td, e_sl) = if heat_t { (-h.f_td.dot(&vc) * dt, h.e_slip) } else { (0.0, 0.0) };
-                    [e_nd, e_td, e_sl]
-                })
-                .collect()
-        } else {
-            Vec::new()
+        // Energies of pair k with the end-of-step velocities, evaluated where they are
+        // gathered (once for each body: cheaper than storing them).
+        let pp = &*p;
+        let (out, heat) = (&self.out, &self.heat);
+        let energy = |k: usize| -> ModeEnergies {
+            let h = &heat[k];
+            let [i, j] = nl.pairs[k];
+            let o = &out[k];
+            let vc = contact_velocity(pp, i as usize, j as usize, &h.n, o.ci, o.cj);
+            let e_nd = if heat_n { -h.f_nd * vc.dot(&h.n) * dt } else { 0.0 };
+            let (e_td, e_sl) = if heat_t { (-h.f_td.dot(&vc) * dt, h.e_slip) } else { (0.0, 0.0) };
+            [e_nd, e_td, e_sl]
         };
-        let mats = &p.material;
-        let th = p.thermal.as_mut().expect("thermal state with heat transfer");
-        let heat = &self.heat;
-        let coeff = |a: u16, b: u16| ctx.pair(a, b).beta_i;
-        let track = p.heating.as_mut();
-        let mut cols = [0.0; 3];
+        let mats = &pp.material;
+        let beta = |a: u16, b: u16| ctx.pair(a, b).beta_i;
         // per particle, fixed order: own pairs then reverse pairs
-        let results: Vec<(f64, f64, ModeEnergies)> = (0..th.dq.len())
-            .into_par_iter()
-            .with_min_len(256)
-            .map(|i| {
-                let (mut dq, mut g, mut m) = (0.0, 0.0, [0.0; 3]);
-                for k in nl.own(i) {
-                    let h = &heat[k];
-                    if !h.in_contact {
-                        continue;
-                    }
-                    dq += h.q * dt;
-                    g += h.h;
-                    if H::HEATING {
-                        let j = nl.pairs[k][1] as usize;
-                        let (si, _) = split(&e[k], coeff(mats[i], mats[j]));
-                        for c in 0..3 {
-                            m[c] += si[c];
-                        }
+        let per_particle = |i: usize| -> (f64, f64, ModeEnergies) {
+            let (mut dq, mut g, mut m) = (0.0, 0.0, [0.0; 3]);
+            for k in nl.own(i) {
+                let h = &heat[k];
+                if !h.in_contact {
+                    continue;
+                }
+                dq += h.q * dt;
+                g += h.h;
+                if H::HEATING {
+                    let j = nl.pairs[k][1] as usize;
+                    let (si, _) = split(&energy(k), beta(mats[i], mats[j]));
+                    for c in 0..3 {
+                        m[c] += si[c];
                     }
                 }
-                for &k in nl.rev_of(i) {
-                    let k = k as usize;
-                    let h = &heat[k];
-                    if !h.in_contact {
-                        continue;
-                    }
-                    dq -= h.q * dt;
-                    g += h.h;
-                    if H::HEATING {
-                        let first = nl.pairs[k][0] as usize;
-                        let (_, sj) = split(&e[k], coeff(mats[first], mats[i]));
-                        for c in 0..3 {
-                            m[c] += sj[c];
-                        }
+            }
+            for &k in nl.rev_of(i) {
+                let k = k as usize;
+                let h = &heat[k];
+                if !h.in_contact {
+                    continue;
+                }
+                dq -= h.q * dt;
+                g += h.h;
+                if H::HEATING {
+                    let first = nl.pairs[k][0] as usize;
+                    let (_, sj) = split(&energy(k), beta(mats[first], mats[i]));
+                    for c in 0..3 {
+                        m[c] += sj[c];
                     }
                 }
-                (dq, g, m)
-            })
-            .collect();
-        let mut track = track;
+            }
+            (dq, g, m)
+        };
+        let results: Vec<(f64, f64, ModeEnergies)> = (0..pp.len()).into_par_iter().with_min_len(1024).map(per_particle).collect();
+        let th = p.thermal.as_mut().expect("thermal state with heat transfer");
+        let mut track = p.heating.as_mut();
+        let mut cols = [0.0; 3];
         for (i, (dq, g, m)) in results.into_iter().enumerate() {
             th.dq[i] += dq + m[0] + m[1] + m[2];
             th.conductance[i] += g;
