@@ -42,8 +42,16 @@ pub fn bench_case(n: usize, heat: &str) -> Result<String> {
         "tracked" => "[enable_heat_transfer]\ninitial_temperature = 293.15\n[enable_surface_heating]\nid = \"surfaceHeating\"\ntrack_heating = \"yes\"\n",
         other => return Err(Error::Output(format!("bench --heat: expected off, conduction, heating or tracked, found \"{other}\""))),
     };
-    let settings = if heat == "heating" || heat == "tracked" { "settings = { heating_normal_hertz = \"on\", heating_tangential_history = \"on\" }" } else { "" };
-    let wall_ht = if heat == "tracked" { "heat_transfer = { thickness = 0.002 }" } else { "" };
+    let settings = if heat == "heating" || heat == "tracked" {
+        "settings = { heating_normal_hertz = \"on\", heating_tangential_history = \"on\" }"
+    } else {
+        ""
+    };
+    let wall_ht = if heat == "tracked" {
+        "heat_transfer = { thickness = 0.002 }"
+    } else {
+        ""
+    };
     Ok(format!(
         r#"version = 1
 [simulation]
@@ -106,10 +114,15 @@ seed = 1
 pub fn bench_simulation(n: usize, heat: &str) -> Result<Simulation> {
     static RUN: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
     let run = RUN.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    let dir: PathBuf = std::env::temp_dir().join(format!("thermogran-bench-{}-{run}", std::process::id()));
+    let dir: PathBuf =
+        std::env::temp_dir().join(format!("thermogran-bench-{}-{run}", std::process::id()));
     std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
     let side = 0.04;
-    let mesh = box_open_top([-side / 2.0, -side / 2.0, 0.0], [side / 2.0, side / 2.0, 0.2], 8);
+    let mesh = box_open_top(
+        [-side / 2.0, -side / 2.0, 0.0],
+        [side / 2.0, side / 2.0, 0.2],
+        8,
+    );
     let stl = dir.join("box.stl");
     write_binary_stl(&stl, &mesh, "bench box").map_err(|e| Error::io(&stl, e))?;
     let case_path = dir.join("bench.toml");

@@ -4,7 +4,11 @@ use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 
 #[derive(Debug, Parser)]
-#[command(name = "thermogran", version, about = "DEM of spheres against STL walls with contact heating")]
+#[command(
+    name = "thermogran",
+    version,
+    about = "DEM of spheres against STL walls with contact heating"
+)]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,

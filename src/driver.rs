@@ -41,7 +41,10 @@ impl RunSummary {
 
 /// Run a scene to its end time, writing the outputs into the output directory.
 pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<RunSummary> {
-    let dir = opts.output.clone().unwrap_or_else(|| scene.output.directory.clone());
+    let dir = opts
+        .output
+        .clone()
+        .unwrap_or_else(|| scene.output.directory.clone());
     let status_path = dir.join("status.csv");
     if status_path.exists() && !opts.overwrite {
         return Err(Error::io(&dir, "holds the output of an earlier run; choose another --output directory or pass --overwrite"));
@@ -56,7 +59,13 @@ pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<Ru
     let mut probes = if scene.output.probes.is_empty() {
         None
     } else {
-        Some(CsvOut::create(&dir.join("probes.csv"), &probes_header(sim.particles.thermal.is_some(), sim.particles.heating.is_some()))?)
+        Some(CsvOut::create(
+            &dir.join("probes.csv"),
+            &probes_header(
+                sim.particles.thermal.is_some(),
+                sim.particles.heating.is_some(),
+            ),
+        )?)
     };
     let mut removed = CsvOut::create(&dir.join("removed.csv"), "time,step,id,x,y,z,vx,vy,vz")?;
     let dt = sim.dt();
@@ -65,14 +74,25 @@ pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<Ru
     let terminal = std::io::stderr().is_terminal() && !opts.quiet;
     let bar = if terminal {
         let b = ProgressBar::with_draw_target(Some(total_steps), ProgressDrawTarget::stderr());
-        b.set_style(ProgressStyle::with_template("{bar:40} {pos}/{len} steps  {elapsed_precise} ETA {eta_precise}  {msg}").unwrap_or_else(|_| ProgressStyle::default_bar()));
+        b.set_style(
+            ProgressStyle::with_template(
+                "{bar:40} {pos}/{len} steps  {elapsed_precise} ETA {eta_precise}  {msg}",
+            )
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
         b
     } else {
         ProgressBar::hidden()
     };
     let start = Instant::now();
     let mut written_removed = 0;
-    let write_status = |sim: &Simulation, status: &mut CsvOut, probes: &mut Option<CsvOut>, removed: &mut CsvOut, written: &mut usize, rows: &mut Vec<Vec<f64>>| -> Result<()> {
+    let write_status = |sim: &Simulation,
+                        status: &mut CsvOut,
+                        probes: &mut Option<CsvOut>,
+                        removed: &mut CsvOut,
+                        written: &mut usize,
+                        rows: &mut Vec<Vec<f64>>|
+     -> Result<()> {
         let row = status_row(sim, &names);
         status.line(&fmt_row(&row))?;
         rows.push(row.clone());
@@ -82,10 +102,18 @@ pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<Ru
             }
         }
         for r in &sim.removed[*written..] {
-            removed.line(&format!("{:.10e},{},{},{:.10e},{:.10e},{:.10e},{:.10e},{:.10e},{:.10e}", r.time, r.step, r.id, r.x.x, r.x.y, r.x.z, r.v.x, r.v.y, r.v.z))?;
+            removed.line(&format!(
+                "{:.10e},{},{},{:.10e},{:.10e},{:.10e},{:.10e},{:.10e},{:.10e}",
+                r.time, r.step, r.id, r.x.x, r.x.y, r.x.z, r.v.x, r.v.y, r.v.z
+            ))?;
         }
         *written = sim.removed.len();
-        let line = names.iter().zip(&row).map(|(n, v)| format!("{n}={v:.6e}")).collect::<Vec<_>>().join(" ");
+        let line = names
+            .iter()
+            .zip(&row)
+            .map(|(n, v)| format!("{n}={v:.6e}"))
+            .collect::<Vec<_>>()
+            .join(" ");
         if terminal {
             bar.set_position(sim.step);
             bar.set_message(format!("{} particles", sim.particles.len()));
@@ -94,7 +122,14 @@ pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<Ru
         }
         Ok(())
     };
-    write_status(&sim, &mut status, &mut probes, &mut removed, &mut written_removed, &mut rows)?;
+    write_status(
+        &sim,
+        &mut status,
+        &mut probes,
+        &mut removed,
+        &mut written_removed,
+        &mut rows,
+    )?;
     frames.write(&mut sim)?;
     let mut interrupted = false;
     let mut failure = None;
@@ -107,11 +142,25 @@ pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<Ru
             frames.write(&mut sim)?;
         }
         if sim.step % status_every == 0 || sim.step == total_steps {
-            write_status(&sim, &mut status, &mut probes, &mut removed, &mut written_removed, &mut rows)?;
+            write_status(
+                &sim,
+                &mut status,
+                &mut probes,
+                &mut removed,
+                &mut written_removed,
+                &mut rows,
+            )?;
         }
         if stop.load(Ordering::Relaxed) {
             interrupted = true;
-            write_status(&sim, &mut status, &mut probes, &mut removed, &mut written_removed, &mut rows)?;
+            write_status(
+                &sim,
+                &mut status,
+                &mut probes,
+                &mut removed,
+                &mut written_removed,
+                &mut rows,
+            )?;
             break;
         }
     }
@@ -143,23 +192,42 @@ fn out_err(e: crate::output::OutputError) -> Error {
 }
 
 impl Frames {
-    pub fn create(dir: &std::path::Path, case_text: &str, sim: &Simulation, overwrite: bool) -> Result<Self> {
-        let verts: Vec<Vec<[f64; 3]>> = sim.meshes.iter().map(|m| m.ref_vertices.iter().map(|v| [v.x, v.y, v.z]).collect()).collect();
+    pub fn create(
+        dir: &std::path::Path,
+        case_text: &str,
+        sim: &Simulation,
+        overwrite: bool,
+    ) -> Result<Self> {
+        let verts: Vec<Vec<[f64; 3]>> = sim
+            .meshes
+            .iter()
+            .map(|m| m.ref_vertices.iter().map(|v| [v.x, v.y, v.z]).collect())
+            .collect();
         let geoms: Vec<crate::output::WallGeometry> = sim
             .meshes
             .iter()
             .zip(&verts)
-            .map(|(m, v)| crate::output::WallGeometry { id: &m.id, vertices: v, triangles: &m.triangles })
+            .map(|(m, v)| crate::output::WallGeometry {
+                id: &m.id,
+                vertices: v,
+                triangles: &m.triangles,
+            })
             .collect();
-        let writer = crate::output::ResultWriter::create(dir, case_text, &geoms, overwrite).map_err(out_err)?;
-        Ok(Frames { writer, last_time: 0.0 })
+        let writer = crate::output::ResultWriter::create(dir, case_text, &geoms, overwrite)
+            .map_err(out_err)?;
+        Ok(Frames {
+            writer,
+            last_time: 0.0,
+        })
     }
 
     /// Write the current state as a frame; the heat flux is the energy received since the
     /// previous frame over the triangle area and the elapsed time.
     pub fn write(&mut self, sim: &mut Simulation) -> Result<()> {
         let p = &sim.particles;
-        let arr = |v: &[crate::laws::V3]| -> Vec<[f64; 3]> { v.iter().map(|x| [x.x, x.y, x.z]).collect() };
+        let arr = |v: &[crate::laws::V3]| -> Vec<[f64; 3]> {
+            v.iter().map(|x| [x.x, x.y, x.z]).collect()
+        };
         let (x, v, w) = (arr(&p.x), arr(&p.v), arr(&p.omega));
         let frame = crate::output::ParticleFrame {
             ids: &p.id,
@@ -187,11 +255,34 @@ impl Frames {
                 let vertices = m.current_vertices();
                 match m.thermal.as_mut() {
                     Some(th) => {
-                        let flux = th.since_frame.iter().zip(&m.topo.area).map(|(e, a)| if elapsed > 0.0 && *a > 0.0 { e / (a * elapsed) } else { 0.0 }).collect();
+                        let flux = th
+                            .since_frame
+                            .iter()
+                            .zip(&m.topo.area)
+                            .map(|(e, a)| {
+                                if elapsed > 0.0 && *a > 0.0 {
+                                    e / (a * elapsed)
+                                } else {
+                                    0.0
+                                }
+                            })
+                            .collect();
                         th.since_frame.iter_mut().for_each(|e| *e = 0.0);
-                        WallData { vertices, temperature: th.temperature.clone(), heat: th.heat_received.clone(), conduction: th.conduction.clone(), flux }
+                        WallData {
+                            vertices,
+                            temperature: th.temperature.clone(),
+                            heat: th.heat_received.clone(),
+                            conduction: th.conduction.clone(),
+                            flux,
+                        }
                     }
-                    None => WallData { vertices, temperature: vec![f64::NAN; nt], heat: vec![[0.0; 3]; nt], conduction: vec![0.0; nt], flux: vec![0.0; nt] },
+                    None => WallData {
+                        vertices,
+                        temperature: vec![f64::NAN; nt],
+                        heat: vec![[0.0; 3]; nt],
+                        conduction: vec![0.0; nt],
+                        flux: vec![0.0; nt],
+                    },
                 }
             })
             .collect();
@@ -200,16 +291,30 @@ impl Frames {
             .iter()
             .filter(|m| !m.removed)
             .zip(&data)
-            .map(|(m, d)| crate::output::WallFrame { id: &m.id, vertices: &d.vertices, temperature: &d.temperature, heat_received: &d.heat, conduction: &d.conduction, heat_flux: &d.flux })
+            .map(|(m, d)| crate::output::WallFrame {
+                id: &m.id,
+                vertices: &d.vertices,
+                temperature: &d.temperature,
+                heat_received: &d.heat,
+                conduction: &d.conduction,
+                heat_flux: &d.flux,
+            })
             .collect();
-        self.writer.write_frame(sim.time, sim.step, &frame, &walls).map_err(out_err)?;
+        self.writer
+            .write_frame(sim.time, sim.step, &frame, &walls)
+            .map_err(out_err)?;
         self.last_time = sim.time;
         Ok(())
     }
 
     pub fn finish(mut self, names: &[String], rows: &[Vec<f64>]) -> Result<()> {
-        let units: Vec<&str> = names.iter().map(|n| crate::output::csv::unit_of(n)).collect();
-        self.writer.write_status(names, &units, rows).map_err(out_err)?;
+        let units: Vec<&str> = names
+            .iter()
+            .map(|n| crate::output::csv::unit_of(n))
+            .collect();
+        self.writer
+            .write_status(names, &units, rows)
+            .map_err(out_err)?;
         self.writer.finish().map_err(out_err)
     }
 }

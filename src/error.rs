@@ -13,7 +13,11 @@ pub enum Error {
     Mesh(#[from] MeshError),
     /// The run stopped: non-finite value, unstable step, tunnelling risk.
     #[error("run stopped at step {step} (t = {time:.6e} s): {message}")]
-    Stopped { step: u64, time: f64, message: String },
+    Stopped {
+        step: u64,
+        time: f64,
+        message: String,
+    },
     #[error("{file}: {message}")]
     Io { file: PathBuf, message: String },
     #[error("{0}")]
@@ -22,7 +26,10 @@ pub enum Error {
 
 impl Error {
     pub fn io(file: impl Into<PathBuf>, e: impl std::fmt::Display) -> Self {
-        Error::Io { file: file.into(), message: e.to_string() }
+        Error::Io {
+            file: file.into(),
+            message: e.to_string(),
+        }
     }
 }
 

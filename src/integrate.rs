@@ -24,7 +24,8 @@ pub struct DriftReport {
 /// `v += ½ dt F/m; ω += ½ dt τ/I; x += dt v`, and the checks of the drift.
 pub fn kick_drift(p: &mut Particles, dt: f64, x_build: &[V3], lo: &V3, hi: &V3) -> DriftReport {
     let h = 0.5 * dt;
-    let (force, torque, mass, inertia, radius) = (&p.force, &p.torque, &p.mass, &p.inertia, &p.radius);
+    let (force, torque, mass, inertia, radius) =
+        (&p.force, &p.torque, &p.mass, &p.inertia, &p.radius);
     p.x.par_iter_mut()
         .zip(p.v.par_iter_mut())
         .zip(p.omega.par_iter_mut())
@@ -36,14 +37,32 @@ pub fn kick_drift(p: &mut Particles, dt: f64, x_build: &[V3], lo: &V3, hi: &V3) 
             let step = *v * dt;
             *x += step;
             let disp = (*x - x_build.get(k).copied().unwrap_or(*x)).norm_squared();
-            let out = x.x < lo.x || x.y < lo.y || x.z < lo.z || x.x > hi.x || x.y > hi.y || x.z > hi.z || !x.x.is_finite() || !x.y.is_finite() || !x.z.is_finite();
-            DriftReport { max_disp_sq: disp, max_travel: step.norm() / radius[k], worst: k, left_domain: out }
+            let out = x.x < lo.x
+                || x.y < lo.y
+                || x.z < lo.z
+                || x.x > hi.x
+                || x.y > hi.y
+                || x.z > hi.z
+                || !x.x.is_finite()
+                || !x.y.is_finite()
+                || !x.z.is_finite();
+            DriftReport {
+                max_disp_sq: disp,
+                max_travel: step.norm() / radius[k],
+                worst: k,
+                left_domain: out,
+            }
         })
         .reduce(DriftReport::default, |a, b| DriftReport {
             max_disp_sq: a.max_disp_sq.max(b.max_disp_sq),
             left_domain: a.left_domain || b.left_domain,
             // ties broken by the lower index so the report is the same for any thread count
-            ..if b.max_travel > a.max_travel || (b.max_travel == a.max_travel && b.worst < a.worst) { b } else { a }
+            ..if b.max_travel > a.max_travel || (b.max_travel == a.max_travel && b.worst < a.worst)
+            {
+                b
+            } else {
+                a
+            }
         })
 }
 

@@ -16,7 +16,13 @@ fn main() {
 
 fn real_main(cli: Cli) -> Result<()> {
     match cli.command {
-        Command::Run { case, output, threads, overwrite, quiet } => {
+        Command::Run {
+            case,
+            output,
+            threads,
+            overwrite,
+            quiet,
+        } => {
             set_threads(threads)?;
             let scene = thermogran::setup::build_scene(thermogran::case::load_case(&case)?)?;
             for w in &scene.warnings {
@@ -24,8 +30,13 @@ fn real_main(cli: Cli) -> Result<()> {
             }
             let stop = Arc::new(AtomicBool::new(false));
             let s2 = stop.clone();
-            ctrlc::set_handler(move || s2.store(true, Ordering::Relaxed)).context("installing the Ctrl-C handler")?;
-            let opts = thermogran::driver::RunOptions { output, overwrite, quiet };
+            ctrlc::set_handler(move || s2.store(true, Ordering::Relaxed))
+                .context("installing the Ctrl-C handler")?;
+            let opts = thermogran::driver::RunOptions {
+                output,
+                overwrite,
+                quiet,
+            };
             let sum = thermogran::driver::run(&scene, &opts, stop)?;
             eprintln!(
                 "{} {} steps to t = {:.6} s in {:.1} s; {} particles left, {} removed; output in {}",
@@ -42,7 +53,11 @@ fn real_main(cli: Cli) -> Result<()> {
         Command::Check { case } => {
             let scene = thermogran::setup::build_scene(thermogran::case::load_case(&case)?)?;
             println!("{}: valid", case.display());
-            println!("{} particles, {} meshes", scene.particles.len(), scene.meshes.len());
+            println!(
+                "{} particles, {} meshes",
+                scene.particles.len(),
+                scene.meshes.len()
+            );
             println!("{}", scene.timestep);
             for w in &scene.warnings {
                 println!("warning: {w}");
@@ -56,14 +71,29 @@ fn real_main(cli: Cli) -> Result<()> {
             println!("{}", thermogran::mesh::import::mesh_info(&file)?);
             Ok(())
         }
-        Command::Map { result, mesh, quantity, frame, output, width, height } => {
-            let file = if result.is_dir() { result.join(thermogran::output::RESULT_FILE) } else { result };
+        Command::Map {
+            result,
+            mesh,
+            quantity,
+            frame,
+            output,
+            width,
+            height,
+        } => {
+            let file = if result.is_dir() {
+                result.join(thermogran::output::RESULT_FILE)
+            } else {
+                result
+            };
             let frame = match frame.as_str() {
                 "last" => None,
-                n => Some(n.parse::<usize>().with_context(|| format!("--frame: expected a frame number or \"last\", found \"{n}\""))?),
+                n => Some(n.parse::<usize>().with_context(|| {
+                    format!("--frame: expected a frame number or \"last\", found \"{n}\"")
+                })?),
             };
             let info = thermogran::output::read_wall_info(&file, &mesh)?;
-            let (time, vertices, values) = thermogran::output::read_wall_frame(&file, &mesh, &quantity, frame)?;
+            let (time, vertices, values) =
+                thermogran::output::read_wall_frame(&file, &mesh, &quantity, frame)?;
             let req = thermogran::post::map::MapRequest {
                 vertices: &vertices,
                 triangles: &info.triangles,
@@ -78,20 +108,35 @@ fn real_main(cli: Cli) -> Result<()> {
                 range: None,
             };
             let m = thermogran::post::map::render_map(&req, &output)?;
-            println!("wrote {} ({}; {} {:.6e} .. {:.6e})", output.display(), m.view_used, quantity, m.min, m.max);
+            println!(
+                "wrote {} ({}; {} {:.6e} .. {:.6e})",
+                output.display(),
+                m.view_used,
+                quantity,
+                m.min,
+                m.max
+            );
             Ok(())
         }
         Command::MakeMeshes { dir } => {
             std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-            for p in thermogran::mesh::generate::write_project_meshes(&dir).with_context(|| format!("writing meshes into {}", dir.display()))? {
+            for p in thermogran::mesh::generate::write_project_meshes(&dir)
+                .with_context(|| format!("writing meshes into {}", dir.display()))?
+            {
                 println!("wrote {}", p.display());
             }
             Ok(())
         }
-        Command::Bench { particles, steps, threads, heat } => {
+        Command::Bench {
+            particles,
+            steps,
+            threads,
+            heat,
+        } => {
             for t in threads {
                 let pool = rayon::ThreadPoolBuilder::new().num_threads(t).build()?;
-                let r = pool.install(|| thermogran::bench::settle_benchmark(particles, steps, &heat))?;
+                let r =
+                    pool.install(|| thermogran::bench::settle_benchmark(particles, steps, &heat))?;
                 println!("{t} thread(s): {}", r);
             }
             Ok(())
@@ -101,7 +146,10 @@ fn real_main(cli: Cli) -> Result<()> {
 
 fn set_threads(n: Option<usize>) -> Result<()> {
     if let Some(n) = n {
-        rayon::ThreadPoolBuilder::new().num_threads(n).build_global().context("setting the thread count")?;
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global()
+            .context("setting the thread count")?;
     }
     Ok(())
 }

@@ -60,7 +60,13 @@ pub struct Simulation {
     pub wall: Box<dyn WallStageDyn>,
 }
 
-fn with_heat<S, FC, FD, FH, FT>(heat: Option<HeatSpec>, cold: FC, cond: FD, heated: FH, tracked: FT) -> S
+fn with_heat<S, FC, FD, FH, FT>(
+    heat: Option<HeatSpec>,
+    cold: FC,
+    cond: FD,
+    heated: FH,
+    tracked: FT,
+) -> S
 where
     FC: FnOnce() -> S,
     FD: FnOnce() -> S,
@@ -75,34 +81,67 @@ where
     }
 }
 
-fn pair_stage<N: NormalLaw, T: TangentialLaw>(law: N, heat: Option<HeatSpec>) -> Box<dyn PairStageDyn> {
+fn pair_stage<N: NormalLaw, T: TangentialLaw>(
+    law: N,
+    heat: Option<HeatSpec>,
+) -> Box<dyn PairStageDyn> {
     fn mk<N: NormalLaw, T: TangentialLaw, H: HeatMode>(law: N) -> Box<dyn PairStageDyn> {
         Box::new(PairStage::<N, T, H>::new(law))
     }
-    with_heat(heat, || mk::<N, T, Cold>(law), || mk::<N, T, Conduct>(law), || mk::<N, T, Heated<false>>(law), || mk::<N, T, Heated<true>>(law))
+    with_heat(
+        heat,
+        || mk::<N, T, Cold>(law),
+        || mk::<N, T, Conduct>(law),
+        || mk::<N, T, Heated<false>>(law),
+        || mk::<N, T, Heated<true>>(law),
+    )
 }
 
-fn wall_stage<N: NormalLaw, T: TangentialLaw>(law: N, heat: Option<HeatSpec>) -> Box<dyn WallStageDyn> {
+fn wall_stage<N: NormalLaw, T: TangentialLaw>(
+    law: N,
+    heat: Option<HeatSpec>,
+) -> Box<dyn WallStageDyn> {
     fn mk<N: NormalLaw, T: TangentialLaw, H: HeatMode>(law: N) -> Box<dyn WallStageDyn> {
         Box::new(WallStage::<N, T, H>::new(law))
     }
-    with_heat(heat, || mk::<N, T, Cold>(law), || mk::<N, T, Conduct>(law), || mk::<N, T, Heated<false>>(law), || mk::<N, T, Heated<true>>(law))
+    with_heat(
+        heat,
+        || mk::<N, T, Cold>(law),
+        || mk::<N, T, Conduct>(law),
+        || mk::<N, T, Heated<false>>(law),
+        || mk::<N, T, Heated<true>>(law),
+    )
 }
 
 /// The one exhaustive match from the case's model names to the composed stages.
-pub fn compose(pm: ModelSpec, wm: ModelSpec, heat: Option<HeatSpec>, hooke_v: f64) -> (Box<dyn PairStageDyn>, Box<dyn WallStageDyn>) {
-    let hooke = Hooke { characteristic_velocity: hooke_v };
+pub fn compose(
+    pm: ModelSpec,
+    wm: ModelSpec,
+    heat: Option<HeatSpec>,
+    hooke_v: f64,
+) -> (Box<dyn PairStageDyn>, Box<dyn WallStageDyn>) {
+    let hooke = Hooke {
+        characteristic_velocity: hooke_v,
+    };
     let pp = match (pm.normal, pm.tangential) {
         (NormalKind::Hertz, TangentialKind::History) => pair_stage::<Hertz, History>(Hertz, heat),
-        (NormalKind::Hertz, TangentialKind::NoHistory) => pair_stage::<Hertz, NoHistory>(Hertz, heat),
+        (NormalKind::Hertz, TangentialKind::NoHistory) => {
+            pair_stage::<Hertz, NoHistory>(Hertz, heat)
+        }
         (NormalKind::Hooke, TangentialKind::History) => pair_stage::<Hooke, History>(hooke, heat),
-        (NormalKind::Hooke, TangentialKind::NoHistory) => pair_stage::<Hooke, NoHistory>(hooke, heat),
+        (NormalKind::Hooke, TangentialKind::NoHistory) => {
+            pair_stage::<Hooke, NoHistory>(hooke, heat)
+        }
     };
     let wall = match (wm.normal, wm.tangential) {
         (NormalKind::Hertz, TangentialKind::History) => wall_stage::<Hertz, History>(Hertz, heat),
-        (NormalKind::Hertz, TangentialKind::NoHistory) => wall_stage::<Hertz, NoHistory>(Hertz, heat),
+        (NormalKind::Hertz, TangentialKind::NoHistory) => {
+            wall_stage::<Hertz, NoHistory>(Hertz, heat)
+        }
         (NormalKind::Hooke, TangentialKind::History) => wall_stage::<Hooke, History>(hooke, heat),
-        (NormalKind::Hooke, TangentialKind::NoHistory) => wall_stage::<Hooke, NoHistory>(hooke, heat),
+        (NormalKind::Hooke, TangentialKind::NoHistory) => {
+            wall_stage::<Hooke, NoHistory>(hooke, heat)
+        }
     };
     (pp, wall)
 }
@@ -112,8 +151,18 @@ impl Simulation {
         let nm = scene.materials.len();
         let zero = PairCoeff::mix(1.0, 0.0, 1.0, 0.0, 1.0, 0.0, 0.5, 0.0);
         let coeff = scene.pairs.iter().map(|p| p.unwrap_or(zero)).collect();
-        let ctx = StepCtx { dt: scene.dt, clip: scene.clip_normal_force, coeff, nm };
-        let (pp, wall) = compose(scene.particle_model, scene.wall_model, scene.heat, scene.hooke_velocity);
+        let ctx = StepCtx {
+            dt: scene.dt,
+            clip: scene.clip_normal_force,
+            coeff,
+            nm,
+        };
+        let (pp, wall) = compose(
+            scene.particle_model,
+            scene.wall_model,
+            scene.heat,
+            scene.hooke_velocity,
+        );
         let r_max = scene.particles.radius.iter().cloned().fold(0.0, f64::max);
         let mut sim = Simulation {
             particles: scene.particles.clone(),
@@ -172,11 +221,19 @@ impl Simulation {
         let keep: Vec<bool> = p
             .x
             .iter()
-            .map(|x| x.iter().all(|c| c.is_finite()) && (0..3).all(|a| x[a] >= lo[a] && x[a] <= hi[a]))
+            .map(|x| {
+                x.iter().all(|c| c.is_finite()) && (0..3).all(|a| x[a] >= lo[a] && x[a] <= hi[a])
+            })
             .collect();
         for k in 0..p.len() {
             if !keep[k] {
-                self.removed.push(Removed { id: p.id[k], time: self.time, step: self.step, x: p.x[k], v: p.v[k] });
+                self.removed.push(Removed {
+                    id: p.id[k],
+                    time: self.time,
+                    step: self.step,
+                    x: p.x[k],
+                    v: p.v[k],
+                });
             }
         }
         let order = spatial_order(&p.x, &p.id, &keep, &lo, self.cell);
@@ -185,9 +242,18 @@ impl Simulation {
         self.particles.permute(&order);
         self.wall.permute(&order);
         let builds = old_nl.builds;
-        self.nl = NeighborList::build(&self.particles.x, &self.particles.radius, &lo, self.cell, self.skin, &self.meshes, self.time);
+        self.nl = NeighborList::build(
+            &self.particles.x,
+            &self.particles.radius,
+            &lo,
+            self.cell,
+            self.skin,
+            &self.meshes,
+            self.time,
+        );
         self.nl.builds = builds + 1;
-        self.pp.remap(&old_nl, &old_ids, &self.nl, &self.particles.id);
+        self.pp
+            .remap(&old_nl, &old_ids, &self.nl, &self.particles.id);
         self.times.neighbor += t0.elapsed();
     }
 
@@ -195,19 +261,32 @@ impl Simulation {
         self.meshes
             .iter()
             .filter(|m| !m.removed && !m.motion.is_static())
-            .map(|m| m.motion.max_displacement(self.nl.t_build, self.time, m.reach))
+            .map(|m| {
+                m.motion
+                    .max_displacement(self.nl.t_build, self.time, m.reach)
+            })
             .fold(0.0, f64::max)
     }
 
     fn stopped(&self, message: String) -> Error {
-        Error::Stopped { step: self.step, time: self.time, message }
+        Error::Stopped {
+            step: self.step,
+            time: self.time,
+            message,
+        }
     }
 
     /// Advance one time step.
     pub fn step(&mut self) -> Result<()> {
         let dt = self.ctx.dt;
         let t0 = Instant::now();
-        let drift = kick_drift(&mut self.particles, dt, &self.nl.x_build, &self.domain_min, &self.domain_max);
+        let drift = kick_drift(
+            &mut self.particles,
+            dt,
+            &self.nl.x_build,
+            &self.domain_min,
+            &self.domain_max,
+        );
         if drift.max_travel > MAX_TRAVEL_FRACTION {
             let k = drift.worst;
             let p = &self.particles;
@@ -223,11 +302,20 @@ impl Simulation {
         self.update_meshes();
         self.times.integrate += t0.elapsed();
         let disp = drift.max_disp_sq.sqrt();
-        if drift.left_domain || 2.0 * disp > self.skin || disp + self.mesh_displacement() > self.skin {
+        if drift.left_domain
+            || 2.0 * disp > self.skin
+            || disp + self.mesh_displacement() > self.skin
+        {
             self.rebuild();
         }
         let t1 = Instant::now();
-        self.wall.compute(&self.ctx, &mut self.particles, &self.nl, &self.meshes, &self.gravity);
+        self.wall.compute(
+            &self.ctx,
+            &mut self.particles,
+            &self.nl,
+            &self.meshes,
+            &self.gravity,
+        );
         let t2 = Instant::now();
         self.pp.compute(&self.ctx, &self.particles, &self.nl);
         self.pp.gather(&mut self.particles, &self.nl);
@@ -242,13 +330,25 @@ impl Simulation {
         let t4 = Instant::now();
         self.times.integrate += t4 - t3;
         if self.heat.is_some() {
-            let (hn, ht) = (self.particle_model.heat_normal, self.particle_model.heat_tangential);
-            let cols = self.pp.heat(&self.ctx, &mut self.particles, &self.nl, hn, ht);
+            let (hn, ht) = (
+                self.particle_model.heat_normal,
+                self.particle_model.heat_tangential,
+            );
+            let cols = self
+                .pp
+                .heat(&self.ctx, &mut self.particles, &self.nl, hn, ht);
             for c in 0..3 {
                 self.tally.particle_columns[c] += cols[c];
             }
             let (hn, ht) = (self.wall_model.heat_normal, self.wall_model.heat_tangential);
-            self.wall.heat(&self.ctx, &mut self.particles, &mut self.meshes, hn, ht, &mut self.tally);
+            self.wall.heat(
+                &self.ctx,
+                &mut self.particles,
+                &mut self.meshes,
+                hn,
+                ht,
+                &mut self.tally,
+            );
             if let Some((k, ratio)) = heat_particles::check_stability(&self.particles, dt) {
                 let p = &self.particles;
                 let th = p.thermal.as_ref().expect("thermal");
@@ -295,7 +395,10 @@ impl Simulation {
 
     /// Stored elastic energy of all contacts (normal springs + tangential springs) (J).
     pub fn elastic_energy(&self) -> f64 {
-        self.pp.stored_energy(&self.ctx, &self.particles, &self.nl) + self.wall.stored_energy(&self.ctx, &self.particles, &self.meshes)
+        self.pp.stored_energy(&self.ctx, &self.particles, &self.nl)
+            + self
+                .wall
+                .stored_energy(&self.ctx, &self.particles, &self.meshes)
     }
 
     pub fn kinetic_energy(&self) -> f64 {
@@ -325,7 +428,18 @@ impl Simulation {
             "heat_to_particles" => self.tally.to_particles(),
             "heat_to_walls" => self.tally.to_walls(),
             "heat_generated" => self.tally.generated(),
-            "wall_heat" => self.meshes.iter().filter_map(|m| m.thermal.as_ref()).map(|t| t.heat_received.iter().map(|h| h[0] + h[1] + h[2]).sum::<f64>() + t.conduction.iter().sum::<f64>()).sum(),
+            "wall_heat" => self
+                .meshes
+                .iter()
+                .filter_map(|m| m.thermal.as_ref())
+                .map(|t| {
+                    t.heat_received
+                        .iter()
+                        .map(|h| h[0] + h[1] + h[2])
+                        .sum::<f64>()
+                        + t.conduction.iter().sum::<f64>()
+                })
+                .sum(),
             "mean_temperature" => {
                 let t = &th?.temperature;
                 if t.is_empty() {
@@ -334,7 +448,11 @@ impl Simulation {
                     t.iter().sum::<f64>() / t.len() as f64
                 }
             }
-            "max_temperature" => th?.temperature.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
+            "max_temperature" => th?
+                .temperature
+                .iter()
+                .cloned()
+                .fold(f64::NEG_INFINITY, f64::max),
             "removed" => self.removed.len() as f64,
             "contacts" => self.pp.contacts() as f64,
             "wall_contacts" => self.wall.contacts() as f64,

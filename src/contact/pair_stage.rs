@@ -70,7 +70,14 @@ pub trait PairStageDyn: Send + Sync {
     fn compute(&mut self, ctx: &StepCtx, p: &Particles, nl: &NeighborList);
     fn gather(&self, p: &mut Particles, nl: &NeighborList);
     /// Heat of the step (after the final velocities); returns the particles' column totals.
-    fn heat(&mut self, ctx: &StepCtx, p: &mut Particles, nl: &NeighborList, heat_n: bool, heat_t: bool) -> [f64; 3];
+    fn heat(
+        &mut self,
+        ctx: &StepCtx,
+        p: &mut Particles,
+        nl: &NeighborList,
+        heat_n: bool,
+        heat_t: bool,
+    ) -> [f64; 3];
     /// Keep spring histories across a rebuild: `old_ids` are the ids of the old pair list.
     fn remap(&mut self, old: &NeighborList, old_ids: &[u64], new: &NeighborList, new_ids: &[u64]);
     /// Stored elastic energy of all contacts (J).
@@ -90,7 +97,13 @@ pub struct PairStage<N: NormalLaw, T: TangentialLaw, H: HeatMode> {
 
 impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStage<N, T, H> {
     pub fn new(law: N) -> Self {
-        PairStage { law, out: Vec::new(), spring: Vec::new(), heat: Vec::new(), _m: PhantomData }
+        PairStage {
+            law,
+            out: Vec::new(),
+            spring: Vec::new(),
+            heat: Vec::new(),
+            _m: PhantomData,
+        }
     }
 }
 
@@ -114,60 +127,66 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
         let law = self.law;
         let dt = ctx.dt;
         let temps = p.thermal.as_ref().map(|t| &t.temperature[..]);
-        let kernel = |k: usize, out: &mut PairOut, spring: Option<&mut V3>, heat: Option<&mut PairHeat>| {
-            let [i, j] = nl.pairs[k];
-            let (i, j) = (i as usize, j as usize);
-            let d = p.x[i] - p.x[j];
-            let r2 = d.norm_squared();
-            let (ri, rj) = (p.radius[i], p.radius[j]);
-            let rs = ri + rj;
-            if r2 >= rs * rs {
-                *out = PairOut::default();
-                if let Some(s) = spring {
-                    *s = V3::zeros();
+        let kernel =
+            |k: usize, out: &mut PairOut, spring: Option<&mut V3>, heat: Option<&mut PairHeat>| {
+                let [i, j] = nl.pairs[k];
+                let (i, j) = (i as usize, j as usize);
+                let d = p.x[i] - p.x[j];
+                let r2 = d.norm_squared();
+                let (ri, rj) = (p.radius[i], p.radius[j]);
+                let rs = ri + rj;
+                if r2 >= rs * rs {
+                    *out = PairOut::default();
+                    if let Some(s) = spring {
+                        *s = V3::zeros();
+                    }
+                    if let Some(h) = heat {
+                        h.in_contact = false;
+                    }
+                    return;
                 }
-                if let Some(h) = heat {
-                    h.in_contact = false;
-                }
-                return;
-            }
-            let r = r2.sqrt();
-            let n = d / r;
-            let delta = rs - r;
-            let pc = ctx.pair(p.material[i], p.material[j]);
-            let r_star = ri * rj / rs;
-            let m_star = p.mass[i] * p.mass[j] / (p.mass[i] + p.mass[j]);
-            let c = law.coeffs(pc, delta, r_star, m_star);
-            let (ci, cj) = (ri - 0.5 * delta, rj - 0.5 * delta);
-            let vr = p.v[i] - p.v[j];
-            let vn = vr.dot(&n);
-            let vt = (vr - n * vn) - (p.omega[i] * ci + p.omega[j] * cj).cross(&n);
-            let f_n = normal_force(&c, vn, ctx.clip);
-            let (f_t, f_td, slip) = if T::HISTORY {
-                let s = spring.expect("history allocated");
-                let st = history_step(*s, n, vt, dt, c.k_t, c.gamma_t, pc.mu, f_n.abs());
-                *s = st.spring;
-                (st.f_t, st.f_damp, st.slip_distance)
-            } else {
-                let f = no_history_force(vt, c.gamma_t, pc.mu, f_n.abs());
-                (f, f, 0.0)
-            };
-            *out = PairOut { f: n * f_n + f_t, t: -n.cross(&f_t), ci, cj };
-            if H::CONDUCTION {
-                let h = heat.expect("heat allocated");
-                let t = temps.expect("temperatures allocated");
-                let hc = conductance(pc.lambda_eff, overlap_circle_sq_spheres(ri, rj, r));
-                *h = PairHeat {
-                    n,
-                    f_nd: f_n - c.f_elastic,
-                    f_td,
-                    e_slip: pc.mu * f_n.abs() * slip,
-                    q: hc * (t[j] - t[i]),
-                    h: hc,
-                    in_contact: true,
+                let r = r2.sqrt();
+                let n = d / r;
+                let delta = rs - r;
+                let pc = ctx.pair(p.material[i], p.material[j]);
+                let r_star = ri * rj / rs;
+                let m_star = p.mass[i] * p.mass[j] / (p.mass[i] + p.mass[j]);
+                let c = law.coeffs(pc, delta, r_star, m_star);
+                let (ci, cj) = (ri - 0.5 * delta, rj - 0.5 * delta);
+                let vr = p.v[i] - p.v[j];
+                let vn = vr.dot(&n);
+                let vt = (vr - n * vn) - (p.omega[i] * ci + p.omega[j] * cj).cross(&n);
+                let f_n = normal_force(&c, vn, ctx.clip);
+                let (f_t, f_td, slip) = if T::HISTORY {
+                    let s = spring.expect("history allocated");
+                    let st = history_step(*s, n, vt, dt, c.k_t, c.gamma_t, pc.mu, f_n.abs());
+                    *s = st.spring;
+                    (st.f_t, st.f_damp, st.slip_distance)
+                } else {
+                    let f = no_history_force(vt, c.gamma_t, pc.mu, f_n.abs());
+                    (f, f, 0.0)
                 };
-            }
-        };
+                *out = PairOut {
+                    f: n * f_n + f_t,
+                    t: -n.cross(&f_t),
+                    ci,
+                    cj,
+                };
+                if H::CONDUCTION {
+                    let h = heat.expect("heat allocated");
+                    let t = temps.expect("temperatures allocated");
+                    let hc = conductance(pc.lambda_eff, overlap_circle_sq_spheres(ri, rj, r));
+                    *h = PairHeat {
+                        n,
+                        f_nd: f_n - c.f_elastic,
+                        f_td,
+                        e_slip: pc.mu * f_n.abs() * slip,
+                        q: hc * (t[j] - t[i]),
+                        h: hc,
+                        in_contact: true,
+                    };
+                }
+            };
         match (T::HISTORY, H::CONDUCTION) {
             (true, true) => self
                 .out
@@ -191,7 +210,12 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
                 .enumerate()
                 .with_min_len(1024)
                 .for_each(|(k, (o, h))| kernel(k, o, None, Some(h))),
-            (false, false) => self.out.par_iter_mut().enumerate().with_min_len(1024).for_each(|(k, o)| kernel(k, o, None, None)),
+            (false, false) => self
+                .out
+                .par_iter_mut()
+                .enumerate()
+                .with_min_len(1024)
+                .for_each(|(k, o)| kernel(k, o, None, None)),
         }
     }
 
@@ -216,7 +240,14 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
             });
     }
 
-    fn heat(&mut self, ctx: &StepCtx, p: &mut Particles, nl: &NeighborList, heat_n: bool, heat_t: bool) -> [f64; 3] {
+    fn heat(
+        &mut self,
+        ctx: &StepCtx,
+        p: &mut Particles,
+        nl: &NeighborList,
+        heat_n: bool,
+        heat_t: bool,
+    ) -> [f64; 3] {
         if !H::CONDUCTION {
             return [0.0; 3];
         }
@@ -230,8 +261,16 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
             let [i, j] = nl.pairs[k];
             let o = &out[k];
             let vc = contact_velocity(pp, i as usize, j as usize, &h.n, o.ci, o.cj);
-            let e_nd = if heat_n { -h.f_nd * vc.dot(&h.n) * dt } else { 0.0 };
-            let (e_td, e_sl) = if heat_t { (-h.f_td.dot(&vc) * dt, h.e_slip) } else { (0.0, 0.0) };
+            let e_nd = if heat_n {
+                -h.f_nd * vc.dot(&h.n) * dt
+            } else {
+                0.0
+            };
+            let (e_td, e_sl) = if heat_t {
+                (-h.f_td.dot(&vc) * dt, h.e_slip)
+            } else {
+                (0.0, 0.0)
+            };
             [e_nd, e_td, e_sl]
         };
         let mats = &pp.material;
@@ -272,8 +311,15 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
             }
             (dq, g, m)
         };
-        let results: Vec<(f64, f64, ModeEnergies)> = (0..pp.len()).into_par_iter().with_min_len(1024).map(per_particle).collect();
-        let th = p.thermal.as_mut().expect("thermal state with heat transfer");
+        let results: Vec<(f64, f64, ModeEnergies)> = (0..pp.len())
+            .into_par_iter()
+            .with_min_len(1024)
+            .map(per_particle)
+            .collect();
+        let th = p
+            .thermal
+            .as_mut()
+            .expect("thermal state with heat transfer");
         let mut track = p.heating.as_mut();
         let mut cols = [0.0; 3];
         for (i, (dq, g, m)) in results.into_iter().enumerate() {
@@ -316,7 +362,11 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
         let mut spring = vec![V3::zeros(); new.pairs.len()];
         for (k, pr) in new.pairs.iter().enumerate() {
             let (a, b) = (new_ids[pr[0] as usize], new_ids[pr[1] as usize]);
-            let found = if a < b { keep.get(&(a, b)).copied() } else { keep.get(&(b, a)).map(|s| -s) };
+            let found = if a < b {
+                keep.get(&(a, b)).copied()
+            } else {
+                keep.get(&(b, a)).map(|s| -s)
+            };
             if let Some(s) = found {
                 spring[k] = s;
             }

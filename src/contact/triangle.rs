@@ -28,7 +28,11 @@ pub struct Closest {
 fn on_segment(p: &V3, a: &V3, b: &V3) -> (V3, f64) {
     let ab = b - a;
     let l2 = ab.norm_squared();
-    let t = if l2 > 0.0 { ((p - a).dot(&ab) / l2).clamp(0.0, 1.0) } else { 0.0 };
+    let t = if l2 > 0.0 {
+        ((p - a).dot(&ab) / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     (a + ab * t, t)
 }
 
@@ -42,10 +46,18 @@ pub fn closest_point(p: &V3, a: &V3, b: &V3, c: &V3, n: &V3) -> Closest {
     let e1 = (c - b).cross(&(q - b)).dot(n);
     let e2 = (a - c).cross(&(q - c)).dot(n);
     if e0 >= 0.0 && e1 >= 0.0 && e2 >= 0.0 {
-        return Closest { point: q, dist_sq: h * h, feature: Feature::Face };
+        return Closest {
+            point: q,
+            dist_sq: h * h,
+            feature: Feature::Face,
+        };
     }
     let verts = [a, b, c];
-    let mut best = Closest { point: *a, dist_sq: f64::INFINITY, feature: Feature::Vertex(0) };
+    let mut best = Closest {
+        point: *a,
+        dist_sq: f64::INFINITY,
+        feature: Feature::Vertex(0),
+    };
     for k in 0..3u8 {
         let (va, vb) = (verts[k as usize], verts[((k + 1) % 3) as usize]);
         let (pt, t) = on_segment(p, va, vb);
@@ -58,7 +70,11 @@ pub fn closest_point(p: &V3, a: &V3, b: &V3, c: &V3, n: &V3) -> Closest {
             } else {
                 Feature::Edge(k)
             };
-            best = Closest { point: pt, dist_sq: d2, feature };
+            best = Closest {
+                point: pt,
+                dist_sq: d2,
+                feature,
+            };
         }
     }
     best
@@ -73,13 +89,19 @@ mod tests {
 
     #[test]
     fn agrees_with_parry_on_a_cloud_of_points() {
-        let (a, b, c) = (V3::new(0.1, -0.2, 0.3), V3::new(1.3, 0.1, -0.2), V3::new(0.4, 1.1, 0.5));
+        let (a, b, c) = (
+            V3::new(0.1, -0.2, 0.3),
+            V3::new(1.3, 0.1, -0.2),
+            V3::new(0.4, 1.1, 0.5),
+        );
         let n = (b - a).cross(&(c - a)).normalize();
         let tri = Triangle::new(Point::from(a), Point::from(b), Point::from(c));
         // deterministic pseudo-random points
         let mut s: u64 = 12345;
         let mut rnd = || {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             ((s >> 11) as f64 / (1u64 << 53) as f64) * 4.0 - 2.0
         };
         for _ in 0..5000 {
@@ -87,7 +109,12 @@ mod tests {
             let ours = closest_point(&p, &a, &b, &c, &n);
             let theirs = tri.project_local_point(&Point::from(p), true);
             let d = (ours.point - theirs.point.coords).norm();
-            assert!(d < 1e-12, "point {p:?}: ours {:?} parry {:?}", ours.point, theirs.point);
+            assert!(
+                d < 1e-12,
+                "point {p:?}: ours {:?} parry {:?}",
+                ours.point,
+                theirs.point
+            );
             if let Feature::Vertex(k) = ours.feature {
                 assert!((ours.point - [a, b, c][k as usize]).norm() < 1e-12);
             }
@@ -96,7 +123,11 @@ mod tests {
 
     #[test]
     fn projection_on_shared_edge_is_face() {
-        let (a, b, c) = (V3::new(0.0, 0.0, 0.0), V3::new(1.0, 0.0, 0.0), V3::new(0.0, 1.0, 0.0));
+        let (a, b, c) = (
+            V3::new(0.0, 0.0, 0.0),
+            V3::new(1.0, 0.0, 0.0),
+            V3::new(0.0, 1.0, 0.0),
+        );
         let n = V3::new(0.0, 0.0, 1.0);
         let r = closest_point(&V3::new(0.5, 0.0, 0.3), &a, &b, &c, &n);
         assert_eq!(r.feature, Feature::Face);

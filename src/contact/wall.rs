@@ -28,7 +28,14 @@ pub struct WallHit {
 /// All contacts of a sphere (`c_ref` in the mesh reference frame, radius `r`) with the
 /// candidate triangles `cands`, after the rules above. Appends to `out` (cleared first);
 /// `raw` is scratch space.
-pub fn sphere_mesh_contacts(mesh: &WallMesh, c_ref: &V3, r: f64, cands: &[u32], raw: &mut Vec<WallHit>, out: &mut Vec<WallHit>) {
+pub fn sphere_mesh_contacts(
+    mesh: &WallMesh,
+    c_ref: &V3,
+    r: f64,
+    cands: &[u32],
+    raw: &mut Vec<WallHit>,
+    out: &mut Vec<WallHit>,
+) {
     raw.clear();
     out.clear();
     let r2 = r * r;
@@ -62,7 +69,14 @@ pub fn sphere_mesh_contacts(mesh: &WallMesh, c_ref: &V3, r: f64, cands: &[u32], 
         } else {
             -*n
         };
-        raw.push(WallHit { tri: t, patch: topo.patch[t as usize], point: cl.point, normal, dist, feature: cl.feature });
+        raw.push(WallHit {
+            tri: t,
+            patch: topo.patch[t as usize],
+            point: cl.point,
+            normal,
+            dist,
+            feature: cl.feature,
+        });
     }
     if raw.is_empty() {
         return;

@@ -55,9 +55,24 @@ pub type Recs = SmallVec<[WallRec; 2]>;
 
 pub trait WallStageDyn: Send + Sync {
     /// Sets `force = m g + wall forces` and `torque = wall torques` for every particle.
-    fn compute(&mut self, ctx: &StepCtx, p: &mut Particles, nl: &NeighborList, meshes: &[WallMesh], gravity: &V3);
+    fn compute(
+        &mut self,
+        ctx: &StepCtx,
+        p: &mut Particles,
+        nl: &NeighborList,
+        meshes: &[WallMesh],
+        gravity: &V3,
+    );
     /// Heat of the step after the final velocities; adds the wall shares to the triangles.
-    fn heat(&mut self, ctx: &StepCtx, p: &mut Particles, meshes: &mut [WallMesh], heat_n: bool, heat_t: bool, tally: &mut HeatTally);
+    fn heat(
+        &mut self,
+        ctx: &StepCtx,
+        p: &mut Particles,
+        meshes: &mut [WallMesh],
+        heat_n: bool,
+        heat_t: bool,
+        tally: &mut HeatTally,
+    );
     /// Reorder per-particle state after a rebuild (new k = old order[k]).
     fn permute(&mut self, order: &[u32]);
     fn stored_energy(&self, ctx: &StepCtx, p: &Particles, meshes: &[WallMesh]) -> f64;
@@ -77,12 +92,25 @@ pub struct WallStage<N: NormalLaw, T: TangentialLaw, H: HeatMode> {
 
 impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStage<N, T, H> {
     pub fn new(law: N) -> Self {
-        WallStage { law, springs: Vec::new(), recs: Vec::new(), hits: Vec::new(), _m: PhantomData }
+        WallStage {
+            law,
+            springs: Vec::new(),
+            recs: Vec::new(),
+            hits: Vec::new(),
+            _m: PhantomData,
+        }
     }
 }
 
 impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, T, H> {
-    fn compute(&mut self, ctx: &StepCtx, p: &mut Particles, nl: &NeighborList, meshes: &[WallMesh], gravity: &V3) {
+    fn compute(
+        &mut self,
+        ctx: &StepCtx,
+        p: &mut Particles,
+        nl: &NeighborList,
+        meshes: &[WallMesh],
+        gravity: &V3,
+    ) {
         let n = p.len();
         if T::HISTORY {
             self.springs.resize(n, Springs::new());
@@ -100,7 +128,15 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
         let springs = &mut self.springs;
         let recs = &mut self.recs;
         let hits_out = &mut self.hits;
-        let body = |i: usize, f: &mut V3, tq: &mut V3, spr: Option<&mut Springs>, rec: Option<&mut Recs>, hit_log: &mut SmallVec<[(u16, f64); 2]>, raw: &mut Vec<WallHit>, hits: &mut Vec<WallHit>, cands: &mut Vec<u32>| {
+        let body = |i: usize,
+                    f: &mut V3,
+                    tq: &mut V3,
+                    spr: Option<&mut Springs>,
+                    rec: Option<&mut Recs>,
+                    hit_log: &mut SmallVec<[(u16, f64); 2]>,
+                    raw: &mut Vec<WallHit>,
+                    hits: &mut Vec<WallHit>,
+                    cands: &mut Vec<u32>| {
             *f = *gravity * pp.mass[i];
             *tq = V3::zeros();
             hit_log.clear();
@@ -151,9 +187,17 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
                     let c = law.coeffs(pc, delta, ri, pp.mass[i]);
                     let f_n = normal_force(&c, vn, ctx.clip);
                     let (f_t, f_td, slip) = if T::HISTORY {
-                        let s0 = old.iter().find(|s| s.mesh == m && s.patch == h.patch).map(|s| s.spring).unwrap_or_else(V3::zeros);
+                        let s0 = old
+                            .iter()
+                            .find(|s| s.mesh == m && s.patch == h.patch)
+                            .map(|s| s.spring)
+                            .unwrap_or_else(V3::zeros);
                         let st = history_step(s0, nrm, vt, dt, c.k_t, c.gamma_t, pc.mu, f_n.abs());
-                        new_springs.push(WallSpring { mesh: m, patch: h.patch, spring: st.spring });
+                        new_springs.push(WallSpring {
+                            mesh: m,
+                            patch: h.patch,
+                            spring: st.spring,
+                        });
                         (st.f_t, st.f_damp, st.slip_distance)
                     } else {
                         let ft = no_history_force(vt, c.gamma_t, pc.mu, f_n.abs());
@@ -165,7 +209,8 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
                     if H::CONDUCTION {
                         let (q, hc) = match (&mesh.thermal, temps) {
                             (Some(wt), Some(t)) => {
-                                let hc = conductance(pc.lambda_eff, overlap_circle_sq_wall(ri, delta));
+                                let hc =
+                                    conductance(pc.lambda_eff, overlap_circle_sq_wall(ri, delta));
                                 (hc * (wt.temperature[h.tri as usize] - t[i]), hc)
                             }
                             _ => (0.0, 0.0),
@@ -196,18 +241,58 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
         };
         type Scratch = (Vec<WallHit>, Vec<WallHit>, Vec<u32>);
         let init = || -> Scratch { (Vec::new(), Vec::new(), Vec::new()) };
-        let it = force.par_iter_mut().zip(torque.par_iter_mut()).zip(hits_out.par_iter_mut()).enumerate().with_min_len(128);
+        let it = force
+            .par_iter_mut()
+            .zip(torque.par_iter_mut())
+            .zip(hits_out.par_iter_mut())
+            .enumerate()
+            .with_min_len(128);
         match (T::HISTORY, H::CONDUCTION) {
-            (true, true) => it.zip(springs.par_iter_mut()).zip(recs.par_iter_mut()).for_each_init(init, |sc, (((i, ((f, t), hl)), s), r)| body(i, f, t, Some(s), Some(r), hl, &mut sc.0, &mut sc.1, &mut sc.2)),
-            (true, false) => it.zip(springs.par_iter_mut()).for_each_init(init, |sc, ((i, ((f, t), hl)), s)| body(i, f, t, Some(s), None, hl, &mut sc.0, &mut sc.1, &mut sc.2)),
-            (false, true) => it.zip(recs.par_iter_mut()).for_each_init(init, |sc, ((i, ((f, t), hl)), r)| body(i, f, t, None, Some(r), hl, &mut sc.0, &mut sc.1, &mut sc.2)),
-            (false, false) => it.for_each_init(init, |sc, (i, ((f, t), hl))| body(i, f, t, None, None, hl, &mut sc.0, &mut sc.1, &mut sc.2)),
+            (true, true) => it
+                .zip(springs.par_iter_mut())
+                .zip(recs.par_iter_mut())
+                .for_each_init(init, |sc, (((i, ((f, t), hl)), s), r)| {
+                    body(
+                        i,
+                        f,
+                        t,
+                        Some(s),
+                        Some(r),
+                        hl,
+                        &mut sc.0,
+                        &mut sc.1,
+                        &mut sc.2,
+                    )
+                }),
+            (true, false) => {
+                it.zip(springs.par_iter_mut())
+                    .for_each_init(init, |sc, ((i, ((f, t), hl)), s)| {
+                        body(i, f, t, Some(s), None, hl, &mut sc.0, &mut sc.1, &mut sc.2)
+                    })
+            }
+            (false, true) => {
+                it.zip(recs.par_iter_mut())
+                    .for_each_init(init, |sc, ((i, ((f, t), hl)), r)| {
+                        body(i, f, t, None, Some(r), hl, &mut sc.0, &mut sc.1, &mut sc.2)
+                    })
+            }
+            (false, false) => it.for_each_init(init, |sc, (i, ((f, t), hl))| {
+                body(i, f, t, None, None, hl, &mut sc.0, &mut sc.1, &mut sc.2)
+            }),
         }
         p.force = force;
         p.torque = torque;
     }
 
-    fn heat(&mut self, ctx: &StepCtx, p: &mut Particles, meshes: &mut [WallMesh], heat_n: bool, heat_t: bool, tally: &mut HeatTally) {
+    fn heat(
+        &mut self,
+        ctx: &StepCtx,
+        p: &mut Particles,
+        meshes: &mut [WallMesh],
+        heat_n: bool,
+        heat_t: bool,
+        tally: &mut HeatTally,
+    ) {
         if !H::CONDUCTION {
             return;
         }
@@ -228,8 +313,16 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
                     if H::HEATING {
                         let vw = poses[r.mesh as usize].surface_velocity(&r.point);
                         let vc = v[i] - vw - (omega[i] * r.lever).cross(&r.n);
-                        let e_nd = if heat_n { -r.f_nd * vc.dot(&r.n) * dt } else { 0.0 };
-                        let (e_td, e_sl) = if heat_t { (-r.f_td.dot(&vc) * dt, r.e_slip) } else { (0.0, 0.0) };
+                        let e_nd = if heat_n {
+                            -r.f_nd * vc.dot(&r.n) * dt
+                        } else {
+                            0.0
+                        };
+                        let (e_td, e_sl) = if heat_t {
+                            (-r.f_td.dot(&vc) * dt, r.e_slip)
+                        } else {
+                            (0.0, 0.0)
+                        };
                         let (sp, sw) = split(&[e_nd, e_td, e_sl], r.beta_p);
                         r.e_wall = sw;
                         for c in 0..3 {
@@ -262,7 +355,9 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
         // wall side, sequential in particle order
         for recs in &self.recs {
             for r in recs {
-                let Some(wt) = meshes[r.mesh as usize].thermal.as_mut() else { continue };
+                let Some(wt) = meshes[r.mesh as usize].thermal.as_mut() else {
+                    continue;
+                };
                 let t = r.tri as usize;
                 let cond = -r.q * dt;
                 let heat: f64 = r.e_wall.iter().sum();
@@ -279,7 +374,10 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
 
     fn permute(&mut self, order: &[u32]) {
         if T::HISTORY && !self.springs.is_empty() {
-            self.springs = order.iter().map(|&k| self.springs.get(k as usize).cloned().unwrap_or_default()).collect();
+            self.springs = order
+                .iter()
+                .map(|&k| self.springs.get(k as usize).cloned().unwrap_or_default())
+                .collect();
         }
         self.recs.clear();
         self.hits.clear();

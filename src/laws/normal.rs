@@ -124,7 +124,10 @@ mod tests {
         let mut w = 0.0;
         for k in 0..n {
             let (a, b) = (d * k as f64 / n as f64, d * (k + 1) as f64 / n as f64);
-            w += 0.5 * (Hertz.coeffs(&p, a.max(1e-30), r, 1.0).f_elastic + Hertz.coeffs(&p, b, r, 1.0).f_elastic) * (b - a);
+            w += 0.5
+                * (Hertz.coeffs(&p, a.max(1e-30), r, 1.0).f_elastic
+                    + Hertz.coeffs(&p, b, r, 1.0).f_elastic)
+                * (b - a);
         }
         let e = Hertz.stored_energy(&p, d, r, 1.0);
         assert!((w - e).abs() / e < 1e-6, "{w} vs {e}");
@@ -134,7 +137,9 @@ mod tests {
     fn hooke_damping_gives_critical_ratio_from_restitution() {
         // Linear spring-dashpot: e = exp(−π ζ / sqrt(1−ζ²)), ζ = γ / (2 sqrt(m k)).
         let p = glass();
-        let law = Hooke { characteristic_velocity: 1.0 };
+        let law = Hooke {
+            characteristic_velocity: 1.0,
+        };
         let (r, m) = (0.005, 0.01);
         let c = law.coeffs(&p, 1e-5, r, m);
         let zeta = c.gamma_n / (2.0 * (m * c.k_t).sqrt());

@@ -60,7 +60,16 @@ impl PairCoeff {
     /// Mix a pair from the two materials' (Y, ν), the pair's e and μ, the partition share
     /// of body i and the conductance factor.
     #[allow(clippy::too_many_arguments)]
-    pub fn mix(y_i: f64, nu_i: f64, y_j: f64, nu_j: f64, e: f64, mu: f64, beta_i: f64, lambda_eff: f64) -> Self {
+    pub fn mix(
+        y_i: f64,
+        nu_i: f64,
+        y_j: f64,
+        nu_j: f64,
+        e: f64,
+        mu: f64,
+        beta_i: f64,
+        lambda_eff: f64,
+    ) -> Self {
         let y_star = effective_youngs(y_i, nu_i, y_j, nu_j);
         let g_star = effective_shear(y_i, nu_i, y_j, nu_j);
         PairCoeff {

@@ -73,7 +73,11 @@ pub fn history_step(
     let cap = mu * f_n_abs;
     let f_el2 = f_el.norm_squared();
     if f_el2 > cap * cap {
-        let f_t = if f_el2 > 0.0 { f_el * (cap / f_el2.sqrt()) } else { V3::zeros() };
+        let f_t = if f_el2 > 0.0 {
+            f_el * (cap / f_el2.sqrt())
+        } else {
+            V3::zeros()
+        };
         let spring = f_t * (-1.0 / k_t);
         TangentialStep {
             f_t,

@@ -54,7 +54,9 @@ impl Pose {
     /// Current point → reference point.
     #[inline(always)]
     pub fn inverse_apply(&self, p: &V3) -> V3 {
-        self.rot.inverse_transform_vector(&(p - self.origin - self.shift)) + self.origin
+        self.rot
+            .inverse_transform_vector(&(p - self.origin - self.shift))
+            + self.origin
     }
     /// Reference direction → current direction.
     #[inline(always)]

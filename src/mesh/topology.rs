@@ -46,7 +46,11 @@ impl Topology {
         let mut area = Vec::with_capacity(nt);
         let mut centroid = Vec::with_capacity(nt);
         for t in triangles {
-            let (a, b, c) = (vertices[t[0] as usize], vertices[t[1] as usize], vertices[t[2] as usize]);
+            let (a, b, c) = (
+                vertices[t[0] as usize],
+                vertices[t[1] as usize],
+                vertices[t[2] as usize],
+            );
             let cr = (b - a).cross(&(c - a));
             let len = cr.norm();
             area.push(0.5 * len);
@@ -58,10 +62,14 @@ impl Topology {
         for (ti, t) in triangles.iter().enumerate() {
             for k in 0..3 {
                 let (a, b) = (t[k], t[(k + 1) % 3]);
-                edges.entry((a.min(b), a.max(b))).or_default().push((ti as u32, k as u8));
+                edges
+                    .entry((a.min(b), a.max(b)))
+                    .or_default()
+                    .push((ti as u32, k as u8));
             }
         }
-        let coplanar = |a: u32, b: u32| normal[a as usize].dot(&normal[b as usize]).abs() >= cos_tol;
+        let coplanar =
+            |a: u32, b: u32| normal[a as usize].dot(&normal[b as usize]).abs() >= cos_tol;
         let mut edge_neighbor = vec![[None; 3]; nt];
         let mut edge_active = vec![[false; 3]; nt];
         // edge_flat[t][k]: every triangle on this edge is coplanar with t
@@ -76,8 +84,7 @@ impl Topology {
                 edge_neighbor[t0 as usize][k0 as usize] = Some(t1);
                 edge_neighbor[t1 as usize][k1 as usize] = Some(t0);
             }
-            let all_flat = list.len() >= 2
-                && list.iter().all(|&(t, _)| coplanar(t, list[0].0));
+            let all_flat = list.len() >= 2 && list.iter().all(|&(t, _)| coplanar(t, list[0].0));
             if all_flat {
                 for &(t, k) in list {
                     edge_flat[t as usize][k as usize] = true;
@@ -115,7 +122,8 @@ impl Topology {
         }
         let mut vertex_active = vec![[false; 3]; nt];
         for v in 0..nv {
-            let fan = &vertex_tris[vertex_tris_start[v] as usize..vertex_tris_start[v + 1] as usize];
+            let fan =
+                &vertex_tris[vertex_tris_start[v] as usize..vertex_tris_start[v + 1] as usize];
             if fan.is_empty() {
                 continue;
             }
@@ -152,7 +160,8 @@ impl Topology {
     /// Triangles sharing vertex `v`.
     #[inline]
     pub fn fan(&self, v: u32) -> &[u32] {
-        &self.vertex_tris[self.vertex_tris_start[v as usize] as usize..self.vertex_tris_start[v as usize + 1] as usize]
+        &self.vertex_tris[self.vertex_tris_start[v as usize] as usize
+            ..self.vertex_tris_start[v as usize + 1] as usize]
     }
 
     pub fn patch_count(&self) -> usize {
@@ -191,10 +200,22 @@ mod tests {
         let (v, t) = grid(n);
         let topo = Topology::build(&v, &t, 0.25);
         assert_eq!(topo.patch_count(), 1);
-        let active_edges: usize = topo.edge_active.iter().map(|e| e.iter().filter(|&&a| a).count()).sum();
-        assert_eq!(active_edges, 4 * n, "only the open boundary edges are active");
+        let active_edges: usize = topo
+            .edge_active
+            .iter()
+            .map(|e| e.iter().filter(|&&a| a).count())
+            .sum();
+        assert_eq!(
+            active_edges,
+            4 * n,
+            "only the open boundary edges are active"
+        );
         // interior vertices are inactive; boundary vertices (4n of them) are active once
-        let active_vertices: usize = topo.vertex_active.iter().map(|e| e.iter().filter(|&&a| a).count()).sum();
+        let active_vertices: usize = topo
+            .vertex_active
+            .iter()
+            .map(|e| e.iter().filter(|&&a| a).count())
+            .sum();
         assert_eq!(active_vertices, 4 * n);
     }
 

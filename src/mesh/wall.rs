@@ -57,13 +57,27 @@ pub struct WallMesh {
 }
 
 impl WallMesh {
-    pub fn new(id: String, material: u16, raw: &RawMesh, coplanar_deg: f64, motion: Motion) -> Result<Self, String> {
-        let ref_vertices: Vec<V3> = raw.vertices.iter().map(|v| V3::new(v[0], v[1], v[2])).collect();
+    pub fn new(
+        id: String,
+        material: u16,
+        raw: &RawMesh,
+        coplanar_deg: f64,
+        motion: Motion,
+    ) -> Result<Self, String> {
+        let ref_vertices: Vec<V3> = raw
+            .vertices
+            .iter()
+            .map(|v| V3::new(v[0], v[1], v[2]))
+            .collect();
         let topo = Topology::build(&ref_vertices, &raw.triangles, coplanar_deg);
         let pts: Vec<Point<f64>> = ref_vertices.iter().map(|v| Point::from(*v)).collect();
-        let shape = TriMesh::new(pts, raw.triangles.clone()).map_err(|e| format!("mesh `{id}`: {e}"))?;
+        let shape =
+            TriMesh::new(pts, raw.triangles.clone()).map_err(|e| format!("mesh `{id}`: {e}"))?;
         let origin = motion.rotation.map(|r| r.origin).unwrap_or_else(V3::zeros);
-        let reach = ref_vertices.iter().map(|v| (v - origin).norm()).fold(0.0, f64::max);
+        let reach = ref_vertices
+            .iter()
+            .map(|v| (v - origin).norm())
+            .fold(0.0, f64::max);
         Ok(WallMesh {
             id,
             material,

@@ -61,7 +61,15 @@ pub fn cell_key(p: &V3, lo: &V3, h: f64) -> u64 {
 impl NeighborList {
     /// Build from particles already in spatial order. `skin` is absolute (m).
     #[allow(clippy::too_many_arguments)]
-    pub fn build(x: &[V3], radius: &[f64], lo: &V3, h: f64, skin: f64, meshes: &[WallMesh], t: f64) -> NeighborList {
+    pub fn build(
+        x: &[V3],
+        radius: &[f64],
+        lo: &V3,
+        h: f64,
+        skin: f64,
+        meshes: &[WallMesh],
+        t: f64,
+    ) -> NeighborList {
         let n = x.len();
         let keys: Vec<u64> = x.iter().map(|p| cell_key(p, lo, h)).collect();
         let lists: Vec<Vec<u32>> = (0..n)

@@ -25,22 +25,33 @@ pub struct CsvOut {
 impl CsvOut {
     pub fn create(path: &Path, header: &str) -> Result<Self> {
         let f = File::create(path).map_err(|e| Error::io(path, e))?;
-        let mut out = CsvOut { path: path.to_path_buf(), w: BufWriter::new(f) };
+        let mut out = CsvOut {
+            path: path.to_path_buf(),
+            w: BufWriter::new(f),
+        };
         out.line(header)?;
         Ok(out)
     }
     pub fn line(&mut self, s: &str) -> Result<()> {
-        writeln!(self.w, "{s}").and_then(|_| self.w.flush()).map_err(|e| Error::io(&self.path, e))
+        writeln!(self.w, "{s}")
+            .and_then(|_| self.w.flush())
+            .map_err(|e| Error::io(&self.path, e))
     }
 }
 
 /// One `status.csv` row (values of `names`).
 pub fn status_row(sim: &Simulation, names: &[String]) -> Vec<f64> {
-    names.iter().map(|n| sim.quantity(n).unwrap_or(f64::NAN)).collect()
+    names
+        .iter()
+        .map(|n| sim.quantity(n).unwrap_or(f64::NAN))
+        .collect()
 }
 
 pub fn fmt_row(v: &[f64]) -> String {
-    v.iter().map(|x| format!("{x:.10e}")).collect::<Vec<_>>().join(",")
+    v.iter()
+        .map(|x| format!("{x:.10e}"))
+        .collect::<Vec<_>>()
+        .join(",")
 }
 
 /// Header of `probes.csv` for a run with or without temperatures and tracked energies.
@@ -63,7 +74,20 @@ pub fn probe_rows(sim: &Simulation, ids: &[u64]) -> Vec<String> {
     let mut rows = Vec::new();
     for &id in ids {
         let Some(k) = sim.index_of(id) else { continue };
-        let mut v = vec![sim.time, id as f64, p.x[k].x, p.x[k].y, p.x[k].z, p.v[k].x, p.v[k].y, p.v[k].z, p.omega[k].x, p.omega[k].y, p.omega[k].z, p.radius[k]];
+        let mut v = vec![
+            sim.time,
+            id as f64,
+            p.x[k].x,
+            p.x[k].y,
+            p.x[k].z,
+            p.v[k].x,
+            p.v[k].y,
+            p.v[k].z,
+            p.omega[k].x,
+            p.omega[k].y,
+            p.omega[k].z,
+            p.radius[k],
+        ];
         if let Some(th) = &p.thermal {
             v.push(th.temperature[k]);
         }

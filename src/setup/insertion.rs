@@ -18,9 +18,18 @@ use std::path::Path;
 const ATTEMPTS_PER_PARTICLE: usize = 2000;
 
 enum Shape {
-    Box { lo: V3, hi: V3 },
+    Box {
+        lo: V3,
+        hi: V3,
+    },
     /// axis index, centre in the two other coordinates, radius, range along the axis
-    Cyl { axis: usize, c: [f64; 2], r: f64, lo: f64, hi: f64 },
+    Cyl {
+        axis: usize,
+        c: [f64; 2],
+        r: f64,
+        lo: f64,
+        hi: f64,
+    },
 }
 
 fn sample_radius(d: &RadiusDistribution, rng: &mut Pcg64) -> f64 {
@@ -50,37 +59,79 @@ fn sample_radius(d: &RadiusDistribution, rng: &mut Pcg64) -> f64 {
 fn max_radius(d: &RadiusDistribution) -> f64 {
     d.constant
         .or(d.uniform.map(|u| u[1]))
-        .or(d.discrete.as_ref().map(|l| l.iter().map(|p| p[0]).fold(0.0, f64::max)))
+        .or(d
+            .discrete
+            .as_ref()
+            .map(|l| l.iter().map(|p| p[0]).fold(0.0, f64::max)))
         .unwrap_or(0.0)
 }
 
 /// Positions and radii of the inserted particles.
-pub fn insert(ins: &Insertion, k: usize, file: &Path, existing: &Particles, meshes: &[WallMesh]) -> Result<Vec<(V3, f64)>> {
+pub fn insert(
+    ins: &Insertion,
+    k: usize,
+    file: &Path,
+    existing: &Particles,
+    meshes: &[WallMesh],
+) -> Result<Vec<(V3, f64)>> {
     let key = |s: &str| format!("insertion[{k}].{s}");
     let shape = match (&ins.region.box_, &ins.region.cylinder) {
-        (Some(b), None) => Shape::Box { lo: V3::from(b.min), hi: V3::from(b.max) },
+        (Some(b), None) => Shape::Box {
+            lo: V3::from(b.min),
+            hi: V3::from(b.max),
+        },
         (None, Some(c)) => {
             let axis = match c.axis.as_str() {
                 "x" => 0,
                 "y" => 1,
                 "z" => 2,
-                other => return Err(Error::Case(CaseError::invalid(file, key("region.cylinder.axis"), format!("must be \"x\", \"y\" or \"z\", found \"{other}\"")))),
+                other => {
+                    return Err(Error::Case(CaseError::invalid(
+                        file,
+                        key("region.cylinder.axis"),
+                        format!("must be \"x\", \"y\" or \"z\", found \"{other}\""),
+                    )))
+                }
             };
-            Shape::Cyl { axis, c: c.center, r: c.radius, lo: c.zmin, hi: c.zmax }
+            Shape::Cyl {
+                axis,
+                c: c.center,
+                r: c.radius,
+                lo: c.zmin,
+                hi: c.zmax,
+            }
         }
-        _ => return Err(Error::Case(CaseError::invalid(file, key("region"), "give exactly one of `box` or `cylinder`".to_string()))),
+        _ => {
+            return Err(Error::Case(CaseError::invalid(
+                file,
+                key("region"),
+                "give exactly one of `box` or `cylinder`".to_string(),
+            )))
+        }
     };
     let r_big = max_radius(&ins.radius).max(existing.radius.iter().cloned().fold(0.0, f64::max));
     if !(r_big > 0.0) {
-        return Err(Error::Case(CaseError::invalid(file, key("radius"), "radii must be positive".to_string())));
+        return Err(Error::Case(CaseError::invalid(
+            file,
+            key("radius"),
+            "radii must be positive".to_string(),
+        )));
     }
     let h = 2.0 * r_big;
-    let cell = |p: &V3| ((p.x / h).floor() as i64, (p.y / h).floor() as i64, (p.z / h).floor() as i64);
+    let cell = |p: &V3| {
+        (
+            (p.x / h).floor() as i64,
+            (p.y / h).floor() as i64,
+            (p.z / h).floor() as i64,
+        )
+    };
     let mut grid: HashMap<(i64, i64, i64), Vec<usize>> = HashMap::new();
     let mut all: Vec<(V3, f64)> = Vec::new();
     for i in 0..existing.len() {
         all.push((existing.x[i], existing.radius[i]));
-        grid.entry(cell(&existing.x[i])).or_default().push(all.len() - 1);
+        grid.entry(cell(&existing.x[i]))
+            .or_default()
+            .push(all.len() - 1);
     }
     let mut rng = Pcg64::seed_from_u64(ins.seed.unwrap_or(1));
     let mut placed = Vec::with_capacity(ins.count);
@@ -102,16 +153,36 @@ pub fn insert(ins: &Insertion, k: usize, file: &Path, existing: &Particles, mesh
                 for a in 0..3 {
                     let (l, u) = (lo[a] + r, hi[a] - r);
                     if u < l {
-                        return Err(Error::Case(CaseError::invalid(file, key("region.box"), format!("the box is thinner than a particle diameter {:.3e} m", 2.0 * r))));
+                        return Err(Error::Case(CaseError::invalid(
+                            file,
+                            key("region.box"),
+                            format!(
+                                "the box is thinner than a particle diameter {:.3e} m",
+                                2.0 * r
+                            ),
+                        )));
                     }
                     p[a] = if u > l { rng.gen_range(l..u) } else { l };
                 }
                 p
             }
-            Shape::Cyl { axis, c, r: rc, lo, hi } => {
+            Shape::Cyl {
+                axis,
+                c,
+                r: rc,
+                lo,
+                hi,
+            } => {
                 let (rr, l, u) = (rc - r, lo + r, hi - r);
                 if rr < 0.0 || u < l {
-                    return Err(Error::Case(CaseError::invalid(file, key("region.cylinder"), format!("the cylinder is smaller than a particle diameter {:.3e} m", 2.0 * r))));
+                    return Err(Error::Case(CaseError::invalid(
+                        file,
+                        key("region.cylinder"),
+                        format!(
+                            "the cylinder is smaller than a particle diameter {:.3e} m",
+                            2.0 * r
+                        ),
+                    )));
                 }
                 // uniform in the disc by rejection
                 let (a, b) = loop {
@@ -162,7 +233,13 @@ pub fn insert(ins: &Insertion, k: usize, file: &Path, existing: &Particles, mesh
             m.candidates(&c_ref, r, &mut cands);
             for &t in &cands {
                 let tri = &m.triangles[t as usize];
-                let cl = closest_point(&c_ref, &m.ref_vertices[tri[0] as usize], &m.ref_vertices[tri[1] as usize], &m.ref_vertices[tri[2] as usize], &m.topo.normal[t as usize]);
+                let cl = closest_point(
+                    &c_ref,
+                    &m.ref_vertices[tri[0] as usize],
+                    &m.ref_vertices[tri[1] as usize],
+                    &m.ref_vertices[tri[2] as usize],
+                    &m.topo.normal[t as usize],
+                );
                 if cl.dist_sq < r * r {
                     free = false;
                     break;

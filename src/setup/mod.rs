@@ -117,26 +117,53 @@ fn on(settings: &std::collections::BTreeMap<String, String>, key: &str) -> bool 
     settings.get(key).map(|v| v == "on").unwrap_or(false)
 }
 
-fn model(file: &PathBuf, key: &str, m: &Option<schema::ContactModel>) -> std::result::Result<ModelSpec, CaseError> {
+fn model(
+    file: &PathBuf,
+    key: &str,
+    m: &Option<schema::ContactModel>,
+) -> std::result::Result<ModelSpec, CaseError> {
     let Some(m) = m else {
-        return Ok(ModelSpec { normal: NormalKind::Hertz, tangential: TangentialKind::History, heat_normal: false, heat_tangential: false });
+        return Ok(ModelSpec {
+            normal: NormalKind::Hertz,
+            tangential: TangentialKind::History,
+            heat_normal: false,
+            heat_tangential: false,
+        });
     };
     let normal = match m.normal.as_deref().unwrap_or("hertz") {
         "hertz" => NormalKind::Hertz,
         "hooke" => NormalKind::Hooke,
-        other => return Err(CaseError::invalid(file, format!("{key}.normal"), format!("must be \"hertz\" or \"hooke\", found \"{other}\""))),
+        other => {
+            return Err(CaseError::invalid(
+                file,
+                format!("{key}.normal"),
+                format!("must be \"hertz\" or \"hooke\", found \"{other}\""),
+            ))
+        }
     };
     let tangential = match m.tangential.as_deref().unwrap_or("history") {
         "history" => TangentialKind::History,
         "no_history" => TangentialKind::NoHistory,
-        other => return Err(CaseError::invalid(file, format!("{key}.tangential"), format!("must be \"history\" or \"no_history\", found \"{other}\""))),
+        other => {
+            return Err(CaseError::invalid(
+                file,
+                format!("{key}.tangential"),
+                format!("must be \"history\" or \"no_history\", found \"{other}\""),
+            ))
+        }
     };
     let heat_normal = match normal {
         NormalKind::Hertz => on(&m.settings, "heating_normal_hertz"),
         NormalKind::Hooke => on(&m.settings, "heating_normal_hooke"),
     };
-    let heat_tangential = tangential == TangentialKind::History && on(&m.settings, "heating_tangential_history");
-    Ok(ModelSpec { normal, tangential, heat_normal, heat_tangential })
+    let heat_tangential =
+        tangential == TangentialKind::History && on(&m.settings, "heating_tangential_history");
+    Ok(ModelSpec {
+        normal,
+        tangential,
+        heat_normal,
+        heat_tangential,
+    })
 }
 
 /// Resolve a validated case into a scene: load meshes, insert particles, choose dt.
@@ -179,7 +206,12 @@ pub fn build_scene(case: Case) -> Result<Scene> {
                 mj.poisson,
                 it.coefficient_restitution,
                 it.coefficient_friction,
-                beta(mi.resistivity, mi.conductivity, mj.resistivity, mj.conductivity),
+                beta(
+                    mi.resistivity,
+                    mi.conductivity,
+                    mj.resistivity,
+                    mj.conductivity,
+                ),
                 lambda_factor(mi.conductivity, mj.conductivity),
             ));
         }
@@ -188,7 +220,10 @@ pub fn build_scene(case: Case) -> Result<Scene> {
     let wall_model = model(&file, "wall_contact_model", &f.wall_contact_model)?;
     let heating = f.enable_surface_heating.is_some();
     if heating && !heat_on {
-        return Err(inv("enable_surface_heating".into(), "surface heating needs heat transfer: add an [enable_heat_transfer] section".into()));
+        return Err(inv(
+            "enable_surface_heating".into(),
+            "surface heating needs heat transfer: add an [enable_heat_transfer] section".into(),
+        ));
     }
     let heat = f.enable_heat_transfer.as_ref().map(|h| HeatSpec {
         initial_temperature: h.initial_temperature.unwrap_or(293.15),
@@ -225,22 +260,42 @@ pub fn build_scene(case: Case) -> Result<Scene> {
             if let Some(r) = &mo.rotation {
                 let axis = V3::from(r.axis);
                 if !(axis.norm() > 0.0) {
-                    return Err(inv(format!("mesh[{k}].motion.rotation.axis"), "must be a non-zero vector".into()));
+                    return Err(inv(
+                        format!("mesh[{k}].motion.rotation.axis"),
+                        "must be a non-zero vector".into(),
+                    ));
                 }
-                motion.rotation = Some(Rotation { axis: Unit::new_normalize(axis), origin: V3::from(r.origin), omega: r.angular_velocity, start: r.start_time.unwrap_or(0.0) });
+                motion.rotation = Some(Rotation {
+                    axis: Unit::new_normalize(axis),
+                    origin: V3::from(r.origin),
+                    omega: r.angular_velocity,
+                    start: r.start_time.unwrap_or(0.0),
+                });
             }
             if let Some(t) = &mo.translation {
-                motion.translation = Some(Translation { velocity: V3::from(t.velocity), start: t.start_time.unwrap_or(0.0) });
+                motion.translation = Some(Translation {
+                    velocity: V3::from(t.velocity),
+                    start: t.start_time.unwrap_or(0.0),
+                });
             }
         }
-        let mut wall = WallMesh::new(m.id.clone(), material, &raw, coplanar, motion).map_err(|e| Error::io(&path, e))?;
+        let mut wall = WallMesh::new(m.id.clone(), material, &raw, coplanar, motion)
+            .map_err(|e| Error::io(&path, e))?;
         wall.remove_at = m.remove_at;
         if heat_on {
             let nt = wall.triangle_count();
             let temp = m.temperature.unwrap_or(t0);
             let tracked = match &m.heat_transfer {
                 None => None,
-                Some(h) => Some(tracked_wall(&wall, &materials[material as usize], h, temp, s.timestep.as_ref(), &file, k)?),
+                Some(h) => Some(tracked_wall(
+                    &wall,
+                    &materials[material as usize],
+                    h,
+                    temp,
+                    s.timestep.as_ref(),
+                    &file,
+                    k,
+                )?),
             };
             wall.thermal = Some(WallThermal {
                 temperature: vec![temp; nt],
@@ -262,7 +317,16 @@ pub fn build_scene(case: Case) -> Result<Scene> {
     for (k, p) in f.particle.iter().enumerate() {
         let material = mat_index(&p.material, format!("particle[{k}].material"))?;
         let id = explicit_ids[k];
-        push_particle(&mut particles, &materials, id, V3::from(p.position), V3::from(p.velocity.unwrap_or([0.0; 3])), V3::from(p.omega.unwrap_or([0.0; 3])), p.radius, material);
+        push_particle(
+            &mut particles,
+            &materials,
+            id,
+            V3::from(p.position),
+            V3::from(p.velocity.unwrap_or([0.0; 3])),
+            V3::from(p.omega.unwrap_or([0.0; 3])),
+            p.radius,
+            material,
+        );
         temps.push(p.temperature.unwrap_or(t0));
     }
     let mut next_id = *crate::case::validate::inserted_particle_ids(f).start();
@@ -270,7 +334,16 @@ pub fn build_scene(case: Case) -> Result<Scene> {
         let material = mat_index(&ins.material, format!("insertion[{k}].material"))?;
         let placed = insertion::insert(ins, k, &file, &particles, &meshes)?;
         for (x, r) in placed {
-            push_particle(&mut particles, &materials, next_id, x, V3::from(ins.velocity.unwrap_or([0.0; 3])), V3::zeros(), r, material);
+            push_particle(
+                &mut particles,
+                &materials,
+                next_id,
+                x,
+                V3::from(ins.velocity.unwrap_or([0.0; 3])),
+                V3::zeros(),
+                r,
+                material,
+            );
             temps.push(ins.temperature.unwrap_or(t0));
             next_id += 1;
         }
@@ -293,11 +366,16 @@ pub fn build_scene(case: Case) -> Result<Scene> {
         for &a in &pmats {
             let m = &materials[a as usize];
             if !(m.capacity > 0.0) {
-                return Err(inv(format!("material \"{}\".thermalCapacity", m.name), "heat transfer needs thermalCapacity > 0 for every particle material".into()));
+                return Err(inv(
+                    format!("material \"{}\".thermalCapacity", m.name),
+                    "heat transfer needs thermalCapacity > 0 for every particle material".into(),
+                ));
             }
         }
         particles.thermal = Some(ParticleThermal {
-            capacity: (0..particles.len()).map(|k| particles.mass[k] * materials[particles.material[k] as usize].capacity).collect(),
+            capacity: (0..particles.len())
+                .map(|k| particles.mass[k] * materials[particles.material[k] as usize].capacity)
+                .collect(),
             temperature: temps,
             dq: vec![0.0; particles.len()],
             conductance: vec![0.0; particles.len()],
@@ -307,22 +385,44 @@ pub fn build_scene(case: Case) -> Result<Scene> {
         }
     }
 
-    let ts = timestep::analyse(f, &file, &materials, &pairs, &particles, &meshes, domain_min, domain_max, gravity)?;
+    let ts = timestep::analyse(
+        f, &file, &materials, &pairs, &particles, &meshes, domain_min, domain_max, gravity,
+    )?;
     let r_max = particles.radius.iter().cloned().fold(0.0, f64::max);
     let skin = s.skin.unwrap_or(0.5) * if r_max > 0.0 { r_max } else { 1e-3 };
     let out = f.output.as_ref();
-    let stem = case.path.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_else(|| "case".into());
+    let stem = case
+        .path
+        .file_stem()
+        .map(|s| s.to_string_lossy().to_string())
+        .unwrap_or_else(|| "case".into());
     let output = OutputSpec {
-        directory: PathBuf::from(out.and_then(|o| o.directory.clone()).unwrap_or_else(|| format!("out/{stem}"))),
+        directory: PathBuf::from(
+            out.and_then(|o| o.directory.clone())
+                .unwrap_or_else(|| format!("out/{stem}")),
+        ),
         every: out.and_then(|o| o.every).unwrap_or(s.end_time / 100.0),
-        status_every: out.and_then(|o| o.status_every).unwrap_or(s.end_time / 100.0),
-        status: out.and_then(|o| o.status.clone()).unwrap_or_else(|| vec!["time".into(), "step".into(), "particles".into(), "kinetic_energy".into()]),
+        status_every: out
+            .and_then(|o| o.status_every)
+            .unwrap_or(s.end_time / 100.0),
+        status: out.and_then(|o| o.status.clone()).unwrap_or_else(|| {
+            vec![
+                "time".into(),
+                "step".into(),
+                "particles".into(),
+                "kinetic_energy".into(),
+            ]
+        }),
         probes: out.map(|o| o.probes.clone()).unwrap_or_default(),
         checkpoint_every: out.and_then(|o| o.checkpoint_every),
     };
     let warnings = ts.warnings.clone();
     Ok(Scene {
-        heating_id: f.enable_surface_heating.as_ref().and_then(|s| s.id.clone()).unwrap_or_else(|| "surfaceHeating".into()),
+        heating_id: f
+            .enable_surface_heating
+            .as_ref()
+            .and_then(|s| s.id.clone())
+            .unwrap_or_else(|| "surfaceHeating".into()),
         materials,
         pairs,
         particle_model,
@@ -348,7 +448,16 @@ pub fn build_scene(case: Case) -> Result<Scene> {
 }
 
 #[allow(clippy::too_many_arguments)]
-fn push_particle(p: &mut Particles, mats: &[MaterialProps], id: u64, x: V3, v: V3, w: V3, r: f64, material: u16) {
+fn push_particle(
+    p: &mut Particles,
+    mats: &[MaterialProps],
+    id: u64,
+    x: V3,
+    v: V3,
+    w: V3,
+    r: f64,
+    material: u16,
+) {
     let m = mats[material as usize].density * 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
     p.id.push(id);
     p.x.push(x);
@@ -362,12 +471,31 @@ fn push_particle(p: &mut Particles, mats: &[MaterialProps], id: u64, x: V3, v: V
     p.material.push(material);
 }
 
-fn tracked_wall(wall: &WallMesh, mat: &MaterialProps, h: &schema::WallHeatTransfer, temp: f64, _ts: Option<&schema::Timestep>, file: &PathBuf, k: usize) -> Result<TrackedWall> {
+fn tracked_wall(
+    wall: &WallMesh,
+    mat: &MaterialProps,
+    h: &schema::WallHeatTransfer,
+    temp: f64,
+    _ts: Option<&schema::Timestep>,
+    file: &PathBuf,
+    k: usize,
+) -> Result<TrackedWall> {
     if !(mat.capacity > 0.0) {
-        return Err(Error::Case(CaseError::invalid(file, format!("mesh[{k}].heat_transfer"), format!("a tracked wall needs thermalCapacity > 0 in material \"{}\"", mat.name))));
+        return Err(Error::Case(CaseError::invalid(
+            file,
+            format!("mesh[{k}].heat_transfer"),
+            format!(
+                "a tracked wall needs thermalCapacity > 0 in material \"{}\"",
+                mat.name
+            ),
+        )));
     }
     let topo = &wall.topo;
-    let capacity: Vec<f64> = topo.area.iter().map(|a| mat.density * mat.capacity * h.thickness * a).collect();
+    let capacity: Vec<f64> = topo
+        .area
+        .iter()
+        .map(|a| mat.density * mat.capacity * h.thickness * a)
+        .collect();
     let mut links = Vec::new();
     if h.in_plane_conduction.unwrap_or(false) {
         for (a, nbs) in topo.edge_neighbor.iter().enumerate() {
@@ -375,7 +503,9 @@ fn tracked_wall(wall: &WallMesh, mat: &MaterialProps, h: &schema::WallHeatTransf
                 if let Some(b) = *nb {
                     if (a as u32) < b {
                         let t = &wall.triangles[a];
-                        let len = (wall.ref_vertices[t[kk] as usize] - wall.ref_vertices[t[(kk + 1) % 3] as usize]).norm();
+                        let len = (wall.ref_vertices[t[kk] as usize]
+                            - wall.ref_vertices[t[(kk + 1) % 3] as usize])
+                            .norm();
                         let dist = (topo.centroid[a] - topo.centroid[b as usize]).norm();
                         if dist > 0.0 {
                             links.push((a as u32, b, mat.conductivity * h.thickness * len / dist));
@@ -386,8 +516,18 @@ fn tracked_wall(wall: &WallMesh, mat: &MaterialProps, h: &schema::WallHeatTransf
         }
     }
     let h_out = h.h_out.unwrap_or(0.0);
-    let outside: Vec<f64> = if h_out > 0.0 { topo.area.iter().map(|a| h_out * a).collect() } else { Vec::new() };
-    Ok(TrackedWall { capacity, links, outside, t_out: h.t_out.unwrap_or(temp), substeps: 1 })
+    let outside: Vec<f64> = if h_out > 0.0 {
+        topo.area.iter().map(|a| h_out * a).collect()
+    } else {
+        Vec::new()
+    };
+    Ok(TrackedWall {
+        capacity,
+        links,
+        outside,
+        t_out: h.t_out.unwrap_or(temp),
+        substeps: 1,
+    })
 }
 
 /// Sub-steps for the explicit wall update so that each sub-step is below half the
@@ -401,7 +541,13 @@ pub fn wall_substeps(tr: &TrackedWall, dt: f64) -> u32 {
     for (k, o) in tr.outside.iter().enumerate() {
         g[k] += o;
     }
-    let tmin = tr.capacity.iter().zip(&g).filter(|(_, &g)| g > 0.0).map(|(c, g)| c / g).fold(f64::INFINITY, f64::min);
+    let tmin = tr
+        .capacity
+        .iter()
+        .zip(&g)
+        .filter(|(_, &g)| g > 0.0)
+        .map(|(c, g)| c / g)
+        .fold(f64::INFINITY, f64::min);
     if tmin.is_finite() {
         ((dt / (0.5 * tmin)).ceil() as u32).max(1)
     } else {

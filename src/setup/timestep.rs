@@ -37,9 +37,25 @@ pub struct TimestepReport {
 
 impl std::fmt::Display for TimestepReport {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        writeln!(f, "time step: {:.4e} s ({})", self.dt, if self.auto { "auto" } else { "explicit" })?;
-        writeln!(f, "  Rayleigh time t_R = {:.4e} s (dt = {:.3} t_R)", self.rayleigh, self.dt / self.rayleigh)?;
-        writeln!(f, "  Hertz contact time t_H = {:.4e} s at v_max = {:.3} m/s ({:.1} steps per contact)", self.hertz, self.v_max, self.hertz / self.dt)?;
+        writeln!(
+            f,
+            "time step: {:.4e} s ({})",
+            self.dt,
+            if self.auto { "auto" } else { "explicit" }
+        )?;
+        writeln!(
+            f,
+            "  Rayleigh time t_R = {:.4e} s (dt = {:.3} t_R)",
+            self.rayleigh,
+            self.dt / self.rayleigh
+        )?;
+        writeln!(
+            f,
+            "  Hertz contact time t_H = {:.4e} s at v_max = {:.3} m/s ({:.1} steps per contact)",
+            self.hertz,
+            self.v_max,
+            self.hertz / self.dt
+        )?;
         write!(f, "  safe limit min({SAFE_RAYLEIGH_FRACTION} t_R, t_H/{SAFE_STEPS_PER_CONTACT}) = {:.4e} s", self.safe)
     }
 }
@@ -87,13 +103,29 @@ pub fn analyse(
     // velocity scale: initial speeds + free fall over the domain + wall speeds
     let extent = dmax - dmin;
     let gn = g.norm();
-    let fall = if gn > 0.0 { (2.0 * gn * (extent.dot(&g.abs()) / gn)).sqrt() } else { 0.0 };
+    let fall = if gn > 0.0 {
+        (2.0 * gn * (extent.dot(&g.abs()) / gn)).sqrt()
+    } else {
+        0.0
+    };
     let wall_speed = meshes
         .iter()
-        .map(|m| m.motion.rotation.map(|r| r.omega.abs() * m.reach).unwrap_or(0.0) + m.motion.translation.map(|t| t.velocity.norm()).unwrap_or(0.0))
+        .map(|m| {
+            m.motion
+                .rotation
+                .map(|r| r.omega.abs() * m.reach)
+                .unwrap_or(0.0)
+                + m.motion
+                    .translation
+                    .map(|t| t.velocity.norm())
+                    .unwrap_or(0.0)
+        })
         .fold(0.0, f64::max);
-    let v_max = s.max_velocity.unwrap_or((vmax0 + fall + wall_speed).max(0.1));
-    let mass = |m: usize, r: f64| materials[m].density * 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
+    let v_max = s
+        .max_velocity
+        .unwrap_or((vmax0 + fall + wall_speed).max(0.1));
+    let mass =
+        |m: usize, r: f64| materials[m].density * 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
     let mut t_h = f64::INFINITY;
     for a in 0..nm {
         if !rmin[a].is_finite() {
@@ -103,7 +135,12 @@ pub fn analyse(
             if let Some(pc) = &pairs[a * nm + b] {
                 if rmin[b].is_finite() {
                     let (ma, mb) = (mass(a, rmin[a]), mass(b, rmin[b]));
-                    t_h = t_h.min(hertz_time(ma * mb / (ma + mb), rmin[a] * rmin[b] / (rmin[a] + rmin[b]), pc.y_star, v_max));
+                    t_h = t_h.min(hertz_time(
+                        ma * mb / (ma + mb),
+                        rmin[a] * rmin[b] / (rmin[a] + rmin[b]),
+                        pc.y_star,
+                        v_max,
+                    ));
                 }
                 if meshes.iter().any(|m| m.material as usize == b) {
                     t_h = t_h.min(hertz_time(mass(a, rmin[a]), rmin[a], pc.y_star, v_max));
@@ -120,11 +157,19 @@ pub fn analyse(
         None => (auto_dt, true),
         Some(Timestep::Word(w)) if w == "auto" => (auto_dt, true),
         Some(Timestep::Word(w)) => {
-            return Err(Error::Case(CaseError::invalid(file, "simulation.timestep", format!("must be \"auto\" or a time in seconds, found \"{w}\""))));
+            return Err(Error::Case(CaseError::invalid(
+                file,
+                "simulation.timestep",
+                format!("must be \"auto\" or a time in seconds, found \"{w}\""),
+            )));
         }
         Some(Timestep::Seconds(dt)) => {
             if !(*dt > 0.0) || !dt.is_finite() {
-                return Err(Error::Case(CaseError::invalid(file, "simulation.timestep", format!("must be a positive time in seconds, found {dt}"))));
+                return Err(Error::Case(CaseError::invalid(
+                    file,
+                    "simulation.timestep",
+                    format!("must be a positive time in seconds, found {dt}"),
+                )));
             }
             if *dt > safe {
                 let msg = format!(
@@ -133,14 +178,30 @@ pub fn analyse(
                 if s.allow_unsafe_timestep.unwrap_or(false) {
                     warnings.push(format!("simulation.timestep: {msg}"));
                 } else {
-                    return Err(Error::Case(CaseError::invalid(file, "simulation.timestep", msg)));
+                    return Err(Error::Case(CaseError::invalid(
+                        file,
+                        "simulation.timestep",
+                        msg,
+                    )));
                 }
             }
             (*dt, false)
         }
     };
-    let dt = if dt.is_finite() { dt } else { s.end_time / 1000.0 };
-    Ok(TimestepReport { dt, rayleigh: t_r, hertz: t_h, v_max, safe, auto, warnings })
+    let dt = if dt.is_finite() {
+        dt
+    } else {
+        s.end_time / 1000.0
+    };
+    Ok(TimestepReport {
+        dt,
+        rayleigh: t_r,
+        hertz: t_h,
+        v_max,
+        safe,
+        auto,
+        warnings,
+    })
 }
 
 #[cfg(test)]

@@ -19,7 +19,16 @@ fn hertz_closed_form(e_star: f64, r_star: f64, m_star: f64, v: f64) -> (f64, f64
 }
 
 /// Two spheres of radius r at ±v along x. Returns the measured impact.
-fn pp_impact(e: f64, nu: f64, rho: f64, r: f64, v: f64, rest: f64, steps_per_contact: f64, t_c: f64) -> Impact {
+fn pp_impact(
+    e: f64,
+    nu: f64,
+    rho: f64,
+    r: f64,
+    v: f64,
+    rest: f64,
+    steps_per_contact: f64,
+    t_c: f64,
+) -> Impact {
     let dir = scratch(&format!("pp-{e}-{rest}"));
     let dt = t_c / steps_per_contact;
     let text = format!(
@@ -43,7 +52,16 @@ fn pp_impact(e: f64, nu: f64, rho: f64, r: f64, v: f64, rest: f64, steps_per_con
 }
 
 /// A sphere falling at v onto a mesh wall (plane z = 0 of many triangles), rigid wall.
-fn wall_impact(e: f64, nu: f64, rho: f64, r: f64, v: f64, rest: f64, steps_per_contact: f64, t_c: f64) -> Impact {
+fn wall_impact(
+    e: f64,
+    nu: f64,
+    rho: f64,
+    r: f64,
+    v: f64,
+    rest: f64,
+    steps_per_contact: f64,
+    t_c: f64,
+) -> Impact {
     let dir = scratch(&format!("wall-{e}-{rest}"));
     let plate = thermogran::mesh::generate::flat_plate(4.0 * r, 6);
     thermogran::mesh::import::write_binary_stl(&dir.join("plate.stl"), &plate, "plate").unwrap();
@@ -66,7 +84,10 @@ fn wall_impact(e: f64, nu: f64, rho: f64, r: f64, v: f64, rest: f64, steps_per_c
     })
 }
 
-fn measure(sim: &mut thermogran::sim::Simulation, probe: impl Fn(&thermogran::sim::Simulation) -> (f64, f64, f64)) -> Impact {
+fn measure(
+    sim: &mut thermogran::sim::Simulation,
+    probe: impl Fn(&thermogran::sim::Simulation) -> (f64, f64, f64),
+) -> Impact {
     let (mut dmax, mut fmax) = (0.0f64, 0.0f64);
     let (mut t_start, mut t_end) = (None, None);
     let mut rest = 0.0;
@@ -89,17 +110,28 @@ fn measure(sim: &mut thermogran::sim::Simulation, probe: impl Fn(&thermogran::si
         prev_delta = delta;
     }
     let _ = V3::zeros();
-    Impact { delta_max: dmax, f_max: fmax, t_c: t_end.unwrap() - t_start.unwrap(), restitution: rest }
+    Impact {
+        delta_max: dmax,
+        f_max: fmax,
+        t_c: t_end.unwrap() - t_start.unwrap(),
+        restitution: rest,
+    }
 }
 
 fn close(what: &str, got: f64, want: f64, tol: f64) {
-    assert!((got - want).abs() <= tol * want.abs(), "{what}: got {got:.6e}, want {want:.6e} (tolerance {tol})");
+    assert!(
+        (got - want).abs() <= tol * want.abs(),
+        "{what}: got {got:.6e}, want {want:.6e} (tolerance {tol})"
+    );
 }
 
 #[test]
 fn test1_two_spheres_glass_and_limestone() {
     // validation.md §A: glass 274.11 µm, 10.697 kN, 40.34 µs; limestone 368.30 µm, 7.108 kN, 54.20 µs
-    for (e, nu, rho, dm, fm, tc) in [(48e9, 0.20, 2800.0, 274.11e-6, 10.697e3, 40.34e-6), (20e9, 0.25, 2500.0, 368.30e-6, 7.108e3, 54.20e-6)] {
+    for (e, nu, rho, dm, fm, tc) in [
+        (48e9, 0.20, 2800.0, 274.11e-6, 10.697e3, 40.34e-6),
+        (20e9, 0.25, 2500.0, 368.30e-6, 7.108e3, 54.20e-6),
+    ] {
         let r = 0.01;
         let m = rho * 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
         let (d, f, t) = hertz_closed_form(e / (2.0 * (1.0 - nu * nu)), r / 2.0, m / 2.0, 20.0);
@@ -117,7 +149,10 @@ fn test1_two_spheres_glass_and_limestone() {
 #[test]
 fn test2_sphere_on_rigid_mesh_wall() {
     // validation.md §A: Al 49.31 µm, 11.468 kN, 725.6 µs; Mg 52.12 µm, 7.233 kN, 767.0 µs
-    for (e, nu, rho, dm, fm, tc) in [(70e9, 0.33, 2700.0, 49.31e-6, 11.468e3, 725.6e-6), (40e9, 0.35, 1800.0, 52.12e-6, 7.233e3, 767.0e-6)] {
+    for (e, nu, rho, dm, fm, tc) in [
+        (70e9, 0.33, 2700.0, 49.31e-6, 11.468e3, 725.6e-6),
+        (40e9, 0.35, 1800.0, 52.12e-6, 7.233e3, 767.0e-6),
+    ] {
         let r = 0.1;
         let m = rho * 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
         let (d, f, t) = hertz_closed_form(e / (1.0 - nu * nu), r, m, 0.2);
@@ -144,9 +179,19 @@ fn test3_restitution_pp_and_wall() {
         // independent velocity-Verlet script); 1000 steps bring it to 0.2 %.
         for (rest, spc) in [(0.1, 1000.0), (0.5, 200.0), (0.9, 200.0)] {
             let w = wall_impact(e, nu, rho, r, 3.9, rest, spc, t_wall);
-            close(&format!("wall restitution e = {rest}"), w.restitution, rest, 0.005);
+            close(
+                &format!("wall restitution e = {rest}"),
+                w.restitution,
+                rest,
+                0.005,
+            );
             let p = pp_impact(e, nu, rho, r, 3.9, rest, spc, t_pp);
-            close(&format!("pp restitution e = {rest}"), p.restitution, rest, 0.005);
+            close(
+                &format!("pp restitution e = {rest}"),
+                p.restitution,
+                rest,
+                0.005,
+            );
         }
     }
 }

@@ -7,7 +7,20 @@ fn state(sim: &Simulation) -> Vec<(u64, [u64; 9])> {
     let mut s: Vec<(u64, [u64; 9])> = (0..p.len())
         .map(|k| {
             let b = |x: f64| x.to_bits();
-            (p.id[k], [b(p.x[k].x), b(p.x[k].y), b(p.x[k].z), b(p.v[k].x), b(p.v[k].y), b(p.v[k].z), b(p.omega[k].x), b(p.omega[k].y), b(p.omega[k].z)])
+            (
+                p.id[k],
+                [
+                    b(p.x[k].x),
+                    b(p.x[k].y),
+                    b(p.x[k].z),
+                    b(p.v[k].x),
+                    b(p.v[k].y),
+                    b(p.v[k].z),
+                    b(p.omega[k].x),
+                    b(p.omega[k].y),
+                    b(p.omega[k].z),
+                ],
+            )
         })
         .collect();
     s.sort_unstable();
@@ -15,11 +28,17 @@ fn state(sim: &Simulation) -> Vec<(u64, [u64; 9])> {
 }
 
 fn settle(threads: usize) -> Vec<(u64, [u64; 9])> {
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
     pool.install(|| {
         let mut sim = thermogran::bench::bench_simulation(2000, "off").unwrap();
         sim.run_steps(3000).unwrap();
-        assert!(sim.quantity("contacts").unwrap() > 500.0, "the pile is in contact");
+        assert!(
+            sim.quantity("contacts").unwrap() > 500.0,
+            "the pile is in contact"
+        );
         state(&sim)
     })
 }

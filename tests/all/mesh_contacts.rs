@@ -43,13 +43,24 @@ fn fine_flat_mesh_equals_two_triangle_plane() {
             max_rel = max_rel.max((x - y).norm() / scale);
         }
         let nc = fine.quantity("wall_contacts").unwrap();
-        assert!(nc <= 1.0, "two contacts from one flat patch at t = {}", fine.time);
+        assert!(
+            nc <= 1.0,
+            "two contacts from one flat patch at t = {}",
+            fine.time
+        );
         contact_steps += nc as usize;
     }
     let p = &fine.particles;
     // it really rolled and slid across many triangles (5 mm each)
-    assert!((p.x[0] - V3::new(-0.0613, -0.0371, 0.0051)).norm() > 0.05, "moved {:?}", p.x[0]);
-    assert!(contact_steps > 10_000, "in contact for {contact_steps} steps");
+    assert!(
+        (p.x[0] - V3::new(-0.0613, -0.0371, 0.0051)).norm() > 0.05,
+        "moved {:?}",
+        p.x[0]
+    );
+    assert!(
+        contact_steps > 10_000,
+        "in contact for {contact_steps} steps"
+    );
     assert!(max_rel < 1e-9, "trajectories differ by {max_rel:e}");
 }
 
@@ -68,16 +79,40 @@ fn contacts(m: &WallMesh, c: V3, r: f64) -> usize {
 fn fold(angle_deg: f64) -> RawMesh {
     let a = angle_deg.to_radians();
     let d = [0.0, a.cos(), a.sin()];
-    let vertices = vec![[-1.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, -1.0, 0.0], [-1.0, -1.0, 0.0], [1.0, d[1], d[2]], [-1.0, d[1], d[2]]];
-    RawMesh { vertices, triangles: vec![[0, 1, 2], [0, 2, 3], [1, 0, 5], [1, 5, 4]] }
+    let vertices = vec![
+        [-1.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [1.0, -1.0, 0.0],
+        [-1.0, -1.0, 0.0],
+        [1.0, d[1], d[2]],
+        [-1.0, d[1], d[2]],
+    ];
+    RawMesh {
+        vertices,
+        triangles: vec![[0, 1, 2], [0, 2, 3], [1, 0, 5], [1, 5, 4]],
+    }
 }
 
 #[test]
 fn convex_edge_one_contact_concave_valley_two() {
     // Convex ridge: both faces fall away from the edge (a roof, faces at −30° and 210° ≡ fold(−150°)).
-    let roof = wall(&RawMesh { vertices: vec![[-1.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, -1.0, -0.5], [-1.0, -1.0, -0.5], [1.0, 1.0, -0.5], [-1.0, 1.0, -0.5]], triangles: vec![[0, 1, 2], [0, 2, 3], [1, 0, 5], [1, 5, 4]] });
+    let roof = wall(&RawMesh {
+        vertices: vec![
+            [-1.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [1.0, -1.0, -0.5],
+            [-1.0, -1.0, -0.5],
+            [1.0, 1.0, -0.5],
+            [-1.0, 1.0, -0.5],
+        ],
+        triangles: vec![[0, 1, 2], [0, 2, 3], [1, 0, 5], [1, 5, 4]],
+    });
     for y in [-0.05, -0.01, 0.0, 0.01, 0.05] {
-        assert_eq!(contacts(&roof, V3::new(0.3, y, 0.08), 0.1), 1, "on the ridge at y = {y}");
+        assert_eq!(
+            contacts(&roof, V3::new(0.3, y, 0.08), 0.1),
+            1,
+            "on the ridge at y = {y}"
+        );
     }
     // Concave 90° valley: floor z = 0 (y < 0) and wall y = 0 … rotated: floor y∈[-1,0], wall z up.
     let valley = wall(&fold(90.0));
@@ -95,8 +130,16 @@ fn cube_corner_and_edge_one_contact() {
     let s = 0.5 + 0.05;
     assert_eq!(contacts(&c, V3::new(s, s, s), r), 1, "corner");
     assert_eq!(contacts(&c, V3::new(0.2, s, s), r), 1, "edge");
-    assert_eq!(contacts(&c, V3::new(0.1, 0.1, 0.55), r), 1, "face near the face diagonal");
-    assert_eq!(contacts(&c, V3::new(0.0, 0.0, 0.55), r), 1, "face centre (on the diagonal)");
+    assert_eq!(
+        contacts(&c, V3::new(0.1, 0.1, 0.55), r),
+        1,
+        "face near the face diagonal"
+    );
+    assert_eq!(
+        contacts(&c, V3::new(0.0, 0.0, 0.55), r),
+        1,
+        "face centre (on the diagonal)"
+    );
 }
 
 #[test]
@@ -108,8 +151,13 @@ fn fan_vertex_gives_one_contact() {
         let a = 2.0 * std::f64::consts::PI * k as f64 / n as f64;
         vertices.push([a.cos(), a.sin(), 0.0]);
     }
-    let triangles = (0..n).map(|k| [0, 1 + k as u32, 1 + ((k + 1) % n) as u32]).collect();
-    let fan = wall(&RawMesh { vertices, triangles });
+    let triangles = (0..n)
+        .map(|k| [0, 1 + k as u32, 1 + ((k + 1) % n) as u32])
+        .collect();
+    let fan = wall(&RawMesh {
+        vertices,
+        triangles,
+    });
     assert_eq!(contacts(&fan, V3::new(0.0, 0.0, 0.05), 0.1), 1);
     assert_eq!(contacts(&fan, V3::new(0.01, 0.002, 0.05), 0.1), 1);
 }
