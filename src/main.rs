@@ -2,6 +2,7 @@
 
 use anyhow::{Context, Result};
 use clap::Parser;
+use std::io::Write;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use thermogran::cli::{Cli, Command};
@@ -52,23 +53,23 @@ fn real_main(cli: Cli) -> Result<()> {
         }
         Command::Check { case } => {
             let scene = thermogran::setup::build_scene(thermogran::case::load_case(&case)?)?;
-            println!("{}: valid", case.display());
-            println!(
+            say(format!("{}: valid", case.display()));
+            say(format!(
                 "{} particles, {} meshes",
                 scene.particles.len(),
                 scene.meshes.len()
-            );
-            println!("{}", scene.timestep);
+            ));
+            say(format!("{}", scene.timestep));
             for w in &scene.warnings {
-                println!("warning: {w}");
+                say(format!("warning: {w}"));
             }
             for r in &scene.mesh_reports {
-                println!("{r}");
+                say(format!("{r}"));
             }
             Ok(())
         }
         Command::MeshInfo { file } => {
-            println!("{}", thermogran::mesh::import::mesh_info(&file)?);
+            say(format!("{}", thermogran::mesh::import::mesh_info(&file)?));
             Ok(())
         }
         Command::Map {
@@ -108,14 +109,14 @@ fn real_main(cli: Cli) -> Result<()> {
                 range: None,
             };
             let m = thermogran::post::map::render_map(&req, &output)?;
-            println!(
+            say(format!(
                 "wrote {} ({}; {} {:.6e} .. {:.6e})",
                 output.display(),
                 m.view_used,
                 quantity,
                 m.min,
                 m.max
-            );
+            ));
             Ok(())
         }
         Command::MakeMeshes { dir } => {
@@ -123,7 +124,7 @@ fn real_main(cli: Cli) -> Result<()> {
             for p in thermogran::mesh::generate::write_project_meshes(&dir)
                 .with_context(|| format!("writing meshes into {}", dir.display()))?
             {
-                println!("wrote {}", p.display());
+                say(format!("wrote {}", p.display()));
             }
             Ok(())
         }
@@ -137,10 +138,19 @@ fn real_main(cli: Cli) -> Result<()> {
                 let pool = rayon::ThreadPoolBuilder::new().num_threads(t).build()?;
                 let r =
                     pool.install(|| thermogran::bench::settle_benchmark(particles, steps, &heat))?;
-                println!("{t} thread(s): {}", r);
+                say(format!("{t} thread(s): {}", r));
             }
             Ok(())
         }
+    }
+}
+
+/// Print a line; a closed pipe (`thermogran check … | head`) ends the program quietly
+/// instead of panicking.
+fn say(line: impl std::fmt::Display) {
+    let mut out = std::io::stdout().lock();
+    if writeln!(out, "{line}").is_err() {
+        std::process::exit(0);
     }
 }
 
