@@ -8,3 +8,4 @@ mod map_png;
 mod mesh_contacts;
 mod mesh_doctor;
 mod output_h5;
+mod run_output;
