@@ -385,7 +385,7 @@ impl Simulation {
         ))
     }
 
-    /// Run until `end_time` (or `steps` steps, whichever first), calling `every` after each step.
+    /// Advance `steps` time steps, stopping at the first error.
     pub fn run_steps(&mut self, steps: u64) -> Result<()> {
         for _ in 0..steps {
             self.step()?;
