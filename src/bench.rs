@@ -17,6 +17,10 @@ pub struct BenchResult {
     pub steps: u64,
     pub seconds: f64,
     pub particle_steps_per_second: f64,
+    /// CPU seconds of the process in the timed steps (all threads), when the OS reports it:
+    /// on a loaded machine `particles × steps / cpu_seconds` is the one-thread speed that
+    /// time-slicing does not distort.
+    pub cpu_seconds: Option<f64>,
     pub pair_contacts: usize,
     pub wall_contacts: usize,
 }
@@ -27,7 +31,15 @@ impl std::fmt::Display for BenchResult {
             f,
             "{} particles, {} steps in {:.2} s: {:.3e} particle-steps/s ({} pair contacts, {} wall contacts)",
             self.particles, self.steps, self.seconds, self.particle_steps_per_second, self.pair_contacts, self.wall_contacts
-        )
+        )?;
+        if let Some(c) = self.cpu_seconds {
+            write!(
+                f,
+                "; {c:.2} CPU s: {:.3e} particle-steps per CPU second",
+                self.particles as f64 * self.steps as f64 / c
+            )?;
+        }
+        Ok(())
     }
 }
 
@@ -132,22 +144,38 @@ pub fn bench_simulation(n: usize, heat: &str) -> Result<Simulation> {
     Ok(Simulation::new(&scene))
 }
 
+/// CPU time of this process (user + system, all threads) from `/proc/self/stat`, in
+/// seconds; `None` where the file does not exist. Fields 14 and 15 are in clock ticks of
+/// `USER_HZ`, which Linux fixes at 100 for this interface (proc(5)).
+fn process_cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // the command name (field 2) may contain spaces; fields after it follow the last ')'
+    let rest = &stat[stat.rfind(')')? + 1..];
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let utime: f64 = f.get(11)?.parse().ok()?;
+    let stime: f64 = f.get(12)?.parse().ok()?;
+    Some((utime + stime) / 100.0)
+}
+
 /// Settle (pour) for 0.1 s, then time `steps` steps in the current rayon pool.
 pub fn settle_benchmark(n: usize, steps: u64, heat: &str) -> Result<BenchResult> {
     let mut sim = bench_simulation(n, heat)?;
     sim.run_steps(10_000)?;
     sim.times = Default::default();
     let builds0 = sim.nl.builds;
+    let cpu0 = process_cpu_seconds();
     let start = Instant::now();
     sim.run_steps(steps)?;
     let seconds = start.elapsed().as_secs_f64();
+    let cpu_seconds = cpu0.zip(process_cpu_seconds()).map(|(a, b)| b - a);
     let t = &sim.times;
     eprintln!(
-        "stages: neighbour {:.3} s ({} builds), walls {:.3} s, pairs {:.3} s, integrate {:.3} s, heat {:.3} s",
+        "stages: neighbour {:.3} s ({} builds), walls {:.3} s, pairs {:.3} s, {} listed pairs, integrate {:.3} s, heat {:.3} s",
         t.neighbor.as_secs_f64(),
         sim.nl.builds - builds0,
         t.walls.as_secs_f64(),
         t.pairs.as_secs_f64(),
+        sim.nl.pairs.len(),
         t.integrate.as_secs_f64(),
         t.heat.as_secs_f64()
     );
@@ -156,6 +184,7 @@ pub fn settle_benchmark(n: usize, steps: u64, heat: &str) -> Result<BenchResult>
         steps,
         seconds,
         particle_steps_per_second: sim.particles.len() as f64 * steps as f64 / seconds,
+        cpu_seconds,
         pair_contacts: sim.quantity("contacts").unwrap_or(0.0) as usize,
         wall_contacts: sim.quantity("wall_contacts").unwrap_or(0.0) as usize,
     })

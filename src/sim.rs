@@ -317,8 +317,7 @@ impl Simulation {
             &self.gravity,
         );
         let t2 = Instant::now();
-        self.pp.compute(&self.ctx, &self.particles, &self.nl);
-        self.pp.gather(&mut self.particles, &self.nl);
+        self.pp.forces(&self.ctx, &mut self.particles, &self.nl);
         let t3 = Instant::now();
         let bad = kick(&mut self.particles, dt);
         self.step += 1;

@@ -4,8 +4,9 @@
 //! `History`, the thermal buffers only with heat transfer.
 //!
 //! Per step: [`PairStage::compute`] evaluates every pair in parallel into a per-pair buffer
-//! (disjoint writes); [`PairStage::gather`] sums the buffer per particle in the fixed
-//! neighbour-list order; after the velocities are final, [`PairStage::heat`] evaluates the
+//! (disjoint writes; a pair out of contact writes only its one-byte flag, so the buffer
+//! traffic scales with the contacts, not the listed pairs); [`PairStage::gather`] sums the
+//! flagged entries per particle in the fixed neighbour-list order; after the velocities are final, [`PairStage::heat`] evaluates the
 //! dissipated energies with the end-of-step velocities (velocity-Verlet work of the damping
 //! force, `F_d · v_{n+1} dt`) and gathers heat per particle.
 
@@ -38,21 +39,23 @@ impl StepCtx {
     }
 }
 
-/// Mechanical result of one pair: force on i, torque direction, lever arms.
+/// What body j receives from a pair in contact, stored at the pair's slot of the reverse
+/// list so that body j sums its slots contiguously.
 #[derive(Debug, Clone, Copy, Default)]
-pub struct PairOut {
-    /// Force on i (N); −f on j.
+pub struct RevOut {
+    /// Force on j (N): −F of the pair.
     pub f: V3,
-    /// `−n × F_t`: τ_i = c_i t, τ_j = c_j t.
+    /// Torque on j (N m): `c_j (−n × F_t)`.
     pub t: V3,
-    pub ci: f64,
-    pub cj: f64,
 }
 
 /// Thermal result of one pair (allocated only with heat transfer).
 #[derive(Debug, Clone, Copy, Default)]
 pub struct PairHeat {
     pub n: V3,
+    /// Lever arms `c = R − δ/2` of i and j (m).
+    pub ci: f64,
+    pub cj: f64,
     /// Normal damping force along n (N).
     pub f_nd: f64,
     /// Tangential damping force (N).
@@ -63,12 +66,12 @@ pub struct PairHeat {
     pub q: f64,
     /// Conductance (W/K).
     pub h: f64,
-    pub in_contact: bool,
 }
 
 pub trait PairStageDyn: Send + Sync {
-    fn compute(&mut self, ctx: &StepCtx, p: &Particles, nl: &NeighborList);
-    fn gather(&self, p: &mut Particles, nl: &NeighborList);
+    /// Adds the pair forces and torques to `p.force`, `p.torque` (which hold gravity and the
+    /// wall contacts): per particle, its own pairs in list order, then its reverse pairs.
+    fn forces(&mut self, ctx: &StepCtx, p: &mut Particles, nl: &NeighborList);
     /// Heat of the step (after the final velocities); returns the particles' column totals.
     fn heat(
         &mut self,
@@ -89,7 +92,10 @@ pub trait PairStageDyn: Send + Sync {
 
 pub struct PairStage<N: NormalLaw, T: TangentialLaw, H: HeatMode> {
     pub law: N,
-    pub out: Vec<PairOut>,
+    /// 1 where the pair is in contact this step; `rev_out` and `heat` are valid only there.
+    pub touch: Vec<u8>,
+    /// Body j's share, by reverse-list slot.
+    pub rev_out: Vec<RevOut>,
     pub spring: Vec<V3>,
     pub heat: Vec<PairHeat>,
     _m: PhantomData<(T, H)>,
@@ -99,7 +105,8 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStage<N, T, H> {
     pub fn new(law: N) -> Self {
         PairStage {
             law,
-            out: Vec::new(),
+            touch: Vec::new(),
+            rev_out: Vec::new(),
             spring: Vec::new(),
             heat: Vec::new(),
             _m: PhantomData,
@@ -114,10 +121,83 @@ fn contact_velocity(p: &Particles, i: usize, j: usize, n: &V3, ci: f64, cj: f64)
     (p.v[i] - p.v[j]) - (p.omega[i] * ci + p.omega[j] * cj).cross(n)
 }
 
+/// Particles per parallel task of the force pass.
+const BLOCK: usize = 128;
+
+/// The per-pair state of a block of particles (their own pairs are contiguous).
+struct Block<'a> {
+    i0: usize,
+    force: &'a mut [V3],
+    torque: &'a mut [V3],
+    k0: usize,
+    touch: &'a mut [u8],
+    spring: &'a mut [V3],
+    heat: &'a mut [PairHeat],
+}
+
+/// Split the particle arrays and the pair arrays into blocks of `BLOCK` particles and their
+/// own pairs. Empty `spring`/`heat` (effect off) give empty slices.
+fn blocks<'a>(
+    nl: &NeighborList,
+    mut force: &'a mut [V3],
+    mut torque: &'a mut [V3],
+    mut touch: &'a mut [u8],
+    mut spring: &'a mut [V3],
+    mut heat: &'a mut [PairHeat],
+) -> Vec<Block<'a>> {
+    let n = force.len();
+    let mut out = Vec::with_capacity(n.div_ceil(BLOCK));
+    let mut i0 = 0;
+    while i0 < n {
+        let i1 = (i0 + BLOCK).min(n);
+        let (k0, k1) = (nl.own_start[i0] as usize, nl.own_start[i1] as usize);
+        let take = |s: &mut &'a mut [V3], len: usize| {
+            let (a, b) = std::mem::take(s).split_at_mut(len);
+            *s = b;
+            a
+        };
+        let (f, t) = (take(&mut force, i1 - i0), take(&mut torque, i1 - i0));
+        let (c, rest) = std::mem::take(&mut touch).split_at_mut(k1 - k0);
+        touch = rest;
+        let s = if spring.is_empty() {
+            &mut []
+        } else {
+            take(&mut spring, k1 - k0)
+        };
+        let h = if heat.is_empty() {
+            &mut [][..]
+        } else {
+            let (a, b) = std::mem::take(&mut heat).split_at_mut(k1 - k0);
+            heat = b;
+            a
+        };
+        out.push(Block {
+            i0,
+            force: f,
+            torque: t,
+            k0,
+            touch: c,
+            spring: s,
+            heat: h,
+        });
+        i0 = i1;
+    }
+    out
+}
+
+/// A raw pointer to `rev_out` shared by the tasks of the force pass.
+#[derive(Clone, Copy)]
+struct SlotWriter(*mut RevOut);
+// SAFETY: every pair k is handled by exactly one task, and `rev_pos` is a permutation of the
+// slots, so no two tasks write the same slot and nobody reads `rev_out` during the pass.
+unsafe impl Send for SlotWriter {}
+unsafe impl Sync for SlotWriter {}
+
 impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, T, H> {
-    fn compute(&mut self, ctx: &StepCtx, p: &Particles, nl: &NeighborList) {
+    fn forces(&mut self, ctx: &StepCtx, p: &mut Particles, nl: &NeighborList) {
         let np = nl.pairs.len();
-        self.out.resize(np, PairOut::default());
+        self.touch.resize(np, 0);
+        self.rev_out.resize(np, RevOut::default());
         if T::HISTORY {
             self.spring.resize(np, V3::zeros());
         }
@@ -126,116 +206,142 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
         }
         let law = self.law;
         let dt = ctx.dt;
-        let temps = p.thermal.as_ref().map(|t| &t.temperature[..]);
-        let kernel =
-            |k: usize, out: &mut PairOut, spring: Option<&mut V3>, heat: Option<&mut PairHeat>| {
-                let [i, j] = nl.pairs[k];
-                let (i, j) = (i as usize, j as usize);
-                let d = p.x[i] - p.x[j];
-                let r2 = d.norm_squared();
-                let (ri, rj) = (p.radius[i], p.radius[j]);
-                let rs = ri + rj;
-                if r2 >= rs * rs {
-                    *out = PairOut::default();
-                    if let Some(s) = spring {
-                        *s = V3::zeros();
-                    }
-                    if let Some(h) = heat {
-                        h.in_contact = false;
-                    }
-                    return;
-                }
-                let r = r2.sqrt();
-                let n = d / r;
-                let delta = rs - r;
-                let pc = ctx.pair(p.material[i], p.material[j]);
-                let r_star = ri * rj / rs;
-                let m_star = p.mass[i] * p.mass[j] / (p.mass[i] + p.mass[j]);
-                let c = law.coeffs(pc, delta, r_star, m_star);
-                let (ci, cj) = (ri - 0.5 * delta, rj - 0.5 * delta);
-                let vr = p.v[i] - p.v[j];
-                let vn = vr.dot(&n);
-                let vt = (vr - n * vn) - (p.omega[i] * ci + p.omega[j] * cj).cross(&n);
-                let f_n = normal_force(&c, vn, ctx.clip);
-                let (f_t, f_td, slip) = if T::HISTORY {
-                    let s = spring.expect("history allocated");
-                    let st = history_step(*s, n, vt, dt, c.k_t, c.gamma_t, pc.mu, f_n.abs());
-                    *s = st.spring;
-                    (st.f_t, st.f_damp, st.slip_distance)
-                } else {
-                    let f = no_history_force(vt, c.gamma_t, pc.mu, f_n.abs());
-                    (f, f, 0.0)
-                };
-                *out = PairOut {
-                    f: n * f_n + f_t,
-                    t: -n.cross(&f_t),
+        let Particles {
+            x,
+            v,
+            omega,
+            radius,
+            mass,
+            material,
+            thermal,
+            force,
+            torque,
+            ..
+        } = p;
+        let (x, v, omega, radius, mass, material) =
+            (&*x, &*v, &*omega, &*radius, &*mass, &*material);
+        let temps = thermal.as_ref().map(|t| &t.temperature[..]);
+        let slots = SlotWriter(self.rev_out.as_mut_ptr());
+        debug_assert_eq!(nl.rev_pos.len(), np);
+        // Is pair k in contact (overlapping)?
+        let overlaps = |k: usize| -> bool {
+            let [i, j] = nl.pairs[k];
+            let (i, j) = (i as usize, j as usize);
+            let rs = radius[i] + radius[j];
+            (x[i] - x[j]).norm_squared() < rs * rs
+        };
+        // One pair in contact: spring and heat record updated; returns the force on i and
+        // the torque direction `−n × F_t` with the lever arms.
+        let kernel = |k: usize,
+                      spring: Option<&mut V3>,
+                      heat: Option<&mut PairHeat>|
+         -> (V3, V3, f64, f64) {
+            let [i, j] = nl.pairs[k];
+            let (i, j) = (i as usize, j as usize);
+            let d = x[i] - x[j];
+            let r2 = d.norm_squared();
+            let (ri, rj) = (radius[i], radius[j]);
+            let rs = ri + rj;
+            let r = r2.sqrt();
+            let n = d / r;
+            let delta = rs - r;
+            let pc = ctx.pair(material[i], material[j]);
+            let r_star = ri * rj / rs;
+            let m_star = mass[i] * mass[j] / (mass[i] + mass[j]);
+            let c = law.coeffs(pc, delta, r_star, m_star);
+            let (ci, cj) = (ri - 0.5 * delta, rj - 0.5 * delta);
+            let vr = v[i] - v[j];
+            let vn = vr.dot(&n);
+            let vt = (vr - n * vn) - (omega[i] * ci + omega[j] * cj).cross(&n);
+            let f_n = normal_force(&c, vn, ctx.clip);
+            let (f_t, f_td, slip) = if T::HISTORY {
+                let s = spring.expect("history allocated");
+                let st = history_step(*s, n, vt, dt, c.k_t, c.gamma_t, pc.mu, f_n.abs());
+                *s = st.spring;
+                (st.f_t, st.f_damp, st.slip_distance)
+            } else {
+                let f = no_history_force(vt, c.gamma_t, pc.mu, f_n.abs());
+                (f, f, 0.0)
+            };
+            if H::CONDUCTION {
+                let h = heat.expect("heat allocated");
+                let t = temps.expect("temperatures allocated");
+                let hc = conductance(pc.lambda_eff, overlap_circle_sq_spheres(ri, rj, r));
+                *h = PairHeat {
+                    n,
                     ci,
                     cj,
+                    f_nd: f_n - c.f_elastic,
+                    f_td,
+                    e_slip: pc.mu * f_n.abs() * slip,
+                    q: hc * (t[j] - t[i]),
+                    h: hc,
                 };
-                if H::CONDUCTION {
-                    let h = heat.expect("heat allocated");
-                    let t = temps.expect("temperatures allocated");
-                    let hc = conductance(pc.lambda_eff, overlap_circle_sq_spheres(ri, rj, r));
-                    *h = PairHeat {
-                        n,
-                        f_nd: f_n - c.f_elastic,
-                        f_td,
-                        e_slip: pc.mu * f_n.abs() * slip,
-                        q: hc * (t[j] - t[i]),
-                        h: hc,
-                        in_contact: true,
+            }
+            (n * f_n + f_t, -n.cross(&f_t), ci, cj)
+        };
+        // pass 1, per block of particles: own pairs summed straight into the particle, the
+        // reverse share written to the pair's reverse slot
+        blocks(
+            nl,
+            force,
+            torque,
+            &mut self.touch,
+            &mut self.spring,
+            &mut self.heat,
+        )
+        .into_par_iter()
+        .for_each(|b| {
+            let w = slots;
+            for (li, (f, tq)) in b.force.iter_mut().zip(b.torque.iter_mut()).enumerate() {
+                let own = nl.own(b.i0 + li);
+                for k in own {
+                    let lk = k - b.k0;
+                    if !overlaps(k) {
+                        // the contact ended (or never began): only the history is reset
+                        if b.touch[lk] != 0 {
+                            if T::HISTORY {
+                                b.spring[lk] = V3::zeros();
+                            }
+                            b.touch[lk] = 0;
+                        }
+                        continue;
+                    }
+                    b.touch[lk] = 1;
+                    let s = if T::HISTORY {
+                        Some(&mut b.spring[lk])
+                    } else {
+                        None
                     };
+                    let h = if H::CONDUCTION {
+                        Some(&mut b.heat[lk])
+                    } else {
+                        None
+                    };
+                    let (fp, t, ci, cj) = kernel(k, s, h);
+                    *f += fp;
+                    *tq += t * ci;
+                    let slot = nl.rev_pos[k] as usize;
+                    // SAFETY: see `SlotWriter`; slot < np = rev_out.len().
+                    unsafe { *w.0.add(slot) = RevOut { f: -fp, t: t * cj } };
                 }
-            };
-        match (T::HISTORY, H::CONDUCTION) {
-            (true, true) => self
-                .out
-                .par_iter_mut()
-                .zip(self.spring.par_iter_mut())
-                .zip(self.heat.par_iter_mut())
-                .enumerate()
-                .with_min_len(1024)
-                .for_each(|(k, ((o, s), h))| kernel(k, o, Some(s), Some(h))),
-            (true, false) => self
-                .out
-                .par_iter_mut()
-                .zip(self.spring.par_iter_mut())
-                .enumerate()
-                .with_min_len(1024)
-                .for_each(|(k, (o, s))| kernel(k, o, Some(s), None)),
-            (false, true) => self
-                .out
-                .par_iter_mut()
-                .zip(self.heat.par_iter_mut())
-                .enumerate()
-                .with_min_len(1024)
-                .for_each(|(k, (o, h))| kernel(k, o, None, Some(h))),
-            (false, false) => self
-                .out
-                .par_iter_mut()
-                .enumerate()
-                .with_min_len(1024)
-                .for_each(|(k, o)| kernel(k, o, None, None)),
-        }
-    }
-
-    fn gather(&self, p: &mut Particles, nl: &NeighborList) {
-        let out = &self.out;
-        p.force
+            }
+        });
+        // pass 2: each particle adds its reverse slots, contiguous, in list order
+        let (rev_out, touch) = (&self.rev_out, &self.touch);
+        force
             .par_iter_mut()
-            .zip(p.torque.par_iter_mut())
+            .zip(torque.par_iter_mut())
             .enumerate()
             .with_min_len(256)
             .for_each(|(i, (f, t))| {
-                for k in nl.own(i) {
-                    let o = &out[k];
-                    *f += o.f;
-                    *t += o.t * o.ci;
-                }
-                for &k in nl.rev_of(i) {
-                    let o = &out[k as usize];
-                    *f -= o.f;
-                    *t += o.t * o.cj;
+                let (s0, s1) = (nl.rev_start[i] as usize, nl.rev_start[i + 1] as usize);
+                for slot in s0..s1 {
+                    if touch[nl.rev[slot] as usize] != 0 {
+                        let o = &rev_out[slot];
+                        *f += o.f;
+                        *t += o.t;
+                    }
                 }
             });
     }
@@ -255,12 +361,11 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
         // Energies of pair k with the end-of-step velocities, evaluated where they are
         // gathered (once for each body: cheaper than storing them).
         let pp = &*p;
-        let (out, heat) = (&self.out, &self.heat);
+        let (heat, touch) = (&self.heat, &self.touch);
         let energy = |k: usize| -> ModeEnergies {
             let h = &heat[k];
             let [i, j] = nl.pairs[k];
-            let o = &out[k];
-            let vc = contact_velocity(pp, i as usize, j as usize, &h.n, o.ci, o.cj);
+            let vc = contact_velocity(pp, i as usize, j as usize, &h.n, h.ci, h.cj);
             let e_nd = if heat_n {
                 -h.f_nd * vc.dot(&h.n) * dt
             } else {
@@ -279,10 +384,10 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
         let per_particle = |i: usize| -> (f64, f64, ModeEnergies) {
             let (mut dq, mut g, mut m) = (0.0, 0.0, [0.0; 3]);
             for k in nl.own(i) {
-                let h = &heat[k];
-                if !h.in_contact {
+                if touch[k] == 0 {
                     continue;
                 }
+                let h = &heat[k];
                 dq += h.q * dt;
                 g += h.h;
                 if H::HEATING {
@@ -295,10 +400,10 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
             }
             for &k in nl.rev_of(i) {
                 let k = k as usize;
-                let h = &heat[k];
-                if !h.in_contact {
+                if touch[k] == 0 {
                     continue;
                 }
+                let h = &heat[k];
                 dq -= h.q * dt;
                 g += h.h;
                 if H::HEATING {
@@ -371,8 +476,9 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
                 spring[k] = s;
             }
         }
+        // a carried spring marks a live contact, so that it is reset when the contact ends
+        self.touch = spring.iter().map(|s| u8::from(*s != V3::zeros())).collect();
         self.spring = spring;
-        self.out.clear();
         self.heat.clear();
     }
 
@@ -398,13 +504,14 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
     }
 
     fn contacts(&self) -> usize {
-        self.out.iter().filter(|o| o.ci > 0.0).count()
+        self.touch.iter().filter(|&&c| c != 0).count()
     }
     fn history(&self) -> &[V3] {
         &self.spring
     }
     fn set_history(&mut self, h: Vec<V3>) {
         if T::HISTORY {
+            self.touch = h.iter().map(|s| u8::from(*s != V3::zeros())).collect();
             self.spring = h;
         }
     }

@@ -40,9 +40,9 @@ impl NormalLaw for Hertz {
         let k_n = 4.0 / 3.0 * p.y_star * sqrt_rd;
         // 2 sqrt(5/6)
         const C: f64 = 1.825_741_858_350_553_8;
-        // sqrt(S_n m*) = sqrt(2 Y* m*) (R* δ)^(1/4), sqrt(S_t m*) = sqrt(8 G* m*) (R* δ)^(1/4):
-        // three square roots instead of four
-        let q = sqrt_rd.sqrt() * m_star.sqrt() * (-C * p.beta_e);
+        // sqrt(S_n m*) = sqrt(2 Y*) sqrt(sqrt(R* δ) m*), sqrt(S_t m*) = sqrt(8 G*) sqrt(sqrt(R* δ) m*):
+        // two square roots instead of four
+        let q = (sqrt_rd * m_star).sqrt() * (-C * p.beta_e);
         NormalCoeffs {
             f_elastic: k_n * delta,
             gamma_n: q * p.sqrt_2y,

@@ -38,19 +38,26 @@ pub struct TangentialStep {
 }
 
 /// Rotate the spring `s` into the tangent plane of the unit normal `n`, keeping its length:
-/// `s' = (s − (s·n) n) |s| / |s − (s·n) n|`.
+/// `s' = p |s| / |p|` with `p = s − (s·n) n`.
+///
+/// `|s|²/|p|² = 1 + x` with `x = (s·n)²/|p|²`; from one step to the next the normal turns
+/// little, so x is tiny and `sqrt(1 + x) = 1 + x/2 − x²/8 + O(x³)` is exact to rounding for
+/// x < 1e-5 (x³/16 < 1e-16): the square root is needed only for larger turns.
 #[inline(always)]
 pub fn rotate_into_plane(s: V3, n: V3) -> V3 {
-    let len2 = s.norm_squared();
-    if len2 == 0.0 {
-        return s;
-    }
-    let p = s - n * s.dot(&n);
+    let sn = s.dot(&n);
+    let p = s - n * sn;
     let p2 = p.norm_squared();
     if p2 == 0.0 {
         return V3::zeros();
     }
-    p * (len2 / p2).sqrt()
+    let x = sn * sn / p2;
+    let scale = if x < 1e-5 {
+        1.0 + x * (0.5 - 0.125 * x)
+    } else {
+        (1.0 + x).sqrt()
+    };
+    p * scale
 }
 
 /// One step of the history law (DESIGN.md §1.4):
@@ -115,11 +122,16 @@ mod tests {
 
     #[test]
     fn rotation_keeps_length_and_lies_in_plane() {
-        let s = V3::new(1.0, 0.0, 0.5);
         let n = V3::new(0.0, 0.0, 1.0);
-        let r = rotate_into_plane(s, n);
-        assert!((r.norm() - s.norm()).abs() < 1e-15);
-        assert_eq!(r.dot(&n), 0.0);
+        // a large turn (square-root branch) and small ones (series branch, both sides of
+        // the switch): the length is kept to rounding
+        for sz in [0.5, 3e-3, 1e-3, 1e-6, 0.0] {
+            let s = V3::new(1.0, 0.3, sz);
+            let r = rotate_into_plane(s, n);
+            assert!((r.norm() - s.norm()).abs() < 4e-16 * s.norm(), "sz {sz}");
+            assert_eq!(r.dot(&n), 0.0);
+        }
+        assert_eq!(rotate_into_plane(V3::zeros(), n), V3::zeros());
     }
 
     #[test]

@@ -19,6 +19,8 @@ pub struct NeighborList {
     /// Pair indices where the particle is the second body (CSR).
     pub rev_start: Vec<u32>,
     pub rev: Vec<u32>,
+    /// Inverse of `rev`: the slot of pair k in the reverse CSR (a permutation of 0..pairs).
+    pub rev_pos: Vec<u32>,
     /// Wall candidates per particle (CSR): (mesh, triangle).
     pub wall_start: Vec<u32>,
     pub wall: Vec<(u16, u32)>,
@@ -116,9 +118,11 @@ impl NeighborList {
         }
         let rev_start = count.clone();
         let mut rev = vec![0u32; pairs.len()];
+        let mut rev_pos = vec![0u32; pairs.len()];
         for (k, p) in pairs.iter().enumerate() {
             let slot = &mut count[p[1] as usize];
             rev[*slot as usize] = k as u32;
+            rev_pos[k] = *slot;
             *slot += 1;
         }
         // wall candidates
@@ -151,6 +155,7 @@ impl NeighborList {
             own_start,
             rev_start,
             rev,
+            rev_pos,
             wall_start,
             wall,
             x_build: x.to_vec(),
@@ -206,5 +211,8 @@ mod tests {
         assert_eq!(nl.pairs, brute);
         let total_rev: usize = (0..n).map(|i| nl.rev_of(i).len()).sum();
         assert_eq!(total_rev, brute.len());
+        for (k, &slot) in nl.rev_pos.iter().enumerate() {
+            assert_eq!(nl.rev[slot as usize] as usize, k);
+        }
     }
 }
