@@ -385,8 +385,13 @@ pub fn build_scene(case: Case) -> Result<Scene> {
         }
     }
 
+    let laws = timestep::NormalLaws {
+        particle: particle_model.normal,
+        wall: wall_model.normal,
+        hooke_velocity: s.characteristic_velocity.unwrap_or(1.0),
+    };
     let ts = timestep::analyse(
-        f, &file, &materials, &pairs, &particles, &meshes, domain_min, domain_max, gravity,
+        f, &file, &materials, &pairs, &particles, &meshes, domain_min, domain_max, gravity, laws,
     )?;
     let r_max = particles.radius.iter().cloned().fold(0.0, f64::max);
     let skin = s.skin.unwrap_or(0.5) * if r_max > 0.0 { r_max } else { 1e-3 };
@@ -435,7 +440,7 @@ pub fn build_scene(case: Case) -> Result<Scene> {
         timestep: ts,
         skin,
         clip_normal_force: s.clip_normal_force.unwrap_or(false),
-        hooke_velocity: s.characteristic_velocity.unwrap_or(1.0),
+        hooke_velocity: laws.hooke_velocity,
         heat,
         particles,
         next_id,

@@ -4,15 +4,26 @@
 //!   minimum over the particle materials with their smallest radius.
 //! * Hertz contact time `t_H = 2.87 (m*² / (R* Y*² v_max))^(1/5)`, minimum over the
 //!   particle–particle and particle–wall pairs present.
-//! * `auto`: `dt = min(f t_R, t_H / n_c)` with `f = timestep_fraction` (default 0.15) and
-//!   `n_c = steps_per_contact` (default 20).
-//! * Safe limit for an explicit dt: `min(0.25 t_R, t_H / 8)`; above it the case is refused
-//!   (or warned, with `allow_unsafe_timestep = true`).
+//! * `f = timestep_fraction` (default 0.15) and `n_c = steps_per_contact` (default 20).
+//! * Travel: a particle at `v_max` must not move more than
+//!   [`MAX_TRAVEL_FRACTION`] of the smallest radius per step (the run stops when one
+//!   does, since it could tunnel through a thin wall); `auto` keeps half of that,
+//!   `dt ≤ ½ · 0.2 R_min / v_max`.
+//! * `auto`: `dt = min(f t_R, t_H / n_c, ½ · 0.2 R_min / v_max)`.
+//! * Safe limit for an explicit dt: `min(0.25 t_R, t_H / 8, 0.2 R_min / v_max)`; above it
+//!   the case is refused (or warned, with `allow_unsafe_timestep = true`).
+//! * Overlap: the largest overlap of an elastic impact at `v_max`
+//!   (hertz: `δ = (15 m* v² / (16 Y* √R*))^(2/5)`, hooke: `δ = v √(m*/k_n)`) must stay below
+//!   [`MAX_IMPACT_OVERLAP`] of the smaller radius of every pair that can touch; beyond it a
+//!   sphere would pass through a thin wall (its centre crosses the triangle at δ = R) and
+//!   the contact law is far outside its range, so the case is refused.
 
 use super::MaterialProps;
 use crate::case::schema::{CaseFile, Timestep};
 use crate::case::CaseError;
 use crate::error::{Error, Result};
+use crate::integrate::MAX_TRAVEL_FRACTION;
+use crate::laws::normal::{Hooke, NormalLaw};
 use crate::laws::pair::PairCoeff;
 use crate::laws::V3;
 use crate::mesh::wall::WallMesh;
@@ -23,6 +34,10 @@ pub const SAFE_RAYLEIGH_FRACTION: f64 = 0.25;
 pub const SAFE_STEPS_PER_CONTACT: f64 = 8.0;
 pub const DEFAULT_RAYLEIGH_FRACTION: f64 = 0.15;
 pub const DEFAULT_STEPS_PER_CONTACT: f64 = 20.0;
+/// Share of the travel limit [`MAX_TRAVEL_FRACTION`] that `auto` uses at `v_max`.
+pub const AUTO_TRAVEL_SHARE: f64 = 0.5;
+/// Largest overlap of an elastic impact at `v_max`, as a fraction of the smaller radius.
+pub const MAX_IMPACT_OVERLAP: f64 = 0.5;
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct TimestepReport {
@@ -30,6 +45,8 @@ pub struct TimestepReport {
     pub rayleigh: f64,
     pub hertz: f64,
     pub v_max: f64,
+    /// Time to travel [`MAX_TRAVEL_FRACTION`] of the smallest radius at `v_max` (s).
+    pub travel: f64,
     pub safe: f64,
     pub auto: bool,
     pub warnings: Vec<String>,
@@ -56,7 +73,12 @@ impl std::fmt::Display for TimestepReport {
             self.v_max,
             self.hertz / self.dt
         )?;
-        write!(f, "  safe limit min({SAFE_RAYLEIGH_FRACTION} t_R, t_H/{SAFE_STEPS_PER_CONTACT}) = {:.4e} s", self.safe)
+        writeln!(
+            f,
+            "  travel of {MAX_TRAVEL_FRACTION} R_min at v_max t_v = {:.4e} s",
+            self.travel
+        )?;
+        write!(f, "  safe limit min({SAFE_RAYLEIGH_FRACTION} t_R, t_H/{SAFE_STEPS_PER_CONTACT}, t_v) = {:.4e} s", self.safe)
     }
 }
 
@@ -71,6 +93,38 @@ pub fn hertz_time(m_star: f64, r_star: f64, y_star: f64, v: f64) -> f64 {
     2.87 * (m_star * m_star / (r_star * y_star * y_star * v)).powf(0.2)
 }
 
+/// Largest overlap of an elastic Hertz impact at speed `v` (m):
+/// `δ = (15 m* v² / (16 Y* √R*))^(2/5)`.
+pub fn hertz_overlap(m_star: f64, r_star: f64, y_star: f64, v: f64) -> f64 {
+    (15.0 * m_star * v * v / (16.0 * y_star * r_star.sqrt())).powf(0.4)
+}
+
+/// The normal laws of the two contact models, for the overlap estimate.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NormalLaws {
+    pub particle: super::NormalKind,
+    pub wall: super::NormalKind,
+    /// `characteristic_velocity` of `hooke` (m/s).
+    pub hooke_velocity: f64,
+}
+
+impl NormalLaws {
+    /// Largest overlap of an elastic impact at speed `v` under `kind` (m).
+    fn overlap(&self, kind: super::NormalKind, pc: &PairCoeff, m: f64, r: f64, v: f64) -> f64 {
+        match kind {
+            super::NormalKind::Hertz => hertz_overlap(m, r, pc.y_star, v),
+            super::NormalKind::Hooke => {
+                let law = Hooke {
+                    characteristic_velocity: self.hooke_velocity,
+                };
+                // k_n does not depend on δ: evaluate at any overlap
+                let k_n = law.coeffs(pc, r, r, m).k_t;
+                v * (m / k_n).sqrt()
+            }
+        }
+    }
+}
+
 #[allow(clippy::too_many_arguments)]
 pub fn analyse(
     f: &CaseFile,
@@ -82,15 +136,18 @@ pub fn analyse(
     dmin: V3,
     dmax: V3,
     g: V3,
+    laws: NormalLaws,
 ) -> Result<TimestepReport> {
     let s = &f.simulation;
     let nm = materials.len();
     // smallest radius per particle material
     let mut rmin = vec![f64::INFINITY; nm];
+    let mut count = vec![0usize; nm];
     let mut vmax0: f64 = 0.0;
     for k in 0..p.len() {
         let m = p.material[k] as usize;
         rmin[m] = rmin[m].min(p.radius[k]);
+        count[m] += 1;
         vmax0 = vmax0.max(p.v[k].norm());
     }
     let mut t_r = f64::INFINITY;
@@ -126,6 +183,19 @@ pub fn analyse(
         .unwrap_or((vmax0 + fall + wall_speed).max(0.1));
     let mass =
         |m: usize, r: f64| materials[m].density * 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
+    let too_deep = |a: usize, what: String, r_small: f64, delta: f64| {
+        let mp = &materials[a];
+        Error::Case(CaseError::invalid(
+            file,
+            format!("material[{a}].youngsModulus"),
+            format!(
+                "an elastic impact of \"{}\" particles {what} at v_max = {v_max:.3} m/s would overlap by {delta:.3e} m = {:.2} of the radius {r_small:.3e} m (limit {MAX_IMPACT_OVERLAP}): a sphere would pass through a thin wall and the contact law is far outside its range; use a stiffer material (youngsModulus = {:e} Pa now) or lower speeds, or give the real largest speed as simulation.max_velocity",
+                mp.name,
+                delta / r_small,
+                mp.youngs
+            ),
+        ))
+    };
     let mut t_h = f64::INFINITY;
     for a in 0..nm {
         if !rmin[a].is_finite() {
@@ -133,25 +203,39 @@ pub fn analyse(
         }
         for b in 0..nm {
             if let Some(pc) = &pairs[a * nm + b] {
-                if rmin[b].is_finite() {
+                // a particle–particle contact needs two particles
+                if rmin[b].is_finite() && (a != b || count[a] > 1) {
                     let (ma, mb) = (mass(a, rmin[a]), mass(b, rmin[b]));
-                    t_h = t_h.min(hertz_time(
-                        ma * mb / (ma + mb),
-                        rmin[a] * rmin[b] / (rmin[a] + rmin[b]),
-                        pc.y_star,
-                        v_max,
-                    ));
+                    let (m_star, r_star) =
+                        (ma * mb / (ma + mb), rmin[a] * rmin[b] / (rmin[a] + rmin[b]));
+                    t_h = t_h.min(hertz_time(m_star, r_star, pc.y_star, v_max));
+                    let delta = laws.overlap(laws.particle, pc, m_star, r_star, v_max);
+                    let r_small = rmin[a].min(rmin[b]);
+                    if delta > MAX_IMPACT_OVERLAP * r_small {
+                        let what = format!("on \"{}\" particles", materials[b].name);
+                        return Err(too_deep(a, what, r_small, delta));
+                    }
                 }
-                if meshes.iter().any(|m| m.material as usize == b) {
-                    t_h = t_h.min(hertz_time(mass(a, rmin[a]), rmin[a], pc.y_star, v_max));
+                if let Some(mesh) = meshes.iter().find(|m| m.material as usize == b) {
+                    let ma = mass(a, rmin[a]);
+                    t_h = t_h.min(hertz_time(ma, rmin[a], pc.y_star, v_max));
+                    let delta = laws.overlap(laws.wall, pc, ma, rmin[a], v_max);
+                    if delta > MAX_IMPACT_OVERLAP * rmin[a] {
+                        let what = format!("on mesh \"{}\"", mesh.id);
+                        return Err(too_deep(a, what, rmin[a], delta));
+                    }
                 }
             }
         }
     }
-    let safe = (SAFE_RAYLEIGH_FRACTION * t_r).min(t_h / SAFE_STEPS_PER_CONTACT);
+    let r_all = rmin.iter().cloned().fold(f64::INFINITY, f64::min);
+    let travel = MAX_TRAVEL_FRACTION * r_all / v_max;
+    let safe = (SAFE_RAYLEIGH_FRACTION * t_r)
+        .min(t_h / SAFE_STEPS_PER_CONTACT)
+        .min(travel);
     let frac = s.timestep_fraction.unwrap_or(DEFAULT_RAYLEIGH_FRACTION);
     let n_c = s.steps_per_contact.unwrap_or(DEFAULT_STEPS_PER_CONTACT);
-    let auto_dt = (frac * t_r).min(t_h / n_c);
+    let auto_dt = (frac * t_r).min(t_h / n_c).min(AUTO_TRAVEL_SHARE * travel);
     let mut warnings = Vec::new();
     let (dt, auto) = match &s.timestep {
         None => (auto_dt, true),
@@ -173,7 +257,7 @@ pub fn analyse(
             }
             if *dt > safe {
                 let msg = format!(
-                    "{dt:.4e} s is above the safe limit {safe:.4e} s = min({SAFE_RAYLEIGH_FRACTION} × Rayleigh time {t_r:.4e} s, Hertz contact time {t_h:.4e} s / {SAFE_STEPS_PER_CONTACT} at {v_max:.3} m/s); use a smaller timestep, \"auto\", or allow_unsafe_timestep = true"
+                    "{dt:.4e} s is above the safe limit {safe:.4e} s = min({SAFE_RAYLEIGH_FRACTION} × Rayleigh time {t_r:.4e} s, Hertz contact time {t_h:.4e} s / {SAFE_STEPS_PER_CONTACT} at {v_max:.3} m/s, time {travel:.4e} s to travel {MAX_TRAVEL_FRACTION} of the smallest radius at {v_max:.3} m/s); use a smaller timestep, \"auto\", or allow_unsafe_timestep = true"
                 );
                 if s.allow_unsafe_timestep.unwrap_or(false) {
                     warnings.push(format!("simulation.timestep: {msg}"));
@@ -198,6 +282,7 @@ pub fn analyse(
         rayleigh: t_r,
         hertz: t_h,
         v_max,
+        travel,
         safe,
         auto,
         warnings,
