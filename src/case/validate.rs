@@ -30,6 +30,7 @@ pub fn validate(file: &CaseFile, path: &Path) -> Result<(), CaseError> {
     v.meshes(file)?;
     v.insertions(file)?;
     v.particles(file)?;
+    v.particle_overlaps(file)?;
     v.required_interactions(file)?;
     v.thermal_properties(file)?;
     v.output(file)?;
@@ -94,6 +95,11 @@ pub fn inserted_particle_ids(file: &CaseFile) -> std::ops::RangeInclusive<u64> {
     }
     first..=first.saturating_add(total - 1)
 }
+
+/// Largest initial overlap of two explicit particles, or of an explicit particle with a
+/// mesh (checked in `setup`), as a fraction of the smaller radius. Beyond it the first
+/// contact force is that of a violent impact: the placement is an error, not a start.
+pub const MAX_INITIAL_OVERLAP: f64 = 0.1;
 
 /// Status quantities of `[output] status`.
 pub const STATUS_QUANTITIES: &[&str] = &[
@@ -790,6 +796,69 @@ impl Checker<'_> {
             }
         }
         Ok(())
+    }
+
+    /// Explicit particles must not share a centre (the contact normal is undefined) nor
+    /// overlap by more than [`MAX_INITIAL_OVERLAP`] of the smaller radius. Sweep along x;
+    /// the message names the first offending pair in file order.
+    fn particle_overlaps(&self, file: &CaseFile) -> R {
+        let ps = &file.particle;
+        let ids = explicit_particle_ids(file);
+        let mut order: Vec<usize> = (0..ps.len()).collect();
+        let lo = |i: usize| ps[i].position[0] - ps[i].radius;
+        order.sort_by(|&a, &b| lo(a).total_cmp(&lo(b)).then(a.cmp(&b)));
+        // the first offending pair in file order: smallest later index, then earlier index
+        let mut found: Option<(usize, usize, f64)> = None;
+        for (k, &i) in order.iter().enumerate() {
+            let hi = ps[i].position[0] + ps[i].radius;
+            for &j in order[k + 1..].iter().take_while(|&&j| lo(j) < hi) {
+                let (a, b) = (i.min(j), i.max(j));
+                let (pa, pb) = (&ps[a], &ps[b]);
+                let d2: f64 = (0..3)
+                    .map(|c| (pa.position[c] - pb.position[c]).powi(2))
+                    .sum();
+                let reach = pa.radius + pb.radius;
+                if d2 >= reach * reach {
+                    continue;
+                }
+                let depth = (reach - d2.sqrt()) / pa.radius.min(pb.radius);
+                if depth > MAX_INITIAL_OVERLAP && found.is_none_or(|(fa, fb, _)| (b, a) < (fb, fa))
+                {
+                    found = Some((a, b, depth));
+                }
+            }
+        }
+        let Some((a, b, depth)) = found else {
+            return Ok(());
+        };
+        let (pa, pb) = (&ps[a], &ps[b]);
+        let key = format!("particle[{b}].position");
+        let at = |p: &[f64; 3]| format!("[{}, {}, {}]", num(p[0]), num(p[1]), num(p[2]));
+        if pa.position == pb.position {
+            return Err(self.err(
+                key,
+                format!(
+                    "particle[{b}] (id {}) and particle[{a}] (id {}) have the same centre {}: the contact normal is undefined; move one of them",
+                    ids[b],
+                    ids[a],
+                    at(&pa.position)
+                ),
+            ));
+        }
+        let overlap = depth * pa.radius.min(pb.radius);
+        Err(self.err(
+            key,
+            format!(
+                "particle[{b}] (id {}) at {} overlaps particle[{a}] (id {}) at {} by {overlap:.3e} m, {:.0} % of the smaller radius (limit {:.0} %): the first step would be a violent impact; place their centres at least {:.3e} m apart",
+                ids[b],
+                at(&pb.position),
+                ids[a],
+                at(&pa.position),
+                100.0 * depth,
+                100.0 * MAX_INITIAL_OVERLAP,
+                pa.radius + pb.radius - MAX_INITIAL_OVERLAP * pa.radius.min(pb.radius)
+            ),
+        ))
     }
 
     fn thermal_properties(&self, file: &CaseFile) -> R {

@@ -66,6 +66,37 @@ fn max_radius(d: &RadiusDistribution) -> f64 {
         .unwrap_or(0.0)
 }
 
+/// The triangle closest to the sphere (centre `x`, radius `r`) among those it overlaps,
+/// over all meshes at their current pose: `(mesh, triangle, distance)`, or `None` when the
+/// sphere touches no mesh. `cands` is scratch space.
+pub fn closest_mesh_triangle(
+    meshes: &[WallMesh],
+    x: &V3,
+    r: f64,
+    cands: &mut Vec<u32>,
+) -> Option<(usize, u32, f64)> {
+    let mut best: Option<(usize, u32, f64)> = None;
+    for (k, m) in meshes.iter().enumerate() {
+        cands.clear();
+        let c_ref = m.pose.inverse_apply(x);
+        m.candidates(&c_ref, r, cands);
+        for &t in cands.iter() {
+            let tri = &m.triangles[t as usize];
+            let cl = closest_point(
+                &c_ref,
+                &m.ref_vertices[tri[0] as usize],
+                &m.ref_vertices[tri[1] as usize],
+                &m.ref_vertices[tri[2] as usize],
+                &m.topo.normal[t as usize],
+            );
+            if cl.dist_sq < r * r && best.is_none_or(|(_, _, d)| cl.dist_sq.sqrt() < d) {
+                best = Some((k, t, cl.dist_sq.sqrt()));
+            }
+        }
+    }
+    best
+}
+
 /// Positions and radii of the inserted particles.
 pub fn insert(
     ins: &Insertion,
@@ -226,30 +257,7 @@ pub fn insert(
         if !free {
             continue;
         }
-        // overlap with meshes
-        for m in meshes {
-            cands.clear();
-            let c_ref = m.pose.inverse_apply(&x);
-            m.candidates(&c_ref, r, &mut cands);
-            for &t in &cands {
-                let tri = &m.triangles[t as usize];
-                let cl = closest_point(
-                    &c_ref,
-                    &m.ref_vertices[tri[0] as usize],
-                    &m.ref_vertices[tri[1] as usize],
-                    &m.ref_vertices[tri[2] as usize],
-                    &m.topo.normal[t as usize],
-                );
-                if cl.dist_sq < r * r {
-                    free = false;
-                    break;
-                }
-            }
-            if !free {
-                break;
-            }
-        }
-        if !free {
+        if closest_mesh_triangle(meshes, &x, r, &mut cands).is_some() {
             continue;
         }
         all.push((x, r));

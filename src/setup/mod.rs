@@ -329,6 +329,7 @@ pub fn build_scene(case: Case) -> Result<Scene> {
         );
         temps.push(p.temperature.unwrap_or(t0));
     }
+    explicit_mesh_overlaps(&file, &particles, &meshes)?;
     let mut next_id = *crate::case::validate::inserted_particle_ids(f).start();
     for (k, ins) in f.insertion.iter().enumerate() {
         let material = mat_index(&ins.material, format!("insertion[{k}].material"))?;
@@ -450,6 +451,45 @@ pub fn build_scene(case: Case) -> Result<Scene> {
         warnings,
         case,
     })
+}
+
+/// An explicit particle must not overlap a mesh by more than
+/// [`MAX_INITIAL_OVERLAP`](crate::case::validate::MAX_INITIAL_OVERLAP) of its radius (a
+/// centre on a triangle is a full radius): the first step would be a violent impact.
+/// `particles` holds the explicit particles in file order.
+fn explicit_mesh_overlaps(
+    file: &PathBuf,
+    particles: &Particles,
+    meshes: &[WallMesh],
+) -> Result<()> {
+    use crate::case::validate::MAX_INITIAL_OVERLAP;
+    let mut cands = Vec::new();
+    for k in 0..particles.len() {
+        let (x, r) = (particles.x[k], particles.radius[k]);
+        let Some((m, t, dist)) = insertion::closest_mesh_triangle(meshes, &x, r, &mut cands) else {
+            continue;
+        };
+        let depth = (r - dist) / r;
+        if depth > MAX_INITIAL_OVERLAP {
+            return Err(Error::Case(CaseError::invalid(
+                file,
+                format!("particle[{k}].position"),
+                format!(
+                    "particle[{k}] (id {}) at [{}, {}, {}] overlaps mesh \"{}\" (triangle {t}) by {:.3e} m, {:.0} % of its radius {r:.3e} m (limit {:.0} %): the first step would be a violent impact; move it at least {:.3e} m further from the mesh",
+                    particles.id[k],
+                    x.x,
+                    x.y,
+                    x.z,
+                    meshes[m].id,
+                    r - dist,
+                    100.0 * depth,
+                    100.0 * MAX_INITIAL_OVERLAP,
+                    r - dist - MAX_INITIAL_OVERLAP * r
+                ),
+            )));
+        }
+    }
+    Ok(())
 }
 
 #[allow(clippy::too_many_arguments)]
