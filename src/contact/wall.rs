@@ -5,8 +5,15 @@
 //! 1. a Face contact always counts; an Edge or Vertex contact only where the triangle owns
 //!    that feature ([`Topology`](crate::mesh::topology::Topology));
 //! 2. an Edge/Vertex contact is dropped when a triangle adjacent to the feature already has
-//!    a Face contact (the face is closer; this is the convex-edge case);
-//! 3. per flat patch only the closest contact is kept (coplanar neighbours, flat fans).
+//!    a Face contact, or any closer contact (the edge or vertex point is then not a local
+//!    minimum of the distance to the surface: near a convex edge, the neighbour's nearest
+//!    point lies elsewhere; this is the convex-edge case);
+//! 3. per flat patch only the closest contact is kept (coplanar neighbours, flat fans);
+//! 4. a patch that has no contact after rules 1–3 but whose closest point is an Edge or
+//!    Vertex that *no* triangle owns (all its triangles coplanar within the tolerance, yet
+//!    not exactly flat: the apex of a nearly flat fan, a ridge of 0.1°) gets that contact.
+//!    Without rule 4 a sphere resting on such a feature would feel nothing and sink
+//!    through the wall.
 
 use super::triangle::{closest_point, Feature};
 use crate::laws::V3;
@@ -23,6 +30,36 @@ pub struct WallHit {
     pub normal: V3,
     pub dist: f64,
     pub feature: Feature,
+    /// The triangle owns the feature (always true for a Face and in the output).
+    pub owned: bool,
+}
+
+/// No triangle owns this Edge/Vertex feature of triangle `t`: every triangle around it is
+/// coplanar with its neighbours (DESIGN.md §2 ownership).
+fn unowned(mesh: &WallMesh, t: u32, feature: Feature) -> bool {
+    let topo = &mesh.topo;
+    let tri = &mesh.triangles[t as usize];
+    match feature {
+        Feature::Face => false,
+        Feature::Edge(k) => {
+            let (a, b) = (tri[k as usize], tri[(k as usize + 1) % 3]);
+            topo.fan(a).iter().all(|&o| {
+                let ot = &mesh.triangles[o as usize];
+                (0..3).all(|e| {
+                    let (p, q) = (ot[e], ot[(e + 1) % 3]);
+                    let same = (p == a && q == b) || (p == b && q == a);
+                    !(same && topo.edge_active[o as usize][e])
+                })
+            })
+        }
+        Feature::Vertex(k) => {
+            let v = tri[k as usize];
+            topo.fan(v).iter().all(|&o| {
+                let ot = &mesh.triangles[o as usize];
+                (0..3).all(|e| !(ot[e] == v && topo.vertex_active[o as usize][e]))
+            })
+        }
+    }
 }
 
 /// All contacts of a sphere (`c_ref` in the mesh reference frame, radius `r`) with the
@@ -57,9 +94,6 @@ pub fn sphere_mesh_contacts(
             Feature::Edge(k) => topo.edge_active[t as usize][k as usize],
             Feature::Vertex(k) => topo.vertex_active[t as usize][k as usize],
         };
-        if !owned {
-            continue;
-        }
         let dist = cl.dist_sq.sqrt();
         let d = c_ref - cl.point;
         let normal = if dist > 1e-12 * r {
@@ -76,36 +110,59 @@ pub fn sphere_mesh_contacts(
             normal,
             dist,
             feature: cl.feature,
+            owned,
         });
     }
     if raw.is_empty() {
         return;
     }
-    // rule 2: drop features adjacent to a face contact
-    let has_face = |t: u32| raw.iter().any(|h| h.tri == t && h.feature == Feature::Face);
-    for h in raw.iter() {
+    // rule 2: drop features adjacent to a face contact or to a closer contact; distances
+    // of one shared point seen from two triangles differ by rounding only
+    let eps = 1e-12 * r;
+    let beaten = |t: u32, d: f64| {
+        raw.iter()
+            .any(|h| h.tri == t && (h.feature == Feature::Face || h.dist < d - eps))
+    };
+    for h in raw.iter().filter(|h| h.owned) {
         let keep = match h.feature {
             Feature::Face => true,
             Feature::Edge(k) => {
                 let nb = topo.edge_neighbor[h.tri as usize][k as usize];
-                !has_face(h.tri) && nb.is_none_or(|o| !has_face(o))
+                nb.is_none_or(|o| !beaten(o, h.dist))
             }
             Feature::Vertex(k) => {
                 let v = mesh.triangles[h.tri as usize][k as usize];
-                !topo.fan(v).iter().any(|&o| has_face(o))
+                !topo.fan(v).iter().any(|&o| beaten(o, h.dist))
             }
         };
         if !keep {
             continue;
         }
-        // rule 3: one per patch, the closest (ties: lowest triangle)
-        match out.iter_mut().find(|o| o.patch == h.patch) {
-            Some(o) => {
-                if h.dist < o.dist || (h.dist == o.dist && h.tri < o.tri) {
-                    *o = *h;
-                }
-            }
-            None => out.push(*h),
+        // rule 3: one per patch, the closest
+        keep_closest(out, 0, *h);
+    }
+    // rule 4: patches left without a contact, from features nobody owns
+    let first_fallback = out.len();
+    for h in raw.iter().filter(|h| !h.owned) {
+        if out[..first_fallback].iter().any(|o| o.patch == h.patch) {
+            continue;
         }
+        if !unowned(mesh, h.tri, h.feature) {
+            continue;
+        }
+        keep_closest(out, first_fallback, WallHit { owned: true, ..*h });
+    }
+}
+
+/// Keep `h` in `out[from..]` if it is the closest contact of its patch so far (ties: the
+/// lowest triangle).
+fn keep_closest(out: &mut Vec<WallHit>, from: usize, h: WallHit) {
+    match out[from..].iter_mut().find(|o| o.patch == h.patch) {
+        Some(o) => {
+            if h.dist < o.dist || (h.dist == o.dist && h.tri < o.tri) {
+                *o = h;
+            }
+        }
+        None => out.push(h),
     }
 }
