@@ -5,6 +5,7 @@
 use crate::contact::pair_stage::{PairStage, PairStageDyn, StepCtx};
 use crate::contact::wall_stage::{WallStage, WallStageDyn};
 use crate::error::{Error, Result};
+use crate::heat::particles::STABLE_RATIO;
 use crate::heat::{particles as heat_particles, Cold, Conduct, HeatMode, HeatTally, Heated};
 use crate::integrate::{kick, kick_drift, MAX_TRAVEL_FRACTION};
 use crate::laws::normal::{Hertz, Hooke, NormalLaw};
@@ -291,7 +292,7 @@ impl Simulation {
             let k = drift.worst;
             let p = &self.particles;
             return Err(self.stopped(format!(
-                "particle {} at {:?} moves {:.3} of its radius per step (speed {:.4} m/s, limit {MAX_TRAVEL_FRACTION}): it could tunnel through a thin wall; use a smaller timestep",
+                "particle {} at {:?} moves {:.3} of its radius per step (speed {:.4} m/s, limit {MAX_TRAVEL_FRACTION}): it could tunnel through a thin wall; use a smaller timestep, or raise simulation.max_velocity so that timestep = \"auto\" allows for this speed",
                 p.id[k],
                 p.x[k].as_slice(),
                 drift.max_travel,
@@ -352,11 +353,11 @@ impl Simulation {
                 let p = &self.particles;
                 let th = p.thermal.as_ref().expect("thermal");
                 return Err(self.stopped(format!(
-                    "the explicit temperature update of particle {} is unstable: dt Σh_c / (m c) = {ratio:.3} ≥ 1 (m c = {:.3e} J/K, Σh_c = {:.3e} W/K); use a timestep below {:.3e} s or less conductive materials",
+                    "the explicit temperature update of particle {} is unstable: dt Σh_c / (m c) = {ratio:.3} ≥ {STABLE_RATIO} (m c = {:.3e} J/K, Σh_c = {:.3e} W/K); use a timestep below {:.3e} s or less conductive materials",
                     p.id[k],
                     th.capacity[k],
                     th.conductance[k],
-                    th.capacity[k] / th.conductance[k]
+                    STABLE_RATIO * th.capacity[k] / th.conductance[k]
                 )));
             }
             heat_particles::update_temperatures(&mut self.particles);

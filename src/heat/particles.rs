@@ -1,15 +1,22 @@
 //! Particle temperature update: `m c dT/dt = Σ Q_cond + Σ heating shares`, explicit, once per
-//! mechanical step, with the stability check `dt < m c / Σ h_c` (DESIGN.md §1.6, §1.8).
+//! mechanical step, with the stability check `dt Σ h_c / (m c) < ½` (DESIGN.md §1.6, §1.8).
 
 use crate::particles::Particles;
 
-/// Stable if `dt Σh_c / (m c) < 1`; returns the worst particle index and ratio if not.
+/// Largest `dt Σh_c / (m c)` the explicit update accepts. Below 1 the update cannot leave
+/// the bounds of its neighbours' temperatures; below ½ (Gershgorin bound on the conduction
+/// matrix: every mode decays by a factor in [0, 1)) it also never overshoots, i.e. a hot and
+/// a cold particle never swap places in one step.
+pub const STABLE_RATIO: f64 = 0.5;
+
+/// Stable if `dt Σh_c / (m c) <` [`STABLE_RATIO`]; returns the worst particle index and
+/// ratio if not.
 pub fn check_stability(p: &Particles, dt: f64) -> Option<(usize, f64)> {
     let th = p.thermal.as_ref()?;
     let mut worst: Option<(usize, f64)> = None;
     for k in 0..p.len() {
         let ratio = dt * th.conductance[k] / th.capacity[k];
-        if ratio >= 1.0 && worst.is_none_or(|(_, w)| ratio > w) {
+        if ratio >= STABLE_RATIO && worst.is_none_or(|(_, w)| ratio > w) {
             worst = Some((k, ratio));
         }
     }

@@ -951,7 +951,6 @@ fn unstable_thermal_update_stops_the_run_before_temperatures_leave_their_bounds(
 }
 
 #[test]
-#[ignore = "ENGINE: the stop rule dt Σh_c/(m c) < 1 lets a pair overshoot: at ratio 0.88 the 300 K / 400 K pair becomes 388 K / 312 K in one step (the pair mode is multiplied by 1 − r_1 − r_2); no overshoot needs dt Σh_c/(m c) < 1/2 (Gershgorin bound on the conduction matrix): change the limit in heat/particles.rs::check_stability and the message in sim.rs together"]
 fn unstable_thermal_update_never_reverses_a_temperature_difference() {
     conductive_pair(|step, t1, t2| {
         assert!(
