@@ -31,6 +31,11 @@ pub enum Command {
         /// No status lines.
         #[arg(long)]
         quiet: bool,
+        /// Continue the run in the output directory from its last checkpoint (written at
+        /// every frame, or every `output.checkpoint_every` seconds, and when a run ends or
+        /// is stopped with Ctrl-C). The case may differ only in `simulation.end_time`.
+        #[arg(long, conflicts_with = "overwrite")]
+        restart: bool,
     },
     /// Validate a case, print the time-step analysis and the mesh report.
     Check { case: PathBuf },

@@ -3,6 +3,7 @@
 //! stop on Ctrl-C after the current step.
 
 use crate::error::{Error, Result};
+use crate::output::checkpoint::{self, Checkpoint};
 use crate::output::csv::{fmt_row, probe_rows, probes_header, status_row, CsvOut};
 use crate::setup::Scene;
 use crate::sim::Simulation;
@@ -20,6 +21,8 @@ pub struct RunOptions {
     pub overwrite: bool,
     /// Print status lines (default true in the CLI).
     pub quiet: bool,
+    /// Continue the run in the output directory from its last checkpoint.
+    pub restart: bool,
 }
 
 #[derive(Debug, Clone)]
@@ -46,30 +49,62 @@ pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<Ru
         .clone()
         .unwrap_or_else(|| scene.output.directory.clone());
     let status_path = dir.join("status.csv");
-    if status_path.exists() && !opts.overwrite {
-        return Err(Error::io(&dir, "holds the output of an earlier run; choose another --output directory or pass --overwrite"));
-    }
-    std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
-    let mut sim = Simulation::new(scene);
-    let mut frames = Frames::create(&dir, &scene.case.text, &sim, opts.overwrite)?;
-    let frame_every = ((scene.output.every / sim.dt()).round() as u64).max(1);
-    let mut rows: Vec<Vec<f64>> = Vec::new();
+    let probes_path = dir.join("probes.csv");
+    let removed_path = dir.join("removed.csv");
     let names = scene.output.status.clone();
-    let mut status = CsvOut::create(&status_path, &names.join(","))?;
-    let mut probes = if scene.output.probes.is_empty() {
-        None
+    let resumed = if opts.restart {
+        Some(resume(scene, &dir)?)
     } else {
-        Some(CsvOut::create(
-            &dir.join("probes.csv"),
-            &probes_header(
-                sim.particles.thermal.is_some(),
-                sim.particles.heating.is_some(),
-            ),
-        )?)
+        None
     };
-    let mut removed = CsvOut::create(&dir.join("removed.csv"), "time,step,id,x,y,z,vx,vy,vz")?;
+    let (mut sim, mut frames, mut rows, mut status, mut probes, mut removed, mut written_removed) =
+        match resumed {
+            Some(r) => r,
+            None => {
+                if status_path.exists() && !opts.overwrite {
+                    return Err(Error::io(&dir, "holds the output of an earlier run; choose another --output directory, pass --overwrite, or continue it with --restart"));
+                }
+                std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
+                // a checkpoint of the run being replaced must not be continued later
+                let old = dir.join(checkpoint::CHECKPOINT_FILE);
+                if old.exists() {
+                    std::fs::remove_file(&old).map_err(|e| Error::io(&old, e))?;
+                }
+                let sim = Simulation::new(scene);
+                let frames = Frames::create(&dir, &scene.case.text, &sim, opts.overwrite)?;
+                let status = CsvOut::create(&status_path, &names.join(","))?;
+                let probes = if scene.output.probes.is_empty() {
+                    None
+                } else {
+                    Some(CsvOut::create(
+                        &probes_path,
+                        &probes_header(
+                            sim.particles.thermal.is_some(),
+                            sim.particles.heating.is_some(),
+                        ),
+                    )?)
+                };
+                let removed = CsvOut::create(&removed_path, "time,step,id,x,y,z,vx,vy,vz")?;
+                (sim, frames, Vec::new(), status, probes, removed, 0)
+            }
+        };
     let dt = sim.dt();
+    let frame_every = ((scene.output.every / dt).round() as u64).max(1);
+    let checkpoint_every = scene
+        .output
+        .checkpoint_every
+        .map(|c| ((c / dt).round() as u64).max(1))
+        .unwrap_or(frame_every);
     let total_steps = (scene.end_time / dt).round() as u64;
+    if opts.restart && sim.step >= total_steps {
+        return Err(Error::Output(format!(
+            "the checkpoint in {} is at t = {:.6} s (step {}), the case ends at simulation.end_time = {} s: raise end_time to continue the run",
+            dir.display(),
+            sim.time,
+            sim.step,
+            scene.end_time
+        )));
+    }
     let status_every = ((scene.output.status_every / dt).round() as u64).max(1);
     let terminal = std::io::stderr().is_terminal() && !opts.quiet;
     let bar = if terminal {
@@ -85,7 +120,7 @@ pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<Ru
         ProgressBar::hidden()
     };
     let start = Instant::now();
-    let mut written_removed = 0;
+    let step0 = sim.step;
     let write_status = |sim: &Simulation,
                         status: &mut CsvOut,
                         probes: &mut Option<CsvOut>,
@@ -122,17 +157,51 @@ pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<Ru
         }
         Ok(())
     };
-    write_status(
-        &sim,
-        &mut status,
-        &mut probes,
-        &mut removed,
-        &mut written_removed,
-        &mut rows,
-    )?;
-    frames.write(&mut sim)?;
+    if !opts.restart {
+        write_status(
+            &sim,
+            &mut status,
+            &mut probes,
+            &mut removed,
+            &mut written_removed,
+            &mut rows,
+        )?;
+        frames.write(&mut sim)?;
+    }
+    let save = |sim: &Simulation,
+                frames: &mut Frames,
+                rows: &[Vec<f64>],
+                status: &mut CsvOut,
+                probes: &mut Option<CsvOut>,
+                removed: &mut CsvOut,
+                written_removed: usize|
+     -> Result<()> {
+        // everything the checkpoint points to goes to stable storage first
+        frames.writer.sync().map_err(out_err)?;
+        status.sync()?;
+        removed.sync()?;
+        let probes_len = match probes.as_mut() {
+            Some(p) => {
+                p.sync()?;
+                p.len()?
+            }
+            None => 0,
+        };
+        let ck = Checkpoint {
+            version: env!("CARGO_PKG_VERSION").to_string(),
+            case_text: scene.case.text.clone(),
+            sim: sim.state(),
+            next_frame: frames.writer.next_frame(),
+            last_frame_time: frames.last_time,
+            rows: rows.to_vec(),
+            csv_len: [status.len()?, probes_len, removed.len()?],
+            written_removed,
+        };
+        checkpoint::write(&dir, &ck).map_err(|e| Error::Output(e.to_string()))
+    };
     let mut interrupted = false;
     let mut failure = None;
+    let mut saved_at = None;
     while sim.step < total_steps {
         if let Err(e) = sim.step() {
             failure = Some(e);
@@ -151,6 +220,18 @@ pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<Ru
                 &mut rows,
             )?;
         }
+        if sim.step % checkpoint_every == 0 {
+            save(
+                &sim,
+                &mut frames,
+                &rows,
+                &mut status,
+                &mut probes,
+                &mut removed,
+                written_removed,
+            )?;
+            saved_at = Some(sim.step);
+        }
         if stop.load(Ordering::Relaxed) {
             interrupted = true;
             write_status(
@@ -165,13 +246,26 @@ pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<Ru
         }
     }
     bar.finish_and_clear();
+    // a finished or interrupted run can be continued from where it stopped; after a
+    // failure the last good checkpoint stays
+    if failure.is_none() && saved_at != Some(sim.step) {
+        save(
+            &sim,
+            &mut frames,
+            &rows,
+            &mut status,
+            &mut probes,
+            &mut removed,
+            written_removed,
+        )?;
+    }
     // whatever happened, close the files so every finished frame and row stays readable
     frames.finish(&names, &rows)?;
     if let Some(e) = failure {
         return Err(e);
     }
     Ok(RunSummary {
-        steps: sim.step,
+        steps: sim.step - step0,
         time: sim.time,
         wall_seconds: start.elapsed().as_secs_f64(),
         particles: sim.particles.len(),
@@ -179,6 +273,55 @@ pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<Ru
         interrupted,
         directory: dir,
     })
+}
+
+type Resumed = (
+    Simulation,
+    Frames,
+    Vec<Vec<f64>>,
+    CsvOut,
+    Option<CsvOut>,
+    CsvOut,
+    usize,
+);
+
+/// Open a run's output directory at its checkpoint: the state, the HDF5 file with the
+/// frames after the checkpoint dropped, the CSV files cut back to their checkpoint lengths.
+fn resume(scene: &Scene, dir: &std::path::Path) -> Result<Resumed> {
+    let ck = checkpoint::read(dir)
+        .map_err(|e| Error::Output(format!("cannot continue the run in {}: {e}", dir.display())))?;
+    let ck_path = dir.join(checkpoint::CHECKPOINT_FILE);
+    let earlier = crate::case::parse_case(&ck.case_text, &scene.case.path).map_err(|e| {
+        Error::Output(format!(
+            "{}: the case stored in the checkpoint no longer parses: {e}",
+            ck_path.display()
+        ))
+    })?;
+    let mut a = earlier.file.clone();
+    a.simulation.end_time = scene.case.file.simulation.end_time;
+    if format!("{a:?}") != format!("{:?}", scene.case.file) {
+        return Err(Error::Output(format!(
+            "{}: the case differs from the one the checkpoint was written with; a restart may change only simulation.end_time",
+            ck_path.display()
+        )));
+    }
+    let next_frame = ck.next_frame;
+    let last_time = ck.last_frame_time;
+    let written_removed = ck.written_removed;
+    let [ls, lp, lr] = ck.csv_len;
+    let rows = ck.rows;
+    let sim = Simulation::from_state(scene, ck.sim)
+        .map_err(|m| Error::Output(format!("{}: {m}", ck_path.display())))?;
+    let writer = crate::output::ResultWriter::append(dir, next_frame).map_err(out_err)?;
+    let frames = Frames { writer, last_time };
+    let status = CsvOut::append(&dir.join("status.csv"), ls)?;
+    let probes = if scene.output.probes.is_empty() {
+        None
+    } else {
+        Some(CsvOut::append(&dir.join("probes.csv"), lp)?)
+    };
+    let removed = CsvOut::append(&dir.join("removed.csv"), lr)?;
+    Ok((sim, frames, rows, status, probes, removed, written_removed))
 }
 
 /// HDF5 frames of a running simulation.

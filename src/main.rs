@@ -23,6 +23,7 @@ fn real_main(cli: Cli) -> Result<()> {
             threads,
             overwrite,
             quiet,
+            restart,
         } => {
             set_threads(threads)?;
             let scene = thermogran::setup::build_scene(thermogran::case::load_case(&case)?)?;
@@ -37,6 +38,7 @@ fn real_main(cli: Cli) -> Result<()> {
                 output,
                 overwrite,
                 quiet,
+                restart,
             };
             let sum = thermogran::driver::run(&scene, &opts, stop)?;
             eprintln!(

@@ -4,9 +4,10 @@
 //! without heat transfer, `heating` is `None` unless `track_heating = "yes"`.
 
 use crate::laws::V3;
+use serde::{Deserialize, Serialize};
 
 /// Per-particle thermal state (present only with `[enable_heat_transfer]`).
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
 pub struct ParticleThermal {
     /// Temperature (K).
     pub temperature: Vec<f64>,
@@ -20,7 +21,7 @@ pub struct ParticleThermal {
 
 /// All particles. Index order changes at neighbour rebuilds (spatial sort, removal);
 /// `id` is stable.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
 pub struct Particles {
     pub id: Vec<u64>,
     pub x: Vec<V3>,

@@ -19,13 +19,50 @@ use crate::setup::{HeatSpec, ModelSpec, NormalKind, Scene, TangentialKind};
 use std::time::{Duration, Instant};
 
 /// A particle that left the domain.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Removed {
     pub id: u64,
     pub time: f64,
     pub step: u64,
     pub x: V3,
     pub v: V3,
+}
+
+/// The dynamic state of one mesh wall (its geometry and pose follow from the case and the
+/// time).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct WallState {
+    pub id: String,
+    pub removed: bool,
+    /// Per-triangle temperature, received energies and accumulators (with heat transfer).
+    pub thermal: Option<WallThermalState>,
+}
+
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct WallThermalState {
+    pub temperature: Vec<f64>,
+    pub heat_received: Vec<[f64; 3]>,
+    pub conduction: Vec<f64>,
+    pub step_in: Vec<f64>,
+    pub since_frame: Vec<f64>,
+}
+
+/// Everything that changes while a run advances: with the scene it was built from, enough
+/// to continue bit-identically (particle state in its current order, the neighbour list it
+/// was built with, contact histories, wall fields, tallies, removed particles). No random
+/// numbers are drawn after set-up (insertion happens once, from the case's seed), so there
+/// is no generator state to keep.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct SimState {
+    pub time: f64,
+    pub step: u64,
+    pub particles: Particles,
+    pub nl: NeighborList,
+    pub pair_history: Vec<V3>,
+    pub wall_history: Vec<crate::contact::wall_stage::Springs>,
+    pub walls: Vec<WallState>,
+    pub tally: HeatTally,
+    pub removed: Vec<Removed>,
 }
 
 /// Wall-clock time spent per stage.
@@ -199,6 +236,117 @@ impl Simulation {
 
     pub fn dt(&self) -> f64 {
         self.ctx.dt
+    }
+
+    /// The dynamic state, for a checkpoint.
+    pub fn state(&self) -> SimState {
+        SimState {
+            time: self.time,
+            step: self.step,
+            particles: self.particles.clone(),
+            nl: self.nl.clone(),
+            pair_history: self.pp.history().to_vec(),
+            wall_history: self.wall.springs().to_vec(),
+            walls: self
+                .meshes
+                .iter()
+                .map(|m| WallState {
+                    id: m.id.clone(),
+                    removed: m.removed,
+                    thermal: m.thermal.as_ref().map(|t| WallThermalState {
+                        temperature: t.temperature.clone(),
+                        heat_received: t.heat_received.clone(),
+                        conduction: t.conduction.clone(),
+                        step_in: t.step_in.clone(),
+                        since_frame: t.since_frame.clone(),
+                    }),
+                })
+                .collect(),
+            tally: self.tally,
+            removed: self.removed.clone(),
+        }
+    }
+
+    /// Continue from a checkpointed state of a run of the same scene. The error says what
+    /// does not fit (the scene must have the same meshes, triangles and thermal setup).
+    pub fn from_state(scene: &Scene, st: SimState) -> std::result::Result<Simulation, String> {
+        let mut sim = Simulation::new(scene);
+        if st.walls.len() != sim.meshes.len() {
+            return Err(format!(
+                "the checkpoint has {} meshes, the case {}",
+                st.walls.len(),
+                sim.meshes.len()
+            ));
+        }
+        for (m, w) in sim.meshes.iter().zip(&st.walls) {
+            let nt = m.triangle_count();
+            let fits = m.id == w.id
+                && match (&m.thermal, &w.thermal) {
+                    (None, None) => true,
+                    (Some(_), Some(t)) => [
+                        t.temperature.len(),
+                        t.heat_received.len(),
+                        t.conduction.len(),
+                        t.step_in.len(),
+                        t.since_frame.len(),
+                    ]
+                    .iter()
+                    .all(|&l| l == nt),
+                    _ => false,
+                };
+            if !fits {
+                return Err(format!(
+                    "mesh `{}` of the case does not match mesh `{}` of the checkpoint (id, triangle count or heat transfer differ)",
+                    m.id, w.id
+                ));
+            }
+        }
+        let p = &st.particles;
+        let n = p.len();
+        let thermal_ok = p.thermal.is_some() == sim.particles.thermal.is_some()
+            && p.heating.is_some() == sim.particles.heating.is_some();
+        let lens_ok = [
+            p.x.len(),
+            p.v.len(),
+            p.omega.len(),
+            p.radius.len(),
+            p.mass.len(),
+        ]
+        .iter()
+        .all(|&l| l == n)
+            && st.nl.own_start.len() == n + 1
+            && st.nl.x_build.len() == n
+            && p.material.iter().all(|&m| (m as usize) < sim.ctx.nm);
+        if !thermal_ok || !lens_ok {
+            return Err(
+                "the checkpoint's particle state does not fit the case (heat transfer, tracking or materials differ, or the file is damaged)".into(),
+            );
+        }
+        let history_ok = (st.pair_history.is_empty() || st.pair_history.len() == st.nl.pairs.len())
+            && (st.wall_history.is_empty() || st.wall_history.len() == n);
+        if !history_ok {
+            return Err("the checkpoint's contact histories do not fit its neighbour list".into());
+        }
+        sim.time = st.time;
+        sim.step = st.step;
+        sim.particles = st.particles;
+        sim.nl = st.nl;
+        sim.pp.set_history(st.pair_history);
+        sim.wall.set_springs(st.wall_history);
+        for (m, w) in sim.meshes.iter_mut().zip(st.walls) {
+            m.removed = w.removed;
+            if let (Some(t), Some(s)) = (m.thermal.as_mut(), w.thermal) {
+                t.temperature = s.temperature;
+                t.heat_received = s.heat_received;
+                t.conduction = s.conduction;
+                t.step_in = s.step_in;
+                t.since_frame = s.since_frame;
+            }
+        }
+        sim.update_meshes();
+        sim.tally = st.tally;
+        sim.removed = st.removed;
+        Ok(sim)
     }
 
     fn update_meshes(&mut self) {

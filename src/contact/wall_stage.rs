@@ -23,7 +23,7 @@ use smallvec::SmallVec;
 use std::marker::PhantomData;
 
 /// The history of one wall contact.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct WallSpring {
     pub mesh: u16,
     pub patch: u32,

@@ -53,7 +53,7 @@ pub fn split(e: &ModeEnergies, beta_i: f64) -> (ModeEnergies, ModeEnergies) {
 }
 
 /// Running totals of the heat of a run (J).
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct HeatTally {
     /// Particles' shares, per seed column (1..6).
     pub particle_columns: [f64; 6],

@@ -9,8 +9,9 @@
 use crate::laws::V3;
 use crate::mesh::wall::WallMesh;
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
 pub struct NeighborList {
     /// Pairs (i, j), i < j.
     pub pairs: Vec<[u32; 2]>,

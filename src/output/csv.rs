@@ -32,6 +32,46 @@ impl CsvOut {
         out.line(header)?;
         Ok(out)
     }
+    /// Continue a file written by an earlier run, cutting it back to `len` bytes (its length
+    /// at the checkpoint the run continues from).
+    pub fn append(path: &Path, len: u64) -> Result<Self> {
+        let f = std::fs::OpenOptions::new()
+            .write(true)
+            .open(path)
+            .map_err(|e| Error::io(path, e))?;
+        let have = f.metadata().map_err(|e| Error::io(path, e))?.len();
+        if have < len {
+            return Err(Error::io(
+                path,
+                format!("is {have} bytes long, but the checkpoint expects at least {len}: it was changed after the checkpoint"),
+            ));
+        }
+        f.set_len(len).map_err(|e| Error::io(path, e))?;
+        let mut f = f;
+        std::io::Seek::seek(&mut f, std::io::SeekFrom::End(0)).map_err(|e| Error::io(path, e))?;
+        Ok(CsvOut {
+            path: path.to_path_buf(),
+            w: BufWriter::new(f),
+        })
+    }
+    /// Bytes written so far (every line is flushed).
+    pub fn len(&self) -> Result<u64> {
+        self.w
+            .get_ref()
+            .metadata()
+            .map(|m| m.len())
+            .map_err(|e| Error::io(&self.path, e))
+    }
+    pub fn is_empty(&self) -> Result<bool> {
+        self.len().map(|l| l == 0)
+    }
+    /// Force the rows to stable storage (at checkpoints).
+    pub fn sync(&mut self) -> Result<()> {
+        self.w
+            .flush()
+            .and_then(|_| self.w.get_ref().sync_data())
+            .map_err(|e| Error::io(&self.path, e))
+    }
     pub fn line(&mut self, s: &str) -> Result<()> {
         writeln!(self.w, "{s}")
             .and_then(|_| self.w.flush())

@@ -14,4 +14,5 @@ pub use self::hdf5::{
     list_meshes, read_wall_frame, read_wall_info, OutputError, ParticleFrame, ResultWriter,
     WallFrame, WallGeometry, WallSeries, FORMAT_VERSION, PARTICLES_XDMF, RESULT_FILE, WALLS_XDMF,
 };
+pub mod checkpoint;
 pub mod csv;

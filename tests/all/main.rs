@@ -9,4 +9,5 @@ mod map_png;
 mod mesh_contacts;
 mod mesh_doctor;
 mod output_h5;
+mod restart;
 mod run_output;

@@ -14,6 +14,7 @@ fn three_particle_run_is_read_by_h5py() {
         output: Some(dir.clone()),
         overwrite: true,
         quiet: true,
+        restart: false,
     };
     let sum = thermogran::driver::run(&scene, &opts, Arc::new(AtomicBool::new(false))).unwrap();
     assert!(sum.steps > 0 && !sum.interrupted);
@@ -22,6 +23,7 @@ fn three_particle_run_is_read_by_h5py() {
         output: Some(dir.clone()),
         overwrite: false,
         quiet: true,
+        restart: false,
     };
     assert!(thermogran::driver::run(&scene, &again, Arc::new(AtomicBool::new(false))).is_err());
     let py = std::path::Path::new(".venv/bin/python");

@@ -1,0 +1,124 @@
+//! Restart checkpoints (DESIGN.md §5): `checkpoint.bin` in the run's output directory holds
+//! the simulation's dynamic state ([`SimState`]) and where each output file stood, so that
+//! a continued run is bit-identical to one that never stopped.
+//!
+//! Format: the magic `THERMOGRAN-CKPT`, a little-endian u32 format version, then the
+//! [`Checkpoint`] encoded with `postcard` (floats as their exact IEEE bytes). The file is
+//! written beside the old one, synced and renamed over it, so a kill at any moment leaves
+//! the previous checkpoint or the new one, never a torn file.
+
+use crate::sim::SimState;
+use serde::{Deserialize, Serialize};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+pub const CHECKPOINT_FILE: &str = "checkpoint.bin";
+const MAGIC: &[u8; 15] = b"THERMOGRAN-CKPT";
+const FORMAT: u32 = 1;
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Checkpoint {
+    /// thermogran version that wrote it.
+    pub version: String,
+    /// The case text of the run.
+    pub case_text: String,
+    pub sim: SimState,
+    /// Number of the next HDF5 frame, and the time of the last one written.
+    pub next_frame: usize,
+    pub last_frame_time: f64,
+    /// The status time series so far (for the HDF5 status datasets).
+    pub rows: Vec<Vec<f64>>,
+    /// Byte lengths of `status.csv`, `probes.csv`, `removed.csv` at the checkpoint; rows
+    /// written after it are cut off on restart.
+    pub csv_len: [u64; 3],
+    /// Removed particles already written to `removed.csv`.
+    pub written_removed: usize,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum CheckpointError {
+    #[error("{path}: {source}")]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{path}: not a thermogran checkpoint, or a damaged one ({why})")]
+    Damaged { path: PathBuf, why: String },
+}
+
+fn io(path: &Path) -> impl Fn(std::io::Error) -> CheckpointError + '_ {
+    move |source| CheckpointError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// Write `dir/checkpoint.bin` atomically (temporary file, fsync, rename, fsync of the
+/// directory).
+pub fn write(dir: &Path, ck: &Checkpoint) -> Result<(), CheckpointError> {
+    let path = dir.join(CHECKPOINT_FILE);
+    let tmp = dir.join(format!("{CHECKPOINT_FILE}.tmp"));
+    let body = postcard::to_stdvec(ck).map_err(|e| CheckpointError::Damaged {
+        path: path.clone(),
+        why: format!("cannot encode: {e}"),
+    })?;
+    {
+        let mut f = std::fs::File::create(&tmp).map_err(io(&tmp))?;
+        f.write_all(MAGIC).map_err(io(&tmp))?;
+        f.write_all(&FORMAT.to_le_bytes()).map_err(io(&tmp))?;
+        f.write_all(&body).map_err(io(&tmp))?;
+        f.sync_all().map_err(io(&tmp))?;
+    }
+    std::fs::rename(&tmp, &path).map_err(io(&path))?;
+    if let Ok(d) = std::fs::File::open(dir) {
+        // the rename itself must survive a power loss; not all systems allow syncing a
+        // directory, and the checkpoint is complete either way
+        let _ = d.sync_all();
+    }
+    Ok(())
+}
+
+/// Read `dir/checkpoint.bin`.
+pub fn read(dir: &Path) -> Result<Checkpoint, CheckpointError> {
+    let path = dir.join(CHECKPOINT_FILE);
+    let bytes = std::fs::read(&path).map_err(io(&path))?;
+    let damaged = |why: String| CheckpointError::Damaged {
+        path: path.clone(),
+        why,
+    };
+    let n = MAGIC.len();
+    if bytes.len() < n + 4 || &bytes[..n] != MAGIC {
+        return Err(damaged(
+            "it does not start with the checkpoint signature".into(),
+        ));
+    }
+    let format = u32::from_le_bytes(bytes[n..n + 4].try_into().expect("4 bytes"));
+    if format != FORMAT {
+        return Err(damaged(format!(
+            "format {format}; this thermogran reads format {FORMAT}"
+        )));
+    }
+    postcard::from_bytes(&bytes[n + 4..]).map_err(|e| damaged(e.to_string()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn garbage_and_truncated_files_are_clear_errors() {
+        let dir = std::env::temp_dir().join(format!("tg-ckpt-unit-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join(CHECKPOINT_FILE);
+        std::fs::write(&p, b"hello").unwrap();
+        let e = read(&dir).unwrap_err().to_string();
+        assert!(e.contains("not a thermogran checkpoint"), "{e}");
+        let mut b = MAGIC.to_vec();
+        b.extend_from_slice(&FORMAT.to_le_bytes());
+        b.extend_from_slice(&[1, 2, 3]);
+        std::fs::write(&p, &b).unwrap();
+        let e = read(&dir).unwrap_err().to_string();
+        assert!(e.contains("damaged"), "{e}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
