@@ -49,7 +49,17 @@ pub struct RevOut {
     pub t: V3,
 }
 
-/// Thermal result of one pair (allocated only with heat transfer).
+/// What body j receives by conduction from a pair in contact (by reverse slot; allocated
+/// only with heat transfer).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct RevConduction {
+    /// Heat conducted into j this step (J).
+    pub dq: f64,
+    /// Conductance (W/K).
+    pub h: f64,
+}
+
+/// What the heat pass needs of one pair in contact (allocated only with surface heating).
 #[derive(Debug, Clone, Copy, Default)]
 pub struct PairHeat {
     pub n: V3,
@@ -62,17 +72,16 @@ pub struct PairHeat {
     pub f_td: V3,
     /// Slip energy this step, μ|F_n| · slipped distance (J).
     pub e_slip: f64,
-    /// Conduction into i (W).
-    pub q: f64,
-    /// Conductance (W/K).
-    pub h: f64,
 }
 
 pub trait PairStageDyn: Send + Sync {
     /// Adds the pair forces and torques to `p.force`, `p.torque` (which hold gravity and the
     /// wall contacts): per particle, its own pairs in list order, then its reverse pairs.
+    /// With heat transfer, the conduction of the step is added the same way to the
+    /// particles' `dq` and `conductance` (temperatures of the start of the step).
     fn forces(&mut self, ctx: &StepCtx, p: &mut Particles, nl: &NeighborList);
-    /// Heat of the step (after the final velocities); returns the particles' column totals.
+    /// Surface heating of the step (after the final velocities) into the particles' `dq`
+    /// and tracked energies; returns the particles' column totals.
     fn heat(
         &mut self,
         ctx: &StepCtx,
@@ -96,6 +105,11 @@ pub struct PairStage<N: NormalLaw, T: TangentialLaw, H: HeatMode> {
     pub touch: Vec<u8>,
     /// Body j's share, by reverse-list slot.
     pub rev_out: Vec<RevOut>,
+    pub rev_cond: Vec<RevConduction>,
+    /// Body j's heating shares, by reverse slot.
+    pub rev_heat: Vec<ModeEnergies>,
+    /// Per-particle heating shares of the step (scratch of the heat pass).
+    pub own_heat: Vec<ModeEnergies>,
     pub spring: Vec<V3>,
     pub heat: Vec<PairHeat>,
     _m: PhantomData<(T, H)>,
@@ -107,6 +121,9 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStage<N, T, H> {
             law,
             touch: Vec::new(),
             rev_out: Vec::new(),
+            rev_cond: Vec::new(),
+            rev_heat: Vec::new(),
+            own_heat: Vec::new(),
             spring: Vec::new(),
             heat: Vec::new(),
             _m: PhantomData,
@@ -129,6 +146,9 @@ struct Block<'a> {
     i0: usize,
     force: &'a mut [V3],
     torque: &'a mut [V3],
+    /// The particles' heat and conductance accumulators (empty without heat transfer).
+    dq: &'a mut [f64],
+    g: &'a mut [f64],
     k0: usize,
     touch: &'a mut [u8],
     spring: &'a mut [V3],
@@ -137,10 +157,13 @@ struct Block<'a> {
 
 /// Split the particle arrays and the pair arrays into blocks of `BLOCK` particles and their
 /// own pairs. Empty `spring`/`heat` (effect off) give empty slices.
+#[allow(clippy::too_many_arguments)]
 fn blocks<'a>(
     nl: &NeighborList,
     mut force: &'a mut [V3],
     mut torque: &'a mut [V3],
+    mut dq: &'a mut [f64],
+    mut g: &'a mut [f64],
     mut touch: &'a mut [u8],
     mut spring: &'a mut [V3],
     mut heat: &'a mut [PairHeat],
@@ -157,6 +180,15 @@ fn blocks<'a>(
             a
         };
         let (f, t) = (take(&mut force, i1 - i0), take(&mut torque, i1 - i0));
+        let take_f = |s: &mut &'a mut [f64]| -> &'a mut [f64] {
+            if s.is_empty() {
+                return &mut [];
+            }
+            let (a, b) = std::mem::take(s).split_at_mut(i1 - i0);
+            *s = b;
+            a
+        };
+        let (bdq, bg) = (take_f(&mut dq), take_f(&mut g));
         let (c, rest) = std::mem::take(&mut touch).split_at_mut(k1 - k0);
         touch = rest;
         let s = if spring.is_empty() {
@@ -175,6 +207,8 @@ fn blocks<'a>(
             i0,
             force: f,
             torque: t,
+            dq: bdq,
+            g: bg,
             k0,
             touch: c,
             spring: s,
@@ -185,13 +219,26 @@ fn blocks<'a>(
     out
 }
 
-/// A raw pointer to `rev_out` shared by the tasks of the force pass.
-#[derive(Clone, Copy)]
-struct SlotWriter(*mut RevOut);
+/// A raw pointer to a slot-indexed buffer shared by the tasks of a pass.
+struct SlotWriter<T>(*mut T);
+impl<T> Clone for SlotWriter<T> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+impl<T> Copy for SlotWriter<T> {}
 // SAFETY: every pair k is handled by exactly one task, and `rev_pos` is a permutation of the
-// slots, so no two tasks write the same slot and nobody reads `rev_out` during the pass.
-unsafe impl Send for SlotWriter {}
-unsafe impl Sync for SlotWriter {}
+// slots, so no two tasks write the same slot, and nobody reads the buffer during the pass.
+unsafe impl<T> Send for SlotWriter<T> {}
+unsafe impl<T> Sync for SlotWriter<T> {}
+impl<T> SlotWriter<T> {
+    /// # Safety
+    /// `slot` is in bounds and written by this task only (see above).
+    #[inline(always)]
+    unsafe fn put(self, slot: usize, v: T) {
+        unsafe { *self.0.add(slot) = v };
+    }
+}
 
 impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, T, H> {
     fn forces(&mut self, ctx: &StepCtx, p: &mut Particles, nl: &NeighborList) {
@@ -202,6 +249,9 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
             self.spring.resize(np, V3::zeros());
         }
         if H::CONDUCTION {
+            self.rev_cond.resize(np, RevConduction::default());
+        }
+        if H::HEATING {
             self.heat.resize(np, PairHeat::default());
         }
         let law = self.law;
@@ -220,8 +270,16 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
         } = p;
         let (x, v, omega, radius, mass, material) =
             (&*x, &*v, &*omega, &*radius, &*mass, &*material);
-        let temps = thermal.as_ref().map(|t| &t.temperature[..]);
+        let (temps, dq, g) = match thermal.as_mut() {
+            Some(t) => (
+                Some(&t.temperature[..]),
+                &mut t.dq[..],
+                &mut t.conductance[..],
+            ),
+            None => (None, &mut [][..], &mut [][..]),
+        };
         let slots = SlotWriter(self.rev_out.as_mut_ptr());
+        let cond_slots = SlotWriter(self.rev_cond.as_mut_ptr());
         debug_assert_eq!(nl.rev_pos.len(), np);
         // Is pair k in contact (overlapping)?
         let overlaps = |k: usize| -> bool {
@@ -230,12 +288,13 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
             let rs = radius[i] + radius[j];
             (x[i] - x[j]).norm_squared() < rs * rs
         };
-        // One pair in contact: spring and heat record updated; returns the force on i and
-        // the torque direction `−n × F_t` with the lever arms.
+        // One pair in contact: spring and heat record updated; returns the force on i, the
+        // torque direction `−n × F_t` with the lever arms, and (with heat transfer) the heat
+        // conducted into i this step and the conductance.
         let kernel = |k: usize,
                       spring: Option<&mut V3>,
                       heat: Option<&mut PairHeat>|
-         -> (V3, V3, f64, f64) {
+         -> (V3, V3, f64, f64, f64, f64) {
             let [i, j] = nl.pairs[k];
             let (i, j) = (i as usize, j as usize);
             let d = x[i] - x[j];
@@ -263,22 +322,24 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
                 let f = no_history_force(vt, c.gamma_t, pc.mu, f_n.abs());
                 (f, f, 0.0)
             };
-            if H::CONDUCTION {
-                let h = heat.expect("heat allocated");
-                let t = temps.expect("temperatures allocated");
-                let hc = conductance(pc.lambda_eff, overlap_circle_sq_spheres(ri, rj, r));
-                *h = PairHeat {
+            if H::HEATING {
+                *heat.expect("heat allocated") = PairHeat {
                     n,
                     ci,
                     cj,
                     f_nd: f_n - c.f_elastic,
                     f_td,
                     e_slip: pc.mu * f_n.abs() * slip,
-                    q: hc * (t[j] - t[i]),
-                    h: hc,
                 };
             }
-            (n * f_n + f_t, -n.cross(&f_t), ci, cj)
+            let (dq, hc) = if H::CONDUCTION {
+                let t = temps.expect("temperatures allocated");
+                let hc = conductance(pc.lambda_eff, overlap_circle_sq_spheres(ri, rj, r));
+                (hc * (t[j] - t[i]) * dt, hc)
+            } else {
+                (0.0, 0.0)
+            };
+            (n * f_n + f_t, -n.cross(&f_t), ci, cj, dq, hc)
         };
         // pass 1, per block of particles: own pairs summed straight into the particle, the
         // reverse share written to the pair's reverse slot
@@ -286,13 +347,15 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
             nl,
             force,
             torque,
+            dq,
+            g,
             &mut self.touch,
             &mut self.spring,
             &mut self.heat,
         )
         .into_par_iter()
         .for_each(|b| {
-            let w = slots;
+            let (w, wc) = (slots, cond_slots);
             for (li, (f, tq)) in b.force.iter_mut().zip(b.torque.iter_mut()).enumerate() {
                 let own = nl.own(b.i0 + li);
                 for k in own {
@@ -313,37 +376,55 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
                     } else {
                         None
                     };
-                    let h = if H::CONDUCTION {
+                    let h = if H::HEATING {
                         Some(&mut b.heat[lk])
                     } else {
                         None
                     };
-                    let (fp, t, ci, cj) = kernel(k, s, h);
+                    let (fp, t, ci, cj, q, hc) = kernel(k, s, h);
                     *f += fp;
                     *tq += t * ci;
                     let slot = nl.rev_pos[k] as usize;
-                    // SAFETY: see `SlotWriter`; slot < np = rev_out.len().
-                    unsafe { *w.0.add(slot) = RevOut { f: -fp, t: t * cj } };
+                    // SAFETY: see `SlotWriter`; slot < np = rev_out.len() = rev_cond.len().
+                    unsafe { w.put(slot, RevOut { f: -fp, t: t * cj }) };
+                    if H::CONDUCTION {
+                        b.dq[li] += q;
+                        b.g[li] += hc;
+                        unsafe { wc.put(slot, RevConduction { dq: -q, h: hc }) };
+                    }
                 }
             }
         });
         // pass 2: each particle adds its reverse slots, contiguous, in list order
-        let (rev_out, touch) = (&self.rev_out, &self.touch);
-        force
-            .par_iter_mut()
-            .zip(torque.par_iter_mut())
-            .enumerate()
-            .with_min_len(256)
-            .for_each(|(i, (f, t))| {
+        let (rev_out, rev_cond, touch) = (&self.rev_out, &self.rev_cond, &self.touch);
+        let (dq, g) = match thermal.as_mut() {
+            Some(t) => (&mut t.dq[..], &mut t.conductance[..]),
+            None => (&mut [][..], &mut [][..]),
+        };
+        let rev_pass =
+            |i: usize, f: &mut V3, t: &mut V3, mut heat: Option<(&mut f64, &mut f64)>| {
                 let (s0, s1) = (nl.rev_start[i] as usize, nl.rev_start[i + 1] as usize);
                 for slot in s0..s1 {
                     if touch[nl.rev[slot] as usize] != 0 {
                         let o = &rev_out[slot];
                         *f += o.f;
                         *t += o.t;
+                        if let Some((dq, g)) = heat.as_mut() {
+                            **dq += rev_cond[slot].dq;
+                            **g += rev_cond[slot].h;
+                        }
                     }
                 }
-            });
+            };
+        let it = force.par_iter_mut().zip(torque.par_iter_mut()).enumerate();
+        if H::CONDUCTION {
+            it.zip(dq.par_iter_mut().zip(g.par_iter_mut()))
+                .with_min_len(256)
+                .for_each(|((i, (f, t)), (dq, g))| rev_pass(i, f, t, Some((dq, g))));
+        } else {
+            it.with_min_len(256)
+                .for_each(|(i, (f, t))| rev_pass(i, f, t, None));
+        }
     }
 
     fn heat(
@@ -354,14 +435,19 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
         heat_n: bool,
         heat_t: bool,
     ) -> [f64; 3] {
-        if !H::CONDUCTION {
+        if !H::HEATING {
             return [0.0; 3];
         }
         let dt = ctx.dt;
-        // Energies of pair k with the end-of-step velocities, evaluated where they are
-        // gathered (once for each body: cheaper than storing them).
+        let n = p.len();
+        let np = nl.pairs.len();
+        self.rev_heat.resize(np, [0.0; 3]);
+        self.own_heat.clear();
+        self.own_heat.resize(n, [0.0; 3]);
         let pp = &*p;
         let (heat, touch) = (&self.heat, &self.touch);
+        // Energies of pair k with the end-of-step velocities: the velocity-Verlet work of
+        // the damping forces `−F_d · v_c dt` and the slip energy of the step.
         let energy = |k: usize| -> ModeEnergies {
             let h = &heat[k];
             let [i, j] = nl.pairs[k];
@@ -379,66 +465,58 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
             [e_nd, e_td, e_sl]
         };
         let mats = &pp.material;
-        let beta = |a: u16, b: u16| ctx.pair(a, b).beta_i;
-        // per particle, fixed order: own pairs then reverse pairs
-        let per_particle = |i: usize| -> (f64, f64, ModeEnergies) {
-            let (mut dq, mut g, mut m) = (0.0, 0.0, [0.0; 3]);
-            for k in nl.own(i) {
-                if touch[k] == 0 {
-                    continue;
-                }
-                let h = &heat[k];
-                dq += h.q * dt;
-                g += h.h;
-                if H::HEATING {
+        let w = SlotWriter(self.rev_heat.as_mut_ptr());
+        // pass 1: each pair once, by its first body: i's share summed, j's to j's slot
+        self.own_heat
+            .par_iter_mut()
+            .enumerate()
+            .with_min_len(256)
+            .for_each(|(i, acc)| {
+                let w = w;
+                for k in nl.own(i) {
+                    if touch[k] == 0 {
+                        continue;
+                    }
                     let j = nl.pairs[k][1] as usize;
-                    let (si, _) = split(&energy(k), beta(mats[i], mats[j]));
+                    let (si, sj) = split(&energy(k), ctx.pair(mats[i], mats[j]).beta_i);
                     for c in 0..3 {
-                        m[c] += si[c];
+                        acc[c] += si[c];
+                    }
+                    // SAFETY: see `SlotWriter`; slot < np = rev_heat.len().
+                    unsafe { w.put(nl.rev_pos[k] as usize, sj) };
+                }
+            });
+        // pass 2: the reverse shares, contiguous, in list order
+        let rev_heat = &self.rev_heat;
+        self.own_heat
+            .par_iter_mut()
+            .enumerate()
+            .with_min_len(256)
+            .for_each(|(i, acc)| {
+                let (s0, s1) = (nl.rev_start[i] as usize, nl.rev_start[i + 1] as usize);
+                for slot in s0..s1 {
+                    if touch[nl.rev[slot] as usize] != 0 {
+                        for c in 0..3 {
+                            acc[c] += rev_heat[slot][c];
+                        }
                     }
                 }
-            }
-            for &k in nl.rev_of(i) {
-                let k = k as usize;
-                if touch[k] == 0 {
-                    continue;
-                }
-                let h = &heat[k];
-                dq -= h.q * dt;
-                g += h.h;
-                if H::HEATING {
-                    let first = nl.pairs[k][0] as usize;
-                    let (_, sj) = split(&energy(k), beta(mats[first], mats[i]));
-                    for c in 0..3 {
-                        m[c] += sj[c];
-                    }
-                }
-            }
-            (dq, g, m)
-        };
-        let results: Vec<(f64, f64, ModeEnergies)> = (0..pp.len())
-            .into_par_iter()
-            .with_min_len(1024)
-            .map(per_particle)
-            .collect();
+            });
         let th = p
             .thermal
             .as_mut()
             .expect("thermal state with heat transfer");
         let mut track = p.heating.as_mut();
         let mut cols = [0.0; 3];
-        for (i, (dq, g, m)) in results.into_iter().enumerate() {
-            th.dq[i] += dq + m[0] + m[1] + m[2];
-            th.conductance[i] += g;
-            if H::HEATING {
-                for c in 0..3 {
-                    cols[c] += m[c];
-                }
-                if H::TRACK {
-                    if let Some(t) = track.as_deref_mut() {
-                        for c in 0..3 {
-                            t[i][c] += m[c];
-                        }
+        for (i, m) in self.own_heat.iter().enumerate() {
+            th.dq[i] += m[0] + m[1] + m[2];
+            for c in 0..3 {
+                cols[c] += m[c];
+            }
+            if H::TRACK {
+                if let Some(t) = track.as_deref_mut() {
+                    for c in 0..3 {
+                        t[i][c] += m[c];
                     }
                 }
             }
