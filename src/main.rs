@@ -102,7 +102,7 @@ fn real_main(cli: Cli) -> Result<()> {
                 triangles: &info.triangles,
                 values: &values,
                 quantity: &quantity,
-                units: "",
+                units: thermogran::output::wall_quantity_unit(&quantity),
                 mesh_id: &mesh,
                 time,
                 view: thermogran::post::map::View::Auto,

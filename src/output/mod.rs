@@ -15,4 +15,15 @@ pub use self::hdf5::{
     WallFrame, WallGeometry, WallSeries, FORMAT_VERSION, PARTICLES_XDMF, RESULT_FILE, WALLS_XDMF,
 };
 pub mod checkpoint;
+
+/// Unit of a per-triangle wall quantity (`thermogran map --quantity`, the HDF5 `units`).
+pub fn wall_quantity_unit(quantity: &str) -> &'static str {
+    match quantity {
+        "temperature" => "K",
+        "heat_flux" => "W/m²",
+        "heat_received_total" | "conduction" => "J",
+        _ => "",
+    }
+}
+
 pub mod csv;

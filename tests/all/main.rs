@@ -11,3 +11,4 @@ mod mesh_doctor;
 mod output_h5;
 mod restart;
 mod run_output;
+mod wall_regression;

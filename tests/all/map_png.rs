@@ -63,7 +63,7 @@ fn plate(nx: usize, ny: usize) -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
     (v, t)
 }
 
-fn centroid(v: &[[f64; 3]], t: &[u32; 3]) -> [f64; 3] {
+pub(crate) fn centroid(v: &[[f64; 3]], t: &[u32; 3]) -> [f64; 3] {
     let mut c = [0.0; 3];
     for &i in t {
         for d in 0..3 {
@@ -94,16 +94,16 @@ fn request<'a>(
     }
 }
 
-fn pixel(img: &image::RgbImage, (x, y): (i32, i32)) -> [u8; 3] {
+pub(crate) fn pixel(img: &image::RgbImage, (x, y): (i32, i32)) -> [u8; 3] {
     img.get_pixel(x as u32, y as u32).0
 }
 
-fn close(a: [u8; 3], b: [u8; 3], tol: i32) -> bool {
+pub(crate) fn close(a: [u8; 3], b: [u8; 3], tol: i32) -> bool {
     (0..3).all(|i| (a[i] as i32 - b[i] as i32).abs() <= tol)
 }
 
 /// Position of a colour on the colour map, 0..=1 (nearest of 1001 samples).
-fn colour_index(c: [u8; 3]) -> f64 {
+pub(crate) fn colour_index(c: [u8; 3]) -> f64 {
     let d = |s: [u8; 3]| {
         (0..3)
             .map(|i| (s[i] as i32 - c[i] as i32).pow(2))
@@ -115,7 +115,7 @@ fn colour_index(c: [u8; 3]) -> f64 {
     best as f64 / 1000.0
 }
 
-fn pixel_at(info: &MapInfo, p: [f64; 3]) -> (i32, i32) {
+pub(crate) fn pixel_at(info: &MapInfo, p: [f64; 3]) -> (i32, i32) {
     let [x, y] = info.project(p);
     info.data_to_pixel(x, y)
 }

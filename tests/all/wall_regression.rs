@@ -1,0 +1,205 @@
+//! Wall-heating regression (issue 4, item 8): the short fixed-seed hopper and drum cases
+//! (`cases/hopper_short.toml`, `cases/drum_short.toml`) run end to end; their wall-heat
+//! totals and the statistics of the wall map are compared with recorded values, after the
+//! physics identities that hold whatever the values are.
+//!
+//! PROVENANCE of the recorded values: measured on 2026-12-13 by this test itself (the
+//! `measured …` lines it prints with `--nocapture`), thermogran 0.1.0 at the commit that
+//! added this file, x86-64, any thread count (runs are bitwise identical for 1 and 2
+//! threads). A granular flow is chaotic: any change of rounding (a reordered sum) moves
+//! these numbers by about the seed-to-seed scatter, measured at 1.5–3 % for the
+//! temperature rise and discharge of the hopper (bench/README.md). The tolerances below
+//! are wider than that scatter and far narrower than a physics change (a factor in the
+//! heating power, a lost mode, a wrong partition moves them by tens of percent). When the
+//! physics is changed on purpose, re-record: `cargo test --release --test all
+//! wall_regression -- --nocapture`, and update the date and commit here.
+
+use std::path::Path;
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+
+struct Measured {
+    heat_generated: f64,
+    heat_to_walls: f64,
+    /// Σ over all meshes' triangles of the heating shares received, at the end.
+    triangles_end: f64,
+    heat_to_particles: f64,
+    mean_rise: f64,
+    removed: f64,
+    /// Of the tracked mesh's last frame: Σ and max of heat_received_total (J), largest
+    /// temperature rise (K), fraction of triangles that received heat.
+    map_total: f64,
+    map_max: f64,
+    wall_max_rise: f64,
+    heated_fraction: f64,
+}
+
+/// The last status row, by quantity name.
+fn last_status(dir: &Path) -> std::collections::HashMap<String, f64> {
+    let text = std::fs::read_to_string(dir.join("status.csv")).unwrap();
+    let mut lines = text.lines();
+    let names: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    let row = rows.last().unwrap();
+    names
+        .into_iter()
+        .map(String::from)
+        .zip(row.iter().copied())
+        .collect()
+}
+
+fn run_case(name: &str, mesh: &str) -> (Measured, std::path::PathBuf) {
+    let case = thermogran::case::load_case(Path::new(&format!("cases/{name}.toml"))).unwrap();
+    let scene = thermogran::setup::build_scene(case).unwrap();
+    let dir = crate::common::scratch(&format!("regression-{name}"));
+    let opts = thermogran::driver::RunOptions {
+        output: Some(dir.clone()),
+        overwrite: true,
+        quiet: true,
+        restart: false,
+    };
+    thermogran::driver::run(&scene, &opts, Arc::new(AtomicBool::new(false))).unwrap();
+    let s = last_status(&dir);
+    let h5 = dir.join(thermogran::output::RESULT_FILE);
+    let (_, _, heat) =
+        thermogran::output::read_wall_frame(&h5, mesh, "heat_received_total", None).unwrap();
+    // the final state (the checkpoint written at the end): all meshes' received heating
+    let end = thermogran::output::checkpoint::read(&dir).unwrap().sim;
+    let triangles_end: f64 = end
+        .walls
+        .iter()
+        .filter_map(|w| w.thermal.as_ref())
+        .flat_map(|t| t.heat_received.iter().flatten())
+        .sum();
+    let (_, _, temp) = thermogran::output::read_wall_frame(&h5, mesh, "temperature", None).unwrap();
+    let m = Measured {
+        heat_generated: s["heat_generated"],
+        heat_to_walls: s["heat_to_walls"],
+        triangles_end,
+        heat_to_particles: s["heat_to_particles"],
+        mean_rise: s["mean_temperature"] - 293.15,
+        removed: s["removed"],
+        map_total: heat.iter().sum(),
+        map_max: heat.iter().cloned().fold(0.0, f64::max),
+        wall_max_rise: temp.iter().cloned().fold(f64::MIN, f64::max) - 293.15,
+        heated_fraction: heat.iter().filter(|&&e| e > 0.0).count() as f64 / heat.len() as f64,
+    };
+    println!(
+        "measured {name}: heat_generated {:.6e} J, heat_to_walls {:.6e} J, mean rise {:.6e} K, removed {}, map total {:.6e} J, map max {:.6e} J, wall max rise {:.6e} K, heated fraction {:.4}",
+        m.heat_generated, m.heat_to_walls, m.mean_rise, m.removed, m.map_total, m.map_max, m.wall_max_rise, m.heated_fraction
+    );
+    (m, dir)
+}
+
+/// Identities that hold for any run: the heat generated is split between particles and
+/// walls; the heating shares the triangles of all meshes received add up to the walls'
+/// share.
+fn check_identities(m: &Measured) {
+    let rel = |a: f64, b: f64| (a - b).abs() / b.abs().max(1e-300);
+    assert!(
+        rel(m.heat_to_particles + m.heat_to_walls, m.heat_generated) < 1e-9,
+        "particles + walls = generated"
+    );
+    assert!(
+        rel(m.triangles_end, m.heat_to_walls) < 1e-9,
+        "Σ triangles {} = walls' share {}",
+        m.triangles_end,
+        m.heat_to_walls
+    );
+    assert!(m.map_total <= m.triangles_end * (1.0 + 1e-12));
+    assert!(m.heat_generated > 0.0 && m.map_max > 0.0 && m.wall_max_rise > 0.0);
+}
+
+fn within(name: &str, got: f64, want: f64, tol: f64) {
+    let r = (got - want).abs() / want.abs();
+    assert!(
+        r <= tol,
+        "{name}: {got:.6e} vs recorded {want:.6e} ({:.1} % off, tolerance {:.0} %)",
+        100.0 * r,
+        100.0 * tol
+    );
+}
+
+#[test]
+fn drum_short_wall_heating_matches_the_recorded_run() {
+    let (m, dir) = run_case("drum_short", "drum");
+    check_identities(&m);
+    assert_eq!(m.removed, 0.0, "nothing leaves a closed drum");
+    // recorded values (see PROVENANCE above)
+    within("heat generated", m.heat_generated, DRUM[0], 0.05);
+    within("heat to the drum", m.heat_to_walls, DRUM[1], 0.05);
+    within("mean particle rise", m.mean_rise, DRUM[2], 0.05);
+    within("map max", m.map_max, DRUM[3], 0.25);
+    within("wall max rise", m.wall_max_rise, DRUM[4], 0.25);
+    within("heated fraction", m.heated_fraction, DRUM[5], 0.10);
+    // the map of this run: requested size, the hottest triangle in the top colour of the bar
+    let h5 = dir.join(thermogran::output::RESULT_FILE);
+    let info = thermogran::output::read_wall_info(&h5, "drum").unwrap();
+    let (time, vertices, values) =
+        thermogran::output::read_wall_frame(&h5, "drum", "heat_received_total", None).unwrap();
+    let png = dir.join("map.png");
+    let req = thermogran::post::map::MapRequest {
+        vertices: &vertices,
+        triangles: &info.triangles,
+        values: &values,
+        quantity: "heat_received_total",
+        units: thermogran::output::wall_quantity_unit("heat_received_total"),
+        mesh_id: "drum",
+        time,
+        view: thermogran::post::map::View::Auto,
+        width: 900,
+        height: 600,
+        range: None,
+    };
+    let mi = thermogran::post::map::render_map(&req, &png).unwrap();
+    let img = image::open(&png).unwrap().to_rgb8();
+    assert_eq!((img.width(), img.height()), (900, 600));
+    assert_eq!(mi.max, m.map_max);
+    let hottest = (0..values.len())
+        .max_by(|&a, &b| values[a].total_cmp(&values[b]))
+        .unwrap();
+    let c = crate::map_png::centroid(&vertices, &info.triangles[hottest]);
+    let colour = crate::map_png::pixel(&img, crate::map_png::pixel_at(&mi, c));
+    let t = crate::map_png::colour_index(colour);
+    assert!(
+        t > 0.97,
+        "the hottest triangle is drawn at {t:.3} of the bar, not its top"
+    );
+}
+
+#[test]
+fn hopper_short_wall_heating_matches_the_recorded_run() {
+    let (m, _) = run_case("hopper_short", "hopper");
+    // the gate (untracked, removed at 0.12 s) also received heat: the hopper's map holds
+    // part of the walls' share
+    check_identities(&m);
+    within("heat generated", m.heat_generated, HOPPER[0], 0.05);
+    within("heat to the walls", m.heat_to_walls, HOPPER[1], 0.05);
+    within("mean particle rise", m.mean_rise, HOPPER[2], 0.05);
+    within("removed", m.removed, HOPPER[3], 0.05);
+    within("hopper map total", m.map_total, HOPPER[4], 0.05);
+    within("hopper wall max rise", m.wall_max_rise, HOPPER[5], 0.25);
+}
+
+/// heat_generated J, heat_to_walls J, mean particle rise K, map max J, wall max rise K,
+/// heated fraction.
+const DRUM: [f64; 6] = [
+    2.867392e-1,
+    2.953906e-2,
+    1.103430e-3,
+    2.664498e-4,
+    3.748013e-4,
+    0.4236,
+];
+/// heat_generated J, heat_to_walls J, mean particle rise K, removed, hopper map total J,
+/// hopper wall max rise K.
+const HOPPER: [f64; 6] = [
+    1.031601e-2,
+    1.660867e-3,
+    6.399900e-4,
+    1121.0,
+    1.660865e-3,
+    1.394522e-4,
+];
