@@ -157,15 +157,22 @@ fn drum_short_wall_heating_matches_the_recorded_run() {
     let img = image::open(&png).unwrap().to_rgb8();
     assert_eq!((img.width(), img.height()), (900, 600));
     assert_eq!(mi.max, m.map_max);
+    // the unrolled view draws the lining, not the end caps (normals along the axis y)
+    let lining = |k: usize| {
+        let [a, b, c] = info.triangles[k].map(|v| nalgebra::Vector3::from(vertices[v as usize]));
+        (b - a).cross(&(c - a)).normalize().y.abs() < 0.5
+    };
     let hottest = (0..values.len())
+        .filter(|&k| lining(k))
         .max_by(|&a, &b| values[a].total_cmp(&values[b]))
         .unwrap();
     let c = crate::map_png::centroid(&vertices, &info.triangles[hottest]);
     let colour = crate::map_png::pixel(&img, crate::map_png::pixel_at(&mi, c));
     let t = crate::map_png::colour_index(colour);
+    let want = mi.value_to_t(values[hottest]);
     assert!(
-        t > 0.97,
-        "the hottest triangle is drawn at {t:.3} of the bar, not its top"
+        (t - want).abs() < 0.03,
+        "the hottest lining triangle is drawn at {t:.3} of the bar, its value is at {want:.3}"
     );
 }
 
