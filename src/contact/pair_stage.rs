@@ -472,7 +472,6 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
             .enumerate()
             .with_min_len(256)
             .for_each(|(i, acc)| {
-                let w = w;
                 for k in nl.own(i) {
                     if touch[k] == 0 {
                         continue;
