@@ -32,8 +32,13 @@ pub struct RunSummary {
     pub wall_seconds: f64,
     pub particles: usize,
     pub removed: usize,
-    pub interrupted: bool,
+        pub interrupted: bool,
     pub directory: PathBuf,
+    /// Time per stage of the simulation, neighbour-list builds, and the time spent writing
+    /// output (frames, rows, checkpoints).
+    pub stage_times: crate::sim::StageTimes,
+    pub builds: u64,
+    pub output_seconds: f64,
 }
 
 impl RunSummary {
@@ -202,11 +207,13 @@ pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<Ru
     let mut interrupted = false;
     let mut failure = None;
     let mut saved_at = None;
+        let mut output_time = std::time::Duration::ZERO;
     while sim.step < total_steps {
         if let Err(e) = sim.step() {
             failure = Some(e);
             break;
         }
+        let t_out = Instant::now();
         if sim.step % frame_every == 0 {
             frames.write(&mut sim)?;
         }
@@ -230,8 +237,9 @@ pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<Ru
                 &mut removed,
                 written_removed,
             )?;
-            saved_at = Some(sim.step);
+                        saved_at = Some(sim.step);
         }
+        output_time += t_out.elapsed();
         if stop.load(Ordering::Relaxed) {
             interrupted = true;
             write_status(
@@ -270,8 +278,11 @@ pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<Ru
         wall_seconds: start.elapsed().as_secs_f64(),
         particles: sim.particles.len(),
         removed: sim.removed.len(),
-        interrupted,
+                interrupted,
         directory: dir,
+        stage_times: sim.times,
+        builds: sim.nl.builds,
+        output_seconds: output_time.as_secs_f64(),
     })
 }
 

@@ -25,7 +25,7 @@ fn real_main(cli: Cli) -> Result<()> {
             quiet,
             restart,
         } => {
-            set_threads(threads)?;
+            
             let scene = thermogran::setup::build_scene(thermogran::case::load_case(&case)?)?;
             for w in &scene.warnings {
                 eprintln!("warning: {w}");
@@ -40,7 +40,14 @@ fn real_main(cli: Cli) -> Result<()> {
                 quiet,
                 restart,
             };
-            let sum = thermogran::driver::run(&scene, &opts, stop)?;
+                        // the whole run inside the pool: parallel loops are then started from a worker
+            // thread, not injected from outside and waited for (a context switch per loop,
+            // which for small scenes cost more than the work)
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads.unwrap_or(0))
+                .build()
+                .context("starting the worker threads")?;
+            let sum = pool.install(|| thermogran::driver::run(&scene, &opts, stop))?;
             eprintln!(
                 "{} {} steps to t = {:.6} s in {:.1} s; {} particles left, {} removed; output in {}",
                 if sum.interrupted { "interrupted after" } else { "finished" },
@@ -48,8 +55,19 @@ fn real_main(cli: Cli) -> Result<()> {
                 sum.time,
                 sum.wall_seconds,
                 sum.particles,
-                sum.removed,
+                                sum.removed,
                 sum.directory.display()
+            );
+            let t = &sum.stage_times;
+            eprintln!(
+                "time per stage: neighbour lists {:.1} s ({} builds), walls {:.1} s, pairs {:.1} s, integration {:.1} s, heat {:.1} s, output {:.1} s",
+                t.neighbor.as_secs_f64(),
+                sum.builds,
+                t.walls.as_secs_f64(),
+                t.pairs.as_secs_f64(),
+                t.integrate.as_secs_f64(),
+                t.heat.as_secs_f64(),
+                sum.output_seconds
             );
             Ok(())
         }
@@ -156,12 +174,3 @@ fn say(line: impl std::fmt::Display) {
     }
 }
 
-fn set_threads(n: Option<usize>) -> Result<()> {
-    if let Some(n) = n {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(n)
-            .build_global()
-            .context("setting the thread count")?;
-    }
-    Ok(())
-}
