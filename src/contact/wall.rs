@@ -77,7 +77,18 @@ pub fn sphere_mesh_contacts(
     out.clear();
     let r2 = r * r;
     let topo = &mesh.topo;
-    for &t in cands {
+        for &t in cands {
+        // exact rejections before the closest point: the triangle lies inside its bounding
+        // sphere and in its plane, so if either is out of reach the triangle is too
+        let to_c = c_ref - topo.centroid[t as usize];
+        let reach = r + topo.bound_radius[t as usize];
+        if to_c.norm_squared() >= reach * reach {
+            continue;
+        }
+        let h = to_c.dot(&topo.normal[t as usize]);
+        if h * h >= r2 * (1.0 + 1e-12) {
+            continue;
+        }
         let tri = &mesh.triangles[t as usize];
         let (a, b, c) = (
             &mesh.ref_vertices[tri[0] as usize],

@@ -16,7 +16,10 @@ pub struct Topology {
     /// Unit normal per triangle (from the winding; triangles are two-sided).
     pub normal: Vec<V3>,
     pub area: Vec<f64>,
-    pub centroid: Vec<V3>,
+        pub centroid: Vec<V3>,
+    /// Largest distance of a vertex from the centroid: every point of the triangle lies in
+    /// this sphere about the centroid (m).
+    pub bound_radius: Vec<f64>,
     /// Neighbour across edge k = (v_k, v_{k+1}) when the edge is shared by exactly two triangles.
     pub edge_neighbor: Vec<[Option<u32>; 3]>,
     pub edge_active: Vec<[bool; 3]>,
@@ -44,7 +47,8 @@ impl Topology {
         let cos_tol = coplanar_deg.to_radians().cos();
         let mut normal = Vec::with_capacity(nt);
         let mut area = Vec::with_capacity(nt);
-        let mut centroid = Vec::with_capacity(nt);
+                let mut centroid = Vec::with_capacity(nt);
+        let mut bound_radius = Vec::with_capacity(nt);
         for t in triangles {
             let (a, b, c) = (
                 vertices[t[0] as usize],
@@ -55,7 +59,12 @@ impl Topology {
             let len = cr.norm();
             area.push(0.5 * len);
             normal.push(if len > 0.0 { cr / len } else { V3::zeros() });
-            centroid.push((a + b + c) / 3.0);
+                        let m = (a + b + c) / 3.0;
+            centroid.push(m);
+            // widened by a relative 1e-12 so that rounding never rejects a point inside
+            bound_radius.push(
+                (a - m).norm().max((b - m).norm()).max((c - m).norm()) * (1.0 + 1e-12),
+            );
         }
         // edges: (min, max) vertex → (triangle, local edge)
         let mut edges: HashMap<(u32, u32), Vec<(u32, u8)>> = HashMap::with_capacity(nt * 2);
@@ -146,8 +155,9 @@ impl Topology {
         }
         Topology {
             normal,
-            area,
+                        area,
             centroid,
+            bound_radius,
             edge_neighbor,
             edge_active,
             vertex_active,
