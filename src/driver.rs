@@ -32,7 +32,7 @@ pub struct RunSummary {
     pub wall_seconds: f64,
     pub particles: usize,
     pub removed: usize,
-        pub interrupted: bool,
+    pub interrupted: bool,
     pub directory: PathBuf,
     /// Time per stage of the simulation, neighbour-list builds, and the time spent writing
     /// output (frames, rows, checkpoints).
@@ -207,7 +207,7 @@ pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<Ru
     let mut interrupted = false;
     let mut failure = None;
     let mut saved_at = None;
-        let mut output_time = std::time::Duration::ZERO;
+    let mut output_time = std::time::Duration::ZERO;
     while sim.step < total_steps {
         if let Err(e) = sim.step() {
             failure = Some(e);
@@ -237,7 +237,7 @@ pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<Ru
                 &mut removed,
                 written_removed,
             )?;
-                        saved_at = Some(sim.step);
+            saved_at = Some(sim.step);
         }
         output_time += t_out.elapsed();
         if stop.load(Ordering::Relaxed) {
@@ -278,7 +278,7 @@ pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<Ru
         wall_seconds: start.elapsed().as_secs_f64(),
         particles: sim.particles.len(),
         removed: sim.removed.len(),
-                interrupted,
+        interrupted,
         directory: dir,
         stage_times: sim.times,
         builds: sim.nl.builds,

@@ -25,7 +25,6 @@ fn real_main(cli: Cli) -> Result<()> {
             quiet,
             restart,
         } => {
-            
             let scene = thermogran::setup::build_scene(thermogran::case::load_case(&case)?)?;
             for w in &scene.warnings {
                 eprintln!("warning: {w}");
@@ -40,7 +39,7 @@ fn real_main(cli: Cli) -> Result<()> {
                 quiet,
                 restart,
             };
-                        // the whole run inside the pool: parallel loops are then started from a worker
+            // the whole run inside the pool: parallel loops are then started from a worker
             // thread, not injected from outside and waited for (a context switch per loop,
             // which for small scenes cost more than the work)
             let pool = rayon::ThreadPoolBuilder::new()
@@ -173,4 +172,3 @@ fn say(line: impl std::fmt::Display) {
         std::process::exit(0);
     }
 }
-

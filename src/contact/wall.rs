@@ -77,7 +77,7 @@ pub fn sphere_mesh_contacts(
     out.clear();
     let r2 = r * r;
     let topo = &mesh.topo;
-        for &t in cands {
+    for &t in cands {
         // exact rejections before the closest point: the triangle lies inside its bounding
         // sphere and in its plane, so if either is out of reach the triangle is too
         let to_c = c_ref - topo.centroid[t as usize];

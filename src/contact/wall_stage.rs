@@ -151,12 +151,16 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
                 }
                 return;
             }
-            let old: Springs = match &spr {
-                Some(s) => (*s).clone(),
+            // the step's springs and records are written in place (no moves of the inline
+            // arrays); the old springs are read from a copy
+            let (mut spr, mut rec) = (spr, rec);
+            let old: Springs = match spr.as_deref_mut() {
+                Some(s) => std::mem::take(s),
                 None => Springs::new(),
             };
-            let mut new_springs = Springs::new();
-            let mut new_recs = Recs::new();
+            if let Some(r) = rec.as_deref_mut() {
+                r.clear();
+            }
             let ri = pp.radius[i];
             let mut start = 0;
             while start < list.len() {
@@ -193,11 +197,13 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
                             .map(|s| s.spring)
                             .unwrap_or_else(V3::zeros);
                         let st = history_step(s0, nrm, vt, dt, c.k_t, c.gamma_t, pc.mu, f_n.abs());
-                        new_springs.push(WallSpring {
-                            mesh: m,
-                            patch: h.patch,
-                            spring: st.spring,
-                        });
+                        spr.as_deref_mut()
+                            .expect("history allocated")
+                            .push(WallSpring {
+                                mesh: m,
+                                patch: h.patch,
+                                spring: st.spring,
+                            });
                         (st.f_t, st.f_damp, st.slip_distance)
                     } else {
                         let ft = no_history_force(vt, c.gamma_t, pc.mu, f_n.abs());
@@ -215,28 +221,24 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
                             }
                             _ => (0.0, 0.0),
                         };
-                        new_recs.push(WallRec {
-                            mesh: m,
-                            tri: h.tri,
-                            n: nrm,
-                            point,
-                            lever,
-                            f_nd: f_n - c.f_elastic,
-                            f_td,
-                            e_slip: pc.mu * f_n.abs() * slip,
-                            q,
-                            h: hc,
-                            beta_p: pc.beta_i,
-                            e_wall: [0.0; 3],
-                        });
+                        rec.as_deref_mut()
+                            .expect("records allocated")
+                            .push(WallRec {
+                                mesh: m,
+                                tri: h.tri,
+                                n: nrm,
+                                point,
+                                lever,
+                                f_nd: f_n - c.f_elastic,
+                                f_td,
+                                e_slip: pc.mu * f_n.abs() * slip,
+                                q,
+                                h: hc,
+                                beta_p: pc.beta_i,
+                                e_wall: [0.0; 3],
+                            });
                     }
                 }
-            }
-            if let Some(s) = spr {
-                *s = new_springs;
-            }
-            if let Some(r) = rec {
-                *r = new_recs;
             }
         };
         type Scratch = (Vec<WallHit>, Vec<WallHit>, Vec<u32>);

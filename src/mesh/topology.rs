@@ -16,7 +16,7 @@ pub struct Topology {
     /// Unit normal per triangle (from the winding; triangles are two-sided).
     pub normal: Vec<V3>,
     pub area: Vec<f64>,
-        pub centroid: Vec<V3>,
+    pub centroid: Vec<V3>,
     /// Largest distance of a vertex from the centroid: every point of the triangle lies in
     /// this sphere about the centroid (m).
     pub bound_radius: Vec<f64>,
@@ -47,7 +47,7 @@ impl Topology {
         let cos_tol = coplanar_deg.to_radians().cos();
         let mut normal = Vec::with_capacity(nt);
         let mut area = Vec::with_capacity(nt);
-                let mut centroid = Vec::with_capacity(nt);
+        let mut centroid = Vec::with_capacity(nt);
         let mut bound_radius = Vec::with_capacity(nt);
         for t in triangles {
             let (a, b, c) = (
@@ -59,12 +59,11 @@ impl Topology {
             let len = cr.norm();
             area.push(0.5 * len);
             normal.push(if len > 0.0 { cr / len } else { V3::zeros() });
-                        let m = (a + b + c) / 3.0;
+            let m = (a + b + c) / 3.0;
             centroid.push(m);
             // widened by a relative 1e-12 so that rounding never rejects a point inside
-            bound_radius.push(
-                (a - m).norm().max((b - m).norm()).max((c - m).norm()) * (1.0 + 1e-12),
-            );
+            bound_radius
+                .push((a - m).norm().max((b - m).norm()).max((c - m).norm()) * (1.0 + 1e-12));
         }
         // edges: (min, max) vertex → (triangle, local edge)
         let mut edges: HashMap<(u32, u32), Vec<(u32, u8)>> = HashMap::with_capacity(nt * 2);
@@ -155,7 +154,7 @@ impl Topology {
         }
         Topology {
             normal,
-                        area,
+            area,
             centroid,
             bound_radius,
             edge_neighbor,
