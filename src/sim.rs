@@ -62,6 +62,7 @@ pub struct SimState {
     pub wall_history: Vec<crate::contact::wall_stage::Springs>,
     pub walls: Vec<WallState>,
     pub tally: HeatTally,
+    pub stiffness_work: f64,
     pub removed: Vec<Removed>,
 }
 
@@ -92,6 +93,11 @@ pub struct Simulation {
     pub particle_model: ModelSpec,
     pub wall_model: ModelSpec,
     pub tally: HeatTally,
+    /// Energy put into the contacts by the overlap dependence of the tangential stiffness
+    /// (J, cumulative; DESIGN.md §1.5): KE + PE + elastic + heat − this is conserved.
+    /// Summed only when `ctx.stiffness_work` is set (the case asks for it in its status
+    /// quantities); zero otherwise.
+    pub stiffness_work: f64,
     pub removed: Vec<Removed>,
     pub times: StageTimes,
     pub pp: Box<dyn PairStageDyn>,
@@ -194,6 +200,7 @@ impl Simulation {
             clip: scene.clip_normal_force,
             coeff,
             nm,
+            stiffness_work: scene.output.status.iter().any(|q| q == "stiffness_work"),
         };
         let (pp, wall) = compose(
             scene.particle_model,
@@ -219,6 +226,7 @@ impl Simulation {
             particle_model: scene.particle_model,
             wall_model: scene.wall_model,
             tally: HeatTally::default(),
+            stiffness_work: 0.0,
             removed: Vec::new(),
             times: StageTimes::default(),
             pp,
@@ -263,6 +271,7 @@ impl Simulation {
                 })
                 .collect(),
             tally: self.tally,
+            stiffness_work: self.stiffness_work,
             removed: self.removed.clone(),
         }
     }
@@ -345,6 +354,7 @@ impl Simulation {
         }
         sim.update_meshes();
         sim.tally = st.tally;
+        sim.stiffness_work = st.stiffness_work;
         sim.removed = st.removed;
         Ok(sim)
     }
@@ -458,7 +468,7 @@ impl Simulation {
             self.rebuild();
         }
         let t1 = Instant::now();
-        self.wall.compute(
+        let wall_work = self.wall.compute(
             &self.ctx,
             &mut self.particles,
             &self.nl,
@@ -466,7 +476,8 @@ impl Simulation {
             &self.gravity,
         );
         let t2 = Instant::now();
-        self.pp.forces(&self.ctx, &mut self.particles, &self.nl);
+        let pair_work = self.pp.forces(&self.ctx, &mut self.particles, &self.nl);
+        self.stiffness_work += pair_work + wall_work;
         let t3 = Instant::now();
         let bad = kick(&mut self.particles, dt);
         self.step += 1;
@@ -573,6 +584,7 @@ impl Simulation {
             "kinetic_energy" => self.kinetic_energy(),
             "potential_energy" => self.potential_energy(),
             "elastic_energy" => self.elastic_energy(),
+            "stiffness_work" => self.stiffness_work,
             "heat_to_particles" => self.tally.to_particles(),
             "heat_to_walls" => self.tally.to_walls(),
             "heat_generated" => self.tally.generated(),

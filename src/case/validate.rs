@@ -108,6 +108,7 @@ pub const STATUS_QUANTITIES: &[&str] = &[
     "particles",
     "kinetic_energy",
     "potential_energy",
+    "stiffness_work",
     "heat_to_particles",
     "heat_to_walls",
     "heat_generated",

@@ -30,6 +30,9 @@ pub struct StepCtx {
     /// Dense pair table nm × nm.
     pub coeff: Vec<PairCoeff>,
     pub nm: usize,
+    /// Sum the tangential stiffness work (a diagnostic of the energy budget, computed only
+    /// when asked for: status quantity `stiffness_work`).
+    pub stiffness_work: bool,
 }
 
 impl StepCtx {
@@ -79,7 +82,9 @@ pub trait PairStageDyn: Send + Sync {
     /// wall contacts): per particle, its own pairs in list order, then its reverse pairs.
     /// With heat transfer, the conduction of the step is added the same way to the
     /// particles' `dq` and `conductance` (temperatures of the start of the step).
-    fn forces(&mut self, ctx: &StepCtx, p: &mut Particles, nl: &NeighborList);
+    /// Returns the energy the tangential springs' stiffness change put into the contacts
+    /// this step (J; see [`NormalLaw::dkt_ddelta`]).
+    fn forces(&mut self, ctx: &StepCtx, p: &mut Particles, nl: &NeighborList) -> f64;
     /// Surface heating of the step (after the final velocities) into the particles' `dq`
     /// and tracked energies; returns the particles' column totals.
     fn heat(
@@ -241,7 +246,7 @@ impl<T> SlotWriter<T> {
 }
 
 impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, T, H> {
-    fn forces(&mut self, ctx: &StepCtx, p: &mut Particles, nl: &NeighborList) {
+    fn forces(&mut self, ctx: &StepCtx, p: &mut Particles, nl: &NeighborList) -> f64 {
         let np = nl.pairs.len();
         self.touch.resize(np, 0);
         self.rev_out.resize(np, RevOut::default());
@@ -294,7 +299,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
         let kernel = |k: usize,
                       spring: Option<&mut V3>,
                       heat: Option<&mut PairHeat>|
-         -> (V3, V3, f64, f64, f64, f64) {
+         -> (V3, V3, f64, f64, f64, f64, f64) {
             let [i, j] = nl.pairs[k];
             let (i, j) = (i as usize, j as usize);
             let d = x[i] - x[j];
@@ -313,8 +318,13 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
             let vn = vr.dot(&n);
             let vt = (vr - n * vn) - (omega[i] * ci + omega[j] * cj).cross(&n);
             let f_n = normal_force(&c, vn, ctx.clip);
+            let mut stiff = 0.0;
             let (f_t, f_td, slip) = if T::HISTORY {
                 let s = spring.expect("history allocated");
+                // δ̇ = −v_n: the step's change of k_t at the old spring length
+                if ctx.stiffness_work {
+                    stiff = 0.5 * s.norm_squared() * law.dkt_ddelta(&c, delta) * (-vn * dt);
+                }
                 let st = history_step(*s, n, vt, dt, c.k_t, c.gamma_t, pc.mu, f_n.abs());
                 *s = st.spring;
                 (st.f_t, st.f_damp, st.slip_distance)
@@ -339,11 +349,12 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
             } else {
                 (0.0, 0.0)
             };
-            (n * f_n + f_t, -n.cross(&f_t), ci, cj, dq, hc)
+            (n * f_n + f_t, -n.cross(&f_t), ci, cj, dq, hc, stiff)
         };
         // pass 1, per block of particles: own pairs summed straight into the particle, the
-        // reverse share written to the pair's reverse slot
-        blocks(
+        // reverse share written to the pair's reverse slot; the stiffness work summed per
+        // block, then over the blocks in order (the same sum for any thread count)
+        let block_work: Vec<f64> = blocks(
             nl,
             force,
             torque,
@@ -354,8 +365,9 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
             &mut self.heat,
         )
         .into_par_iter()
-        .for_each(|b| {
+        .map(|b| {
             let (w, wc) = (slots, cond_slots);
+            let mut work = 0.0;
             for (li, (f, tq)) in b.force.iter_mut().zip(b.torque.iter_mut()).enumerate() {
                 let own = nl.own(b.i0 + li);
                 for k in own {
@@ -381,7 +393,8 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
                     } else {
                         None
                     };
-                    let (fp, t, ci, cj, q, hc) = kernel(k, s, h);
+                    let (fp, t, ci, cj, q, hc, stiff) = kernel(k, s, h);
+                    work += stiff;
                     *f += fp;
                     *tq += t * ci;
                     let slot = nl.rev_pos[k] as usize;
@@ -394,7 +407,9 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
                     }
                 }
             }
-        });
+            work
+        })
+        .collect();
         // pass 2: each particle adds its reverse slots, contiguous, in list order
         let (rev_out, rev_cond, touch) = (&self.rev_out, &self.rev_cond, &self.touch);
         let (dq, g) = match thermal.as_mut() {
@@ -425,6 +440,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
             it.with_min_len(256)
                 .for_each(|(i, (f, t))| rev_pass(i, f, t, None));
         }
+        block_work.iter().sum()
     }
 
     fn heat(

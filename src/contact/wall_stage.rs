@@ -54,7 +54,8 @@ pub type Springs = SmallVec<[WallSpring; 2]>;
 pub type Recs = SmallVec<[WallRec; 2]>;
 
 pub trait WallStageDyn: Send + Sync {
-    /// Sets `force = m g + wall forces` and `torque = wall torques` for every particle.
+    /// Sets `force = m g + wall forces` and `torque = wall torques` for every particle;
+    /// returns the tangential stiffness work of the step (J; see `NormalLaw::dkt_ddelta`).
     fn compute(
         &mut self,
         ctx: &StepCtx,
@@ -62,7 +63,7 @@ pub trait WallStageDyn: Send + Sync {
         nl: &NeighborList,
         meshes: &[WallMesh],
         gravity: &V3,
-    );
+    ) -> f64;
     /// Heat of the step after the final velocities; adds the wall shares to the triangles.
     fn heat(
         &mut self,
@@ -87,6 +88,8 @@ pub struct WallStage<N: NormalLaw, T: TangentialLaw, H: HeatMode> {
     pub recs: Vec<Recs>,
     /// Contacts found in the last step, per particle (for diagnostics and the energy budget).
     pub hits: Vec<SmallVec<[(u16, f64); 2]>>,
+    /// Per-particle stiffness work of the step (scratch).
+    pub work: Vec<f64>,
     _m: PhantomData<(T, H)>,
 }
 
@@ -97,6 +100,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStage<N, T, H> {
             springs: Vec::new(),
             recs: Vec::new(),
             hits: Vec::new(),
+            work: Vec::new(),
             _m: PhantomData,
         }
     }
@@ -110,7 +114,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
         nl: &NeighborList,
         meshes: &[WallMesh],
         gravity: &V3,
-    ) {
+    ) -> f64 {
         let n = p.len();
         if T::HISTORY {
             self.springs.resize(n, Springs::new());
@@ -136,7 +140,8 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
                     hit_log: &mut SmallVec<[(u16, f64); 2]>,
                     raw: &mut Vec<WallHit>,
                     hits: &mut Vec<WallHit>,
-                    cands: &mut Vec<u32>| {
+                    cands: &mut Vec<u32>|
+         -> f64 {
             *f = *gravity * pp.mass[i];
             *tq = V3::zeros();
             hit_log.clear();
@@ -149,8 +154,9 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
                 if let Some(r) = rec {
                     r.clear();
                 }
-                return;
+                return 0.0;
             }
+            let mut work = 0.0;
             // the step's springs and records are written in place (no moves of the inline
             // arrays); the old springs are read from a copy
             let (mut spr, mut rec) = (spr, rec);
@@ -196,6 +202,11 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
                             .find(|s| s.mesh == m && s.patch == h.patch)
                             .map(|s| s.spring)
                             .unwrap_or_else(V3::zeros);
+                        // the stiffness work of the step (see NormalLaw::dkt_ddelta)
+                        if ctx.stiffness_work {
+                            work +=
+                                0.5 * s0.norm_squared() * law.dkt_ddelta(&c, delta) * (-vn * dt);
+                        }
                         let st = history_step(s0, nrm, vt, dt, c.k_t, c.gamma_t, pc.mu, f_n.abs());
                         spr.as_deref_mut()
                             .expect("history allocated")
@@ -240,6 +251,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
                     }
                 }
             }
+            work
         };
         type Scratch = (Vec<WallHit>, Vec<WallHit>, Vec<u32>);
         let init = || -> Scratch { (Vec::new(), Vec::new(), Vec::new()) };
@@ -249,11 +261,12 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
             .zip(hits_out.par_iter_mut())
             .enumerate()
             .with_min_len(128);
+        let mut work = std::mem::take(&mut self.work);
         match (T::HISTORY, H::CONDUCTION) {
             (true, true) => it
                 .zip(springs.par_iter_mut())
                 .zip(recs.par_iter_mut())
-                .for_each_init(init, |sc, (((i, ((f, t), hl)), s), r)| {
+                .map_init(init, |sc, (((i, ((f, t), hl)), s), r)| {
                     body(
                         i,
                         f,
@@ -265,25 +278,32 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
                         &mut sc.1,
                         &mut sc.2,
                     )
-                }),
-            (true, false) => {
-                it.zip(springs.par_iter_mut())
-                    .for_each_init(init, |sc, ((i, ((f, t), hl)), s)| {
-                        body(i, f, t, Some(s), None, hl, &mut sc.0, &mut sc.1, &mut sc.2)
-                    })
-            }
-            (false, true) => {
-                it.zip(recs.par_iter_mut())
-                    .for_each_init(init, |sc, ((i, ((f, t), hl)), r)| {
-                        body(i, f, t, None, Some(r), hl, &mut sc.0, &mut sc.1, &mut sc.2)
-                    })
-            }
-            (false, false) => it.for_each_init(init, |sc, (i, ((f, t), hl))| {
-                body(i, f, t, None, None, hl, &mut sc.0, &mut sc.1, &mut sc.2)
-            }),
+                })
+                .collect_into_vec(&mut work),
+            (true, false) => it
+                .zip(springs.par_iter_mut())
+                .map_init(init, |sc, ((i, ((f, t), hl)), s)| {
+                    body(i, f, t, Some(s), None, hl, &mut sc.0, &mut sc.1, &mut sc.2)
+                })
+                .collect_into_vec(&mut work),
+            (false, true) => it
+                .zip(recs.par_iter_mut())
+                .map_init(init, |sc, ((i, ((f, t), hl)), r)| {
+                    body(i, f, t, None, Some(r), hl, &mut sc.0, &mut sc.1, &mut sc.2)
+                })
+                .collect_into_vec(&mut work),
+            (false, false) => it
+                .map_init(init, |sc, (i, ((f, t), hl))| {
+                    body(i, f, t, None, None, hl, &mut sc.0, &mut sc.1, &mut sc.2)
+                })
+                .collect_into_vec(&mut work),
         }
         p.force = force;
         p.torque = torque;
+        // summed in particle order: the same for any thread count
+        let total = work.iter().sum();
+        self.work = work;
+        total
     }
 
     fn heat(

@@ -22,6 +22,10 @@ pub trait NormalLaw: Copy + Send + Sync + 'static {
     fn coeffs(&self, p: &PairCoeff, delta: f64, r_star: f64, m_star: f64) -> NormalCoeffs;
     /// Elastic energy stored at overlap δ (J), for the energy budget.
     fn stored_energy(&self, p: &PairCoeff, delta: f64, r_star: f64, m_star: f64) -> f64;
+    /// `dk_t/dδ` at overlap δ (N/m²), given the coefficients there: the tangential spring
+    /// `F = −k_t(δ) s` is not conservative when k_t depends on δ; the energy it puts into a
+    /// contact per step is `½ |s|² dk_t/dδ · Δδ` (DESIGN.md §1.5), reported in the budget.
+    fn dkt_ddelta(&self, c: &NormalCoeffs, delta: f64) -> f64;
 }
 
 /// Hertz–Mindlin with LIGGGHTS damping:
@@ -52,6 +56,11 @@ impl NormalLaw for Hertz {
     }
     fn stored_energy(&self, p: &PairCoeff, delta: f64, r_star: f64, _m_star: f64) -> f64 {
         8.0 / 15.0 * p.y_star * r_star.sqrt() * delta.powf(2.5)
+    }
+    /// `k_t = 8 G* sqrt(R* δ)`: `dk_t/dδ = k_t / (2 δ)`.
+    #[inline(always)]
+    fn dkt_ddelta(&self, c: &NormalCoeffs, delta: f64) -> f64 {
+        c.k_t / (2.0 * delta)
     }
 }
 
@@ -88,6 +97,11 @@ impl NormalLaw for Hooke {
     }
     fn stored_energy(&self, p: &PairCoeff, delta: f64, r_star: f64, m_star: f64) -> f64 {
         0.5 * self.k_n(p, r_star, m_star) * delta * delta
+    }
+    /// `k_t = k_n` does not depend on δ.
+    #[inline(always)]
+    fn dkt_ddelta(&self, _c: &NormalCoeffs, _delta: f64) -> f64 {
+        0.0
     }
 }
 

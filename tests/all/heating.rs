@@ -604,8 +604,11 @@ fn budget(dt: f64, tag: &str, mu: f64, normal: &str) -> (f64, f64) {
     let mut sim = pile_mu(
         tag, 300, 0.08, dt, true, 45.0, 470.0, 293.15, mu, 0.6, normal, 1.7e-7,
     );
+    // the energy the tangential stiffness change put in is reported, not hidden (DESIGN §1.5)
+    sim.ctx.stiffness_work = true;
     let total = |s: &Simulation| {
         s.kinetic_energy() + s.potential_energy() + s.elastic_energy() + s.tally.generated()
+            - s.stiffness_work
     };
     let (e0, ke0, pe0) = (total(&sim), sim.kinetic_energy(), sim.potential_energy());
     let every = (2e-4 / dt).round() as u64;
@@ -616,9 +619,10 @@ fn budget(dt: f64, tag: &str, mu: f64, normal: &str) -> (f64, f64) {
     }
     let reference = ke0 + (pe0 - sim.potential_energy());
     eprintln!(
-        "budget {normal} μ = {mu} dt = {dt:e}: KE0 {ke0:.4e}, PE released {:.4e}, heat {:.4e}, KE end {:.3e}, elastic end {:.3e}, worst |ΔE| {worst:.4e} = {:.3e} of reference",
+        "budget {normal} μ = {mu} dt = {dt:e}: KE0 {ke0:.4e}, PE released {:.4e}, heat {:.4e}, stiffness work {:.4e}, KE end {:.3e}, elastic end {:.3e}, worst |ΔE| {worst:.4e} = {:.3e} of reference",
         pe0 - sim.potential_energy(),
         sim.tally.generated(),
+        sim.stiffness_work,
         sim.kinetic_energy(),
         sim.elastic_energy(),
         worst / reference
@@ -651,7 +655,6 @@ fn budget_closes_and_converges(mu: f64, normal: &str, converge: bool) {
 
 /// The multi-particle budget with every heating mode and μ = 0.5 under Hertz–Mindlin.
 #[test]
-#[ignore = "ENGINE: with Hertz-Mindlin friction the budget KE+PE+elastic+heat grows by 4.22 % of the released energy at dt = 5e-6 and 4.04 % at 2.5e-6 (not converging); frictionless 3e-4 -> 1e-4, Hooke (constant k_t) 0.09 %: the non-conservative k_t(delta) spring term, which DESIGN 1.5 says the budget reports, is not reported by the engine"]
 fn energy_budget_closes_and_converges() {
     budget_closes_and_converges(0.5, "hertz", true);
 }
