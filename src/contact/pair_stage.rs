@@ -19,7 +19,6 @@ use crate::laws::V3;
 use crate::neighbor::NeighborList;
 use crate::particles::Particles;
 use rayon::prelude::*;
-use std::collections::HashMap;
 use std::marker::PhantomData;
 
 /// Settings shared by the contact stages in one step.
@@ -543,30 +542,39 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
         if !T::HISTORY {
             return;
         }
-        // springs of live contacts, keyed by (smaller id, larger id), oriented for the smaller id
-        let mut keep: HashMap<(u64, u64), V3> = HashMap::new();
-        for (k, pr) in old.pairs.iter().enumerate() {
-            let s = self.spring.get(k).copied().unwrap_or_else(V3::zeros);
-            if s == V3::zeros() {
-                continue;
-            }
-            let (a, b) = (old_ids[pr[0] as usize], old_ids[pr[1] as usize]);
-            if a < b {
-                keep.insert((a, b), s);
-            } else {
-                keep.insert((b, a), -s);
-            }
-        }
+                // springs of live contacts, keyed by (smaller id, larger id), oriented for the smaller
+        // id, sorted for binary search (ids are unique, so keys are)
+        let mut keep: Vec<((u64, u64), V3)> = old
+            .pairs
+            .iter()
+            .enumerate()
+            .filter_map(|(k, pr)| {
+                let s = self.spring.get(k).copied().unwrap_or_else(V3::zeros);
+                if s == V3::zeros() {
+                    return None;
+                }
+                let (a, b) = (old_ids[pr[0] as usize], old_ids[pr[1] as usize]);
+                Some(if a < b { ((a, b), s) } else { ((b, a), -s) })
+            })
+            .collect();
+        keep.sort_unstable_by_key(|e| e.0);
+        let find = |key: (u64, u64)| {
+            keep.binary_search_by_key(&key, |e| e.0)
+                .ok()
+                .map(|i| keep[i].1)
+        };
         let mut spring = vec![V3::zeros(); new.pairs.len()];
-        for (k, pr) in new.pairs.iter().enumerate() {
-            let (a, b) = (new_ids[pr[0] as usize], new_ids[pr[1] as usize]);
-            let found = if a < b {
-                keep.get(&(a, b)).copied()
-            } else {
-                keep.get(&(b, a)).map(|s| -s)
-            };
-            if let Some(s) = found {
-                spring[k] = s;
+        if !keep.is_empty() {
+            for (k, pr) in new.pairs.iter().enumerate() {
+                let (a, b) = (new_ids[pr[0] as usize], new_ids[pr[1] as usize]);
+                let found = if a < b {
+                    find((a, b))
+                } else {
+                    find((b, a)).map(|s| -s)
+                };
+                if let Some(s) = found {
+                    spring[k] = s;
+                }
             }
         }
         // a carried spring marks a live contact, so that it is reset when the contact ends
