@@ -6,7 +6,7 @@
 use crate::error::{Error, Result};
 use crate::mesh::generate::box_open_top;
 use crate::mesh::import::write_binary_stl;
-use crate::sim::Simulation;
+use crate::sim::{Simulation, StageTimes};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -19,6 +19,13 @@ pub struct BenchResult {
     pub particle_steps_per_second: f64,
     pub pair_contacts: usize,
     pub wall_contacts: usize,
+    /// Wall time per stage of the timed steps.
+    pub stages: StageTimes,
+    /// Neighbour-list builds during the timed steps.
+    pub builds: u64,
+    /// CPU time of the calling thread over the timed steps (s): the cost of the run when
+    /// it is on one thread, whatever else the machine is doing.
+    pub thread_cpu_seconds: Option<f64>,
 }
 
 impl std::fmt::Display for BenchResult {
@@ -31,7 +38,33 @@ impl std::fmt::Display for BenchResult {
     }
 }
 
-/// The benchmark case text; `heat`: off | conduction | heating | tracked.
+/// CPU time consumed by the calling thread so far (s): `clock_gettime` of
+/// `CLOCK_THREAD_CPUTIME_ID` (exact, unlike `/proc/thread-self/schedstat`, which moves in
+/// scheduler ticks). None where the clock is not available.
+#[cfg(any(target_os = "linux", target_os = "macos"))]
+pub fn thread_cpu_seconds() -> Option<f64> {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: clock_gettime only writes the timespec, which lives for the call.
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    (rc == 0).then_some(ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9)
+}
+
+#[cfg(not(any(target_os = "linux", target_os = "macos")))]
+pub fn thread_cpu_seconds() -> Option<f64> {
+    None
+}
+
+/// The thermal variants of the benchmark, from nothing to everything:
+/// `off` (mechanics only), `conduction` (heat transfer), `heating` (surface heating,
+/// untracked), `tracked_no_wall` (surface heating with the six energies per particle,
+/// `track_heating = "yes"`), `tracked` (that plus the box's per-triangle temperature
+/// field, `heat_transfer` on the mesh).
+pub const HEAT_VARIANTS: [&str; 5] = ["off", "conduction", "heating", "tracked_no_wall", "tracked"];
+
+/// The benchmark case text; `heat`: one of [`HEAT_VARIANTS`].
 pub fn bench_case(n: usize, heat: &str) -> Result<String> {
     let side = 0.04;
     let height = (n as f64 * 4.19e-9 / 0.30 / (side * side)).max(0.01);
@@ -39,10 +72,10 @@ pub fn bench_case(n: usize, heat: &str) -> Result<String> {
         "off" => "",
         "conduction" => "[enable_heat_transfer]\ninitial_temperature = 293.15\n",
         "heating" => "[enable_heat_transfer]\ninitial_temperature = 293.15\n[enable_surface_heating]\nid = \"surfaceHeating\"\ntrack_heating = \"no\"\n",
-        "tracked" => "[enable_heat_transfer]\ninitial_temperature = 293.15\n[enable_surface_heating]\nid = \"surfaceHeating\"\ntrack_heating = \"yes\"\n",
-        other => return Err(Error::Output(format!("bench --heat: expected off, conduction, heating or tracked, found \"{other}\""))),
+        "tracked" | "tracked_no_wall" => "[enable_heat_transfer]\ninitial_temperature = 293.15\n[enable_surface_heating]\nid = \"surfaceHeating\"\ntrack_heating = \"yes\"\n",
+        other => return Err(Error::Output(format!("bench --heat: expected one of {}, found \"{other}\"", HEAT_VARIANTS.join(", ")))),
     };
-    let settings = if heat == "heating" || heat == "tracked" {
+    let settings = if matches!(heat, "heating" | "tracked" | "tracked_no_wall") {
         "settings = { heating_normal_hertz = \"on\", heating_tangential_history = \"on\" }"
     } else {
         ""
@@ -138,9 +171,11 @@ pub fn settle_benchmark(n: usize, steps: u64, heat: &str) -> Result<BenchResult>
     sim.run_steps(10_000)?;
     sim.times = Default::default();
     let builds0 = sim.nl.builds;
+    let cpu0 = thread_cpu_seconds();
     let start = Instant::now();
     sim.run_steps(steps)?;
     let seconds = start.elapsed().as_secs_f64();
+    let cpu = thread_cpu_seconds().zip(cpu0).map(|(b, a)| b - a);
     let t = &sim.times;
     eprintln!(
         "stages: neighbour {:.3} s ({} builds), walls {:.3} s, pairs {:.3} s, integrate {:.3} s, heat {:.3} s",
@@ -158,5 +193,8 @@ pub fn settle_benchmark(n: usize, steps: u64, heat: &str) -> Result<BenchResult>
         particle_steps_per_second: sim.particles.len() as f64 * steps as f64 / seconds,
         pair_contacts: sim.quantity("contacts").unwrap_or(0.0) as usize,
         wall_contacts: sim.quantity("wall_contacts").unwrap_or(0.0) as usize,
+        stages: sim.times,
+        builds: sim.nl.builds - builds0,
+        thread_cpu_seconds: cpu,
     })
 }

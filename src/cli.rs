@@ -68,7 +68,7 @@ pub enum Command {
         /// Thread counts to measure.
         #[arg(long, value_delimiter = ',', default_value = "1,2")]
         threads: Vec<usize>,
-        /// Thermal variant: off | conduction | heating | tracked
+        /// Thermal variant: off | conduction | heating | tracked_no_wall | tracked
         #[arg(long, default_value = "off")]
         heat: String,
     },
