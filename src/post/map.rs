@@ -868,7 +868,8 @@ struct Drawn {
     px_y: (i32, i32),
 }
 
-fn ensure_font() -> Result<(), String> {
+/// Register the shipped font with plotters once (the maps and the study plot draw with it).
+pub(crate) fn ensure_font() -> Result<(), String> {
     static FONT: OnceLock<Result<(), String>> = OnceLock::new();
     FONT.get_or_init(|| {
         plotters::style::register_font("sans-serif", FontStyle::Normal, FONT_TTF)
