@@ -72,4 +72,6 @@ pub enum Command {
         #[arg(long, default_value = "off")]
         heat: String,
     },
+    /// Accuracy against cost of the numerical settings; cost of the thermal effects.
+    Study(crate::study::StudyArgs),
 }

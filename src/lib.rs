@@ -20,3 +20,4 @@ pub mod particles;
 pub mod post;
 pub mod setup;
 pub mod sim;
+pub mod study;

@@ -142,6 +142,12 @@ fn real_main(cli: Cli) -> Result<()> {
             }
             Ok(())
         }
+        Command::Study(args) => {
+            for line in thermogran::study::run(&args)? {
+                say(line);
+            }
+            Ok(())
+        }
     }
 }
 

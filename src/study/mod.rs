@@ -1,0 +1,223 @@
+//! `thermogran study`: what the numerical settings cost and what they buy (issue 5).
+//!
+//! * [`accuracy`] sweeps the time step (fractions 0.02–0.4 of the Rayleigh time, and
+//!   `auto`), the normal model (hertz, hooke) and the neighbour skin over scenes with
+//!   independent references (see [`scenes`]) and writes `accuracy.md` (every point) and
+//!   `accuracy.png` (error against cost, log–log).
+//! * [`effects`] times the 10,000-sphere settling scene of `thermogran bench` with each
+//!   thermal effect switched on in turn (1 thread) and writes `effects.md`.
+//!
+//! Every run goes through the public path (case text → validation → scene →
+//! [`Simulation`](crate::sim::Simulation)) and runs on one thread; the cost of a point is
+//! the wall time of its step loop.
+
+pub mod effects;
+pub mod measure;
+pub mod plot;
+pub mod report;
+pub mod scenes;
+pub mod series;
+pub mod setting;
+
+use crate::error::{Error, Result};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// `thermogran study …`
+#[derive(Debug, clap::Args)]
+pub struct StudyArgs {
+    #[command(subcommand)]
+    pub what: StudyCommand,
+}
+
+#[derive(Debug, clap::Subcommand)]
+pub enum StudyCommand {
+    /// Error against cost of the time step, normal model and skin: DIR/accuracy.md + .png.
+    Accuracy {
+        /// A much smaller subset (under a minute), e.g. for a test.
+        #[arg(long)]
+        quick: bool,
+        /// Directory for accuracy.md and accuracy.png.
+        #[arg(short = 'o', long = "output", default_value = "docs")]
+        output: PathBuf,
+    },
+    /// Particle-steps/s of the bench scene with each thermal effect: DIR/effects.md.
+    Effects {
+        #[arg(long, default_value_t = 10000)]
+        particles: usize,
+        /// Steps to time (after settling).
+        #[arg(long, default_value_t = 2000)]
+        steps: u64,
+        #[arg(short = 'o', long = "output", default_value = "docs")]
+        output: PathBuf,
+    },
+}
+
+/// Run a `study` command; returns the lines to print.
+pub fn run(args: &StudyArgs) -> Result<Vec<String>> {
+    match &args.what {
+        StudyCommand::Accuracy { quick, output } => {
+            let r = accuracy(&AccuracyOptions {
+                quick: *quick,
+                output: output.clone(),
+                progress: true,
+            })?;
+            Ok(vec![format!(
+                "wrote {} and {} ({} runs in {:.1} s)",
+                r.markdown.display(),
+                r.plot.display(),
+                r.records.len(),
+                r.seconds
+            )])
+        }
+        StudyCommand::Effects {
+            particles,
+            steps,
+            output,
+        } => {
+            let path = effects::effects(*particles, *steps, output)?;
+            Ok(vec![format!("wrote {}", path.display())])
+        }
+    }
+}
+
+#[derive(Debug, Clone)]
+pub struct AccuracyOptions {
+    pub quick: bool,
+    pub output: PathBuf,
+    /// One line per run on stderr.
+    pub progress: bool,
+}
+
+/// What [`accuracy`] measured and wrote.
+#[derive(Debug, Clone)]
+pub struct AccuracyReport {
+    pub records: Vec<measure::Record>,
+    pub series: Vec<series::Series>,
+    /// Wall time of the whole study (s).
+    pub seconds: f64,
+    pub markdown: PathBuf,
+    pub plot: PathBuf,
+}
+
+impl AccuracyReport {
+    /// The series of `quantity` for `normal` in `sweep`.
+    pub fn series(
+        &self,
+        quantity: &str,
+        normal: setting::Normal,
+        sweep: series::Sweep,
+    ) -> Option<&series::Series> {
+        self.series
+            .iter()
+            .find(|s| s.quantity == quantity && s.normal == normal && s.sweep == sweep)
+    }
+}
+
+/// A scratch directory removed when dropped.
+struct Scratch(PathBuf);
+
+impl Scratch {
+    fn new(what: &str) -> Result<Self> {
+        static N: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+        let n = N.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let d = std::env::temp_dir().join(format!(
+            "thermogran-study-{what}-{}-{n}",
+            std::process::id()
+        ));
+        std::fs::create_dir_all(&d).map_err(|e| Error::io(&d, e))?;
+        Ok(Scratch(d))
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+/// Run `f` on a rayon pool of one thread (the study's cost is per core).
+fn one_thread<T: Send>(f: impl FnOnce() -> Result<T> + Send) -> Result<T> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .map_err(|e| Error::Output(format!("study: building the thread pool: {e}")))?
+        .install(f)
+}
+
+/// 1-minute load average of the machine, if known (the study's timings are shared).
+fn load_average() -> Option<f64> {
+    std::fs::read_to_string("/proc/loadavg")
+        .ok()?
+        .split_whitespace()
+        .next()?
+        .parse()
+        .ok()
+}
+
+/// The accuracy study: run every scenario at every setting, write the report and the plot.
+pub fn accuracy(opts: &AccuracyOptions) -> Result<AccuracyReport> {
+    let start = Instant::now();
+    let load_start = load_average();
+    let plan = scenes::Plan { quick: opts.quick };
+    let scratch = Scratch::new("accuracy")?;
+    let scenarios = scenes::scenarios(&plan, &scratch.0)?;
+    let total: usize = scenarios.iter().map(|s| s.settings.len()).sum();
+    let mut records = Vec::with_capacity(total);
+    one_thread(|| {
+        for s in &scenarios {
+            let base = measure::base(s)?;
+            for setting in &s.settings {
+                let r = measure::run(s, setting, &base)?;
+                if opts.progress {
+                    eprintln!(
+                        "[{}/{total}] {} | {} {} skin {} seed {}: dt {:.3e} s, {:.2} s{}",
+                        records.len() + 1,
+                        s.label,
+                        setting.normal.name(),
+                        setting.dt,
+                        setting.skin,
+                        setting.seed,
+                        r.dt,
+                        r.cost.seconds,
+                        r.failure
+                            .as_ref()
+                            .map(|f| format!(" FAILED: {f}"))
+                            .unwrap_or_default()
+                    );
+                }
+                records.push(r);
+            }
+        }
+        Ok(())
+    })?;
+    series::fill_references(&mut records);
+    let series = series::build(&records);
+    let floors = series::seed_floors(&records);
+    std::fs::create_dir_all(&opts.output).map_err(|e| Error::io(&opts.output, e))?;
+    let plot = opts.output.join("accuracy.png");
+    plot::render(&series, &floors, &plot)?;
+    let markdown = opts.output.join("accuracy.md");
+    let seconds = start.elapsed().as_secs_f64();
+    let ctx = report::Context {
+        quick: opts.quick,
+        seconds,
+        load: (load_start, load_average()),
+        plot_file: file_name(&plot),
+    };
+    let text = report::markdown(&records, &series, &floors, &ctx);
+    std::fs::write(&markdown, text).map_err(|e| Error::io(&markdown, e))?;
+    Ok(AccuracyReport {
+        records,
+        series,
+        seconds,
+        markdown,
+        plot,
+    })
+}
+
+fn file_name(p: &Path) -> String {
+    p.file_name()
+        .map(|f| f.to_string_lossy().into_owned())
+        .unwrap_or_default()
+}
