@@ -9,3 +9,4 @@ mod mesh_contacts;
 mod mesh_doctor;
 mod output_h5;
 mod run_output;
+mod study;

@@ -1,0 +1,146 @@
+//! The `--quick` accuracy study (issue 5): it writes the report and the plot, and its
+//! errors behave as the physics demands.
+
+use crate::common::scratch;
+use std::time::Instant;
+use thermogran::study::series::{Series, Sweep};
+use thermogran::study::setting::{Dt, Normal};
+use thermogran::study::{accuracy, AccuracyOptions, AccuracyReport};
+
+fn series<'a>(r: &'a AccuracyReport, q: &str, n: Normal) -> &'a Series {
+    r.series(q, n, Sweep::Dt)
+        .unwrap_or_else(|| panic!("no series {q} ({})", n.name()))
+}
+
+/// Errors by fraction of t_R, coarsest first.
+fn errors(s: &Series) -> Vec<(f64, f64)> {
+    s.fractions().map(|(f, p)| (f, p.error)).collect()
+}
+
+/// The finer half of the time steps are all more accurate than the coarser half, and the
+/// finest at least 10× more than the coarsest.
+fn converges(s: &Series) {
+    let e = errors(s);
+    assert!(e.len() >= 3, "{}: {e:?}", s.label());
+    assert!(
+        e.windows(2).all(|w| w[0].0 > w[1].0),
+        "not coarsest first: {e:?}"
+    );
+    let (n, h) = (e.len(), e.len() / 2);
+    let fine = e[n - h..].iter().map(|x| x.1).fold(0.0, f64::max);
+    let coarse = e[..h].iter().map(|x| x.1).fold(f64::INFINITY, f64::min);
+    assert!(
+        fine < coarse && e[n - 1].1 * 10.0 < e[0].1,
+        "{}: the error does not shrink with dt: {e:?}",
+        s.label()
+    );
+}
+
+#[test]
+fn quick_accuracy_study_errors_behave_as_physics_demands() {
+    let dir = scratch("study-quick");
+    let t0 = Instant::now();
+    let r = accuracy(&AccuracyOptions {
+        quick: true,
+        output: dir.clone(),
+        progress: false,
+    })
+    .unwrap();
+    let seconds = t0.elapsed().as_secs_f64();
+    eprintln!("quick study: {} runs in {seconds:.1} s", r.records.len());
+    assert!(seconds < 30.0, "the quick study took {seconds:.1} s");
+
+    // the report and the plot
+    let md = std::fs::read_to_string(dir.join("accuracy.md")).unwrap();
+    for needle in [
+        "![error against cost](accuracy.png)",
+        "## The defaults, and why",
+        "## Every run",
+        "| T1 glass | hertz | 0.02 t_R |",
+    ] {
+        assert!(md.contains(needle), "accuracy.md lacks {needle:?}");
+    }
+    let png = image::open(dir.join("accuracy.png")).unwrap();
+    assert_eq!((png.width(), png.height()), (1800, 1160));
+    assert!(
+        r.records.iter().all(|x| x.failure.is_none()),
+        "a run failed"
+    );
+
+    // Chung & Ooi: δmax, Fmax, t_c and e converge with dt under both laws, and the
+    // rebound restitution at the finest dt is the input e within 0.5 %.
+    for n in Normal::ALL {
+        for q in ["δmax", "Fmax", "t_c", "e=0.5", "heat, two spheres"] {
+            converges(series(&r, q, n));
+        }
+        let e = errors(series(&r, "e=0.5", n));
+        let (f, finest) = *e.last().unwrap();
+        assert_eq!(f, 0.02);
+        assert!(
+            finest <= 0.005,
+            "{}: restitution error {finest} at 0.02 t_R",
+            n.name()
+        );
+        converges(series(&r, "budget μ=0", n));
+    }
+    // Hertz at 0.02 t_R: the heat is the restitution loss within 0.5 % (DESIGN.md §1.5),
+    // and the frictionless pile's budget closes within 1 % at 0.1 t_R.
+    for q in ["heat, two spheres", "heat, sphere on wall"] {
+        let e = series(&r, q, Normal::Hertz)
+            .at(Dt::Rayleigh(0.02))
+            .unwrap()
+            .error;
+        assert!(e <= 0.005, "{q}: {e}");
+    }
+    let b = series(&r, "budget μ=0", Normal::Hertz)
+        .at(Dt::Rayleigh(0.1))
+        .unwrap()
+        .error;
+    assert!(b <= 0.01, "frictionless budget {b}");
+
+    // hopper and drum are referred to their finest time step (0.1 t_R in --quick)
+    for q in ["discharge rate", "ΔT particles", "ΔT wall"] {
+        let s = series(&r, q, Normal::Hertz);
+        assert_eq!(s.at(Dt::Rayleigh(0.1)).unwrap().error, 0.0, "{q}");
+        let coarse = s.at(Dt::Rayleigh(0.4)).unwrap().error;
+        assert!(coarse.is_finite() && coarse > 0.0, "{q}: {coarse}");
+    }
+
+    // explicit steps above min(0.25 t_R, t_H/8) ran with allow_unsafe_timestep, auto never
+    for x in &r.records {
+        match x.setting.dt {
+            Dt::Rayleigh(f) if f <= 0.2 => assert!(!x.unsafe_dt, "{} at {f}", x.label),
+            Dt::Auto => assert!(!x.unsafe_dt && x.dt <= x.base.safe, "{} auto", x.label),
+            _ => {}
+        }
+    }
+
+    // the skin changes the cost, not the result: the pile's budget closes the same
+    for x in r.records.iter().filter(|x| x.setting.skin != 0.5) {
+        let same = r
+            .records
+            .iter()
+            .find(|o| o.label == x.label && o.setting.skin == 0.5 && o.setting.in_skin_sweep())
+            .unwrap();
+        if x.label.starts_with("pile") {
+            let (a, b) = (x.measures[0].error(), same.measures[0].error());
+            assert!(
+                (a - b).abs() <= 1e-3,
+                "{}: skin {} changed the budget error from {b} to {a}",
+                x.label,
+                x.setting.skin
+            );
+        }
+        let fewer = x.builds_per_step() < same.builds_per_step();
+        assert_eq!(
+            fewer,
+            x.setting.skin > 0.5,
+            "{}: skin {} rebuilds {} per step, 0.5 {}",
+            x.label,
+            x.setting.skin,
+            x.builds_per_step(),
+            same.builds_per_step()
+        );
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
