@@ -167,34 +167,55 @@ pub fn bench_simulation(n: usize, heat: &str) -> Result<Simulation> {
 
 /// Settle (pour) for 0.1 s, then time `steps` steps in the current rayon pool.
 pub fn settle_benchmark(n: usize, steps: u64, heat: &str) -> Result<BenchResult> {
+    settle_benchmark_best_of(n, steps, heat, 1)
+}
+
+/// [`settle_benchmark`] with `repeats` timed stretches of `steps` steps in a row, of
+/// which the fastest (by the thread's CPU time where known) is kept: on a shared machine
+/// the best of a few sheds most of the other jobs' interference.
+pub fn settle_benchmark_best_of(
+    n: usize,
+    steps: u64,
+    heat: &str,
+    repeats: usize,
+) -> Result<BenchResult> {
     let mut sim = bench_simulation(n, heat)?;
     sim.run_steps(10_000)?;
-    sim.times = Default::default();
-    let builds0 = sim.nl.builds;
-    let cpu0 = thread_cpu_seconds();
-    let start = Instant::now();
-    sim.run_steps(steps)?;
-    let seconds = start.elapsed().as_secs_f64();
-    let cpu = thread_cpu_seconds().zip(cpu0).map(|(b, a)| b - a);
-    let t = &sim.times;
+    let mut best: Option<BenchResult> = None;
+    for _ in 0..repeats.max(1) {
+        sim.times = Default::default();
+        let builds0 = sim.nl.builds;
+        let cpu0 = thread_cpu_seconds();
+        let start = Instant::now();
+        sim.run_steps(steps)?;
+        let seconds = start.elapsed().as_secs_f64();
+        let cpu = thread_cpu_seconds().zip(cpu0).map(|(b, a)| b - a);
+        let r = BenchResult {
+            particles: sim.particles.len(),
+            steps,
+            seconds,
+            particle_steps_per_second: sim.particles.len() as f64 * steps as f64 / seconds,
+            pair_contacts: sim.quantity("contacts").unwrap_or(0.0) as usize,
+            wall_contacts: sim.quantity("wall_contacts").unwrap_or(0.0) as usize,
+            stages: sim.times,
+            builds: sim.nl.builds - builds0,
+            thread_cpu_seconds: cpu,
+        };
+        let cost = |r: &BenchResult| r.thread_cpu_seconds.unwrap_or(r.seconds);
+        if best.as_ref().is_none_or(|b| cost(&r) < cost(b)) {
+            best = Some(r);
+        }
+    }
+    let r = best.expect("at least one repeat");
+    let t = &r.stages;
     eprintln!(
         "stages: neighbour {:.3} s ({} builds), walls {:.3} s, pairs {:.3} s, integrate {:.3} s, heat {:.3} s",
         t.neighbor.as_secs_f64(),
-        sim.nl.builds - builds0,
+        r.builds,
         t.walls.as_secs_f64(),
         t.pairs.as_secs_f64(),
         t.integrate.as_secs_f64(),
         t.heat.as_secs_f64()
     );
-    Ok(BenchResult {
-        particles: sim.particles.len(),
-        steps,
-        seconds,
-        particle_steps_per_second: sim.particles.len() as f64 * steps as f64 / seconds,
-        pair_contacts: sim.quantity("contacts").unwrap_or(0.0) as usize,
-        wall_contacts: sim.quantity("wall_contacts").unwrap_or(0.0) as usize,
-        stages: sim.times,
-        builds: sim.nl.builds - builds0,
-        thread_cpu_seconds: cpu,
-    })
+    Ok(r)
 }
