@@ -191,19 +191,46 @@ pub fn run(s: &Scenario, setting: &Setting, base: &Base) -> Result<Record> {
         measures: Vec::new(),
         failure: None,
     };
-    let mut sim = Simulation::new(&scene);
-    let measured = match &s.probe {
-        Probe::Impact(imp) => impact(&mut sim, imp, setting.normal, &mut rec.cost),
-        Probe::Budget => budget(&mut sim, &s.label, &mut rec.cost),
-        Probe::Hopper => hopper(&mut sim, &mut rec.cost),
-        Probe::Drum => drum(&mut sim, &mut rec.cost),
+    // The dense scenes at `auto` are compared with each other at the 10 % level (skin,
+    // normal law): they are timed best of REPEATS, which sheds most of the interference
+    // of other jobs on a shared machine. The repeats must give the same figures, bit for bit.
+    let dense = matches!(s.family, Family::Budget | Family::Hopper | Family::Drum);
+    let repeats = if dense && setting.dt == Dt::Auto {
+        REPEATS
+    } else {
+        1
     };
-    match measured {
-        Ok(m) => rec.measures = m,
-        Err(e) => rec.failure = Some(e.to_string()),
+    for k in 0..repeats {
+        let mut sim = Simulation::new(&scene);
+        let mut cost = Cost::default();
+        let measured = match &s.probe {
+            Probe::Impact(imp) => impact(&mut sim, imp, setting.normal, &mut cost),
+            Probe::Budget => budget(&mut sim, &s.label, &mut cost),
+            Probe::Hopper => hopper(&mut sim, &mut cost),
+            Probe::Drum => drum(&mut sim, &mut cost),
+        };
+        if k == 0 || cost.seconds < rec.cost.seconds {
+            rec.cost = cost;
+        }
+        match measured {
+            Ok(m) if k == 0 => rec.measures = m,
+            Ok(m) => {
+                let bits = |v: &[Measure]| v.iter().map(|m| m.value.to_bits()).collect::<Vec<_>>();
+                if bits(&m) != bits(&rec.measures) {
+                    rec.failure = Some("a repeated run gave other figures".into());
+                }
+            }
+            Err(e) => {
+                rec.failure = Some(e.to_string());
+                break;
+            }
+        }
     }
     Ok(rec)
 }
+
+/// Timed runs of a dense scene at `auto` (see [`run`]).
+pub const REPEATS: usize = 3;
 
 fn impact(
     sim: &mut Simulation,

@@ -196,7 +196,7 @@ pub fn accuracy(opts: &AccuracyOptions) -> Result<AccuracyReport> {
     let floors = series::seed_floors(&records);
     std::fs::create_dir_all(&opts.output).map_err(|e| Error::io(&opts.output, e))?;
     let plot = opts.output.join("accuracy.png");
-    plot::render(&series, &floors, &plot)?;
+    plot::render(&series, &floors, &series::skin_costs(&records), &plot)?;
     let markdown = opts.output.join("accuracy.md");
     let seconds = start.elapsed().as_secs_f64();
     let ctx = report::Context {

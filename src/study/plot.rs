@@ -1,13 +1,16 @@
-//! `accuracy.png`: error (log) against cost (log), one panel per scene family and one
-//! for the skin sweep. In a panel, colour = quantity, solid line + dots = hertz, dashed
-//! line + triangles = hooke, a cross = the `auto` default time step. The points of a
-//! line are the fractions of t_R, labelled on the first line.
+//! `accuracy.png`: error (log) against cost (log) of the time step, one panel per scene
+//! family: colour = quantity, solid line + dots = hertz, dashed line + triangles = hooke,
+//! a cross = the `auto` default time step; the points of a line are the fractions of
+//! t_R, labelled on the first line. The sixth panel is the skin sweep, whose errors do
+//! not move: CPU time relative to the default skin, against the skin.
 
 use super::scenes::Family;
-use super::series::{Series, Sweep};
+use super::series::{Series, SkinCost, Sweep};
 use super::setting::{Dt, Normal};
 use crate::error::{Error, Result};
-use plotters::coord::Shift;
+use plotters::chart::MeshStyle;
+use plotters::coord::ranged1d::Ranged;
+use plotters::coord::{CoordTranslate, Shift};
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 use plotters::style::FontFamily;
@@ -36,11 +39,10 @@ pub struct Floor {
 struct Panel {
     title: String,
     series: Vec<Series>,
-    sweep: Sweep,
     floors: Vec<Floor>,
 }
 
-/// The panels: one per family (impact heat and pile budget share one), then the skin.
+/// The time-step panels: one per family (impact heat and pile budget share one).
 fn panels(series: &[Series], floors: &[Floor]) -> Vec<Panel> {
     use Family::*;
     let groups: [(&[Family], &str); 5] = [
@@ -53,7 +55,7 @@ fn panels(series: &[Series], floors: &[Floor]) -> Vec<Panel> {
         (&[Hopper], "Hopper discharge rate"),
         (&[Drum], "Drum: mean temperature rise"),
     ];
-    let mut out: Vec<Panel> = groups
+    groups
         .iter()
         .map(|(fams, title)| Panel {
             title: format!("{title}: time step"),
@@ -62,25 +64,13 @@ fn panels(series: &[Series], floors: &[Floor]) -> Vec<Panel> {
                 .filter(|s| fams.contains(&s.family) && s.sweep == Sweep::Dt)
                 .cloned()
                 .collect(),
-            sweep: Sweep::Dt,
             floors: floors
                 .iter()
                 .filter(|l| fams.contains(&l.family))
                 .cloned()
                 .collect(),
         })
-        .collect();
-    out.push(Panel {
-        title: "Neighbour skin at the auto time step (hertz)".into(),
-        series: series
-            .iter()
-            .filter(|s| s.sweep == Sweep::Skin)
-            .cloned()
-            .collect(),
-        sweep: Sweep::Skin,
-        floors: Vec::new(),
-    });
-    out
+        .collect()
 }
 
 fn plotted(p: &super::series::Point) -> Option<(f64, f64)> {
@@ -110,16 +100,15 @@ fn fmt_decade(v: &f64) -> String {
     }
 }
 
-fn fmt_fraction(dt: Dt, skin: f64, sweep: Sweep) -> String {
-    match (sweep, dt) {
-        (Sweep::Skin, _) => format!("{skin}"),
-        (Sweep::Dt, Dt::Rayleigh(f)) => format!("{f}"),
-        (Sweep::Dt, Dt::Auto) => "auto".into(),
+fn fmt_fraction(dt: Dt) -> String {
+    match dt {
+        Dt::Rayleigh(f) => format!("{f}"),
+        Dt::Auto => "auto".into(),
     }
 }
 
 /// Render the plot of `series` to `out` (PNG).
-pub fn render(series: &[Series], floors: &[Floor], out: &Path) -> Result<()> {
+pub fn render(series: &[Series], floors: &[Floor], skins: &[SkinCost], out: &Path) -> Result<()> {
     crate::post::map::ensure_font().map_err(Error::Output)?;
     let e = |x: &dyn std::fmt::Display| Error::Output(format!("{}: {x}", out.display()));
     let root = BitMapBackend::new(out, (WIDTH, HEIGHT)).into_drawing_area();
@@ -135,7 +124,7 @@ pub fn render(series: &[Series], floors: &[Floor], out: &Path) -> Result<()> {
     let lines = [
         ("colour: quantity    solid line + dots: hertz    dashed line + triangles: hooke    ×: auto (the default time step)    grey dashes: 1 % error    dotted: seed-to-seed difference (noise floor)", 17, BLACK),
         ("error against the closed form (Chung & Ooi, impact heat), the released energy (budget) or the finest time step of the same model (hopper, drum)", 15, RGBColor(60, 60, 60)),
-        ("cost: CPU time of the step loops of the runs behind a point (summed over its cases) on 1 thread = their wall time on an idle core; point labels: the fraction of t_R (skin panel: the skin in radii)", 15, RGBColor(60, 60, 60)),
+        ("cost: CPU time of the step loops of the runs behind a point (summed over its cases) on 1 thread = their wall time on an idle core; point labels: the fraction of t_R. Skin: errors unchanged (accuracy.md), cost only", 15, RGBColor(60, 60, 60)),
     ];
     for (k, (text, size, colour)) in lines.iter().enumerate() {
         foot.draw_text(
@@ -148,6 +137,9 @@ pub fn render(series: &[Series], floors: &[Floor], out: &Path) -> Result<()> {
     let areas = body.split_evenly((2, 3));
     for (area, panel) in areas.iter().zip(panels(series, floors)) {
         draw_panel(area, &panel).map_err(|x| e(&x))?;
+    }
+    if let Some(area) = areas.get(5) {
+        draw_skins(area, skins).map_err(|x| e(&x))?;
     }
     root.present().map_err(|x| e(&x))
 }
@@ -189,19 +181,14 @@ fn draw_panel(area: &DrawingArea<BitMapBackend, Shift>, panel: &Panel) -> DrawRe
         .x_label_area_size(48)
         .y_label_area_size(62)
         .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())?;
-    chart
-        .configure_mesh()
-        .x_labels(nx)
+    let mut mesh = chart.configure_mesh();
+    mesh.x_labels(nx)
         .y_labels(ny)
         .x_label_formatter(&fmt_decade)
         .y_label_formatter(&fmt_decade)
         .x_desc("CPU time of the runs (s)")
-        .y_desc("relative error")
-        .label_style((FontFamily::SansSerif, 15))
-        .axis_desc_style((FontFamily::SansSerif, 16))
-        .light_line_style(WHITE)
-        .bold_line_style(RGBColor(225, 225, 225))
-        .draw()?;
+        .y_desc("relative error");
+    house_style(&mut mesh).draw()?;
     let grey = RGBColor(120, 120, 120);
     chart.draw_series([DashedPathElement::new(
         [(x0, 1e-2), (x1, 1e-2)],
@@ -229,7 +216,7 @@ fn draw_panel(area: &DrawingArea<BitMapBackend, Shift>, panel: &Panel) -> DrawRe
         let line: Vec<(f64, f64)> = s
             .points
             .iter()
-            .filter(|p| panel.sweep == Sweep::Skin || p.setting.dt != Dt::Auto)
+            .filter(|p| p.setting.dt != Dt::Auto)
             .filter_map(plotted)
             .collect();
         let style = c.stroke_width(2);
@@ -252,20 +239,18 @@ fn draw_panel(area: &DrawingArea<BitMapBackend, Shift>, panel: &Panel) -> DrawRe
         } else {
             chart.draw_series(line.iter().map(|&p| TriangleMarker::new(p, 6, style)))?;
         }
-        if panel.sweep == Sweep::Dt {
-            if let Some(p) = s.at(Dt::Auto).and_then(plotted) {
-                chart.draw_series([Cross::new(p, 8, c.stroke_width(3))])?;
-            }
+        if let Some(p) = s.at(Dt::Auto).and_then(plotted) {
+            chart.draw_series([Cross::new(p, 8, c.stroke_width(3))])?;
         }
         // label the points of the first line with their setting
         if k == 0 {
             let font = (FontFamily::SansSerif, 14).into_font().color(&BLACK);
             for p in &s.points {
                 if let Some(xy) = plotted(p) {
-                    if panel.sweep == Sweep::Dt && p.setting.dt == Dt::Auto {
+                    if p.setting.dt == Dt::Auto {
                         continue;
                     }
-                    let text = fmt_fraction(p.setting.dt, p.setting.skin, panel.sweep);
+                    let text = fmt_fraction(p.setting.dt);
                     chart.draw_series([
                         EmptyElement::at(xy) + Text::new(text, (6, 4), font.clone())
                     ])?;
@@ -284,9 +269,72 @@ fn draw_panel(area: &DrawingArea<BitMapBackend, Shift>, panel: &Panel) -> DrawRe
             )])?;
         }
     }
+    draw_legend(&mut chart, SeriesLabelPosition::UpperRight)
+}
+
+/// The skin panel: CPU time relative to skin 0.5 against the skin, one line per scene.
+fn draw_skins(area: &DrawingArea<BitMapBackend, Shift>, skins: &[SkinCost]) -> DrawResult {
+    let title = "Neighbour skin at the auto time step (hertz): cost";
+    let title_font = (FontFamily::SansSerif, 19).into_font();
+    let rel: Vec<f64> = skins
+        .iter()
+        .flat_map(|c| c.points.iter().map(|p| p.1))
+        .collect();
+    if rel.is_empty() {
+        area.draw_text(title, &title_font.color(&BLACK), (20, 10))?;
+        area.draw_text("no data", &title_font.color(&BLACK), (20, 60))?;
+        return Ok(());
+    }
+    let lo = rel.iter().copied().fold(1.0f64, f64::min);
+    let hi = rel.iter().copied().fold(1.0f64, f64::max);
+    let (y0, y1) = ((lo - 0.05).max(0.0), hi + 0.15 * (hi - lo).max(0.2));
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, title_font)
+        .margin(12)
+        .margin_right(20)
+        .x_label_area_size(48)
+        .y_label_area_size(62)
+        .build_cartesian_2d(0f64..1.1f64, y0..y1)?;
+    let mut mesh = chart.configure_mesh();
+    mesh.x_labels(12)
+        .x_label_formatter(&|v: &f64| format!("{v:.1}"))
+        .y_label_formatter(&|v: &f64| format!("{v:.2}"))
+        .x_desc("skin (fraction of the largest radius)")
+        .y_desc("CPU time / CPU time at skin 0.5");
+    house_style(&mut mesh).draw()?;
+    for (k, c) in skins.iter().enumerate() {
+        let colour = PALETTE[k % PALETTE.len()];
+        let style = colour.stroke_width(2);
+        chart
+            .draw_series([PathElement::new(c.points.clone(), style)])?
+            .label(c.label.clone())
+            .legend(move |(x, y)| {
+                EmptyElement::at((x, y))
+                    + PathElement::new(vec![(-4, 0), (20, 0)], style.stroke_width(4))
+            });
+        chart.draw_series(c.points.iter().map(|&p| Circle::new(p, 4, colour.filled())))?;
+    }
+    draw_legend(&mut chart, SeriesLabelPosition::UpperMiddle)
+}
+
+/// Fonts and grid of every panel.
+fn house_style<'m, 'a, 'b, X: Ranged, Y: Ranged, DB: DrawingBackend>(
+    mesh: &'m mut MeshStyle<'a, 'b, X, Y, DB>,
+) -> &'m mut MeshStyle<'a, 'b, X, Y, DB> {
+    mesh.label_style((FontFamily::SansSerif, 15))
+        .axis_desc_style((FontFamily::SansSerif, 16))
+        .light_line_style(WHITE)
+        .bold_line_style(RGBColor(225, 225, 225))
+}
+
+/// The legend box of a panel.
+fn draw_legend<'a, CT: CoordTranslate>(
+    chart: &mut ChartContext<'a, BitMapBackend<'a>, CT>,
+    pos: SeriesLabelPosition,
+) -> DrawResult {
     chart
         .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
+        .position(pos)
         .margin(8)
         .background_style(WHITE.mix(0.9))
         .border_style(RGBColor(160, 160, 160))

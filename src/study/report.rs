@@ -115,7 +115,7 @@ pub fn markdown(records: &[Record], series: &[Series], floors: &[Floor], ctx: &C
         w,
         "The effect of each thermal model on the cost is in [effects.md](effects.md) (`thermogran study effects`).\n"
     );
-    cheapest(w, records, series);
+    cheapest(w, records, series, floors);
     for family in Family::ALL {
         family_table(w, records, series, family, floors);
     }
@@ -183,9 +183,12 @@ fn header(w: &mut String, records: &[Record], ctx: &Context) {
          The **cost** of a point is the CPU time of the step loops of its runs (scene building \
          excluded), from the thread's CPU clock (`clock_gettime(CLOCK_THREAD_CPUTIME_ID)`): on one thread \
          that is the wall time the run takes on an idle core. The wall time measured here is in the tables too; it is larger wherever \
-         other jobs held the core. particle-steps/s are per CPU second. A point's cost is summed over the \
-         cases behind it. `--quick` runs fewer cases, smaller scenes and fewer settings.\n",
+         other jobs held the core. particle-steps/s are per CPU second. Other jobs still disturb the \
+         CPU time (shared caches and memory), so the runs that are compared at the 10 % level — the \
+         pile, hopper and drum at `auto`, i.e. the skin sweep and the hertz/hooke comparison — are \
+         timed best of {repeats}. A point's cost is summed over the cases behind it. `--quick` runs fewer cases, smaller scenes and fewer settings.\n",
         hop = plan.hopper(),
+        repeats = super::measure::REPEATS,
     );
 }
 
@@ -425,9 +428,10 @@ fn model_judgement(w: &mut String, records: &[Record], l: &Lookup) {
          (CPU time ×{} of hertz at `auto` in the drum, ×{} in the hopper) and is no more accurate \
          against its own closed forms: it is as good for δmax, Fmax and t_c, worse for the \
          restitution and the impact heat, better only for the budget with friction (constant k_t). \
-         Its stiffness matches Hertz only at its `characteristic_velocity`, so it is a different \
-         model, not a cheaper discretisation: at the finest step it gives a discharge rate {} and a \
-         drum particle ΔT {} away from hertz's.\n",
+         Its stiffness matches Hertz only at its `characteristic_velocity` (the default 1 m/s here, \
+         close to the speeds of these flows), so it is a different model rather than a cheaper \
+         discretisation; at the finest step its discharge rate is {} and its drum particle ΔT {} \
+         away from hertz's.\n",
         cost("ΔT particles"),
         cost("discharge rate"),
         diff("discharge rate"),
@@ -437,83 +441,73 @@ fn model_judgement(w: &mut String, records: &[Record], l: &Lookup) {
 
 /// The skin paragraph: does the skin change results, and which is fastest.
 fn skin_judgement(w: &mut String, records: &[Record]) {
-    let mut labels: Vec<&str> = Vec::new();
-    for r in records
+    let mut lines = Vec::new();
+    // (scene, fastest skin, its gain over the default)
+    let mut gains: Vec<(String, f64, f64)> = Vec::new();
+    for c in super::series::skin_costs(records) {
+        let all: Vec<String> = c
+            .points
+            .iter()
+            .map(|(skin, rel)| format!("{skin} ×{}", sig(*rel, 3)))
+            .collect();
+        lines.push(format!("{}: {}", c.label, all.join(", ")));
+        if let Some(&(skin, rel)) = c.points.iter().min_by(|a, b| a.1.total_cmp(&b.1)) {
+            gains.push((c.label.clone(), skin, 1.0 / rel - 1.0));
+        }
+    }
+    let max_gain = gains.iter().map(|g| g.2).fold(0.0f64, f64::max);
+    let better: Vec<String> = gains
         .iter()
-        .filter(|r| r.setting.in_skin_sweep() && r.setting.skin != DEFAULT_SKIN)
-    {
-        if !labels.contains(&r.label.as_str()) {
-            labels.push(&r.label);
-        }
-    }
-    let (mut lines, mut worst, mut best_at_default) = (Vec::new(), 1.0f64, Vec::new());
-    for label in labels {
-        let runs: Vec<&Record> = records
-            .iter()
-            .filter(|r| {
-                r.label == label && r.setting.in_skin_sweep() && r.setting.normal == Normal::Hertz
-            })
-            .collect();
-        let rate = |r: &Record| r.cost.particle_steps_per_second();
-        let Some(best) = runs.iter().max_by(|a, b| rate(a).total_cmp(&rate(b))) else {
-            continue;
-        };
-        let Some(def) = runs.iter().find(|r| r.setting.skin == DEFAULT_SKIN) else {
-            continue;
-        };
-        let ratio = rate(def) / rate(best);
-        worst = worst.min(ratio);
-        if best.setting.skin == DEFAULT_SKIN {
-            best_at_default.push(label);
-        }
-        let mut by_skin = runs.clone();
-        by_skin.sort_by(|a, b| a.setting.skin.total_cmp(&b.setting.skin));
-        let all: Vec<String> = by_skin
-            .iter()
-            .map(|r| format!("{} {}", r.setting.skin, sig(rate(r), 3)))
-            .collect();
-        lines.push(format!("{label}: {}", all.join(", ")));
-    }
+        .filter(|g| g.1 != DEFAULT_SKIN)
+        .map(|g| format!("{} in {} (+{} %)", g.1, g.0, sig(100.0 * g.2, 2)))
+        .collect();
+    let verdict = if better.is_empty() {
+        "The default 0.5 is the fastest skin in every scene; it stays.".to_string()
+    } else {
+        format!(
+            "Faster than 0.5: {}. The gain is at most {} % and the fastest skin changes from scene \
+             to scene, so the default 0.5 stays; a long run of one kind of flow can try the \
+             neighbouring skins.",
+            better.join(", "),
+            sig(100.0 * max_gain, 2)
+        )
+    };
     let _ = writeln!(
         w,
         "**Skin.** The lists are rebuilt whenever a particle has moved half the skin, so the skin \
          changes the cost and not what is computed (see the skin table: the errors stay the same; \
          results are bitwise equal unless the rebuilds, which re-sort the particles, fall on other \
          steps and sum the forces in another order). A small skin rebuilds often (0.1: about five \
-         times as often as 0.5), a large one carries more candidate pairs. Particle-steps per CPU \
-         second: {}. {}; it stays.\n",
+         times as often as 0.5), a large one carries more candidate pairs. CPU time relative to skin \
+         0.5: {}. {verdict}\n",
         lines.join("; "),
-        if worst >= 1.0 {
-            "The default 0.5 is the fastest skin in every scene".to_string()
-        } else if best_at_default.is_empty() {
-            format!(
-                "The default 0.5 is at most {} % slower than the fastest skin of any scene",
-                sig(100.0 * (1.0 - worst), 2)
-            )
-        } else {
-            format!(
-                "The default 0.5 is at most {} % slower than the fastest skin of any scene and the \
-                 fastest in {}",
-                sig(100.0 * (1.0 - worst), 2),
-                best_at_default.join("; ")
-            )
-        }
     );
 }
 
-fn cheapest(w: &mut String, records: &[Record], series: &[Series]) {
+fn cheapest(w: &mut String, records: &[Record], series: &[Series], floors: &[Floor]) {
     let _ = writeln!(
         w,
         "## The cheapest time step for a tolerance\n\n\
          The coarsest fraction of t_R at which the quantity, and every finer fraction, is within the \
-         tolerance (– : none in the sweep), and the error at `auto`.\n\n\
+         tolerance (– : none in the sweep), and the error at `auto`. For the hopper and the drum, \
+         whose reference is a run too, the tolerance is at least the seed-to-seed difference: a \
+         smaller difference between time steps is not a measurable error.\n\n\
          | family | quantity | tolerance | hertz: coarsest f | hertz: error at auto | hooke: coarsest f | hooke: error at auto |\n\
          |---|---|---|---|---|---|---|"
     );
     for family in Family::ALL {
         for q in quantities(records, family) {
-            let tol = tolerance(&q);
-            let mut row = format!("| {} | {q} | {} ", family.title(), pct(tol));
+            let floor = floors
+                .iter()
+                .find(|f| f.family == family && f.quantity == q)
+                .map(|f| f.error)
+                .filter(|&f| f > tolerance(&q));
+            let tol = floor.unwrap_or(tolerance(&q));
+            let label = match floor {
+                Some(_) => format!("{} (seed noise)", pct(tol)),
+                None => pct(tol),
+            };
+            let mut row = format!("| {} | {q} | {label} ", family.title());
             for n in Normal::ALL {
                 let s = find(series, &q, n, Sweep::Dt);
                 let c = s

@@ -3,7 +3,7 @@
 
 use super::measure::Record;
 use super::scenes::Family;
-use super::setting::{Dt, Normal, Setting};
+use super::setting::{Dt, Normal, Setting, DEFAULT_SKIN};
 
 /// Which sweep a series belongs to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -253,6 +253,48 @@ pub fn seed_floors(records: &[Record]) -> Vec<super::plot::Floor> {
                 });
             }
         }
+    }
+    out
+}
+
+/// CPU time of a case at each skin, relative to the default skin (hertz, `auto`).
+#[derive(Debug, Clone)]
+pub struct SkinCost {
+    pub label: String,
+    /// (skin, CPU time / CPU time at skin 0.5), by skin.
+    pub points: Vec<(f64, f64)>,
+}
+
+/// The skin sweep's cost per case.
+pub fn skin_costs(records: &[Record]) -> Vec<SkinCost> {
+    let sweep = |r: &&Record| {
+        r.setting.in_skin_sweep() && r.setting.normal == Normal::Hertz && r.failure.is_none()
+    };
+    let mut out: Vec<SkinCost> = Vec::new();
+    for r in records.iter().filter(sweep) {
+        if out.iter().any(|c| c.label == r.label) {
+            continue;
+        }
+        let runs: Vec<&Record> = records
+            .iter()
+            .filter(sweep)
+            .filter(|o| o.label == r.label)
+            .collect();
+        let Some(def) = runs.iter().find(|o| o.setting.skin == DEFAULT_SKIN) else {
+            continue;
+        };
+        let mut points: Vec<(f64, f64)> = runs
+            .iter()
+            .map(|o| (o.setting.skin, o.cost.seconds / def.cost.seconds))
+            .collect();
+        if points.len() < 2 {
+            continue;
+        }
+        points.sort_by(|a, b| a.0.total_cmp(&b.0));
+        out.push(SkinCost {
+            label: r.label.clone(),
+            points,
+        });
     }
     out
 }
