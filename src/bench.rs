@@ -6,7 +6,7 @@
 use crate::error::{Error, Result};
 use crate::mesh::generate::box_open_top;
 use crate::mesh::import::write_binary_stl;
-use crate::sim::Simulation;
+use crate::sim::{Simulation, StageTimes};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -17,12 +17,15 @@ pub struct BenchResult {
     pub steps: u64,
     pub seconds: f64,
     pub particle_steps_per_second: f64,
-    /// CPU seconds of the process in the timed steps (all threads), when the OS reports it:
-    /// on a loaded machine `particles × steps / cpu_seconds` is the one-thread speed that
-    /// time-slicing does not distort.
-    pub cpu_seconds: Option<f64>,
     pub pair_contacts: usize,
     pub wall_contacts: usize,
+    /// Wall time per stage of the timed steps.
+    pub stages: StageTimes,
+    /// Neighbour-list builds during the timed steps.
+    pub builds: u64,
+    /// CPU time of the calling thread over the timed steps (s): the cost of the run when
+    /// it is on one thread, whatever else the machine is doing.
+    pub thread_cpu_seconds: Option<f64>,
 }
 
 impl std::fmt::Display for BenchResult {
@@ -30,12 +33,13 @@ impl std::fmt::Display for BenchResult {
         write!(
             f,
             "{} particles, {} steps in {:.2} s: {:.3e} particle-steps/s ({} pair contacts, {} wall contacts)",
-            self.particles, self.steps, self.seconds, self.particle_steps_per_second, self.pair_contacts, self.wall_contacts
+                        self.particles, self.steps, self.seconds, self.particle_steps_per_second, self.pair_contacts, self.wall_contacts
         )?;
-        if let Some(c) = self.cpu_seconds {
+        if let Some(c) = self.thread_cpu_seconds {
+            // one thread's CPU time: the speed of an idle core when the run has one thread
             write!(
                 f,
-                "; {c:.2} CPU s: {:.3e} particle-steps per CPU second",
+                "; {c:.2} s of the calling thread's CPU: {:.3e} particle-steps per CPU second",
                 self.particles as f64 * self.steps as f64 / c
             )?;
         }
@@ -43,7 +47,33 @@ impl std::fmt::Display for BenchResult {
     }
 }
 
-/// The benchmark case text; `heat`: off | conduction | heating | tracked.
+/// CPU time consumed by the calling thread so far (s): `clock_gettime` of
+/// `CLOCK_THREAD_CPUTIME_ID` (exact, unlike `/proc/thread-self/schedstat`, which moves in
+/// scheduler ticks). None where the clock is not available.
+#[cfg(any(target_os = "linux", target_os = "macos"))]
+pub fn thread_cpu_seconds() -> Option<f64> {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: clock_gettime only writes the timespec, which lives for the call.
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    (rc == 0).then_some(ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9)
+}
+
+#[cfg(not(any(target_os = "linux", target_os = "macos")))]
+pub fn thread_cpu_seconds() -> Option<f64> {
+    None
+}
+
+/// The thermal variants of the benchmark, from nothing to everything:
+/// `off` (mechanics only), `conduction` (heat transfer), `heating` (surface heating,
+/// untracked), `tracked_no_wall` (surface heating with the six energies per particle,
+/// `track_heating = "yes"`), `tracked` (that plus the box's per-triangle temperature
+/// field, `heat_transfer` on the mesh).
+pub const HEAT_VARIANTS: [&str; 5] = ["off", "conduction", "heating", "tracked_no_wall", "tracked"];
+
+/// The benchmark case text; `heat`: one of [`HEAT_VARIANTS`].
 pub fn bench_case(n: usize, heat: &str) -> Result<String> {
     let side = 0.04;
     let height = (n as f64 * 4.19e-9 / 0.30 / (side * side)).max(0.01);
@@ -51,10 +81,10 @@ pub fn bench_case(n: usize, heat: &str) -> Result<String> {
         "off" => "",
         "conduction" => "[enable_heat_transfer]\ninitial_temperature = 293.15\n",
         "heating" => "[enable_heat_transfer]\ninitial_temperature = 293.15\n[enable_surface_heating]\nid = \"surfaceHeating\"\ntrack_heating = \"no\"\n",
-        "tracked" => "[enable_heat_transfer]\ninitial_temperature = 293.15\n[enable_surface_heating]\nid = \"surfaceHeating\"\ntrack_heating = \"yes\"\n",
-        other => return Err(Error::Output(format!("bench --heat: expected off, conduction, heating or tracked, found \"{other}\""))),
+        "tracked" | "tracked_no_wall" => "[enable_heat_transfer]\ninitial_temperature = 293.15\n[enable_surface_heating]\nid = \"surfaceHeating\"\ntrack_heating = \"yes\"\n",
+        other => return Err(Error::Output(format!("bench --heat: expected one of {}, found \"{other}\"", HEAT_VARIANTS.join(", ")))),
     };
-    let settings = if heat == "heating" || heat == "tracked" {
+    let settings = if matches!(heat, "heating" | "tracked" | "tracked_no_wall") {
         "settings = { heating_normal_hertz = \"on\", heating_tangential_history = \"on\" }"
     } else {
         ""
@@ -144,48 +174,58 @@ pub fn bench_simulation(n: usize, heat: &str) -> Result<Simulation> {
     Ok(Simulation::new(&scene))
 }
 
-/// CPU time of this process (user + system, all threads) from `/proc/self/stat`, in
-/// seconds; `None` where the file does not exist. Fields 14 and 15 are in clock ticks of
-/// `USER_HZ`, which Linux fixes at 100 for this interface (proc(5)).
-fn process_cpu_seconds() -> Option<f64> {
-    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
-    // the command name (field 2) may contain spaces; fields after it follow the last ')'
-    let rest = &stat[stat.rfind(')')? + 1..];
-    let f: Vec<&str> = rest.split_whitespace().collect();
-    let utime: f64 = f.get(11)?.parse().ok()?;
-    let stime: f64 = f.get(12)?.parse().ok()?;
-    Some((utime + stime) / 100.0)
-}
-
 /// Settle (pour) for 0.1 s, then time `steps` steps in the current rayon pool.
 pub fn settle_benchmark(n: usize, steps: u64, heat: &str) -> Result<BenchResult> {
+    settle_benchmark_best_of(n, steps, heat, 1)
+}
+
+/// [`settle_benchmark`] with `repeats` timed stretches of `steps` steps in a row, of
+/// which the fastest (by the thread's CPU time where known) is kept: on a shared machine
+/// the best of a few sheds most of the other jobs' interference.
+pub fn settle_benchmark_best_of(
+    n: usize,
+    steps: u64,
+    heat: &str,
+    repeats: usize,
+) -> Result<BenchResult> {
     let mut sim = bench_simulation(n, heat)?;
     sim.run_steps(10_000)?;
-    sim.times = Default::default();
-    let builds0 = sim.nl.builds;
-    let cpu0 = process_cpu_seconds();
-    let start = Instant::now();
-    sim.run_steps(steps)?;
-    let seconds = start.elapsed().as_secs_f64();
-    let cpu_seconds = cpu0.zip(process_cpu_seconds()).map(|(a, b)| b - a);
-    let t = &sim.times;
+    let mut best: Option<BenchResult> = None;
+    for _ in 0..repeats.max(1) {
+        sim.times = Default::default();
+        let builds0 = sim.nl.builds;
+        let cpu0 = thread_cpu_seconds();
+        let start = Instant::now();
+        sim.run_steps(steps)?;
+        let seconds = start.elapsed().as_secs_f64();
+        let cpu = thread_cpu_seconds().zip(cpu0).map(|(b, a)| b - a);
+        let r = BenchResult {
+            particles: sim.particles.len(),
+            steps,
+            seconds,
+            particle_steps_per_second: sim.particles.len() as f64 * steps as f64 / seconds,
+            pair_contacts: sim.quantity("contacts").unwrap_or(0.0) as usize,
+            wall_contacts: sim.quantity("wall_contacts").unwrap_or(0.0) as usize,
+            stages: sim.times,
+            builds: sim.nl.builds - builds0,
+            thread_cpu_seconds: cpu,
+        };
+        let cost = |r: &BenchResult| r.thread_cpu_seconds.unwrap_or(r.seconds);
+        if best.as_ref().is_none_or(|b| cost(&r) < cost(b)) {
+            best = Some(r);
+        }
+    }
+    let r = best.expect("at least one repeat");
+    let t = &r.stages;
     eprintln!(
-        "stages: neighbour {:.3} s ({} builds), walls {:.3} s, pairs {:.3} s, {} listed pairs, integrate {:.3} s, heat {:.3} s",
+                "stages: neighbour {:.3} s ({} builds), walls {:.3} s, pairs {:.3} s, {} listed pairs, integrate {:.3} s, heat {:.3} s",
         t.neighbor.as_secs_f64(),
-        sim.nl.builds - builds0,
+        r.builds,
         t.walls.as_secs_f64(),
         t.pairs.as_secs_f64(),
         sim.nl.pairs.len(),
         t.integrate.as_secs_f64(),
         t.heat.as_secs_f64()
     );
-    Ok(BenchResult {
-        particles: sim.particles.len(),
-        steps,
-        seconds,
-        particle_steps_per_second: sim.particles.len() as f64 * steps as f64 / seconds,
-        cpu_seconds,
-        pair_contacts: sim.quantity("contacts").unwrap_or(0.0) as usize,
-        wall_contacts: sim.quantity("wall_contacts").unwrap_or(0.0) as usize,
-    })
+    Ok(r)
 }

@@ -11,4 +11,5 @@ mod mesh_doctor;
 mod output_h5;
 mod restart;
 mod run_output;
+mod study;
 mod wall_regression;
