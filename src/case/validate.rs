@@ -306,6 +306,19 @@ impl Checker<'_> {
                 ));
             }
         }
+        if let Some(n) = s.steps_per_contact {
+            let key = "simulation.steps_per_contact";
+            self.finite(key, n)?;
+            if n < 1.0 {
+                return Err(self.err(
+                    key,
+                    format!(
+                        "must be at least 1 time step per Hertz contact time (found {})",
+                        num(n)
+                    ),
+                ));
+            }
+        }
         if let Some(g) = &s.gravity {
             self.finite3("simulation.gravity", g)?;
         }

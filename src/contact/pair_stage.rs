@@ -542,7 +542,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
         if !T::HISTORY {
             return;
         }
-                // springs of live contacts, keyed by (smaller id, larger id), oriented for the smaller
+        // springs of live contacts, keyed by (smaller id, larger id), oriented for the smaller
         // id, sorted for binary search (ids are unique, so keys are)
         let mut keep: Vec<((u64, u64), V3)> = old
             .pairs

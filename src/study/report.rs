@@ -332,7 +332,7 @@ fn defaults(w: &mut String, records: &[Record], series: &[Series], floors: &[Flo
         .unwrap_or_default();
     let _ = writeln!(
         w,
-                "**The Hertz pile with friction** ({} t_R): the budget includes the energy that the \
+        "**The Hertz pile with friction** ({} t_R): the budget includes the energy that the \
          non-conservative Hertz–Mindlin tangential spring (k_t changes with the overlap, DESIGN.md \
          §1.5) puts into the contacts, which the engine reports as the status quantity \
          `stiffness_work`; what remains is a time-step error. With a constant k_t (hooke) the same \
