@@ -47,52 +47,155 @@ impl RunSummary {
     }
 }
 
+/// The CSV outputs of a run and the status series, written together at every status time.
+struct Rows {
+    names: Vec<String>,
+    probe_ids: Vec<u64>,
+    status: CsvOut,
+    probes: Option<CsvOut>,
+    removed: CsvOut,
+    /// Status rows so far (the HDF5 status series).
+    rows: Vec<Vec<f64>>,
+    /// Removed particles already in `removed.csv`.
+    written_removed: usize,
+    /// Step of the last row written.
+    last_step: Option<u64>,
+}
+
+impl Rows {
+    const REMOVED_HEADER: &'static str = "time,step,id,x,y,z,vx,vy,vz";
+
+    fn create(dir: &std::path::Path, scene: &Scene, sim: &Simulation) -> Result<Rows> {
+        let names = scene.output.status.clone();
+        let probes = if scene.output.probes.is_empty() {
+            None
+        } else {
+            Some(CsvOut::create(
+                &dir.join("probes.csv"),
+                &probes_header(
+                    sim.particles.thermal.is_some(),
+                    sim.particles.heating.is_some(),
+                ),
+            )?)
+        };
+        Ok(Rows {
+            status: CsvOut::create(&dir.join("status.csv"), &names.join(","))?,
+            names,
+            probe_ids: scene.output.probes.clone(),
+            probes,
+            removed: CsvOut::create(&dir.join("removed.csv"), Self::REMOVED_HEADER)?,
+            rows: Vec::new(),
+            written_removed: 0,
+            last_step: None,
+        })
+    }
+
+    /// Continue the files of a checkpointed run, cut back to their checkpoint lengths.
+    fn resume(dir: &std::path::Path, scene: &Scene, ck: &Checkpoint) -> Result<Rows> {
+        let [ls, lp, lr] = ck.csv_len;
+        Ok(Rows {
+            names: scene.output.status.clone(),
+            probe_ids: scene.output.probes.clone(),
+            status: CsvOut::append(&dir.join("status.csv"), ls)?,
+            probes: if scene.output.probes.is_empty() {
+                None
+            } else {
+                Some(CsvOut::append(&dir.join("probes.csv"), lp)?)
+            },
+            removed: CsvOut::append(&dir.join("removed.csv"), lr)?,
+            rows: ck.rows.clone(),
+            written_removed: ck.written_removed,
+            last_step: Some(ck.sim.step),
+        })
+    }
+
+    /// Write the status row, the probes and the newly removed particles of the current
+    /// step (once per step); returns the status row.
+    fn write(&mut self, sim: &Simulation) -> Result<Option<Vec<f64>>> {
+        if self.last_step == Some(sim.step) {
+            return Ok(None);
+        }
+        self.last_step = Some(sim.step);
+        let row = status_row(sim, &self.names);
+        self.status.line(&fmt_row(&row))?;
+        self.rows.push(row.clone());
+        if let Some(pr) = self.probes.as_mut() {
+            for r in probe_rows(sim, &self.probe_ids) {
+                pr.line(&r)?;
+            }
+        }
+        for r in &sim.removed[self.written_removed..] {
+            self.removed.line(&format!(
+                "{:.10e},{},{},{:.10e},{:.10e},{:.10e},{:.10e},{:.10e},{:.10e}",
+                r.time, r.step, r.id, r.x.x, r.x.y, r.x.z, r.v.x, r.v.y, r.v.z
+            ))?;
+        }
+        self.written_removed = sim.removed.len();
+        Ok(Some(row))
+    }
+
+    /// Sync the files to stable storage; their byte lengths (status, probes, removed).
+    fn sync(&mut self) -> Result<[u64; 3]> {
+        self.status.sync()?;
+        self.removed.sync()?;
+        let probes_len = match self.probes.as_mut() {
+            Some(p) => {
+                p.sync()?;
+                p.len()?
+            }
+            None => 0,
+        };
+        Ok([self.status.len()?, probes_len, self.removed.len()?])
+    }
+}
+
+/// Write a checkpoint of the current state; everything it points to (the HDF5 frames, the
+/// CSV rows) goes to stable storage first.
+fn save(
+    dir: &std::path::Path,
+    scene: &Scene,
+    sim: &Simulation,
+    frames: &mut Frames,
+    out: &mut Rows,
+) -> Result<()> {
+    frames.writer.sync().map_err(out_err)?;
+    let csv_len = out.sync()?;
+    let ck = Checkpoint {
+        version: env!("CARGO_PKG_VERSION").to_string(),
+        case_text: scene.case.text.clone(),
+        sim: sim.state(),
+        next_frame: frames.writer.next_frame(),
+        last_frame_time: frames.last_time,
+        rows: out.rows.clone(),
+        csv_len,
+        written_removed: out.written_removed,
+    };
+    checkpoint::write(dir, &ck).map_err(|e| Error::Output(e.to_string()))
+}
+
 /// Run a scene to its end time, writing the outputs into the output directory.
 pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<RunSummary> {
     let dir = opts
         .output
         .clone()
         .unwrap_or_else(|| scene.output.directory.clone());
-    let status_path = dir.join("status.csv");
-    let probes_path = dir.join("probes.csv");
-    let removed_path = dir.join("removed.csv");
-    let names = scene.output.status.clone();
-    let resumed = if opts.restart {
-        Some(resume(scene, &dir)?)
+    let (mut sim, mut frames, mut out) = if opts.restart {
+        resume(scene, &dir)?
     } else {
-        None
+        if dir.join("status.csv").exists() && !opts.overwrite {
+            return Err(Error::io(&dir, "holds the output of an earlier run; choose another --output directory, pass --overwrite, or continue it with --restart"));
+        }
+        std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
+        // a checkpoint of the run being replaced must not be continued later
+        let old = dir.join(checkpoint::CHECKPOINT_FILE);
+        if old.exists() {
+            std::fs::remove_file(&old).map_err(|e| Error::io(&old, e))?;
+        }
+        let sim = Simulation::new(scene);
+        let frames = Frames::create(&dir, &scene.case.text, &sim, opts.overwrite)?;
+        let out = Rows::create(&dir, scene, &sim)?;
+        (sim, frames, out)
     };
-    let (mut sim, mut frames, mut rows, mut status, mut probes, mut removed, mut written_removed) =
-        match resumed {
-            Some(r) => r,
-            None => {
-                if status_path.exists() && !opts.overwrite {
-                    return Err(Error::io(&dir, "holds the output of an earlier run; choose another --output directory, pass --overwrite, or continue it with --restart"));
-                }
-                std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
-                // a checkpoint of the run being replaced must not be continued later
-                let old = dir.join(checkpoint::CHECKPOINT_FILE);
-                if old.exists() {
-                    std::fs::remove_file(&old).map_err(|e| Error::io(&old, e))?;
-                }
-                let sim = Simulation::new(scene);
-                let frames = Frames::create(&dir, &scene.case.text, &sim, opts.overwrite)?;
-                let status = CsvOut::create(&status_path, &names.join(","))?;
-                let probes = if scene.output.probes.is_empty() {
-                    None
-                } else {
-                    Some(CsvOut::create(
-                        &probes_path,
-                        &probes_header(
-                            sim.particles.thermal.is_some(),
-                            sim.particles.heating.is_some(),
-                        ),
-                    )?)
-                };
-                let removed = CsvOut::create(&removed_path, "time,step,id,x,y,z,vx,vy,vz")?;
-                (sim, frames, Vec::new(), status, probes, removed, 0)
-            }
-        };
     let dt = sim.dt();
     let frame_every = ((scene.output.every / dt).round() as u64).max(1);
     let checkpoint_every = scene
@@ -126,84 +229,30 @@ pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<Ru
     };
     let start = Instant::now();
     let step0 = sim.step;
-    let write_status = |sim: &Simulation,
-                        status: &mut CsvOut,
-                        probes: &mut Option<CsvOut>,
-                        removed: &mut CsvOut,
-                        written: &mut usize,
-                        rows: &mut Vec<Vec<f64>>|
-     -> Result<()> {
-        let row = status_row(sim, &names);
-        status.line(&fmt_row(&row))?;
-        rows.push(row.clone());
-        if let Some(pr) = probes.as_mut() {
-            for r in probe_rows(sim, &scene.output.probes) {
-                pr.line(&r)?;
-            }
-        }
-        for r in &sim.removed[*written..] {
-            removed.line(&format!(
-                "{:.10e},{},{},{:.10e},{:.10e},{:.10e},{:.10e},{:.10e},{:.10e}",
-                r.time, r.step, r.id, r.x.x, r.x.y, r.x.z, r.v.x, r.v.y, r.v.z
-            ))?;
-        }
-        *written = sim.removed.len();
-        let line = names
-            .iter()
-            .zip(&row)
-            .map(|(n, v)| format!("{n}={v:.6e}"))
-            .collect::<Vec<_>>()
-            .join(" ");
+    // a status row to the files, and to the progress bar or the terminal
+    let write_status = |sim: &Simulation, out: &mut Rows| -> Result<()> {
+        let Some(row) = out.write(sim)? else {
+            return Ok(());
+        };
         if terminal {
             bar.set_position(sim.step);
             bar.set_message(format!("{} particles", sim.particles.len()));
         } else if !opts.quiet {
+            let line = out
+                .names
+                .iter()
+                .zip(&row)
+                .map(|(n, v)| format!("{n}={v:.6e}"))
+                .collect::<Vec<_>>()
+                .join(" ");
             eprintln!("{line}");
         }
         Ok(())
     };
     if !opts.restart {
-        write_status(
-            &sim,
-            &mut status,
-            &mut probes,
-            &mut removed,
-            &mut written_removed,
-            &mut rows,
-        )?;
+        write_status(&sim, &mut out)?;
         frames.write(&mut sim)?;
     }
-    let save = |sim: &Simulation,
-                frames: &mut Frames,
-                rows: &[Vec<f64>],
-                status: &mut CsvOut,
-                probes: &mut Option<CsvOut>,
-                removed: &mut CsvOut,
-                written_removed: usize|
-     -> Result<()> {
-        // everything the checkpoint points to goes to stable storage first
-        frames.writer.sync().map_err(out_err)?;
-        status.sync()?;
-        removed.sync()?;
-        let probes_len = match probes.as_mut() {
-            Some(p) => {
-                p.sync()?;
-                p.len()?
-            }
-            None => 0,
-        };
-        let ck = Checkpoint {
-            version: env!("CARGO_PKG_VERSION").to_string(),
-            case_text: scene.case.text.clone(),
-            sim: sim.state(),
-            next_frame: frames.writer.next_frame(),
-            last_frame_time: frames.last_time,
-            rows: rows.to_vec(),
-            csv_len: [status.len()?, probes_len, removed.len()?],
-            written_removed,
-        };
-        checkpoint::write(&dir, &ck).map_err(|e| Error::Output(e.to_string()))
-    };
     let mut interrupted = false;
     let mut failure = None;
     let mut saved_at = None;
@@ -217,39 +266,16 @@ pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<Ru
         if sim.step % frame_every == 0 {
             frames.write(&mut sim)?;
         }
-        if sim.step % status_every == 0 || sim.step == total_steps {
-            write_status(
-                &sim,
-                &mut status,
-                &mut probes,
-                &mut removed,
-                &mut written_removed,
-                &mut rows,
-            )?;
+        interrupted = stop.load(Ordering::Relaxed);
+        if sim.step % status_every == 0 || sim.step == total_steps || interrupted {
+            write_status(&sim, &mut out)?;
         }
         if sim.step % checkpoint_every == 0 {
-            save(
-                &sim,
-                &mut frames,
-                &rows,
-                &mut status,
-                &mut probes,
-                &mut removed,
-                written_removed,
-            )?;
+            save(&dir, scene, &sim, &mut frames, &mut out)?;
             saved_at = Some(sim.step);
         }
         output_time += t_out.elapsed();
-        if stop.load(Ordering::Relaxed) {
-            interrupted = true;
-            write_status(
-                &sim,
-                &mut status,
-                &mut probes,
-                &mut removed,
-                &mut written_removed,
-                &mut rows,
-            )?;
+        if interrupted {
             break;
         }
     }
@@ -257,18 +283,10 @@ pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<Ru
     // a finished or interrupted run can be continued from where it stopped; after a
     // failure the last good checkpoint stays
     if failure.is_none() && saved_at != Some(sim.step) {
-        save(
-            &sim,
-            &mut frames,
-            &rows,
-            &mut status,
-            &mut probes,
-            &mut removed,
-            written_removed,
-        )?;
+        save(&dir, scene, &sim, &mut frames, &mut out)?;
     }
     // whatever happened, close the files so every finished frame and row stays readable
-    frames.finish(&names, &rows)?;
+    frames.finish(&out.names, &out.rows)?;
     if let Some(e) = failure {
         return Err(e);
     }
@@ -286,19 +304,9 @@ pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<Ru
     })
 }
 
-type Resumed = (
-    Simulation,
-    Frames,
-    Vec<Vec<f64>>,
-    CsvOut,
-    Option<CsvOut>,
-    CsvOut,
-    usize,
-);
-
 /// Open a run's output directory at its checkpoint: the state, the HDF5 file with the
 /// frames after the checkpoint dropped, the CSV files cut back to their checkpoint lengths.
-fn resume(scene: &Scene, dir: &std::path::Path) -> Result<Resumed> {
+fn resume(scene: &Scene, dir: &std::path::Path) -> Result<(Simulation, Frames, Rows)> {
     let ck = checkpoint::read(dir)
         .map_err(|e| Error::Output(format!("cannot continue the run in {}: {e}", dir.display())))?;
     let ck_path = dir.join(checkpoint::CHECKPOINT_FILE);
@@ -316,23 +324,15 @@ fn resume(scene: &Scene, dir: &std::path::Path) -> Result<Resumed> {
             ck_path.display()
         )));
     }
-    let next_frame = ck.next_frame;
-    let last_time = ck.last_frame_time;
-    let written_removed = ck.written_removed;
-    let [ls, lp, lr] = ck.csv_len;
-    let rows = ck.rows;
+    let out = Rows::resume(dir, scene, &ck)?;
+    let writer = crate::output::ResultWriter::append(dir, ck.next_frame).map_err(out_err)?;
+    let frames = Frames {
+        writer,
+        last_time: ck.last_frame_time,
+    };
     let sim = Simulation::from_state(scene, ck.sim)
         .map_err(|m| Error::Output(format!("{}: {m}", ck_path.display())))?;
-    let writer = crate::output::ResultWriter::append(dir, next_frame).map_err(out_err)?;
-    let frames = Frames { writer, last_time };
-    let status = CsvOut::append(&dir.join("status.csv"), ls)?;
-    let probes = if scene.output.probes.is_empty() {
-        None
-    } else {
-        Some(CsvOut::append(&dir.join("probes.csv"), lp)?)
-    };
-    let removed = CsvOut::append(&dir.join("removed.csv"), lr)?;
-    Ok((sim, frames, rows, status, probes, removed, written_removed))
+    Ok((sim, frames, out))
 }
 
 /// HDF5 frames of a running simulation.

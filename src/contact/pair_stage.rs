@@ -142,6 +142,12 @@ fn contact_velocity(p: &Particles, i: usize, j: usize, n: &V3, ci: f64, cj: f64)
     (p.v[i] - p.v[j]) - (p.omega[i] * ci + p.omega[j] * cj).cross(n)
 }
 
+/// Contact flags for carried springs: a non-zero spring marks a live contact, so that it is
+/// reset when the contact ends.
+fn live_contacts(spring: &[V3]) -> Vec<u8> {
+    spring.iter().map(|s| u8::from(*s != V3::zeros())).collect()
+}
+
 /// Particles per parallel task of the force pass.
 const BLOCK: usize = 128;
 
@@ -577,8 +583,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
                 }
             }
         }
-        // a carried spring marks a live contact, so that it is reset when the contact ends
-        self.touch = spring.iter().map(|s| u8::from(*s != V3::zeros())).collect();
+        self.touch = live_contacts(&spring);
         self.spring = spring;
         self.heat.clear();
     }
@@ -612,7 +617,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
     }
     fn set_history(&mut self, h: Vec<V3>) {
         if T::HISTORY {
-            self.touch = h.iter().map(|s| u8::from(*s != V3::zeros())).collect();
+            self.touch = live_contacts(&h);
             self.spring = h;
         }
     }
