@@ -396,7 +396,6 @@ impl Simulation {
             }
         }
         let order = spatial_order(&p.x, &p.id, &keep, &lo, self.cell);
-        let old_ids = p.id.clone();
         let old_nl = std::mem::take(&mut self.nl);
         self.particles.permute(&order);
         self.wall.permute(&order);
@@ -412,7 +411,7 @@ impl Simulation {
         );
         self.nl.builds = builds + 1;
         self.pp
-            .remap(&old_nl, &old_ids, &self.nl, &self.particles.id);
+            .remap(&old_nl, &order, &self.nl);
         self.times.neighbor += t0.elapsed();
     }
 

@@ -94,8 +94,9 @@ pub trait PairStageDyn: Send + Sync {
         heat_n: bool,
         heat_t: bool,
     ) -> [f64; 3];
-    /// Keep spring histories across a rebuild: `old_ids` are the ids of the old pair list.
-    fn remap(&mut self, old: &NeighborList, old_ids: &[u64], new: &NeighborList, new_ids: &[u64]);
+    /// Keep spring histories across a rebuild: the new particle k is the old `order[k]`
+    /// (particles not in `order` were removed).
+    fn remap(&mut self, old: &NeighborList, order: &[u32], new: &NeighborList);
     /// Stored elastic energy of all contacts (J).
     fn stored_energy(&self, ctx: &StepCtx, p: &Particles, nl: &NeighborList) -> f64;
     fn contacts(&self) -> usize;
@@ -544,43 +545,32 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
         cols
     }
 
-    fn remap(&mut self, old: &NeighborList, old_ids: &[u64], new: &NeighborList, new_ids: &[u64]) {
+    fn remap(&mut self, old: &NeighborList, order: &[u32], new: &NeighborList) {
         if !T::HISTORY {
             return;
         }
-        // springs of live contacts, keyed by (smaller id, larger id), oriented for the smaller
-        // id, sorted for binary search (ids are unique, so keys are)
-        let mut keep: Vec<((u64, u64), V3)> = old
-            .pairs
-            .iter()
-            .enumerate()
-            .filter_map(|(k, pr)| {
-                let s = self.spring.get(k).copied().unwrap_or_else(V3::zeros);
-                if s == V3::zeros() {
-                    return None;
-                }
-                let (a, b) = (old_ids[pr[0] as usize], old_ids[pr[1] as usize]);
-                Some(if a < b { ((a, b), s) } else { ((b, a), -s) })
-            })
-            .collect();
-        keep.sort_unstable_by_key(|e| e.0);
-        let find = |key: (u64, u64)| {
-            keep.binary_search_by_key(&key, |e| e.0)
-                .ok()
-                .map(|i| keep[i].1)
-        };
+        // new index of each old particle (NONE: removed)
+        const NONE: u32 = u32::MAX;
+        let old_n = order.iter().map(|&o| o as usize + 1).max().unwrap_or(0);
+        let mut new_index = vec![NONE; old_n.max(old.own_start.len().saturating_sub(1))];
+        for (k, &o) in order.iter().enumerate() {
+            new_index[o as usize] = k as u32;
+        }
         let mut spring = vec![V3::zeros(); new.pairs.len()];
-        if !keep.is_empty() {
-            for (k, pr) in new.pairs.iter().enumerate() {
-                let (a, b) = (new_ids[pr[0] as usize], new_ids[pr[1] as usize]);
-                let found = if a < b {
-                    find((a, b))
-                } else {
-                    find((b, a)).map(|s| -s)
-                };
-                if let Some(s) = found {
-                    spring[k] = s;
-                }
+        for (k, pr) in old.pairs.iter().enumerate() {
+            let s = self.spring.get(k).copied().unwrap_or_else(V3::zeros);
+            if s == V3::zeros() {
+                continue;
+            }
+            let (a, b) = (new_index[pr[0] as usize], new_index[pr[1] as usize]);
+            if a == NONE || b == NONE {
+                continue;
+            }
+            // the spring is oriented for the pair's first body
+            let (first, second, s) = if a < b { (a, b, s) } else { (b, a, -s) };
+            let own = new.own(first as usize);
+            if let Ok(pos) = new.pairs[own.clone()].binary_search_by_key(&second, |p| p[1]) {
+                spring[own.start + pos] = s;
             }
         }
         self.touch = live_contacts(&spring);

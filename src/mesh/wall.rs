@@ -47,6 +47,8 @@ pub struct WallMesh {
     pub topo: Topology,
     /// BVH over the reference triangles (parry).
     pub shape: TriMesh,
+    /// Bounding box (min, max) of each reference triangle.
+    pub tri_box: Vec<[V3; 2]>,
     pub motion: Motion,
     pub pose: Pose,
     pub remove_at: Option<f64>,
@@ -73,6 +75,14 @@ impl WallMesh {
         let pts: Vec<Point<f64>> = ref_vertices.iter().map(|v| Point::from(*v)).collect();
         let shape =
             TriMesh::new(pts, raw.triangles.clone()).map_err(|e| format!("mesh `{id}`: {e}"))?;
+        let tri_box = raw
+            .triangles
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|v| ref_vertices[v as usize]);
+                [a.inf(&b).inf(&c), a.sup(&b).sup(&c)]
+            })
+            .collect();
         let origin = motion.rotation.map(|r| r.origin).unwrap_or_else(V3::zeros);
         let reach = ref_vertices
             .iter()
@@ -85,6 +95,7 @@ impl WallMesh {
             triangles: raw.triangles.clone(),
             topo,
             shape,
+            tri_box,
             motion,
             pose: motion.pose(0.0),
             remove_at: None,
@@ -104,6 +115,21 @@ impl WallMesh {
         let r = V3::new(reach, reach, reach);
         let aabb = Aabb::new(Point::from(c_ref - r), Point::from(c_ref + r));
         out.extend(self.shape.bvh().intersect_aabb(&aabb));
+    }
+
+    /// Triangles whose bounding boxes meet the box `lo..hi` (reference frame; parry BVH
+    /// query, unsorted).
+    pub fn candidates_in_box(&self, lo: &V3, hi: &V3, out: &mut Vec<u32>) {
+        let aabb = Aabb::new(Point::from(*lo), Point::from(*hi));
+        out.extend(self.shape.bvh().intersect_aabb(&aabb));
+    }
+
+    /// Does the bounding box of triangle `t` meet the box `lo..hi` (closed boxes, as the
+    /// BVH query)?
+    #[inline]
+    pub fn triangle_box_meets(&self, t: u32, lo: &V3, hi: &V3) -> bool {
+        let [a, b] = &self.tri_box[t as usize];
+        (0..3).all(|k| a[k] <= hi[k] && lo[k] <= b[k])
     }
 
     /// Current vertex positions (for output).

@@ -61,8 +61,80 @@ pub fn cell_key(p: &V3, lo: &V3, h: f64) -> u64 {
     pack(cell_coords(p, lo, h))
 }
 
+/// Particles per parallel task of the build (and per wall-candidate query).
+const CHUNK: usize = 256;
+/// Particles per BVH query of the wall candidates: one query with the union of their
+/// boxes, then each particle keeps the triangles whose box meets its own.
+const WALL_GROUP: usize = 16;
+
+/// A dense grid of cells over the particles' cells: `start[c]..start[c + 1]` are the
+/// particles of cell c (particles sorted by cell key, so each cell is one run). Cells are
+/// ordered like the keys (x, then y, then z), with one empty layer of cells around the
+/// particles so that every neighbour cell of a particle's cell exists.
+struct DenseGrid {
+    min: [u64; 3],
+    dims: [usize; 3],
+    start: Vec<u32>,
+}
+
+impl DenseGrid {
+    /// `None` when the grid would be much larger than the particle count (a few particles
+    /// spread over a large domain): then the cells are found by binary search.
+    fn new(coords: &[[u64; 3]]) -> Option<DenseGrid> {
+        let n = coords.len();
+        let mut lo = [u64::MAX; 3];
+        let mut hi = [0u64; 3];
+        for c in coords {
+            for a in 0..3 {
+                lo[a] = lo[a].min(c[a]);
+                hi[a] = hi[a].max(c[a]);
+            }
+        }
+        if n == 0 {
+            return None;
+        }
+        // coords are ≥ 1 (cell_coords adds one), so lo − 1 does not wrap
+        let min = [lo[0] - 1, lo[1] - 1, lo[2] - 1];
+        let dims = [0, 1, 2].map(|a| (hi[a] - min[a] + 2) as usize);
+        let cells = dims[0].checked_mul(dims[1])?.checked_mul(dims[2])?;
+        if cells > 16 * n + (1 << 16) {
+            return None;
+        }
+        let mut start = vec![0u32; cells + 1];
+        for c in coords {
+            start[Self::index_of(&min, &dims, c) + 1] += 1;
+        }
+        for k in 0..cells {
+            start[k + 1] += start[k];
+        }
+        Some(DenseGrid { min, dims, start })
+    }
+
+    #[inline]
+    fn index_of(min: &[u64; 3], dims: &[usize; 3], c: &[u64; 3]) -> usize {
+        let (x, y, z) = (
+            (c[0] - min[0]) as usize,
+            (c[1] - min[1]) as usize,
+            (c[2] - min[2]) as usize,
+        );
+        (x * dims[1] + y) * dims[2] + z
+    }
+
+    /// Particle range of the cells (cx, cy, cz − 1 ..= cz + 1).
+    #[inline]
+    fn column(&self, cx: u64, cy: u64, cz: u64) -> std::ops::Range<usize> {
+        let k = Self::index_of(&self.min, &self.dims, &[cx, cy, cz]);
+        self.start[k - 1] as usize..self.start[k + 2] as usize
+    }
+}
+
 impl NeighborList {
-    /// Build from particles already in spatial order. `skin` is absolute (m).
+    /// Build from particles already in spatial order (`spatial_order` with the same `lo`
+    /// and `h`). `skin` is absolute (m).
+    ///
+    /// Pairs: for particle i in cell (cx, cy, cz), the candidates j > i lie in the rest of
+    /// its own column (cx, cy, cz−1..cz+1) and in the four columns after it in key order,
+    /// (cx, cy+1), (cx+1, cy−1..cy+1); visiting them in that order yields j sorted.
     #[allow(clippy::too_many_arguments)]
     pub fn build(
         x: &[V3],
@@ -74,42 +146,63 @@ impl NeighborList {
         t: f64,
     ) -> NeighborList {
         let n = x.len();
-        let keys: Vec<u64> = x.iter().map(|p| cell_key(p, lo, h)).collect();
-        let lists: Vec<Vec<u32>> = (0..n)
-            .into_par_iter()
-            .map(|i| {
-                let c = cell_coords(&x[i], lo, h);
-                let mut js = Vec::new();
-                for dx in 0..3u64 {
-                    for dy in 0..3u64 {
-                        let (cx, cy) = (c[0] + dx - 1, c[1] + dy - 1);
-                        let k_lo = pack([cx, cy, c[2] - 1]);
-                        let k_hi = pack([cx, cy, c[2] + 1]);
-                        let mut j = keys.partition_point(|&k| k < k_lo);
-                        while j < n && keys[j] <= k_hi {
-                            if j > i {
-                                let reach = radius[i] + radius[j] + skin;
-                                if (x[i] - x[j]).norm_squared() < reach * reach {
-                                    js.push(j as u32);
-                                }
-                            }
-                            j += 1;
-                        }
-                    }
+        let coords: Vec<[u64; 3]> = x.iter().map(|p| cell_coords(p, lo, h)).collect();
+        debug_assert!(coords.windows(2).all(|w| pack(w[0]) <= pack(w[1])));
+        let grid = DenseGrid::new(&coords);
+        let keys: Vec<u64> = if grid.is_none() {
+            coords.iter().map(|&c| pack(c)).collect()
+        } else {
+            Vec::new()
+        };
+        // particle range of the cells (cx, cy, cz−1 ..= cz+1)
+        let column = |cx: u64, cy: u64, cz: u64| -> std::ops::Range<usize> {
+            match &grid {
+                Some(g) => g.column(cx, cy, cz),
+                None => {
+                    let (k_lo, k_hi) = (pack([cx, cy, cz - 1]), pack([cx, cy, cz + 1]));
+                    keys.partition_point(|&k| k < k_lo)..keys.partition_point(|&k| k <= k_hi)
                 }
-                js.sort_unstable();
-                js
+            }
+        };
+        let chunks: Vec<(Vec<[u32; 2]>, Vec<u32>)> = (0..n.div_ceil(CHUNK))
+            .into_par_iter()
+            .map(|b| {
+                let (i0, i1) = (b * CHUNK, ((b + 1) * CHUNK).min(n));
+                let mut pairs = Vec::with_capacity(8 * (i1 - i0));
+                let mut counts = Vec::with_capacity(i1 - i0);
+                for i in i0..i1 {
+                    let [cx, cy, cz] = coords[i];
+                    let before = pairs.len();
+                    let (xi, ri) = (x[i], radius[i] + skin);
+                    let mut scan = |js: std::ops::Range<usize>| {
+                        for j in js {
+                            let reach = ri + radius[j];
+                            if (xi - x[j]).norm_squared() < reach * reach {
+                                pairs.push([i as u32, j as u32]);
+                            }
+                        }
+                    };
+                    scan(i + 1..column(cx, cy, cz).end);
+                    scan(column(cx, cy + 1, cz));
+                    for y in cy - 1..=cy + 1 {
+                        scan(column(cx + 1, y, cz));
+                    }
+                    counts.push((pairs.len() - before) as u32);
+                }
+                (pairs, counts)
             })
             .collect();
+        let total: usize = chunks.iter().map(|c| c.0.len()).sum();
         let mut own_start = Vec::with_capacity(n + 1);
-        let mut pairs = Vec::new();
+        let mut pairs = Vec::with_capacity(total);
         own_start.push(0u32);
-        for (i, js) in lists.iter().enumerate() {
-            for &j in js {
-                pairs.push([i as u32, j]);
+        for (ps, counts) in &chunks {
+            pairs.extend_from_slice(ps);
+            for &c in counts {
+                own_start.push(own_start.last().copied().unwrap_or(0) + c);
             }
-            own_start.push(pairs.len() as u32);
         }
+        drop(chunks);
         let mut count = vec![0u32; n + 1];
         for p in &pairs {
             count[p[1] as usize + 1] += 1;
@@ -126,31 +219,7 @@ impl NeighborList {
             rev_pos[k] = *slot;
             *slot += 1;
         }
-        // wall candidates
-        let cands: Vec<Vec<(u16, u32)>> = (0..n)
-            .into_par_iter()
-            .map_init(Vec::new, |scratch, i| {
-                let mut out = Vec::new();
-                for (m, mesh) in meshes.iter().enumerate() {
-                    if mesh.removed {
-                        continue;
-                    }
-                    scratch.clear();
-                    let c_ref = mesh.pose.inverse_apply(&x[i]);
-                    mesh.candidates(&c_ref, radius[i] + skin, scratch);
-                    scratch.sort_unstable();
-                    out.extend(scratch.iter().map(|&t| (m as u16, t)));
-                }
-                out
-            })
-            .collect();
-        let mut wall_start = Vec::with_capacity(n + 1);
-        let mut wall = Vec::new();
-        wall_start.push(0);
-        for c in cands {
-            wall.extend(c);
-            wall_start.push(wall.len() as u32);
-        }
+        let (wall_start, wall) = wall_candidates(x, radius, skin, meshes);
         NeighborList {
             pairs,
             own_start,
@@ -177,6 +246,73 @@ impl NeighborList {
     pub fn walls_of(&self, i: usize) -> &[(u16, u32)] {
         &self.wall[self.wall_start[i] as usize..self.wall_start[i + 1] as usize]
     }
+}
+
+/// Wall candidates per particle (CSR over particles; per particle sorted by mesh, then
+/// triangle): the triangles whose bounding box meets the box of the particle's sphere grown
+/// by the skin, in the mesh's reference frame. One BVH query per group of `WALL_GROUP`
+/// consecutive (so nearby) particles with the union of their boxes, then a box test per
+/// particle against the group's triangles; a group far from a mesh costs one query.
+fn wall_candidates(
+    x: &[V3],
+    radius: &[f64],
+    skin: f64,
+    meshes: &[WallMesh],
+) -> (Vec<u32>, Vec<(u16, u32)>) {
+    let n = x.len();
+    let live: Vec<(usize, &WallMesh)> = meshes
+        .iter()
+        .enumerate()
+        .filter(|(_, m)| !m.removed)
+        .collect();
+    let groups: Vec<(Vec<(u16, u32)>, Vec<u32>)> = (0..n.div_ceil(WALL_GROUP))
+        .into_par_iter()
+        .map_init(
+            || (Vec::new(), Vec::new()),
+            |(group_tris, c_ref): &mut (Vec<u32>, Vec<V3>), b| {
+                let (i0, i1) = (b * WALL_GROUP, ((b + 1) * WALL_GROUP).min(n));
+                let mut per: Vec<Vec<(u16, u32)>> = vec![Vec::new(); i1 - i0];
+                for &(m, mesh) in &live {
+                    c_ref.clear();
+                    c_ref.extend((i0..i1).map(|i| mesh.pose.inverse_apply(&x[i])));
+                    let (mut lo, mut hi) = (V3::repeat(f64::MAX), V3::repeat(f64::MIN));
+                    for (li, c) in c_ref.iter().enumerate() {
+                        let r = V3::repeat(radius[i0 + li] + skin);
+                        lo = lo.inf(&(c - r));
+                        hi = hi.sup(&(c + r));
+                    }
+                    group_tris.clear();
+                    mesh.candidates_in_box(&lo, &hi, group_tris);
+                    if group_tris.is_empty() {
+                        continue;
+                    }
+                    group_tris.sort_unstable();
+                    for (li, c) in c_ref.iter().enumerate() {
+                        let r = V3::repeat(radius[i0 + li] + skin);
+                        let (plo, phi) = (c - r, c + r);
+                        per[li].extend(
+                            group_tris
+                                .iter()
+                                .filter(|&&t| mesh.triangle_box_meets(t, &plo, &phi))
+                                .map(|&t| (m as u16, t)),
+                        );
+                    }
+                }
+                let counts = per.iter().map(|v| v.len() as u32).collect();
+                (per.concat(), counts)
+            },
+        )
+        .collect();
+    let mut wall_start = Vec::with_capacity(n + 1);
+    let mut wall = Vec::with_capacity(groups.iter().map(|g| g.0.len()).sum());
+    wall_start.push(0u32);
+    for (tris, counts) in &groups {
+        wall.extend_from_slice(tris);
+        for &c in counts {
+            wall_start.push(wall_start.last().copied().unwrap_or(0) + c);
+        }
+    }
+    (wall_start, wall)
 }
 
 #[cfg(test)]
