@@ -231,15 +231,16 @@ fn blocks<'a>(
 }
 
 /// A raw pointer to a slot-indexed buffer shared by the tasks of a pass.
-struct SlotWriter<T>(*mut T);
+pub(super) struct SlotWriter<T>(pub(super) *mut T);
 impl<T> Clone for SlotWriter<T> {
     fn clone(&self) -> Self {
         *self
     }
 }
 impl<T> Copy for SlotWriter<T> {}
-// SAFETY: every pair k is handled by exactly one task, and `rev_pos` is a permutation of the
-// slots, so no two tasks write the same slot, and nobody reads the buffer during the pass.
+// SAFETY: every user hands each slot to exactly one task of a pass (pairs: every pair k is
+// handled by one task, and `rev_pos` is a permutation of the slots; walls: `near` holds
+// distinct particles), and nobody else reads the buffer during the pass.
 unsafe impl<T> Send for SlotWriter<T> {}
 unsafe impl<T> Sync for SlotWriter<T> {}
 impl<T> SlotWriter<T> {
@@ -248,6 +249,13 @@ impl<T> SlotWriter<T> {
     #[inline(always)]
     unsafe fn put(self, slot: usize, v: T) {
         unsafe { *self.0.add(slot) = v };
+    }
+    /// # Safety
+    /// `slot` is in bounds and used by this task only (see above).
+    #[inline(always)]
+    #[allow(clippy::mut_from_ref)]
+    pub(super) unsafe fn get<'a>(self, slot: usize) -> &'a mut T {
+        unsafe { &mut *self.0.add(slot) }
     }
 }
 

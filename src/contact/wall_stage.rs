@@ -8,7 +8,7 @@
 //! (mesh, patch): it follows the contact across coplanar neighbours and restarts only when
 //! the contact really ends.
 
-use super::pair_stage::StepCtx;
+use super::pair_stage::{SlotWriter, StepCtx};
 use super::wall::{sphere_mesh_contacts, WallHit};
 use crate::heat::{split, HeatMode, HeatTally};
 use crate::laws::conduction::{conductance, overlap_circle_sq_wall};
@@ -90,6 +90,11 @@ pub struct WallStage<N: NormalLaw, T: TangentialLaw, H: HeatMode> {
     pub hits: Vec<SmallVec<[(u16, f64); 2]>>,
     /// Per-particle stiffness work of the step (scratch).
     pub work: Vec<f64>,
+    /// Particles with wall candidates in the current neighbour list, ascending; the others
+    /// have no contact, history or record and are not visited.
+    pub near: Vec<u32>,
+    /// `builds` of the neighbour list `near` was made for.
+    near_build: Option<u64>,
     _m: PhantomData<(T, H)>,
 }
 
@@ -101,6 +106,8 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStage<N, T, H> {
             recs: Vec::new(),
             hits: Vec::new(),
             work: Vec::new(),
+            near: Vec::new(),
+            near_build: None,
             _m: PhantomData,
         }
     }
@@ -123,6 +130,25 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
             self.recs.resize(n, Recs::new());
         }
         self.hits.resize(n, SmallVec::new());
+        if self.near_build != Some(nl.builds) || self.near.last().is_some_and(|&i| i as usize >= n)
+        {
+            // a new list: particles without candidates lose what they carried
+            self.near.clear();
+            for i in 0..n {
+                if nl.walls_of(i).is_empty() {
+                    if T::HISTORY {
+                        self.springs[i].clear();
+                    }
+                    if H::CONDUCTION {
+                        self.recs[i].clear();
+                    }
+                    self.hits[i].clear();
+                } else {
+                    self.near.push(i as u32);
+                }
+            }
+            self.near_build = Some(nl.builds);
+        }
         let law = self.law;
         let dt = ctx.dt;
         let mut force = std::mem::take(&mut p.force);
@@ -144,18 +170,13 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
          -> f64 {
             *f = *gravity * pp.mass[i];
             *tq = V3::zeros();
-            hit_log.clear();
             let list = nl.walls_of(i);
             if list.is_empty() {
-                // nothing near: no contact, no history, no records
-                if let Some(s) = spr {
-                    s.clear();
-                }
-                if let Some(r) = rec {
-                    r.clear();
-                }
+                // nothing near: no contact, history or records (emptied when the list was
+                // made), so their memory is not touched
                 return 0.0;
             }
+            hit_log.clear();
             let mut work = 0.0;
             // the step's springs and records are written in place (no moves of the inline
             // arrays); the old springs are read from a copy
@@ -322,12 +343,16 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
         let poses: Vec<_> = meshes.iter().map(|m| m.pose).collect();
         let (v, omega) = (&p.v, &p.omega);
         // particle side, parallel: dq and conductance of each particle, wall shares into recs
+        let recs_all = SlotWriter(self.recs.as_mut_ptr());
         let per: Vec<(f64, f64, [f64; 3])> = self
-            .recs
-            .par_iter_mut()
-            .enumerate()
-            .with_min_len(256)
-            .map(|(i, recs)| {
+            .near
+            .par_iter()
+            .with_min_len(64)
+            .map(|&i| {
+                let i = i as usize;
+                // SAFETY: `near` holds distinct indices < recs.len() (made from the same
+                // list), so each task takes a different record list
+                let recs = unsafe { recs_all.get(i) };
                 let (mut dq, mut g, mut m) = (0.0, 0.0, [0.0; 3]);
                 for r in recs.iter_mut() {
                     dq += r.q * dt;
@@ -357,7 +382,8 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
             .collect();
         let th = p.thermal.as_mut().expect("thermal state");
         let mut track = p.heating.as_mut();
-        for (i, (dq, g, m)) in per.into_iter().enumerate() {
+        for (&i, (dq, g, m)) in self.near.iter().zip(per) {
+            let i = i as usize;
             th.dq[i] += dq + m[0] + m[1] + m[2];
             th.conductance[i] += g;
             tally.wall_conduction_to_particles += dq;
@@ -375,8 +401,8 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
             }
         }
         // wall side, sequential in particle order
-        for recs in &self.recs {
-            for r in recs {
+        for &i in &self.near {
+            for r in &self.recs[i as usize] {
                 let Some(wt) = meshes[r.mesh as usize].thermal.as_mut() else {
                     continue;
                 };
@@ -403,6 +429,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
         }
         self.recs.clear();
         self.hits.clear();
+        self.near_build = None;
     }
 
     fn stored_energy(&self, ctx: &StepCtx, p: &Particles, meshes: &[WallMesh]) -> f64 {
@@ -429,6 +456,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
         if T::HISTORY {
             self.springs = s;
         }
+        self.near_build = None;
     }
     fn contacts(&self) -> usize {
         self.hits.iter().map(|h| h.len()).sum()
