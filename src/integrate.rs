@@ -14,7 +14,9 @@ pub const MAX_TRAVEL_FRACTION: f64 = 0.2;
 pub struct DriftReport {
     /// Largest squared displacement since the last neighbour build (m²).
     pub max_disp_sq: f64,
-    /// Largest travel per step over radius, and the particle index.
+    /// Largest travel per step over radius and the particle index (lowest index on ties),
+    /// found only when some particle travels more than `MAX_TRAVEL_FRACTION` of its radius;
+    /// 0 otherwise.
     pub max_travel: f64,
     pub worst: usize,
     /// Some particle left the domain.
@@ -24,59 +26,74 @@ pub struct DriftReport {
 /// `v += ½ dt F/m; ω += ½ dt τ/I; x += dt v`, and the checks of the drift.
 pub fn kick_drift(p: &mut Particles, dt: f64, x_build: &[V3], lo: &V3, hi: &V3) -> DriftReport {
     let h = 0.5 * dt;
-    let (force, torque, mass, inertia, radius) =
-        (&p.force, &p.torque, &p.mass, &p.inertia, &p.radius);
-    p.x.par_iter_mut()
+    let (force, torque, inv_mass, inv_inertia, radius) =
+        (&p.force, &p.torque, &p.inv_mass, &p.inv_inertia, &p.radius);
+    let limit_sq = MAX_TRAVEL_FRACTION * MAX_TRAVEL_FRACTION;
+    // (largest squared displacement, some particle too fast, some particle out)
+    let (max_disp_sq, fast, left_domain) = p
+        .x
+        .par_iter_mut()
         .zip(p.v.par_iter_mut())
         .zip(p.omega.par_iter_mut())
         .enumerate()
-        .with_min_len(512)
-        .map(|(k, ((x, v), w))| {
-            *v += force[k] * (h / mass[k]);
-            *w += torque[k] * (h / inertia[k]);
-            let step = *v * dt;
-            *x += step;
-            let disp = (*x - x_build.get(k).copied().unwrap_or(*x)).norm_squared();
-            let out = x.x < lo.x
-                || x.y < lo.y
-                || x.z < lo.z
-                || x.x > hi.x
-                || x.y > hi.y
-                || x.z > hi.z
-                || !x.x.is_finite()
-                || !x.y.is_finite()
-                || !x.z.is_finite();
-            DriftReport {
-                max_disp_sq: disp,
-                max_travel: step.norm() / radius[k],
-                worst: k,
-                left_domain: out,
+        .with_min_len(1024)
+        .fold(
+            || (0.0f64, false, false),
+            |(d2, fast, out), (k, ((x, v), w))| {
+                *v += force[k] * (h * inv_mass[k]);
+                *w += torque[k] * (h * inv_inertia[k]);
+                let step = *v * dt;
+                *x += step;
+                let disp = match x_build.get(k) {
+                    Some(b) => (*x - b).norm_squared(),
+                    None => 0.0,
+                };
+                let r = radius[k];
+                // NaN compares false: a non-finite position counts as out of the domain
+                let inside = (x.x >= lo.x && x.x <= hi.x)
+                    && (x.y >= lo.y && x.y <= hi.y)
+                    && (x.z >= lo.z && x.z <= hi.z);
+                (
+                    d2.max(disp),
+                    fast | (step.norm_squared() > limit_sq * r * r),
+                    out | !inside,
+                )
+            },
+        )
+        .reduce(
+            || (0.0, false, false),
+            |a, b| (a.0.max(b.0), a.1 | b.1, a.2 | b.2),
+        );
+    let mut report = DriftReport {
+        max_disp_sq,
+        left_domain,
+        ..DriftReport::default()
+    };
+    if fast {
+        // the error path: the fastest particle relative to its radius, lowest index on ties
+        for (k, v) in p.v.iter().enumerate() {
+            let travel = (*v * dt).norm() / p.radius[k];
+            if travel > report.max_travel {
+                report.max_travel = travel;
+                report.worst = k;
             }
-        })
-        .reduce(DriftReport::default, |a, b| DriftReport {
-            max_disp_sq: a.max_disp_sq.max(b.max_disp_sq),
-            left_domain: a.left_domain || b.left_domain,
-            // ties broken by the lower index so the report is the same for any thread count
-            ..if b.max_travel > a.max_travel || (b.max_travel == a.max_travel && b.worst < a.worst)
-            {
-                b
-            } else {
-                a
-            }
-        })
+        }
+    }
+    report
 }
 
 /// `v += ½ dt F/m; ω += ½ dt τ/I`. Returns the index of a particle with a non-finite state.
 pub fn kick(p: &mut Particles, dt: f64) -> Option<usize> {
     let h = 0.5 * dt;
-    let (force, torque, mass, inertia) = (&p.force, &p.torque, &p.mass, &p.inertia);
+    let (force, torque, inv_mass, inv_inertia) =
+        (&p.force, &p.torque, &p.inv_mass, &p.inv_inertia);
     p.v.par_iter_mut()
         .zip(p.omega.par_iter_mut())
         .enumerate()
         .with_min_len(512)
         .filter_map(|(k, (v, w))| {
-            *v += force[k] * (h / mass[k]);
-            *w += torque[k] * (h / inertia[k]);
+            *v += force[k] * (h * inv_mass[k]);
+            *w += torque[k] * (h * inv_inertia[k]);
             let ok = v.iter().chain(w.iter()).all(|c| c.is_finite());
             if ok {
                 None

@@ -33,6 +33,9 @@ pub struct Particles {
     pub mass: Vec<f64>,
     /// Moment of inertia of a solid sphere, 2/5 m R² (kg m²).
     pub inertia: Vec<f64>,
+    /// 1/m and 1/I, so that the integrator multiplies instead of dividing.
+    pub inv_mass: Vec<f64>,
+    pub inv_inertia: Vec<f64>,
     pub material: Vec<u16>,
     pub thermal: Option<ParticleThermal>,
     /// The six accumulated energies of `track_heating` (J), seed order (DESIGN.md §1.5).
@@ -61,6 +64,8 @@ impl Particles {
         take(&mut self.radius, order);
         take(&mut self.mass, order);
         take(&mut self.inertia, order);
+        take(&mut self.inv_mass, order);
+        take(&mut self.inv_inertia, order);
         take(&mut self.material, order);
         if let Some(t) = &mut self.thermal {
             take(&mut t.temperature, order);

@@ -14,7 +14,8 @@ use std::path::{Path, PathBuf};
 
 pub const CHECKPOINT_FILE: &str = "checkpoint.bin";
 const MAGIC: &[u8; 15] = b"THERMOGRAN-CKPT";
-const FORMAT: u32 = 1;
+/// Format 2: particles carry 1/m and 1/I.
+const FORMAT: u32 = 2;
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Checkpoint {

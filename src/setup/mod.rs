@@ -513,6 +513,8 @@ fn push_particle(
     p.radius.push(r);
     p.mass.push(m);
     p.inertia.push(0.4 * m * r * r);
+    p.inv_mass.push(1.0 / m);
+    p.inv_inertia.push(1.0 / (0.4 * m * r * r));
     p.material.push(material);
 }
 
