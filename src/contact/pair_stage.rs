@@ -300,24 +300,17 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
         let slots = SlotWriter(self.rev_out.as_mut_ptr());
         let cond_slots = SlotWriter(self.rev_cond.as_mut_ptr());
         debug_assert_eq!(nl.rev_pos.len(), np);
-        // Is pair k in contact (overlapping)?
-        let overlaps = |k: usize| -> bool {
-            let [i, j] = nl.pairs[k];
-            let (i, j) = (i as usize, j as usize);
-            let rs = radius[i] + radius[j];
-            (x[i] - x[j]).norm_squared() < rs * rs
-        };
-        // One pair in contact: spring and heat record updated; returns the force on i, the
-        // torque direction `−n × F_t` with the lever arms, and (with heat transfer) the heat
-        // conducted into i this step and the conductance.
-        let kernel = |k: usize,
+        // One pair (i, j) in contact, `d = x_i − x_j`, `r2 = |d|²`: spring and heat record
+        // updated; returns the force on i, the torque direction `−n × F_t` with the lever
+        // arms, and (with heat transfer) the heat conducted into i this step and the
+        // conductance.
+        let kernel = |i: usize,
+                      j: usize,
+                      d: V3,
+                      r2: f64,
                       spring: Option<&mut V3>,
                       heat: Option<&mut PairHeat>|
          -> (V3, V3, f64, f64, f64, f64, f64) {
-            let [i, j] = nl.pairs[k];
-            let (i, j) = (i as usize, j as usize);
-            let d = x[i] - x[j];
-            let r2 = d.norm_squared();
             let (ri, rj) = (radius[i], radius[j]);
             let rs = ri + rj;
             let r = r2.sqrt();
@@ -365,9 +358,10 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
             };
             (n * f_n + f_t, -n.cross(&f_t), ci, cj, dq, hc, stiff)
         };
-        // pass 1, per block of particles: own pairs summed straight into the particle, the
-        // reverse share written to the pair's reverse slot; the stiffness work summed per
-        // block, then over the blocks in order (the same sum for any thread count)
+        // pass 1, per block of particles: own pairs summed into the particle (accumulated
+        // locally, stored once), the reverse share written to the pair's reverse slot; the
+        // stiffness work summed per block, then over the blocks in order (the same sum for
+        // any thread count)
         let block_work: Vec<f64> = blocks(
             nl,
             force,
@@ -383,10 +377,18 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
             let (w, wc) = (slots, cond_slots);
             let mut work = 0.0;
             for (li, (f, tq)) in b.force.iter_mut().zip(b.torque.iter_mut()).enumerate() {
-                let own = nl.own(b.i0 + li);
-                for k in own {
+                let i = b.i0 + li;
+                let (xi, ri) = (x[i], radius[i]);
+                let (mut fi, mut ti) = (*f, *tq);
+                let (mut qi, mut gi) = (0.0, 0.0);
+                let own = nl.own(i);
+                for (k, pr) in own.clone().zip(&nl.pairs[own]) {
+                    let j = pr[1] as usize;
                     let lk = k - b.k0;
-                    if !overlaps(k) {
+                    let d = xi - x[j];
+                    let r2 = d.norm_squared();
+                    let rs = ri + radius[j];
+                    if r2 >= rs * rs {
                         // the contact ended (or never began): only the history is reset
                         if b.touch[lk] != 0 {
                             if T::HISTORY {
@@ -407,18 +409,24 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
                     } else {
                         None
                     };
-                    let (fp, t, ci, cj, q, hc, stiff) = kernel(k, s, h);
+                    let (fp, t, ci, cj, q, hc, stiff) = kernel(i, j, d, r2, s, h);
                     work += stiff;
-                    *f += fp;
-                    *tq += t * ci;
+                    fi += fp;
+                    ti += t * ci;
                     let slot = nl.rev_pos[k] as usize;
                     // SAFETY: see `SlotWriter`; slot < np = rev_out.len() = rev_cond.len().
                     unsafe { w.put(slot, RevOut { f: -fp, t: t * cj }) };
                     if H::CONDUCTION {
-                        b.dq[li] += q;
-                        b.g[li] += hc;
+                        qi += q;
+                        gi += hc;
                         unsafe { wc.put(slot, RevConduction { dq: -q, h: hc }) };
                     }
+                }
+                *f = fi;
+                *tq = ti;
+                if H::CONDUCTION {
+                    b.dq[li] += qi;
+                    b.g[li] += gi;
                 }
             }
             work
