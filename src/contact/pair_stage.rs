@@ -389,12 +389,19 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
                     let r2 = d.norm_squared();
                     let rs = ri + radius[j];
                     if r2 >= rs * rs {
-                        // the contact ended (or never began): only the history is reset
+                        // the contact ended (or never began): the history and the reverse
+                        // share are reset (a non-contact's reverse slot holds zeros)
                         if b.touch[lk] != 0 {
                             if T::HISTORY {
                                 b.spring[lk] = V3::zeros();
                             }
                             b.touch[lk] = 0;
+                            let slot = nl.rev_pos[k] as usize;
+                            // SAFETY: see `SlotWriter`; slot < np.
+                            unsafe { w.put(slot, RevOut::default()) };
+                            if H::CONDUCTION {
+                                unsafe { wc.put(slot, RevConduction::default()) };
+                            }
                         }
                         continue;
                     }
@@ -432,24 +439,26 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
             work
         })
         .collect();
-        // pass 2: each particle adds its reverse slots, contiguous, in list order
-        let (rev_out, rev_cond, touch) = (&self.rev_out, &self.rev_cond, &self.touch);
+        // pass 2: each particle adds its reverse slots, contiguous, in list order (the slots
+        // of pairs out of contact hold zeros, so no test is needed)
+        let (rev_out, rev_cond) = (&self.rev_out, &self.rev_cond);
         let (dq, g) = match thermal.as_mut() {
             Some(t) => (&mut t.dq[..], &mut t.conductance[..]),
             None => (&mut [][..], &mut [][..]),
         };
         let rev_pass =
-            |i: usize, f: &mut V3, t: &mut V3, mut heat: Option<(&mut f64, &mut f64)>| {
-                let (s0, s1) = (nl.rev_start[i] as usize, nl.rev_start[i + 1] as usize);
-                for slot in s0..s1 {
-                    if touch[nl.rev[slot] as usize] != 0 {
-                        let o = &rev_out[slot];
-                        *f += o.f;
-                        *t += o.t;
-                        if let Some((dq, g)) = heat.as_mut() {
-                            **dq += rev_cond[slot].dq;
-                            **g += rev_cond[slot].h;
-                        }
+            |i: usize, f: &mut V3, t: &mut V3, heat: Option<(&mut f64, &mut f64)>| {
+                let slots = nl.rev_start[i] as usize..nl.rev_start[i + 1] as usize;
+                let (mut fi, mut ti) = (*f, *t);
+                for o in &rev_out[slots.clone()] {
+                    fi += o.f;
+                    ti += o.t;
+                }
+                (*f, *t) = (fi, ti);
+                if let Some((dq, g)) = heat {
+                    for c in &rev_cond[slots] {
+                        *dq += c.dq;
+                        *g += c.h;
                     }
                 }
             };
@@ -562,7 +571,16 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
     }
 
     fn remap(&mut self, old: &NeighborList, order: &[u32], new: &NeighborList) {
+        // a new list: every reverse slot starts at zero (no contact evaluated yet)
+        self.rev_out.clear();
+        self.rev_out.resize(new.pairs.len(), RevOut::default());
+        if H::CONDUCTION {
+            self.rev_cond.clear();
+            self.rev_cond.resize(new.pairs.len(), RevConduction::default());
+        }
         if !T::HISTORY {
+            self.touch.clear();
+            self.touch.resize(new.pairs.len(), 0);
             return;
         }
         // new index of each old particle (NONE: removed)
