@@ -168,14 +168,9 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
                     hits: &mut Vec<WallHit>,
                     cands: &mut Vec<u32>|
          -> f64 {
-            *f = *gravity * pp.mass[i];
-            *tq = V3::zeros();
+            // `near` particles only: the others have no contact, history or records
+            // (emptied when the list was made), so their memory is not touched
             let list = nl.walls_of(i);
-            if list.is_empty() {
-                // nothing near: no contact, history or records (emptied when the list was
-                // made), so their memory is not touched
-                return 0.0;
-            }
             hit_log.clear();
             let mut work = 0.0;
             // the step's springs and records are written in place (no moves of the inline
@@ -276,52 +271,40 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
         };
         type Scratch = (Vec<WallHit>, Vec<WallHit>, Vec<u32>);
         let init = || -> Scratch { (Vec::new(), Vec::new(), Vec::new()) };
-        let it = force
+        // gravity for every particle; the particles near a wall add their wall forces below
+        force
             .par_iter_mut()
             .zip(torque.par_iter_mut())
-            .zip(hits_out.par_iter_mut())
-            .enumerate()
-            .with_min_len(128);
+            .zip(pp.mass.par_iter())
+            .with_min_len(1024)
+            .for_each(|((f, t), m)| {
+                *f = *gravity * *m;
+                *t = V3::zeros();
+            });
+        let (fw, tw, hw) = (
+            SlotWriter(force.as_mut_ptr()),
+            SlotWriter(torque.as_mut_ptr()),
+            SlotWriter(hits_out.as_mut_ptr()),
+        );
+        let (sw, rw) = (SlotWriter(springs.as_mut_ptr()), SlotWriter(recs.as_mut_ptr()));
         let mut work = std::mem::take(&mut self.work);
-        match (T::HISTORY, H::CONDUCTION) {
-            (true, true) => it
-                .zip(springs.par_iter_mut())
-                .zip(recs.par_iter_mut())
-                .map_init(init, |sc, (((i, ((f, t), hl)), s), r)| {
-                    body(
-                        i,
-                        f,
-                        t,
-                        Some(s),
-                        Some(r),
-                        hl,
-                        &mut sc.0,
-                        &mut sc.1,
-                        &mut sc.2,
-                    )
-                })
-                .collect_into_vec(&mut work),
-            (true, false) => it
-                .zip(springs.par_iter_mut())
-                .map_init(init, |sc, ((i, ((f, t), hl)), s)| {
-                    body(i, f, t, Some(s), None, hl, &mut sc.0, &mut sc.1, &mut sc.2)
-                })
-                .collect_into_vec(&mut work),
-            (false, true) => it
-                .zip(recs.par_iter_mut())
-                .map_init(init, |sc, ((i, ((f, t), hl)), r)| {
-                    body(i, f, t, None, Some(r), hl, &mut sc.0, &mut sc.1, &mut sc.2)
-                })
-                .collect_into_vec(&mut work),
-            (false, false) => it
-                .map_init(init, |sc, (i, ((f, t), hl))| {
-                    body(i, f, t, None, None, hl, &mut sc.0, &mut sc.1, &mut sc.2)
-                })
-                .collect_into_vec(&mut work),
-        }
+        self.near
+            .par_iter()
+            .with_min_len(32)
+            .map_init(init, |sc, &i| {
+                let i = i as usize;
+                // SAFETY: `near` holds distinct particle indices < n (see `SlotWriter`), and
+                // the arrays have n entries (springs only with history, records only with
+                // heat transfer, each used only then)
+                let (f, t, hl) = unsafe { (fw.get(i), tw.get(i), hw.get(i)) };
+                let s = T::HISTORY.then(|| unsafe { sw.get(i) });
+                let r = H::CONDUCTION.then(|| unsafe { rw.get(i) });
+                body(i, f, t, s, r, hl, &mut sc.0, &mut sc.1, &mut sc.2)
+            })
+            .collect_into_vec(&mut work);
         p.force = force;
         p.torque = torque;
-        // summed in particle order: the same for any thread count
+        // summed in particle order (`near` is ascending): the same for any thread count
         let total = work.iter().sum();
         self.work = work;
         total
