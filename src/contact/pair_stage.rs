@@ -3,12 +3,18 @@
 //! not compiled into the loop and allocates no state: the spring history exists only for
 //! `History`, the thermal buffers only with heat transfer.
 //!
-//! Per step: [`PairStage::compute`] evaluates every pair in parallel into a per-pair buffer
-//! (disjoint writes; a pair out of contact writes only its one-byte flag, so the buffer
-//! traffic scales with the contacts, not the listed pairs); [`PairStage::gather`] sums the
-//! flagged entries per particle in the fixed neighbour-list order; after the velocities are final, [`PairStage::heat`] evaluates the
-//! dissipated energies with the end-of-step velocities (velocity-Verlet work of the damping
-//! force, `F_d · v_{n+1} dt`) and gathers heat per particle.
+//! Per step, [`PairStageDyn::forces`] in two passes, parallel and deterministic:
+//! 1. per block of `BLOCK` particles, each particle's own pairs (i < j, list order): the
+//!    overlap test, and for a contact the laws; i's force, torque (and conduction) summed in
+//!    place, j's share written to the pair's slot of the reverse list (a pair out of contact
+//!    keeps zeros there: zeroed when the contact ends and at each new list);
+//! 2. per particle, its reverse slots summed contiguously in list order.
+//!
+//! With surface heating the force pass also keeps, per block, a compact list of the block's
+//! contacts with what the heat pass needs; after the final velocities
+//! [`PairStageDyn::heat`] evaluates the dissipated energies with the end-of-step velocities
+//! (velocity-Verlet work of the damping force, `F_d · v_{n+1} dt`) from that list and
+//! gathers the shares per particle the same two-pass way.
 
 use crate::heat::{split, HeatMode, ModeEnergies};
 use crate::laws::conduction::{conductance, overlap_circle_sq_spheres};
@@ -106,7 +112,7 @@ pub trait PairStageDyn: Send + Sync {
 
 pub struct PairStage<N: NormalLaw, T: TangentialLaw, H: HeatMode> {
     pub law: N,
-    /// 1 where the pair is in contact this step; `rev_out` and `heat` are valid only there.
+    /// 1 where the pair is in contact this step; `rev_out` is valid only there.
     pub touch: Vec<u8>,
     /// Body j's share, by reverse-list slot.
     pub rev_out: Vec<RevOut>,
@@ -116,7 +122,9 @@ pub struct PairStage<N: NormalLaw, T: TangentialLaw, H: HeatMode> {
     /// Per-particle heating shares of the step (scratch of the heat pass).
     pub own_heat: Vec<ModeEnergies>,
     pub spring: Vec<V3>,
-    pub heat: Vec<PairHeat>,
+    /// Per block of `BLOCK` particles, the block's own pairs in contact this step: (pair,
+    /// record), in list order (only with surface heating).
+    pub heat: Vec<Vec<(u32, PairHeat)>>,
     _m: PhantomData<(T, H)>,
 }
 
@@ -139,8 +147,8 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStage<N, T, H> {
 /// Contact velocity of i relative to j at the contact point:
 /// `v_c = v_i − v_j − (c_i ω_i + c_j ω_j) × n`.
 #[inline(always)]
-fn contact_velocity(p: &Particles, i: usize, j: usize, n: &V3, ci: f64, cj: f64) -> V3 {
-    (p.v[i] - p.v[j]) - (p.omega[i] * ci + p.omega[j] * cj).cross(n)
+fn contact_velocity(vi: V3, vj: V3, wi: V3, wj: V3, n: &V3, ci: f64, cj: f64) -> V3 {
+    (vi - vj) - (wi * ci + wj * cj).cross(n)
 }
 
 /// Contact flags for carried springs: a non-zero spring marks a live contact, so that it is
@@ -163,7 +171,8 @@ struct Block<'a> {
     k0: usize,
     touch: &'a mut [u8],
     spring: &'a mut [V3],
-    heat: &'a mut [PairHeat],
+    /// The block's heat records (surface heating only).
+    heat: Option<&'a mut Vec<(u32, PairHeat)>>,
 }
 
 /// Split the particle arrays and the pair arrays into blocks of `BLOCK` particles and their
@@ -177,8 +186,9 @@ fn blocks<'a>(
     mut g: &'a mut [f64],
     mut touch: &'a mut [u8],
     mut spring: &'a mut [V3],
-    mut heat: &'a mut [PairHeat],
+    heat: &'a mut [Vec<(u32, PairHeat)>],
 ) -> Vec<Block<'a>> {
+    let mut heat = heat.iter_mut();
     let n = force.len();
     let mut out = Vec::with_capacity(n.div_ceil(BLOCK));
     let mut i0 = 0;
@@ -207,13 +217,7 @@ fn blocks<'a>(
         } else {
             take(&mut spring, k1 - k0)
         };
-        let h = if heat.is_empty() {
-            &mut [][..]
-        } else {
-            let (a, b) = std::mem::take(&mut heat).split_at_mut(k1 - k0);
-            heat = b;
-            a
-        };
+        let h = heat.next();
         out.push(Block {
             i0,
             force: f,
@@ -271,7 +275,8 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
             self.rev_cond.resize(np, RevConduction::default());
         }
         if H::HEATING {
-            self.heat.resize(np, PairHeat::default());
+            self.heat.resize_with(p.len().div_ceil(BLOCK), Vec::new);
+            self.rev_heat.resize(np, [0.0; 3]);
         }
         let law = self.law;
         let dt = ctx.dt;
@@ -299,6 +304,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
         };
         let slots = SlotWriter(self.rev_out.as_mut_ptr());
         let cond_slots = SlotWriter(self.rev_cond.as_mut_ptr());
+        let heat_slots = SlotWriter(self.rev_heat.as_mut_ptr());
         debug_assert_eq!(nl.rev_pos.len(), np);
         // One pair (i, j) in contact, `d = x_i − x_j`, `r2 = |d|²`: spring and heat record
         // updated; returns the force on i, the torque direction `−n × F_t` with the lever
@@ -374,8 +380,12 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
         )
         .into_par_iter()
         .map(|b| {
-            let (w, wc) = (slots, cond_slots);
+            let (w, wc, wh) = (slots, cond_slots, heat_slots);
             let mut work = 0.0;
+            let mut heat_out = b.heat;
+            if let Some(hl) = heat_out.as_deref_mut() {
+                hl.clear();
+            }
             for (li, (f, tq)) in b.force.iter_mut().zip(b.torque.iter_mut()).enumerate() {
                 let i = b.i0 + li;
                 let (xi, ri) = (x[i], radius[i]);
@@ -402,6 +412,9 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
                             if H::CONDUCTION {
                                 unsafe { wc.put(slot, RevConduction::default()) };
                             }
+                            if H::HEATING {
+                                unsafe { wh.put(slot, [0.0; 3]) };
+                            }
                         }
                         continue;
                     }
@@ -411,12 +424,12 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
                     } else {
                         None
                     };
-                    let h = if H::HEATING {
-                        Some(&mut b.heat[lk])
-                    } else {
-                        None
-                    };
+                    let mut rec = PairHeat::default();
+                    let h = if H::HEATING { Some(&mut rec) } else { None };
                     let (fp, t, ci, cj, q, hc, stiff) = kernel(i, j, d, r2, s, h);
+                    if let Some(hl) = heat_out.as_deref_mut() {
+                        hl.push((k as u32, rec));
+                    }
                     work += stiff;
                     fi += fp;
                     ti += t * ci;
@@ -488,83 +501,94 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
         let dt = ctx.dt;
         let n = p.len();
         let np = nl.pairs.len();
-        self.rev_heat.resize(np, [0.0; 3]);
-        self.own_heat.clear();
+        // the force pass keeps rev_heat at np entries, zero for pairs out of contact
+        debug_assert_eq!(self.rev_heat.len(), np);
         self.own_heat.resize(n, [0.0; 3]);
-        let pp = &*p;
-        let (heat, touch) = (&self.heat, &self.touch);
-        // Energies of pair k with the end-of-step velocities: the velocity-Verlet work of
-        // the damping forces `−F_d · v_c dt` and the slip energy of the step.
-        let energy = |k: usize| -> ModeEnergies {
-            let h = &heat[k];
-            let [i, j] = nl.pairs[k];
-            let vc = contact_velocity(pp, i as usize, j as usize, &h.n, h.ci, h.cj);
-            let e_nd = if heat_n {
-                -h.f_nd * vc.dot(&h.n) * dt
-            } else {
-                0.0
-            };
-            let (e_td, e_sl) = if heat_t {
-                (-h.f_td.dot(&vc) * dt, h.e_slip)
-            } else {
-                (0.0, 0.0)
-            };
-            [e_nd, e_td, e_sl]
-        };
-        let mats = &pp.material;
+        let Particles {
+            v,
+            omega,
+            material,
+            thermal,
+            heating,
+            ..
+        } = p;
+        let (v, omega, mats) = (&*v, &*omega, &*material);
         let w = SlotWriter(self.rev_heat.as_mut_ptr());
-        // pass 1: each pair once, by its first body: i's share summed, j's to j's slot
+        // pass 1, per block: each pair in contact once, by its first body (in the block):
+        // i's share summed, j's to j's slot. Energies with the end-of-step velocities: the
+        // velocity-Verlet work of the damping forces `−F_d · v_c dt` and the slip energy.
         self.own_heat
-            .par_iter_mut()
+            .par_chunks_mut(BLOCK)
+            .zip(self.heat.par_iter())
             .enumerate()
-            .with_min_len(256)
-            .for_each(|(i, acc)| {
-                for k in nl.own(i) {
-                    if touch[k] == 0 {
-                        continue;
-                    }
-                    let j = nl.pairs[k][1] as usize;
-                    let (si, sj) = split(&energy(k), ctx.pair(mats[i], mats[j]).beta_i);
+            .for_each(|(b, (acc, list))| {
+                acc.iter_mut().for_each(|a| *a = [0.0; 3]);
+                let i0 = b * BLOCK;
+                for (k, h) in list {
+                    let [i, j] = nl.pairs[*k as usize];
+                    let (i, j) = (i as usize, j as usize);
+                    let vc = contact_velocity(v[i], v[j], omega[i], omega[j], &h.n, h.ci, h.cj);
+                    let e_nd = if heat_n {
+                        -h.f_nd * vc.dot(&h.n) * dt
+                    } else {
+                        0.0
+                    };
+                    let (e_td, e_sl) = if heat_t {
+                        (-h.f_td.dot(&vc) * dt, h.e_slip)
+                    } else {
+                        (0.0, 0.0)
+                    };
+                    let (si, sj) = split(&[e_nd, e_td, e_sl], ctx.pair(mats[i], mats[j]).beta_i);
+                    let a = &mut acc[i - i0];
                     for c in 0..3 {
-                        acc[c] += si[c];
+                        a[c] += si[c];
                     }
                     // SAFETY: see `SlotWriter`; slot < np = rev_heat.len().
-                    unsafe { w.put(nl.rev_pos[k] as usize, sj) };
+                    unsafe { w.put(nl.rev_pos[*k as usize] as usize, sj) };
                 }
             });
-        // pass 2: the reverse shares, contiguous, in list order
+        // pass 2, per block of particles: the reverse shares (contiguous; zeros for pairs
+        // out of contact) added in list order, the particle's heat applied, and the column
+        // totals summed per block, then over the blocks in order (any thread count)
+        let th = thermal.as_mut().expect("thermal state with heat transfer");
         let rev_heat = &self.rev_heat;
-        self.own_heat
-            .par_iter_mut()
+        let mut track = heating.as_deref_mut().filter(|_| H::TRACK);
+        let block_cols: Vec<[f64; 3]> = self
+            .own_heat
+            .par_chunks_mut(BLOCK)
+            .zip(th.dq.par_chunks_mut(BLOCK))
+            .zip(match track.as_deref_mut() {
+                Some(t) => t.par_chunks_mut(BLOCK).map(Some).collect::<Vec<_>>(),
+                None => (0..n.div_ceil(BLOCK)).map(|_| None).collect(),
+            })
             .enumerate()
-            .with_min_len(256)
-            .for_each(|(i, acc)| {
-                let (s0, s1) = (nl.rev_start[i] as usize, nl.rev_start[i + 1] as usize);
-                for slot in s0..s1 {
-                    if touch[nl.rev[slot] as usize] != 0 {
+            .map(|(b, ((acc, dq), mut tr))| {
+                let mut cols = [0.0; 3];
+                for (li, (m, dq)) in acc.iter_mut().zip(dq.iter_mut()).enumerate() {
+                    let i = b * BLOCK + li;
+                    let slots = nl.rev_start[i] as usize..nl.rev_start[i + 1] as usize;
+                    for e in &rev_heat[slots] {
                         for c in 0..3 {
-                            acc[c] += rev_heat[slot][c];
+                            m[c] += e[c];
+                        }
+                    }
+                    *dq += m[0] + m[1] + m[2];
+                    for c in 0..3 {
+                        cols[c] += m[c];
+                    }
+                    if let Some(t) = tr.as_deref_mut() {
+                        for c in 0..3 {
+                            t[li][c] += m[c];
                         }
                     }
                 }
-            });
-        let th = p
-            .thermal
-            .as_mut()
-            .expect("thermal state with heat transfer");
-        let mut track = p.heating.as_mut();
+                cols
+            })
+            .collect();
         let mut cols = [0.0; 3];
-        for (i, m) in self.own_heat.iter().enumerate() {
-            th.dq[i] += m[0] + m[1] + m[2];
+        for bc in &block_cols {
             for c in 0..3 {
-                cols[c] += m[c];
-            }
-            if H::TRACK {
-                if let Some(t) = track.as_deref_mut() {
-                    for c in 0..3 {
-                        t[i][c] += m[c];
-                    }
-                }
+                cols[c] += bc[c];
             }
         }
         cols
@@ -577,6 +601,10 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
         if H::CONDUCTION {
             self.rev_cond.clear();
             self.rev_cond.resize(new.pairs.len(), RevConduction::default());
+        }
+        if H::HEATING {
+            self.rev_heat.clear();
+            self.rev_heat.resize(new.pairs.len(), [0.0; 3]);
         }
         if !T::HISTORY {
             self.touch.clear();
