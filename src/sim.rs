@@ -518,11 +518,8 @@ impl Simulation {
                     STABLE_RATIO * th.capacity[k] / th.conductance[k]
                 )));
             }
-            heat_particles::update_temperatures(&mut self.particles);
-            if let Some(th) = &self.particles.thermal {
-                if let Some(k) = th.temperature.iter().position(|t| !t.is_finite()) {
-                    return Err(self.non_finite(k, "temperature"));
-                }
+            if let Some(k) = heat_particles::update_temperatures(&mut self.particles) {
+                return Err(self.non_finite(k, "temperature"));
             }
             for m in &mut self.meshes {
                 m.update_temperature(dt);

@@ -13,6 +13,15 @@ pub const STABLE_RATIO: f64 = 0.5;
 /// ratio if not.
 pub fn check_stability(p: &Particles, dt: f64) -> Option<(usize, f64)> {
     let th = p.thermal.as_ref()?;
+    // the common case without a division: every particle has dt Σh_c < ½ m c
+    let stable = th
+        .conductance
+        .iter()
+        .zip(&th.capacity)
+        .all(|(g, c)| dt * g < STABLE_RATIO * c);
+    if stable {
+        return None;
+    }
     let mut worst: Option<(usize, f64)> = None;
     for k in 0..p.len() {
         let ratio = dt * th.conductance[k] / th.capacity[k];
@@ -23,13 +32,18 @@ pub fn check_stability(p: &Particles, dt: f64) -> Option<(usize, f64)> {
     worst
 }
 
-/// `T += dq / (m c)`, then clear the step's accumulators.
-pub fn update_temperatures(p: &mut Particles) {
-    if let Some(th) = &mut p.thermal {
-        for k in 0..th.temperature.len() {
-            th.temperature[k] += th.dq[k] / th.capacity[k];
-            th.dq[k] = 0.0;
-            th.conductance[k] = 0.0;
+/// `T += dq / (m c)`, then clear the step's accumulators. Returns the index of the first
+/// particle whose temperature is not finite.
+pub fn update_temperatures(p: &mut Particles) -> Option<usize> {
+    let th = p.thermal.as_mut()?;
+    let mut bad = None;
+    for k in 0..th.temperature.len() {
+        th.temperature[k] += th.dq[k] / th.capacity[k];
+        th.dq[k] = 0.0;
+        th.conductance[k] = 0.0;
+        if bad.is_none() && !th.temperature[k].is_finite() {
+            bad = Some(k);
         }
     }
+    bad
 }
