@@ -6,6 +6,7 @@
 //! it is the second body, so forces can be gathered per particle in a fixed order
 //! (deterministic for any thread count). Wall candidates per particle come from parry's BVH.
 
+use crate::contact::triangle::closest_point;
 use crate::laws::V3;
 use crate::mesh::wall::WallMesh;
 use rayon::prelude::*;
@@ -248,9 +249,29 @@ impl NeighborList {
     }
 }
 
+/// Is triangle `t` closer than `reach` to the reference-frame point `c`? Cheap box and
+/// bounding-sphere rejections first, then the exact closest point.
+#[inline]
+fn within(mesh: &WallMesh, t: u32, c: &V3, reach: f64) -> bool {
+    let r = V3::repeat(reach);
+    if !mesh.triangle_box_meets(t, &(c - r), &(c + r)) {
+        return false;
+    }
+    let topo = &mesh.topo;
+    let k = t as usize;
+    let outer = reach + topo.bound_radius[k];
+    if (c - topo.centroid[k]).norm_squared() >= outer * outer {
+        return false;
+    }
+    let [a, b, cc] = mesh.triangles[k].map(|v| &mesh.ref_vertices[v as usize]);
+    closest_point(c, a, b, cc, &topo.normal[k]).dist_sq < reach * reach
+}
+
 /// Wall candidates per particle (CSR over particles; per particle sorted by mesh, then
-/// triangle): the triangles whose bounding box meets the box of the particle's sphere grown
-/// by the skin, in the mesh's reference frame. One BVH query per group of `WALL_GROUP`
+/// triangle): the triangles closer than the particle's radius plus the skin to its centre,
+/// in the mesh's reference frame (the rebuild rule keeps the relative travel of particle
+/// and mesh below the skin, so no other triangle can come into contact before the next
+/// build). One BVH query per group of `WALL_GROUP`
 /// consecutive (so nearby) particles with the union of their boxes, then a box test per
 /// particle against the group's triangles; a group far from a mesh costs one query.
 fn wall_candidates(
@@ -288,12 +309,11 @@ fn wall_candidates(
                     }
                     group_tris.sort_unstable();
                     for (li, c) in c_ref.iter().enumerate() {
-                        let r = V3::repeat(radius[i0 + li] + skin);
-                        let (plo, phi) = (c - r, c + r);
+                        let reach = radius[i0 + li] + skin;
                         per[li].extend(
                             group_tris
                                 .iter()
-                                .filter(|&&t| mesh.triangle_box_meets(t, &plo, &phi))
+                                .filter(|&&t| within(mesh, t, c, reach))
                                 .map(|&t| (m as u16, t)),
                         );
                     }
