@@ -9,6 +9,9 @@ use rayon::prelude::*;
 /// (tunnelling through thin walls).
 pub const MAX_TRAVEL_FRACTION: f64 = 0.2;
 
+/// Particles per parallel task of the integration passes.
+const CHUNK: usize = 2048;
+
 /// What the first half-kick and drift found.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct DriftReport {
@@ -29,37 +32,36 @@ pub fn kick_drift(p: &mut Particles, dt: f64, x_build: &[V3], lo: &V3, hi: &V3) 
     let (force, torque, inv_mass, inv_inertia, radius) =
         (&p.force, &p.torque, &p.inv_mass, &p.inv_inertia, &p.radius);
     let limit_sq = MAX_TRAVEL_FRACTION * MAX_TRAVEL_FRACTION;
-    // (largest squared displacement, some particle too fast, some particle out)
+    // per chunk, a plain loop: (largest squared displacement, some particle too fast, some
+    // particle out); max and or combine the chunks exactly, in any order
     let (max_disp_sq, fast, left_domain) = p
         .x
-        .par_iter_mut()
-        .zip(p.v.par_iter_mut())
-        .zip(p.omega.par_iter_mut())
+        .par_chunks_mut(CHUNK)
+        .zip(p.v.par_chunks_mut(CHUNK))
+        .zip(p.omega.par_chunks_mut(CHUNK))
         .enumerate()
-        .with_min_len(1024)
-        .fold(
-            || (0.0f64, false, false),
-            |(d2, fast, out), (k, ((x, v), w))| {
+        .map(|(c, ((xs, vs), ws))| {
+            let (mut d2, mut fast, mut out) = (0.0f64, false, false);
+            for l in 0..xs.len() {
+                let k = c * CHUNK + l;
+                let (x, v, w) = (&mut xs[l], &mut vs[l], &mut ws[l]);
                 *v += force[k] * (h * inv_mass[k]);
                 *w += torque[k] * (h * inv_inertia[k]);
                 let step = *v * dt;
                 *x += step;
-                let disp = match x_build.get(k) {
-                    Some(b) => (*x - b).norm_squared(),
-                    None => 0.0,
-                };
+                if let Some(b) = x_build.get(k) {
+                    d2 = d2.max((*x - b).norm_squared());
+                }
                 let r = radius[k];
                 // NaN compares false: a non-finite position counts as out of the domain
                 let inside = (x.x >= lo.x && x.x <= hi.x)
                     && (x.y >= lo.y && x.y <= hi.y)
                     && (x.z >= lo.z && x.z <= hi.z);
-                (
-                    d2.max(disp),
-                    fast | (step.norm_squared() > limit_sq * r * r),
-                    out | !inside,
-                )
-            },
-        )
+                fast |= step.norm_squared() > limit_sq * r * r;
+                out |= !inside;
+            }
+            (d2, fast, out)
+        })
         .reduce(
             || (0.0, false, false),
             |a, b| (a.0.max(b.0), a.1 | b.1, a.2 | b.2),
@@ -87,19 +89,27 @@ pub fn kick(p: &mut Particles, dt: f64) -> Option<usize> {
     let h = 0.5 * dt;
     let (force, torque, inv_mass, inv_inertia) =
         (&p.force, &p.torque, &p.inv_mass, &p.inv_inertia);
-    p.v.par_iter_mut()
-        .zip(p.omega.par_iter_mut())
+    p.v.par_chunks_mut(CHUNK)
+        .zip(p.omega.par_chunks_mut(CHUNK))
         .enumerate()
-        .with_min_len(512)
-        .filter_map(|(k, (v, w))| {
-            *v += force[k] * (h * inv_mass[k]);
-            *w += torque[k] * (h * inv_inertia[k]);
-            let ok = v.iter().chain(w.iter()).all(|c| c.is_finite());
-            if ok {
-                None
-            } else {
-                Some(k)
+        .filter_map(|(c, (vs, ws))| {
+            let mut bad = None;
+            for l in 0..vs.len() {
+                let k = c * CHUNK + l;
+                let (v, w) = (&mut vs[l], &mut ws[l]);
+                *v += force[k] * (h * inv_mass[k]);
+                *w += torque[k] * (h * inv_inertia[k]);
+                let ok = v.x.is_finite()
+                    & v.y.is_finite()
+                    & v.z.is_finite()
+                    & w.x.is_finite()
+                    & w.y.is_finite()
+                    & w.z.is_finite();
+                if !ok && bad.is_none() {
+                    bad = Some(k);
+                }
             }
+            bad
         })
         .min()
 }
