@@ -339,6 +339,50 @@ fn wall_candidates(
 mod tests {
     use super::*;
 
+    /// Pairs by brute force over all (i, j), i < j, of particles in spatial order.
+    fn brute_pairs(xs: &[V3], rs: &[f64], skin: f64) -> Vec<[u32; 2]> {
+        let mut brute = Vec::new();
+        for i in 0..xs.len() {
+            for j in i + 1..xs.len() {
+                if (xs[i] - xs[j]).norm() < rs[i] + rs[j] + skin {
+                    brute.push([i as u32, j as u32]);
+                }
+            }
+        }
+        brute
+    }
+
+    #[test]
+    fn sparse_grid_falls_back_to_binary_search_and_finds_the_same_pairs() {
+        // three tight clusters 30 m apart with 8 mm cells: far more cells than 16 n, so
+        // the cells are found by binary search instead of the dense table
+        let mut s: u64 = 11;
+        let mut rnd = || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let centres = [V3::new(1.0, 1.0, 1.0), V3::new(31.0, 1.0, 1.0), V3::new(1.0, 1.0, 31.0)];
+        let mut x = Vec::new();
+        for c in &centres {
+            for _ in 0..60 {
+                x.push(c + V3::new(rnd(), rnd(), rnd()) * 0.03);
+            }
+        }
+        let n = x.len();
+        let r = vec![0.003; n];
+        let (lo, skin) = (V3::zeros(), 0.002);
+        let h = 2.0 * 0.003 + skin;
+        let ids: Vec<u64> = (0..n as u64).collect();
+        let order = spatial_order(&x, &ids, &vec![true; n], &lo, h);
+        let xs: Vec<V3> = order.iter().map(|&k| x[k as usize]).collect();
+        let coords: Vec<[u64; 3]> = xs.iter().map(|p| cell_coords(p, &lo, h)).collect();
+        assert!(DenseGrid::new(&coords).is_none(), "the test must exercise the fallback");
+        let nl = NeighborList::build(&xs, &r, &lo, h, skin, &[], 0.0);
+        let brute = brute_pairs(&xs, &r, skin);
+        assert!(brute.len() > 100, "clusters dense enough to have pairs");
+        assert_eq!(nl.pairs, brute);
+    }
+
     #[test]
     fn half_list_equals_brute_force() {
         let mut s: u64 = 7;
@@ -357,14 +401,9 @@ mod tests {
         let xs: Vec<V3> = order.iter().map(|&k| x[k as usize]).collect();
         let rs: Vec<f64> = order.iter().map(|&k| r[k as usize]).collect();
         let nl = NeighborList::build(&xs, &rs, &lo, h, skin, &[], 0.0);
-        let mut brute = Vec::new();
-        for i in 0..n {
-            for j in i + 1..n {
-                if (xs[i] - xs[j]).norm() < rs[i] + rs[j] + skin {
-                    brute.push([i as u32, j as u32]);
-                }
-            }
-        }
+        let coords: Vec<[u64; 3]> = xs.iter().map(|p| cell_coords(p, &lo, h)).collect();
+        assert!(DenseGrid::new(&coords).is_some(), "the dense table is used here");
+        let brute = brute_pairs(&xs, &rs, skin);
         assert_eq!(nl.pairs, brute);
         let total_rev: usize = (0..n).map(|i| nl.rev_of(i).len()).sum();
         assert_eq!(total_rev, brute.len());
