@@ -34,38 +34,37 @@ pub fn kick_drift(p: &mut Particles, dt: f64, x_build: &[V3], lo: &V3, hi: &V3) 
     let limit_sq = MAX_TRAVEL_FRACTION * MAX_TRAVEL_FRACTION;
     // per chunk, a plain loop: (largest squared displacement, some particle too fast, some
     // particle out); max and or combine the chunks exactly, in any order
-    let (max_disp_sq, fast, left_domain) = p
-        .x
-        .par_chunks_mut(CHUNK)
-        .zip(p.v.par_chunks_mut(CHUNK))
-        .zip(p.omega.par_chunks_mut(CHUNK))
-        .enumerate()
-        .map(|(c, ((xs, vs), ws))| {
-            let (mut d2, mut fast, mut out) = (0.0f64, false, false);
-            for l in 0..xs.len() {
-                let k = c * CHUNK + l;
-                let (x, v, w) = (&mut xs[l], &mut vs[l], &mut ws[l]);
-                *v += force[k] * (h * inv_mass[k]);
-                *w += torque[k] * (h * inv_inertia[k]);
-                let step = *v * dt;
-                *x += step;
-                if let Some(b) = x_build.get(k) {
-                    d2 = d2.max((*x - b).norm_squared());
+    let (max_disp_sq, fast, left_domain) =
+        p.x.par_chunks_mut(CHUNK)
+            .zip(p.v.par_chunks_mut(CHUNK))
+            .zip(p.omega.par_chunks_mut(CHUNK))
+            .enumerate()
+            .map(|(c, ((xs, vs), ws))| {
+                let (mut d2, mut fast, mut out) = (0.0f64, false, false);
+                for l in 0..xs.len() {
+                    let k = c * CHUNK + l;
+                    let (x, v, w) = (&mut xs[l], &mut vs[l], &mut ws[l]);
+                    *v += force[k] * (h * inv_mass[k]);
+                    *w += torque[k] * (h * inv_inertia[k]);
+                    let step = *v * dt;
+                    *x += step;
+                    if let Some(b) = x_build.get(k) {
+                        d2 = d2.max((*x - b).norm_squared());
+                    }
+                    let r = radius[k];
+                    // NaN compares false: a non-finite position counts as out of the domain
+                    let inside = (x.x >= lo.x && x.x <= hi.x)
+                        && (x.y >= lo.y && x.y <= hi.y)
+                        && (x.z >= lo.z && x.z <= hi.z);
+                    fast |= step.norm_squared() > limit_sq * r * r;
+                    out |= !inside;
                 }
-                let r = radius[k];
-                // NaN compares false: a non-finite position counts as out of the domain
-                let inside = (x.x >= lo.x && x.x <= hi.x)
-                    && (x.y >= lo.y && x.y <= hi.y)
-                    && (x.z >= lo.z && x.z <= hi.z);
-                fast |= step.norm_squared() > limit_sq * r * r;
-                out |= !inside;
-            }
-            (d2, fast, out)
-        })
-        .reduce(
-            || (0.0, false, false),
-            |a, b| (a.0.max(b.0), a.1 | b.1, a.2 | b.2),
-        );
+                (d2, fast, out)
+            })
+            .reduce(
+                || (0.0, false, false),
+                |a, b| (a.0.max(b.0), a.1 | b.1, a.2 | b.2),
+            );
     let mut report = DriftReport {
         max_disp_sq,
         left_domain,
@@ -87,8 +86,7 @@ pub fn kick_drift(p: &mut Particles, dt: f64, x_build: &[V3], lo: &V3, hi: &V3) 
 /// `v += ½ dt F/m; ω += ½ dt τ/I`. Returns the index of a particle with a non-finite state.
 pub fn kick(p: &mut Particles, dt: f64) -> Option<usize> {
     let h = 0.5 * dt;
-    let (force, torque, inv_mass, inv_inertia) =
-        (&p.force, &p.torque, &p.inv_mass, &p.inv_inertia);
+    let (force, torque, inv_mass, inv_inertia) = (&p.force, &p.torque, &p.inv_mass, &p.inv_inertia);
     p.v.par_chunks_mut(CHUNK)
         .zip(p.omega.par_chunks_mut(CHUNK))
         .enumerate()

@@ -410,8 +410,7 @@ impl Simulation {
             self.time,
         );
         self.nl.builds = builds + 1;
-        self.pp
-            .remap(&old_nl, &order, &self.nl);
+        self.pp.remap(&old_nl, &order, &self.nl);
         self.times.neighbor += t0.elapsed();
     }
 

@@ -459,22 +459,21 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
             Some(t) => (&mut t.dq[..], &mut t.conductance[..]),
             None => (&mut [][..], &mut [][..]),
         };
-        let rev_pass =
-            |i: usize, f: &mut V3, t: &mut V3, heat: Option<(&mut f64, &mut f64)>| {
-                let slots = nl.rev_start[i] as usize..nl.rev_start[i + 1] as usize;
-                let (mut fi, mut ti) = (*f, *t);
-                for o in &rev_out[slots.clone()] {
-                    fi += o.f;
-                    ti += o.t;
+        let rev_pass = |i: usize, f: &mut V3, t: &mut V3, heat: Option<(&mut f64, &mut f64)>| {
+            let slots = nl.rev_start[i] as usize..nl.rev_start[i + 1] as usize;
+            let (mut fi, mut ti) = (*f, *t);
+            for o in &rev_out[slots.clone()] {
+                fi += o.f;
+                ti += o.t;
+            }
+            (*f, *t) = (fi, ti);
+            if let Some((dq, g)) = heat {
+                for c in &rev_cond[slots] {
+                    *dq += c.dq;
+                    *g += c.h;
                 }
-                (*f, *t) = (fi, ti);
-                if let Some((dq, g)) = heat {
-                    for c in &rev_cond[slots] {
-                        *dq += c.dq;
-                        *g += c.h;
-                    }
-                }
-            };
+            }
+        };
         let it = force.par_iter_mut().zip(torque.par_iter_mut()).enumerate();
         if H::CONDUCTION {
             it.zip(dq.par_iter_mut().zip(g.par_iter_mut()))
@@ -600,7 +599,8 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
         self.rev_out.resize(new.pairs.len(), RevOut::default());
         if H::CONDUCTION {
             self.rev_cond.clear();
-            self.rev_cond.resize(new.pairs.len(), RevConduction::default());
+            self.rev_cond
+                .resize(new.pairs.len(), RevConduction::default());
         }
         if H::HEATING {
             self.rev_heat.clear();

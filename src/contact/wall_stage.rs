@@ -286,7 +286,10 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
             SlotWriter(torque.as_mut_ptr()),
             SlotWriter(hits_out.as_mut_ptr()),
         );
-        let (sw, rw) = (SlotWriter(springs.as_mut_ptr()), SlotWriter(recs.as_mut_ptr()));
+        let (sw, rw) = (
+            SlotWriter(springs.as_mut_ptr()),
+            SlotWriter(recs.as_mut_ptr()),
+        );
         let mut work = std::mem::take(&mut self.work);
         self.near
             .par_iter()

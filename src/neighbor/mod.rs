@@ -361,7 +361,11 @@ mod tests {
             s = s.wrapping_mul(6364136223846793005).wrapping_add(1);
             (s >> 11) as f64 / (1u64 << 53) as f64
         };
-        let centres = [V3::new(1.0, 1.0, 1.0), V3::new(31.0, 1.0, 1.0), V3::new(1.0, 1.0, 31.0)];
+        let centres = [
+            V3::new(1.0, 1.0, 1.0),
+            V3::new(31.0, 1.0, 1.0),
+            V3::new(1.0, 1.0, 31.0),
+        ];
         let mut x = Vec::new();
         for c in &centres {
             for _ in 0..60 {
@@ -376,11 +380,67 @@ mod tests {
         let order = spatial_order(&x, &ids, &vec![true; n], &lo, h);
         let xs: Vec<V3> = order.iter().map(|&k| x[k as usize]).collect();
         let coords: Vec<[u64; 3]> = xs.iter().map(|p| cell_coords(p, &lo, h)).collect();
-        assert!(DenseGrid::new(&coords).is_none(), "the test must exercise the fallback");
+        assert!(
+            DenseGrid::new(&coords).is_none(),
+            "the test must exercise the fallback"
+        );
         let nl = NeighborList::build(&xs, &r, &lo, h, skin, &[], 0.0);
         let brute = brute_pairs(&xs, &r, skin);
         assert!(brute.len() > 100, "clusters dense enough to have pairs");
         assert_eq!(nl.pairs, brute);
+    }
+
+    #[test]
+    fn wall_candidates_are_exactly_the_triangles_within_radius_plus_skin() {
+        use crate::mesh::generate::{hopper, HopperParams};
+        use crate::mesh::motion::Motion;
+        let raw = hopper(&HopperParams::default());
+        let mesh = WallMesh::new("h".into(), 0, &raw, 0.25, Motion::default()).unwrap();
+        let (lo_m, hi_m) = mesh
+            .ref_vertices
+            .iter()
+            .fold((V3::repeat(f64::MAX), V3::repeat(f64::MIN)), |(a, b), v| {
+                (a.inf(v), b.sup(v))
+            });
+        // particles anywhere in the hopper's box (many near its cone and cylinder)
+        let mut s: u64 = 5;
+        let mut rnd = || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let n = 3000;
+        let size = hi_m - lo_m;
+        let x: Vec<V3> = (0..n)
+            .map(|_| lo_m + V3::new(rnd() * size.x, rnd() * size.y, rnd() * size.z))
+            .collect();
+        let r: Vec<f64> = (0..n).map(|_| 0.001 + 0.001 * rnd()).collect();
+        let skin = 0.0005;
+        let lo = lo_m - V3::repeat(0.01);
+        let h = 2.0 * 0.002 + skin;
+        let ids: Vec<u64> = (0..n as u64).collect();
+        let order = spatial_order(&x, &ids, &vec![true; n], &lo, h);
+        let xs: Vec<V3> = order.iter().map(|&k| x[k as usize]).collect();
+        let rs: Vec<f64> = order.iter().map(|&k| r[k as usize]).collect();
+        let nl = NeighborList::build(&xs, &rs, &lo, h, skin, std::slice::from_ref(&mesh), 0.0);
+        let mut found = 0;
+        for i in 0..n {
+            let reach = rs[i] + skin;
+            let brute: Vec<(u16, u32)> = (0..mesh.triangles.len() as u32)
+                .filter(|&t| {
+                    let [a, b, c] =
+                        mesh.triangles[t as usize].map(|v| &mesh.ref_vertices[v as usize]);
+                    let cl = closest_point(&xs[i], a, b, c, &mesh.topo.normal[t as usize]);
+                    cl.dist_sq < reach * reach
+                })
+                .map(|t| (0u16, t))
+                .collect();
+            found += brute.len();
+            assert_eq!(nl.walls_of(i), &brute[..], "particle {i}");
+        }
+        assert!(
+            found > 1000,
+            "enough particles near the wall ({found} candidates)"
+        );
     }
 
     #[test]
@@ -402,7 +462,10 @@ mod tests {
         let rs: Vec<f64> = order.iter().map(|&k| r[k as usize]).collect();
         let nl = NeighborList::build(&xs, &rs, &lo, h, skin, &[], 0.0);
         let coords: Vec<[u64; 3]> = xs.iter().map(|p| cell_coords(p, &lo, h)).collect();
-        assert!(DenseGrid::new(&coords).is_some(), "the dense table is used here");
+        assert!(
+            DenseGrid::new(&coords).is_some(),
+            "the dense table is used here"
+        );
         let brute = brute_pairs(&xs, &rs, skin);
         assert_eq!(nl.pairs, brute);
         let total_rev: usize = (0..n).map(|i| nl.rev_of(i).len()).sum();
