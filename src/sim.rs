@@ -314,14 +314,30 @@ impl Simulation {
         let n = p.len();
         let thermal_ok = p.thermal.is_some() == sim.particles.thermal.is_some()
             && p.heating.is_some() == sim.particles.heating.is_some();
+        let th_lens = p.thermal.as_ref().map_or(vec![], |t| {
+            vec![
+                t.temperature.len(),
+                t.capacity.len(),
+                t.dq.len(),
+                t.conductance.len(),
+            ]
+        });
         let lens_ok = [
             p.x.len(),
             p.v.len(),
             p.omega.len(),
+            p.force.len(),
+            p.torque.len(),
             p.radius.len(),
             p.mass.len(),
+            p.inertia.len(),
+            p.inv_mass.len(),
+            p.inv_inertia.len(),
+            p.material.len(),
+            p.heating.as_ref().map_or(n, |h| h.len()),
         ]
         .iter()
+        .chain(&th_lens)
         .all(|&l| l == n)
             && st.nl.own_start.len() == n + 1
             && st.nl.x_build.len() == n

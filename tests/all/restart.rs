@@ -170,11 +170,23 @@ fn restart_refuses_a_changed_case_a_missing_checkpoint_and_a_finished_run() {
     let changed = text.replace("coefficientFriction = 0.5", "coefficientFriction = 0.3");
     let e = run_in(&dir, &changed, true, false).unwrap_err().to_string();
     assert!(e.contains("may change only simulation.end_time"), "{e}");
+    // a checkpoint that decodes but whose arrays disagree (one particle's 1/m missing) is
+    // refused before the run, not an index panic during it
+    let longer = small_case("drum_short", 50, 0.004);
+    let good = checkpoint::read(&dir.join("out")).unwrap();
+    let mut bad = good.clone();
+    bad.sim.particles.inv_mass.pop();
+    checkpoint::write(&dir.join("out"), &bad).unwrap();
+    let e = run_in(&dir, &longer, true, false).unwrap_err().to_string();
+    assert!(
+        e.contains("particle state does not fit") && e.contains("checkpoint"),
+        "{e}"
+    );
+    checkpoint::write(&dir.join("out"), &good).unwrap();
     // a damaged checkpoint is a clear error, not a panic
     let ck = dir.join("out").join(checkpoint::CHECKPOINT_FILE);
     let bytes = std::fs::read(&ck).unwrap();
     std::fs::write(&ck, &bytes[..bytes.len() / 2]).unwrap();
-    let longer = small_case("drum_short", 50, 0.004);
     let e = run_in(&dir, &longer, true, false).unwrap_err().to_string();
     assert!(e.contains("damaged"), "{e}");
 }
