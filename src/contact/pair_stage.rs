@@ -16,7 +16,7 @@
 //! (velocity-Verlet work of the damping force, `F_d · v_{n+1} dt`) from that list and
 //! gathers the shares per particle the same two-pass way.
 
-use crate::heat::{split, HeatMode, ModeEnergies};
+use crate::heat::{dissipated, split, HeatMode, ModeEnergies};
 use crate::laws::conduction::{conductance, overlap_circle_sq_spheres};
 use crate::laws::normal::{normal_force, NormalLaw};
 use crate::laws::pair::PairCoeff;
@@ -527,17 +527,8 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
                     let [i, j] = nl.pairs[*k as usize];
                     let (i, j) = (i as usize, j as usize);
                     let vc = contact_velocity(v[i], v[j], omega[i], omega[j], &h.n, h.ci, h.cj);
-                    let e_nd = if heat_n {
-                        -h.f_nd * vc.dot(&h.n) * dt
-                    } else {
-                        0.0
-                    };
-                    let (e_td, e_sl) = if heat_t {
-                        (-h.f_td.dot(&vc) * dt, h.e_slip)
-                    } else {
-                        (0.0, 0.0)
-                    };
-                    let (si, sj) = split(&[e_nd, e_td, e_sl], ctx.pair(mats[i], mats[j]).beta_i);
+                    let e = dissipated(h.f_nd, &h.f_td, h.e_slip, &vc, &h.n, dt, heat_n, heat_t);
+                    let (si, sj) = split(&e, ctx.pair(mats[i], mats[j]).beta_i);
                     let a = &mut acc[i - i0];
                     for c in 0..3 {
                         a[c] += si[c];

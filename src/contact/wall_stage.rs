@@ -11,7 +11,7 @@
 
 use super::pair_stage::{SlotWriter, StepCtx};
 use super::wall::{sphere_mesh_contacts, WallHit};
-use crate::heat::{split, HeatMode, HeatTally};
+use crate::heat::{dissipated, split, HeatMode, HeatTally};
 use crate::laws::conduction::{conductance, overlap_circle_sq_wall};
 use crate::laws::normal::{normal_force, NormalLaw};
 use crate::laws::tangential::{history_step, no_history_force, TangentialLaw};
@@ -347,17 +347,9 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
                     if H::HEATING {
                         let vw = poses[r.mesh as usize].surface_velocity(&r.point);
                         let vc = v[i] - vw - (omega[i] * r.lever).cross(&r.n);
-                        let e_nd = if heat_n {
-                            -r.f_nd * vc.dot(&r.n) * dt
-                        } else {
-                            0.0
-                        };
-                        let (e_td, e_sl) = if heat_t {
-                            (-r.f_td.dot(&vc) * dt, r.e_slip)
-                        } else {
-                            (0.0, 0.0)
-                        };
-                        let (sp, sw) = split(&[e_nd, e_td, e_sl], r.beta_p);
+                        let e =
+                            dissipated(r.f_nd, &r.f_td, r.e_slip, &vc, &r.n, dt, heat_n, heat_t);
+                        let (sp, sw) = split(&e, r.beta_p);
                         r.e_wall = sw;
                         for c in 0..3 {
                             m[c] += sp[c];

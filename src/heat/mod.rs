@@ -1,10 +1,12 @@
 //! Stage 4: heat bookkeeping. Which thermal effects a run carries is a type
 //! ([`HeatMode`]): [`Cold`] (no heat transfer: no thermal code or state at all),
 //! [`Conduct`] (conduction only) and [`Heated`] (conduction + surface heating, with or
-//! without tracking). The dissipated energies of a contact are split by the Nguyen
-//! partition ([`split`]).
+//! without tracking). The dissipated energies of a contact ([`dissipated`]) are split by
+//! the Nguyen partition ([`split`]).
 
 pub mod particles;
+
+use crate::laws::V3;
 
 /// The thermal effects compiled into a contact stage.
 pub trait HeatMode: Copy + Send + Sync + Default + 'static {
@@ -43,6 +45,32 @@ impl<const T: bool> HeatMode for Heated<T> {
 /// Energies (J) dissipated by one contact in one step, per mode:
 /// normal damping, tangential damping, slip.
 pub type ModeEnergies = [f64; 3];
+
+/// Energies one contact dissipated over the step, with the contact velocity `v_c` of the
+/// end of the step (velocity-Verlet work of the damping forces, DESIGN.md §1.5):
+/// normal damping `−F_nd (v_c · n) dt`, tangential damping `−F_td · v_c dt`, slip
+/// `μ|F_n| · slipped distance` (`e_slip`, from the force pass). A mode that is off
+/// (`heat_n`, `heat_t`: the seed's `heating_*` settings) is zero.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub fn dissipated(
+    f_nd: f64,
+    f_td: &V3,
+    e_slip: f64,
+    v_c: &V3,
+    n: &V3,
+    dt: f64,
+    heat_n: bool,
+    heat_t: bool,
+) -> ModeEnergies {
+    let e_nd = if heat_n { -f_nd * v_c.dot(n) * dt } else { 0.0 };
+    let (e_td, e_sl) = if heat_t {
+        (-f_td.dot(v_c) * dt, e_slip)
+    } else {
+        (0.0, 0.0)
+    };
+    [e_nd, e_td, e_sl]
+}
 
 /// Split `e` between body i (share `beta_i`) and body j (the rest, computed as the
 /// difference so that the two shares sum to the whole to rounding).
