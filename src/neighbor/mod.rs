@@ -339,6 +339,14 @@ fn wall_candidates(
 mod tests {
     use super::*;
 
+    /// A reproducible uniform generator on [0, 1) (64-bit LCG, top 53 bits).
+    fn uniform(mut s: u64) -> impl FnMut() -> f64 {
+        move || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
     /// Pairs by brute force over all (i, j), i < j, of particles in spatial order.
     fn brute_pairs(xs: &[V3], rs: &[f64], skin: f64) -> Vec<[u32; 2]> {
         let mut brute = Vec::new();
@@ -356,11 +364,7 @@ mod tests {
     fn sparse_grid_falls_back_to_binary_search_and_finds_the_same_pairs() {
         // three tight clusters 30 m apart with 8 mm cells: far more cells than 16 n, so
         // the cells are found by binary search instead of the dense table
-        let mut s: u64 = 11;
-        let mut rnd = || {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1);
-            (s >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rnd = uniform(11);
         let centres = [
             V3::new(1.0, 1.0, 1.0),
             V3::new(31.0, 1.0, 1.0),
@@ -403,11 +407,7 @@ mod tests {
                 (a.inf(v), b.sup(v))
             });
         // particles anywhere in the hopper's box (many near its cone and cylinder)
-        let mut s: u64 = 5;
-        let mut rnd = || {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1);
-            (s >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rnd = uniform(5);
         let n = 3000;
         let size = hi_m - lo_m;
         let x: Vec<V3> = (0..n)
@@ -445,11 +445,7 @@ mod tests {
 
     #[test]
     fn half_list_equals_brute_force() {
-        let mut s: u64 = 7;
-        let mut rnd = || {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1);
-            (s >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rnd = uniform(7);
         let n = 400;
         let x: Vec<V3> = (0..n).map(|_| V3::new(rnd(), rnd(), rnd()) * 0.1).collect();
         let r: Vec<f64> = (0..n).map(|_| 0.002 + 0.002 * rnd()).collect();
