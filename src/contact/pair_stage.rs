@@ -17,15 +17,14 @@
 //! gathers the shares per particle the same two-pass way.
 
 use crate::heat::{dissipated, split, HeatMode, ModeEnergies};
-use crate::laws::normal::NormalLaw;
+use crate::laws::conduction::{conductance, overlap_circle_sq_spheres};
+use crate::laws::normal::{normal_force, NormalLaw};
 use crate::laws::pair::PairCoeff;
-use crate::laws::tangential::TangentialLaw;
+use crate::laws::tangential::{history_step, no_history_force, TangentialLaw};
 use crate::laws::V3;
 use crate::neighbor::NeighborList;
 use crate::particles::Particles;
 use rayon::prelude::*;
-
-use super::pair_lanes::{KernelCtx, Lanes, PairIn};
 use std::marker::PhantomData;
 
 /// Settings shared by the contact stages in one step.
@@ -307,11 +306,63 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
         let cond_slots = SlotWriter(self.rev_cond.as_mut_ptr());
         let heat_slots = SlotWriter(self.rev_heat.as_mut_ptr());
         debug_assert_eq!(nl.rev_pos.len(), np);
-        let kc = KernelCtx {
-            law,
-            dt,
-            clip: ctx.clip,
-            stiffness_work: ctx.stiffness_work,
+        // One pair (i, j) in contact, `d = x_i − x_j`, `r2 = |d|²`: spring and heat record
+        // updated; returns the force on i, the torque direction `−n × F_t` with the lever
+        // arms, and (with heat transfer) the heat conducted into i this step and the
+        // conductance.
+        let kernel = |i: usize,
+                      j: usize,
+                      d: V3,
+                      r2: f64,
+                      spring: Option<&mut V3>,
+                      heat: Option<&mut PairHeat>|
+         -> (V3, V3, f64, f64, f64, f64, f64) {
+            let (ri, rj) = (radius[i], radius[j]);
+            let rs = ri + rj;
+            let r = r2.sqrt();
+            let n = d / r;
+            let delta = rs - r;
+            let pc = ctx.pair(material[i], material[j]);
+            let r_star = ri * rj / rs;
+            let m_star = mass[i] * mass[j] / (mass[i] + mass[j]);
+            let c = law.coeffs(pc, delta, r_star, m_star);
+            let (ci, cj) = (ri - 0.5 * delta, rj - 0.5 * delta);
+            let vr = v[i] - v[j];
+            let vn = vr.dot(&n);
+            let vt = (vr - n * vn) - (omega[i] * ci + omega[j] * cj).cross(&n);
+            let f_n = normal_force(&c, vn, ctx.clip);
+            let mut stiff = 0.0;
+            let (f_t, f_td, slip) = if T::HISTORY {
+                let s = spring.expect("history allocated");
+                // δ̇ = −v_n: the step's change of k_t at the old spring length
+                if ctx.stiffness_work {
+                    stiff = 0.5 * s.norm_squared() * law.dkt_ddelta(&c, delta) * (-vn * dt);
+                }
+                let st = history_step(*s, n, vt, dt, c.k_t, c.gamma_t, pc.mu, f_n.abs());
+                *s = st.spring;
+                (st.f_t, st.f_damp, st.slip_distance)
+            } else {
+                let f = no_history_force(vt, c.gamma_t, pc.mu, f_n.abs());
+                (f, f, 0.0)
+            };
+            if H::HEATING {
+                *heat.expect("heat allocated") = PairHeat {
+                    n,
+                    ci,
+                    cj,
+                    f_nd: f_n - c.f_elastic,
+                    f_td,
+                    e_slip: pc.mu * f_n.abs() * slip,
+                };
+            }
+            let (dq, hc) = if H::CONDUCTION {
+                let t = temps.expect("temperatures allocated");
+                let hc = conductance(pc.lambda_eff, overlap_circle_sq_spheres(ri, rj, r));
+                (hc * (t[j] - t[i]) * dt, hc)
+            } else {
+                (0.0, 0.0)
+            };
+            (n * f_n + f_t, -n.cross(&f_t), ci, cj, dq, hc, stiff)
         };
         // pass 1, per block of particles: own pairs summed into the particle (accumulated
         // locally, stored once), the reverse share written to the pair's reverse slot; the
@@ -335,52 +386,18 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
             if let Some(hl) = heat_out.as_deref_mut() {
                 hl.clear();
             }
-            // the block's contacts in list order, in batches of `LANES`; a particle's
-            // conduction summed from zero, then added (as one particle at a time would)
-            let mut q_loc = [0.0; BLOCK];
-            let mut g_loc = [0.0; BLOCK];
-            let mut lanes = Lanes::new();
-            let mut flush = |lanes: &mut Lanes,
-                             force: &mut [V3],
-                             torque: &mut [V3],
-                             touch_spring: &mut [V3]| {
-                lanes.eval::<N, T, H>(&kc);
-                for l in 0..lanes.len {
-                    let (k, li) = (lanes.k[l] as usize, lanes.li[l] as usize);
-                    let o = lanes.result(l);
-                    work += o.stiff;
-                    force[li] += o.f;
-                    torque[li] += o.t * o.ci;
-                    if T::HISTORY {
-                        touch_spring[k - b.k0] = o.s;
-                    }
-                    if let Some(hl) = heat_out.as_deref_mut() {
-                        hl.push((k as u32, o.heat));
-                    }
-                    let slot = nl.rev_pos[k] as usize;
-                    // SAFETY: see `SlotWriter`; slot < np = rev_out.len() = rev_cond.len().
-                    unsafe { w.put(slot, RevOut { f: -o.f, t: o.t * o.cj }) };
-                    if H::CONDUCTION {
-                        q_loc[li] += o.dq;
-                        g_loc[li] += o.hc;
-                        unsafe { wc.put(slot, RevConduction { dq: -o.dq, h: o.hc }) };
-                    }
-                }
-                lanes.len = 0;
-            };
-            for li in 0..b.force.len() {
+            for (li, (f, tq)) in b.force.iter_mut().zip(b.torque.iter_mut()).enumerate() {
                 let i = b.i0 + li;
-                let (xi, ri, vi, wi, mi, mat_i) =
-                    (x[i], radius[i], v[i], omega[i], mass[i], material[i]);
-                let ti = temps.map_or(0.0, |t| t[i]);
+                let (xi, ri) = (x[i], radius[i]);
+                let (mut fi, mut ti) = (*f, *tq);
+                let (mut qi, mut gi) = (0.0, 0.0);
                 let own = nl.own(i);
                 for (k, pr) in own.clone().zip(&nl.pairs[own]) {
                     let j = pr[1] as usize;
                     let lk = k - b.k0;
                     let d = xi - x[j];
                     let r2 = d.norm_squared();
-                    let rj = radius[j];
-                    let rs = ri + rj;
+                    let rs = ri + radius[j];
                     if r2 >= rs * rs {
                         // the contact ended (or never began): the history and the reverse
                         // share are reset (a non-contact's reverse slot holds zeros)
@@ -402,31 +419,34 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
                         continue;
                     }
                     b.touch[lk] = 1;
-                    let pin = PairIn {
-                        d,
-                        r2,
-                        ri,
-                        rj,
-                        mi,
-                        mj: mass[j],
-                        vr: vi - v[j],
-                        wi,
-                        wj: omega[j],
-                        s: if T::HISTORY { b.spring[lk] } else { V3::zeros() },
-                        ti,
-                        tj: temps.map_or(0.0, |t| t[j]),
+                    let s = if T::HISTORY {
+                        Some(&mut b.spring[lk])
+                    } else {
+                        None
                     };
-                    lanes.push(k, li, &pin, ctx.pair(mat_i, material[j]));
-                    if lanes.is_full() {
-                        flush(&mut lanes, b.force, b.torque, b.spring);
+                    let mut rec = PairHeat::default();
+                    let h = if H::HEATING { Some(&mut rec) } else { None };
+                    let (fp, t, ci, cj, q, hc, stiff) = kernel(i, j, d, r2, s, h);
+                    if let Some(hl) = heat_out.as_deref_mut() {
+                        hl.push((k as u32, rec));
+                    }
+                    work += stiff;
+                    fi += fp;
+                    ti += t * ci;
+                    let slot = nl.rev_pos[k] as usize;
+                    // SAFETY: see `SlotWriter`; slot < np = rev_out.len() = rev_cond.len().
+                    unsafe { w.put(slot, RevOut { f: -fp, t: t * cj }) };
+                    if H::CONDUCTION {
+                        qi += q;
+                        gi += hc;
+                        unsafe { wc.put(slot, RevConduction { dq: -q, h: hc }) };
                     }
                 }
-            }
-            flush(&mut lanes, b.force, b.torque, b.spring);
-            if H::CONDUCTION {
-                for li in 0..b.force.len() {
-                    b.dq[li] += q_loc[li];
-                    b.g[li] += g_loc[li];
+                *f = fi;
+                *tq = ti;
+                if H::CONDUCTION {
+                    b.dq[li] += qi;
+                    b.g[li] += gi;
                 }
             }
             work
