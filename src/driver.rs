@@ -263,14 +263,23 @@ pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<Ru
             break;
         }
         let t_out = Instant::now();
-        if sim.step % frame_every == 0 {
+        interrupted = stop.load(Ordering::Relaxed);
+        let (frame, status, checkpoint) = (
+            sim.step % frame_every == 0,
+            sim.step % status_every == 0 || sim.step == total_steps || interrupted,
+            sim.step % checkpoint_every == 0,
+        );
+        if frame || status || checkpoint {
+            // what is written holds only the particles in the domain
+            sim.drop_retired();
+        }
+        if frame {
             frames.write(&mut sim)?;
         }
-        interrupted = stop.load(Ordering::Relaxed);
-        if sim.step % status_every == 0 || sim.step == total_steps || interrupted {
+        if status {
             write_status(&sim, &mut out)?;
         }
-        if sim.step % checkpoint_every == 0 {
+        if checkpoint {
             save(&dir, scene, &sim, &mut frames, &mut out)?;
             saved_at = Some(sim.step);
         }
@@ -283,6 +292,7 @@ pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<Ru
     // a finished or interrupted run can be continued from where it stopped; after a
     // failure the last good checkpoint stays
     if failure.is_none() && saved_at != Some(sim.step) {
+        sim.drop_retired();
         save(&dir, scene, &sim, &mut frames, &mut out)?;
     }
     // whatever happened, close the files so every finished frame and row stays readable

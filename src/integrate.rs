@@ -56,8 +56,11 @@ pub fn kick_drift(p: &mut Particles, dt: f64, x_build: &[V3], lo: &V3, hi: &V3) 
                     let inside = (x.x >= lo.x && x.x <= hi.x)
                         && (x.y >= lo.y && x.y <= hi.y)
                         && (x.z >= lo.z && x.z <= hi.z);
-                    fast |= step.norm_squared() > limit_sq * r * r;
-                    out |= !inside;
+                    // a retired particle (radius 0, see `Simulation::retired`) is inert and
+                    // already recorded as removed
+                    let live = r > 0.0;
+                    fast |= live & (step.norm_squared() > limit_sq * r * r);
+                    out |= live & !inside;
                 }
                 (d2, fast, out)
             })
@@ -73,6 +76,9 @@ pub fn kick_drift(p: &mut Particles, dt: f64, x_build: &[V3], lo: &V3, hi: &V3) 
     if fast {
         // the error path: the fastest particle relative to its radius, lowest index on ties
         for (k, v) in p.v.iter().enumerate() {
+            if p.radius[k] <= 0.0 {
+                continue;
+            }
             let travel = (*v * dt).norm() / p.radius[k];
             if travel > report.max_travel {
                 report.max_travel = travel;

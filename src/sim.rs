@@ -99,6 +99,11 @@ pub struct Simulation {
     /// quantities); zero otherwise.
     pub stiffness_work: f64,
     pub removed: Vec<Removed>,
+    /// Particles that left the domain since the last neighbour build: already in `removed`
+    /// and inert (radius 0: no contact, no force, no heat), dropped from the arrays at the
+    /// next build (a build per leaving particle would more than double the builds of a
+    /// hopper discharge) or before any output ([`Simulation::drop_retired`]).
+    pub retired: usize,
     pub times: StageTimes,
     pub pp: Box<dyn PairStageDyn>,
     pub wall: Box<dyn WallStageDyn>,
@@ -190,6 +195,11 @@ pub fn compose(
     (pp, wall)
 }
 
+/// Inside the domain box (bounds included), with a finite position.
+fn in_domain(x: &V3, lo: &V3, hi: &V3) -> bool {
+    x.iter().all(|c| c.is_finite()) && (0..3).all(|a| x[a] >= lo[a] && x[a] <= hi[a])
+}
+
 impl Simulation {
     pub fn new(scene: &Scene) -> Simulation {
         let nm = scene.materials.len();
@@ -228,6 +238,7 @@ impl Simulation {
             tally: HeatTally::default(),
             stiffness_work: 0.0,
             removed: Vec::new(),
+            retired: 0,
             times: StageTimes::default(),
             pp,
             wall,
@@ -388,20 +399,46 @@ impl Simulation {
         }
     }
 
+    /// Particles that have just left the domain: recorded as removed now (time and step of
+    /// this step, their position and velocity) and made inert until the next build.
+    fn retire_leavers(&mut self) {
+        let (lo, hi) = (self.domain_min, self.domain_max);
+        let p = &mut self.particles;
+        for k in 0..p.len() {
+            if p.radius[k] > 0.0 && !in_domain(&p.x[k], &lo, &hi) {
+                self.removed.push(Removed {
+                    id: p.id[k],
+                    time: self.time,
+                    step: self.step,
+                    x: p.x[k],
+                    v: p.v[k],
+                });
+                p.radius[k] = 0.0;
+                self.retired += 1;
+            }
+        }
+    }
+
+    /// Drop the particles that left the domain since the last build (a build, if any):
+    /// called before every output, so that what is written holds only the particles in
+    /// the domain.
+    pub fn drop_retired(&mut self) {
+        if self.retired > 0 {
+            self.rebuild();
+        }
+    }
+
     /// Remove particles outside the domain, sort spatially, rebuild the lists, keep histories.
     pub fn rebuild(&mut self) {
         let t0 = Instant::now();
         let p = &self.particles;
         let (lo, hi) = (self.domain_min, self.domain_max);
-        let keep: Vec<bool> = p
-            .x
-            .iter()
-            .map(|x| {
-                x.iter().all(|c| c.is_finite()) && (0..3).all(|a| x[a] >= lo[a] && x[a] <= hi[a])
-            })
+        // retired particles (radius 0) were recorded when they left
+        let keep: Vec<bool> = (0..p.len())
+            .map(|k| p.radius[k] > 0.0 && in_domain(&p.x[k], &lo, &hi))
             .collect();
         for k in 0..p.len() {
-            if !keep[k] {
+            if !keep[k] && p.radius[k] > 0.0 {
                 self.removed.push(Removed {
                     id: p.id[k],
                     time: self.time,
@@ -427,6 +464,7 @@ impl Simulation {
         );
         self.nl.builds = builds + 1;
         self.pp.remap(&old_nl, &order, &self.nl);
+        self.retired = 0;
         self.times.neighbor += t0.elapsed();
     }
 
@@ -473,12 +511,12 @@ impl Simulation {
         }
         self.time = (self.step + 1) as f64 * dt;
         self.update_meshes();
+        if drift.left_domain {
+            self.retire_leavers();
+        }
         self.times.integrate += t0.elapsed();
         let disp = drift.max_disp_sq.sqrt();
-        if drift.left_domain
-            || 2.0 * disp > self.skin
-            || disp + self.mesh_displacement() > self.skin
-        {
+        if 2.0 * disp > self.skin || disp + self.mesh_displacement() > self.skin {
             self.rebuild();
         }
         let t1 = Instant::now();
@@ -556,10 +594,12 @@ impl Simulation {
     }
 
     /// Advance `steps` time steps, stopping at the first error.
+    /// (Particles that left the domain are dropped at the end.)
     pub fn run_steps(&mut self, steps: u64) -> Result<()> {
         for _ in 0..steps {
             self.step()?;
         }
+        self.drop_retired();
         Ok(())
     }
 

@@ -3,6 +3,7 @@ mod case_errors;
 mod chung_ooi;
 mod common;
 mod determinism;
+mod domain_exit;
 mod hard_cases;
 mod heating;
 mod map_png;
