@@ -431,23 +431,11 @@ impl Simulation {
     /// Remove particles outside the domain, sort spatially, rebuild the lists, keep histories.
     pub fn rebuild(&mut self) {
         let t0 = Instant::now();
+        // particles outside are recorded (if they were not when they left) and dropped
+        self.retire_leavers();
         let p = &self.particles;
-        let (lo, hi) = (self.domain_min, self.domain_max);
-        // retired particles (radius 0) were recorded when they left
-        let keep: Vec<bool> = (0..p.len())
-            .map(|k| p.radius[k] > 0.0 && in_domain(&p.x[k], &lo, &hi))
-            .collect();
-        for k in 0..p.len() {
-            if !keep[k] && p.radius[k] > 0.0 {
-                self.removed.push(Removed {
-                    id: p.id[k],
-                    time: self.time,
-                    step: self.step,
-                    x: p.x[k],
-                    v: p.v[k],
-                });
-            }
-        }
+        let lo = self.domain_min;
+        let keep: Vec<bool> = p.radius.iter().map(|&r| r > 0.0).collect();
         let order = spatial_order(&p.x, &p.id, &keep, &lo, self.cell);
         let old_nl = std::mem::take(&mut self.nl);
         self.particles.permute(&order);
