@@ -9,8 +9,17 @@ use rayon::prelude::*;
 /// (tunnelling through thin walls).
 pub const MAX_TRAVEL_FRACTION: f64 = 0.2;
 
-/// Particles per parallel task of the integration passes.
-const CHUNK: usize = 2048;
+/// Fewest particles per parallel task of the integration passes.
+const MIN_CHUNK: usize = 1024;
+
+/// Particles per task of a kick over `n` particles: one task per thread, at least `min`.
+/// The kicks are short and memory-bound: fixed 2048-particle tasks split 10,000 particles
+/// 3 : 2 over two threads and woke a worker per task (the kicks took longer on 2 threads
+/// than on 1). Every particle is updated on its own and the reductions (max, or, first
+/// index) are exact, so the results do not depend on the task size.
+fn per_thread_len(n: usize, min: usize) -> usize {
+    n.div_ceil(rayon::current_num_threads().max(1)).max(min)
+}
 
 /// What the first half-kick and drift found.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -29,20 +38,21 @@ pub struct DriftReport {
 /// `v += ½ dt F/m; ω += ½ dt τ/I; x += dt v`, and the checks of the drift.
 pub fn kick_drift(p: &mut Particles, dt: f64, x_build: &[V3], lo: &V3, hi: &V3) -> DriftReport {
     let h = 0.5 * dt;
+    let chunk_len = per_thread_len(p.x.len(), MIN_CHUNK);
     let (force, torque, inv_mass, inv_inertia, radius) =
         (&p.force, &p.torque, &p.inv_mass, &p.inv_inertia, &p.radius);
     let limit_sq = MAX_TRAVEL_FRACTION * MAX_TRAVEL_FRACTION;
     // per chunk, a plain loop: (largest squared displacement, some particle too fast, some
     // particle out); max and or combine the chunks exactly, in any order
     let (max_disp_sq, fast, left_domain) =
-        p.x.par_chunks_mut(CHUNK)
-            .zip(p.v.par_chunks_mut(CHUNK))
-            .zip(p.omega.par_chunks_mut(CHUNK))
+        p.x.par_chunks_mut(chunk_len)
+            .zip(p.v.par_chunks_mut(chunk_len))
+            .zip(p.omega.par_chunks_mut(chunk_len))
             .enumerate()
             .map(|(c, ((xs, vs), ws))| {
                 let (mut d2, mut fast, mut out) = (0.0f64, false, false);
                 for l in 0..xs.len() {
-                    let k = c * CHUNK + l;
+                    let k = c * chunk_len + l;
                     let (x, v, w) = (&mut xs[l], &mut vs[l], &mut ws[l]);
                     *v += force[k] * (h * inv_mass[k]);
                     *w += torque[k] * (h * inv_inertia[k]);
@@ -92,14 +102,15 @@ pub fn kick_drift(p: &mut Particles, dt: f64, x_build: &[V3], lo: &V3, hi: &V3) 
 /// `v += ½ dt F/m; ω += ½ dt τ/I`. Returns the index of a particle with a non-finite state.
 pub fn kick(p: &mut Particles, dt: f64) -> Option<usize> {
     let h = 0.5 * dt;
+    let chunk_len = per_thread_len(p.v.len(), MIN_CHUNK);
     let (force, torque, inv_mass, inv_inertia) = (&p.force, &p.torque, &p.inv_mass, &p.inv_inertia);
-    p.v.par_chunks_mut(CHUNK)
-        .zip(p.omega.par_chunks_mut(CHUNK))
+    p.v.par_chunks_mut(chunk_len)
+        .zip(p.omega.par_chunks_mut(chunk_len))
         .enumerate()
         .filter_map(|(c, (vs, ws))| {
             let mut bad = None;
             for l in 0..vs.len() {
-                let k = c * CHUNK + l;
+                let k = c * chunk_len + l;
                 let (v, w) = (&mut vs[l], &mut ws[l]);
                 *v += force[k] * (h * inv_mass[k]);
                 *w += torque[k] * (h * inv_inertia[k]);
