@@ -35,12 +35,20 @@ pub struct DriftReport {
     pub left_domain: bool,
 }
 
-/// `v += ½ dt F/m; ω += ½ dt τ/I; x += dt v`, and the checks of the drift.
-pub fn kick_drift(p: &mut Particles, dt: f64, x_build: &[V3], lo: &V3, hi: &V3) -> DriftReport {
+/// `v += ½ dt F/m; ω += ½ dt τ/I; x += dt v`, and the checks of the drift; then the force
+/// sums of the new step start from gravity, `F = m g`, `τ = 0` (in the same pass: one sweep
+/// over the particles less per step).
+pub fn kick_drift(
+    p: &mut Particles,
+    dt: f64,
+    x_build: &[V3],
+    lo: &V3,
+    hi: &V3,
+    gravity: &V3,
+) -> DriftReport {
     let h = 0.5 * dt;
     let chunk_len = per_thread_len(p.x.len(), MIN_CHUNK);
-    let (force, torque, inv_mass, inv_inertia, radius) =
-        (&p.force, &p.torque, &p.inv_mass, &p.inv_inertia, &p.radius);
+    let (inv_mass, inv_inertia, radius, mass) = (&p.inv_mass, &p.inv_inertia, &p.radius, &p.mass);
     let limit_sq = MAX_TRAVEL_FRACTION * MAX_TRAVEL_FRACTION;
     // per chunk, a plain loop: (largest squared displacement, some particle too fast, some
     // particle out); max and or combine the chunks exactly, in any order
@@ -48,14 +56,18 @@ pub fn kick_drift(p: &mut Particles, dt: f64, x_build: &[V3], lo: &V3, hi: &V3) 
         p.x.par_chunks_mut(chunk_len)
             .zip(p.v.par_chunks_mut(chunk_len))
             .zip(p.omega.par_chunks_mut(chunk_len))
+            .zip(p.force.par_chunks_mut(chunk_len))
+            .zip(p.torque.par_chunks_mut(chunk_len))
             .enumerate()
-            .map(|(c, ((xs, vs), ws))| {
+            .map(|(c, ((((xs, vs), ws), fs), ts))| {
                 let (mut d2, mut fast, mut out) = (0.0f64, false, false);
                 for l in 0..xs.len() {
                     let k = c * chunk_len + l;
                     let (x, v, w) = (&mut xs[l], &mut vs[l], &mut ws[l]);
-                    *v += force[k] * (h * inv_mass[k]);
-                    *w += torque[k] * (h * inv_inertia[k]);
+                    *v += fs[l] * (h * inv_mass[k]);
+                    *w += ts[l] * (h * inv_inertia[k]);
+                    fs[l] = *gravity * mass[k];
+                    ts[l] = V3::zeros();
                     let step = *v * dt;
                     *x += step;
                     if let Some(b) = x_build.get(k) {

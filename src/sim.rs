@@ -485,6 +485,7 @@ impl Simulation {
             &self.nl.x_build,
             &self.domain_min,
             &self.domain_max,
+            &self.gravity,
         );
         if drift.max_travel > MAX_TRAVEL_FRACTION {
             let k = drift.worst;
@@ -513,7 +514,6 @@ impl Simulation {
             &mut self.particles,
             &self.nl,
             &self.meshes,
-            &self.gravity,
         );
         let t2 = Instant::now();
         let pair_work = self.pp.forces(&self.ctx, &mut self.particles, &self.nl);

@@ -1,7 +1,7 @@
 //! Particle–wall contacts of one step, composed as `WallStage<Normal, Tangential, HeatMode>`.
 //!
-//! Gravity is set for every particle; then, in parallel over the particles that have wall
-//! candidates in the neighbour list (`near`; the others are not visited), each finds its
+//! The force sums arrive holding gravity (the integrator's first half-kick starts them);
+//! in parallel over the particles that have wall candidates in the neighbour list (`near`; the others are not visited), each finds its
 //! contacts with the meshes (in each mesh's reference frame, [`sphere_mesh_contacts`]),
 //! applies the laws with the exact surface velocity of the wall at the contact point, and
 //! writes only its own force, torque and contact records. The wall's heat shares are then
@@ -63,7 +63,6 @@ pub trait WallStageDyn: Send + Sync {
         p: &mut Particles,
         nl: &NeighborList,
         meshes: &[WallMesh],
-        gravity: &V3,
     ) -> f64;
     /// Heat of the step after the final velocities; adds the wall shares to the triangles.
     fn heat(
@@ -121,7 +120,6 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
         p: &mut Particles,
         nl: &NeighborList,
         meshes: &[WallMesh],
-        gravity: &V3,
     ) -> f64 {
         let n = p.len();
         if T::HISTORY {
@@ -272,16 +270,8 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
         };
         type Scratch = (Vec<WallHit>, Vec<WallHit>, Vec<u32>);
         let init = || -> Scratch { (Vec::new(), Vec::new(), Vec::new()) };
-        // gravity for every particle; the particles near a wall add their wall forces below
-        force
-            .par_iter_mut()
-            .zip(torque.par_iter_mut())
-            .zip(pp.mass.par_iter())
-            .with_min_len(1024)
-            .for_each(|((f, t), m)| {
-                *f = *gravity * *m;
-                *t = V3::zeros();
-            });
+        // the force sums start from gravity (set by the first half-kick); the particles near
+        // a wall add their wall forces
         let (fw, tw, hw) = (
             SlotWriter(force.as_mut_ptr()),
             SlotWriter(torque.as_mut_ptr()),
