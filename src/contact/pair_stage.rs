@@ -597,11 +597,6 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
             self.rev_heat.clear();
             self.rev_heat.resize(new.pairs.len(), [0.0; 3]);
         }
-        if !T::HISTORY {
-            self.touch.clear();
-            self.touch.resize(new.pairs.len(), 0);
-            return;
-        }
         // new index of each old particle (NONE: removed)
         const NONE: u32 = u32::MAX;
         let old_n = order.iter().map(|&o| o as usize + 1).max().unwrap_or(0);
@@ -609,10 +604,14 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
         for (k, &o) in order.iter().enumerate() {
             new_index[o as usize] = k as u32;
         }
-        let mut spring = vec![V3::zeros(); new.pairs.len()];
+        // the contact flags and springs follow their pairs (a build after the step's forces,
+        // before an output, must leave the step's contact count as it was)
+        let mut spring = vec![V3::zeros(); if T::HISTORY { new.pairs.len() } else { 0 }];
+        let mut touch = vec![0u8; new.pairs.len()];
         for (k, pr) in old.pairs.iter().enumerate() {
             let s = self.spring.get(k).copied().unwrap_or_else(V3::zeros);
-            if s == V3::zeros() {
+            let live = self.touch.get(k).is_some_and(|&t| t != 0);
+            if !live && s == V3::zeros() {
                 continue;
             }
             let (a, b) = (new_index[pr[0] as usize], new_index[pr[1] as usize]);
@@ -623,10 +622,13 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
             let (first, second, s) = if a < b { (a, b, s) } else { (b, a, -s) };
             let own = new.own(first as usize);
             if let Ok(pos) = new.pairs[own.clone()].binary_search_by_key(&second, |p| p[1]) {
-                spring[own.start + pos] = s;
+                touch[own.start + pos] = 1;
+                if T::HISTORY {
+                    spring[own.start + pos] = s;
+                }
             }
         }
-        self.touch = live_contacts(&spring);
+        self.touch = touch;
         self.spring = spring;
         self.heat.clear();
     }

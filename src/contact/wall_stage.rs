@@ -1,9 +1,9 @@
 //! Particle–wall contacts of one step, composed as `WallStage<Normal, Tangential, HeatMode>`.
 //!
 //! The force sums arrive holding gravity (the integrator's first half-kick starts them);
-//! in parallel over the particles that have wall candidates in the neighbour list (`near`; the others are not visited), each finds its
-//! contacts with the meshes (in each mesh's reference frame, [`sphere_mesh_contacts`]),
-//! applies the laws with the exact surface velocity of the wall at the contact point, and
+//! in parallel over the particles that have wall candidates in the neighbour list (`near`;
+//! the others are not visited), each finds its contacts with the meshes (in each mesh's
+//! reference frame, [`sphere_mesh_contacts`]), applies the laws with the exact surface velocity of the wall at the contact point, and
 //! writes only its own force, torque and contact records. The wall's heat shares are then
 //! added to the triangles in particle order (sequential, deterministic). The history of a
 //! contact is keyed by (mesh, patch): it follows the contact across coplanar neighbours and
@@ -390,14 +390,21 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
     }
 
     fn permute(&mut self, order: &[u32]) {
-        if T::HISTORY && !self.springs.is_empty() {
-            self.springs = order
-                .iter()
-                .map(|&k| self.springs.get(k as usize).cloned().unwrap_or_default())
-                .collect();
+        // the step's springs, records and contacts follow their particles (a build after the
+        // step's forces, before an output, must leave the step's contact count as it was)
+        fn take<T: Clone + Default>(v: &mut Vec<T>, order: &[u32]) {
+            if !v.is_empty() {
+                *v = order
+                    .iter()
+                    .map(|&k| v.get(k as usize).cloned().unwrap_or_default())
+                    .collect();
+            }
         }
-        self.recs.clear();
-        self.hits.clear();
+        if T::HISTORY {
+            take(&mut self.springs, order);
+        }
+        take(&mut self.recs, order);
+        take(&mut self.hits, order);
         self.near_build = None;
     }
 

@@ -85,3 +85,30 @@ fn before_any_output_the_particles_that_left_are_dropped() {
     sim.run_steps(150).unwrap();
     assert_eq!((sim.particles.len(), sim.removed.len()), (2, 1));
 }
+
+/// In the short hopper: the first time particles have left, dropping them (the build before
+/// an output) leaves what the step computed as it was: the contact counts, the stored
+/// elastic energy, the heat tallies; only the particle count falls, by the retired ones.
+#[test]
+fn dropping_the_particles_that_left_keeps_the_step_s_contacts() {
+    let case = thermogran::case::load_case(std::path::Path::new("cases/hopper_short.toml")).unwrap();
+    let scene = thermogran::setup::build_scene(case).unwrap();
+    let mut sim = thermogran::sim::Simulation::new(&scene);
+    let mut steps = 0;
+    while sim.retired == 0 {
+        sim.step().unwrap();
+        steps += 1;
+        assert!(steps < 40_000, "no particle left the hopper");
+    }
+    let q = |s: &thermogran::sim::Simulation| {
+        ["contacts", "wall_contacts", "heat_generated", "removed"].map(|n| s.quantity(n).unwrap())
+    };
+    let (before, e_before, n_before, retired) =
+        (q(&sim), sim.elastic_energy(), sim.particles.len(), sim.retired);
+    assert!(before[0] > 50.0 && before[1] > 10.0, "{before:?}");
+    sim.drop_retired();
+    assert_eq!(q(&sim), before);
+    let e_after = sim.elastic_energy();
+    assert!((e_after - e_before).abs() <= 1e-12 * e_before, "{e_before} -> {e_after}");
+    assert_eq!(sim.particles.len(), n_before - retired);
+}
