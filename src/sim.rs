@@ -509,12 +509,9 @@ impl Simulation {
             self.rebuild();
         }
         let t1 = Instant::now();
-        let wall_work = self.wall.compute(
-            &self.ctx,
-            &mut self.particles,
-            &self.nl,
-            &self.meshes,
-        );
+        let wall_work = self
+            .wall
+            .compute(&self.ctx, &mut self.particles, &self.nl, &self.meshes);
         let t2 = Instant::now();
         let pair_work = self.pp.forces(&self.ctx, &mut self.particles, &self.nl);
         self.stiffness_work += pair_work + wall_work;

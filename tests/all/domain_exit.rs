@@ -45,10 +45,21 @@ fn a_particle_leaving_is_reported_at_its_step_and_causes_no_build() {
             // and at most one step after
             let rec = &sim.removed[0];
             assert_eq!(rec.id, 1);
-            assert!(rec.time >= t_cross - 1e-12 && rec.time <= t_cross + dt + 1e-12, "{}", rec.time);
-            assert!(rec.x.z < -0.05 && rec.x.z > -0.05 - dt * 1.0 - 1e-12, "{:?}", rec.x);
+            assert!(
+                rec.time >= t_cross - 1e-12 && rec.time <= t_cross + dt + 1e-12,
+                "{}",
+                rec.time
+            );
+            assert!(
+                rec.x.z < -0.05 && rec.x.z > -0.05 - dt * 1.0 - 1e-12,
+                "{:?}",
+                rec.x
+            );
             // no build for it: it is inert until the next one
-            assert_eq!(sim.nl.builds, builds0, "a leaving particle must not force a build");
+            assert_eq!(
+                sim.nl.builds, builds0,
+                "a leaving particle must not force a build"
+            );
             assert_eq!(sim.retired, 1);
         }
     }
@@ -78,7 +89,10 @@ fn before_any_output_the_particles_that_left_are_dropped() {
     }
     assert_eq!((sim.particles.len(), sim.retired), (3, 1));
     sim.drop_retired();
-    assert_eq!((sim.particles.len(), sim.retired, sim.removed.len()), (2, 0, 1));
+    assert_eq!(
+        (sim.particles.len(), sim.retired, sim.removed.len()),
+        (2, 0, 1)
+    );
     assert!(sim.index_of(1).is_none());
     // and `run_steps` ends with the particles in the domain only
     let mut sim = sim_in(&dir, &case(0.001));
@@ -91,7 +105,8 @@ fn before_any_output_the_particles_that_left_are_dropped() {
 /// elastic energy, the heat tallies; only the particle count falls, by the retired ones.
 #[test]
 fn dropping_the_particles_that_left_keeps_the_step_s_contacts() {
-    let case = thermogran::case::load_case(std::path::Path::new("cases/hopper_short.toml")).unwrap();
+    let case =
+        thermogran::case::load_case(std::path::Path::new("cases/hopper_short.toml")).unwrap();
     let scene = thermogran::setup::build_scene(case).unwrap();
     let mut sim = thermogran::sim::Simulation::new(&scene);
     let mut steps = 0;
@@ -103,12 +118,19 @@ fn dropping_the_particles_that_left_keeps_the_step_s_contacts() {
     let q = |s: &thermogran::sim::Simulation| {
         ["contacts", "wall_contacts", "heat_generated", "removed"].map(|n| s.quantity(n).unwrap())
     };
-    let (before, e_before, n_before, retired) =
-        (q(&sim), sim.elastic_energy(), sim.particles.len(), sim.retired);
+    let (before, e_before, n_before, retired) = (
+        q(&sim),
+        sim.elastic_energy(),
+        sim.particles.len(),
+        sim.retired,
+    );
     assert!(before[0] > 50.0 && before[1] > 10.0, "{before:?}");
     sim.drop_retired();
     assert_eq!(q(&sim), before);
     let e_after = sim.elastic_energy();
-    assert!((e_after - e_before).abs() <= 1e-12 * e_before, "{e_before} -> {e_after}");
+    assert!(
+        (e_after - e_before).abs() <= 1e-12 * e_before,
+        "{e_before} -> {e_after}"
+    );
     assert_eq!(sim.particles.len(), n_before - retired);
 }
