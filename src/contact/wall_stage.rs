@@ -3,8 +3,9 @@
 //! The force sums arrive holding gravity (the integrator's first half-kick starts them);
 //! in parallel over the particles that have wall candidates in the neighbour list (`near`;
 //! the others are not visited), each finds its contacts with the meshes (in each mesh's
-//! reference frame, [`sphere_mesh_contacts`]), applies the laws with the exact surface velocity of the wall at the contact point, and
-//! writes only its own force, torque and contact records. The wall's heat shares are then
+//! reference frame, [`sphere_mesh_contacts`]), applies the laws with the exact surface
+//! velocity of the wall at the contact point, and writes only its own force, torque and
+//! contact records. The wall's heat shares are then
 //! added to the triangles in particle order (sequential, deterministic). The history of a
 //! contact is keyed by (mesh, patch): it follows the contact across coplanar neighbours and
 //! restarts only when the contact really ends.

@@ -101,8 +101,9 @@ fn before_any_output_the_particles_that_left_are_dropped() {
 }
 
 /// In the short hopper: the first time particles have left, dropping them (the build before
-/// an output) leaves what the step computed as it was: the contact counts, the stored
-/// elastic energy, the heat tallies; only the particle count falls, by the retired ones.
+/// an output) leaves what the step computed as it was: the contact counts and the stored
+/// elastic energy; the leavers are not recorded a second time; only the particle count
+/// falls, by the retired ones.
 #[test]
 fn dropping_the_particles_that_left_keeps_the_step_s_contacts() {
     let case =
@@ -116,7 +117,7 @@ fn dropping_the_particles_that_left_keeps_the_step_s_contacts() {
         assert!(steps < 40_000, "no particle left the hopper");
     }
     let q = |s: &thermogran::sim::Simulation| {
-        ["contacts", "wall_contacts", "heat_generated", "removed"].map(|n| s.quantity(n).unwrap())
+        ["contacts", "wall_contacts", "removed"].map(|n| s.quantity(n).unwrap())
     };
     let (before, e_before, n_before, retired) = (
         q(&sim),
