@@ -12,6 +12,9 @@ use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
+
+/// Most steps between two looks at an interrupt (Ctrl-C) request.
+const POLL_STEPS: u64 = 100;
 use std::time::Instant;
 
 #[derive(Debug, Clone, Default)]
@@ -258,7 +261,22 @@ pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<Ru
     let mut saved_at = None;
     let mut output_time = std::time::Duration::ZERO;
     while sim.step < total_steps {
-        if let Err(e) = sim.step() {
+        // up to the next output (or at most `POLL_STEPS`, to see an interrupt soon): the
+        // steps of one call share their kick sweeps (see `Simulation::advance`)
+        let next = |every: u64| (sim.step / every + 1) * every;
+        let to = next(frame_every)
+            .min(next(status_every))
+            .min(next(checkpoint_every))
+            .min(total_steps)
+            .min(
+                sim.step
+                    + if stop.load(Ordering::Relaxed) {
+                        1
+                    } else {
+                        POLL_STEPS
+                    },
+            );
+        if let Err(e) = sim.advance(to - sim.step) {
             failure = Some(e);
             break;
         }

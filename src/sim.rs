@@ -7,7 +7,7 @@ use crate::contact::wall_stage::{WallStage, WallStageDyn};
 use crate::error::{Error, Result};
 use crate::heat::particles::STABLE_RATIO;
 use crate::heat::{particles as heat_particles, Cold, Conduct, HeatMode, HeatTally, Heated};
-use crate::integrate::{kick, kick_drift, MAX_TRAVEL_FRACTION};
+use crate::integrate::{sweep, DriftFrame, Parts, SweepReport, MAX_TRAVEL_FRACTION};
 use crate::laws::normal::{Hertz, Hooke, NormalLaw};
 use crate::laws::pair::PairCoeff;
 use crate::laws::tangential::{History, NoHistory, TangentialLaw};
@@ -477,16 +477,88 @@ impl Simulation {
 
     /// Advance one time step.
     pub fn step(&mut self) -> Result<()> {
+        self.advance(1)
+    }
+
+    /// Advance `steps` time steps, stopping at the first error. Within one call the end of
+    /// a step and the start of the next are one sweep over the particles (see
+    /// [`crate::integrate::sweep`]): the second half-kick and the temperature update with
+    /// the next first half-kick and drift (with surface heating, whose energies need the
+    /// final velocities, the second half-kick stays before the heat pass and the
+    /// temperature update joins the next step). Every particle sees the same operations in
+    /// the same order as step by step, so the result is bitwise that of `steps` single
+    /// steps. Between calls the state is complete (all of a step done).
+    pub fn advance(&mut self, steps: u64) -> Result<()> {
+        let mut pending = Parts::default();
+        for _ in 0..steps {
+            self.start_step(pending)?;
+            self.forces();
+            self.step += 1;
+            pending = self.after_forces()?;
+        }
+        if pending != Parts::default() {
+            let t0 = Instant::now();
+            let rep = self.sweep(pending);
+            self.times.integrate += t0.elapsed();
+            self.check_end(&rep)?;
+        }
+        Ok(())
+    }
+
+    /// With surface heating, the heat pass needs the final velocities: the second half-kick
+    /// cannot wait for the next sweep.
+    fn heating(&self) -> bool {
+        self.heat.as_ref().is_some_and(|h| h.heating)
+    }
+
+    fn sweep(&mut self, parts: Parts) -> SweepReport {
+        let frame = DriftFrame {
+            x_build: &self.nl.x_build,
+            lo: &self.domain_min,
+            hi: &self.domain_max,
+            gravity: &self.gravity,
+        };
+        sweep(&mut self.particles, self.ctx.dt, parts, &frame)
+    }
+
+    /// The errors of the end of a step found by a sweep.
+    fn check_end(&self, rep: &SweepReport) -> Result<()> {
+        if let Some(k) = rep.bad_velocity {
+            return Err(self.non_finite(k, "velocity or angular velocity"));
+        }
+        if let Some(k) = rep.unstable {
+            let dt = self.ctx.dt;
+            let Some((k, ratio)) = heat_particles::check_stability(&self.particles, dt) else {
+                // refused without a finite ratio: a non-finite conductance
+                return Err(self.non_finite(k, "temperature"));
+            };
+            let th = self.particles.thermal.as_ref().expect("thermal");
+            return Err(self.stopped(format!(
+                "the explicit temperature update of particle {} is unstable: dt Σh_c / (m c) = {ratio:.3} ≥ {STABLE_RATIO} (m c = {:.3e} J/K, Σh_c = {:.3e} W/K); use a timestep below {:.3e} s or less conductive materials",
+                self.particles.id[k],
+                th.capacity[k],
+                th.conductance[k],
+                STABLE_RATIO * th.capacity[k] / th.conductance[k]
+            )));
+        }
+        if let Some(k) = rep.bad_temperature {
+            return Err(self.non_finite(k, "temperature"));
+        }
+        Ok(())
+    }
+
+    /// The start of a step, after what `pending` finishes of the last one: first half-kick
+    /// and drift with their checks, mesh poses, particles leaving the domain, and a
+    /// neighbour build if a particle or a mesh moved too far.
+    fn start_step(&mut self, pending: Parts) -> Result<()> {
         let dt = self.ctx.dt;
         let t0 = Instant::now();
-        let drift = kick_drift(
-            &mut self.particles,
-            dt,
-            &self.nl.x_build,
-            &self.domain_min,
-            &self.domain_max,
-            &self.gravity,
-        );
+        let rep = self.sweep(Parts {
+            start: true,
+            ..pending
+        });
+        self.check_end(&rep)?;
+        let drift = rep.drift;
         if drift.max_travel > MAX_TRAVEL_FRACTION {
             let k = drift.worst;
             let p = &self.particles;
@@ -508,63 +580,72 @@ impl Simulation {
         if 2.0 * disp > self.skin || disp + self.mesh_displacement() > self.skin {
             self.rebuild();
         }
+        Ok(())
+    }
+
+    /// The contact forces of the step (walls, then pairs), with the conduction of the step.
+    fn forces(&mut self) {
         let t1 = Instant::now();
-        let wall_work = self
-            .wall
-            .compute(&self.ctx, &mut self.particles, &self.nl, &self.meshes);
+        let (wall_work, wall_conduction) =
+            self.wall
+                .compute(&self.ctx, &mut self.particles, &self.nl, &self.meshes);
+        self.tally.wall_conduction_to_particles += wall_conduction;
         let t2 = Instant::now();
         let pair_work = self.pp.forces(&self.ctx, &mut self.particles, &self.nl);
         self.stiffness_work += pair_work + wall_work;
-        let t3 = Instant::now();
-        let bad = kick(&mut self.particles, dt);
-        self.step += 1;
         self.times.walls += t2 - t1;
-        self.times.pairs += t3 - t2;
-        if let Some(k) = bad {
-            return Err(self.non_finite(k, "velocity or angular velocity"));
+        self.times.pairs += t2.elapsed();
+    }
+
+    /// After the forces: with surface heating the second half-kick and the heat of the step;
+    /// the walls' share and their temperature update. Returns what the next sweep must do
+    /// to end the step.
+    fn after_forces(&mut self) -> Result<Parts> {
+        let thermal = self.heat.is_some();
+        let mut pending = Parts {
+            end_kick: true,
+            temperature: thermal,
+            start: false,
+        };
+        if !thermal {
+            return Ok(pending);
+        }
+        if self.heating() {
+            let t3 = Instant::now();
+            let rep = self.sweep(Parts {
+                end_kick: true,
+                ..Parts::default()
+            });
+            self.times.integrate += t3.elapsed();
+            self.check_end(&rep)?;
+            pending.end_kick = false;
         }
         let t4 = Instant::now();
-        self.times.integrate += t4 - t3;
-        if self.heat.is_some() {
-            let (hn, ht) = (
-                self.particle_model.heat_normal,
-                self.particle_model.heat_tangential,
-            );
-            let cols = self
-                .pp
-                .heat(&self.ctx, &mut self.particles, &self.nl, hn, ht);
-            for c in 0..3 {
-                self.tally.particle_columns[c] += cols[c];
-            }
-            let (hn, ht) = (self.wall_model.heat_normal, self.wall_model.heat_tangential);
-            self.wall.heat(
-                &self.ctx,
-                &mut self.particles,
-                &mut self.meshes,
-                hn,
-                ht,
-                &mut self.tally,
-            );
-            if let Some((k, ratio)) = heat_particles::check_stability(&self.particles, dt) {
-                let p = &self.particles;
-                let th = p.thermal.as_ref().expect("thermal");
-                return Err(self.stopped(format!(
-                    "the explicit temperature update of particle {} is unstable: dt Σh_c / (m c) = {ratio:.3} ≥ {STABLE_RATIO} (m c = {:.3e} J/K, Σh_c = {:.3e} W/K); use a timestep below {:.3e} s or less conductive materials",
-                    p.id[k],
-                    th.capacity[k],
-                    th.conductance[k],
-                    STABLE_RATIO * th.capacity[k] / th.conductance[k]
-                )));
-            }
-            if let Some(k) = heat_particles::update_temperatures(&mut self.particles) {
-                return Err(self.non_finite(k, "temperature"));
-            }
-            for m in &mut self.meshes {
-                m.update_temperature(dt);
-            }
+        let (hn, ht) = (
+            self.particle_model.heat_normal,
+            self.particle_model.heat_tangential,
+        );
+        let cols = self
+            .pp
+            .heat(&self.ctx, &mut self.particles, &self.nl, hn, ht);
+        for c in 0..3 {
+            self.tally.particle_columns[c] += cols[c];
+        }
+        let (hn, ht) = (self.wall_model.heat_normal, self.wall_model.heat_tangential);
+        self.wall.heat(
+            &self.ctx,
+            &mut self.particles,
+            &mut self.meshes,
+            hn,
+            ht,
+            &mut self.tally,
+        );
+        let dt = self.ctx.dt;
+        for m in &mut self.meshes {
+            m.update_temperature(dt);
         }
         self.times.heat += t4.elapsed();
-        Ok(())
+        Ok(pending)
     }
 
     fn non_finite(&self, k: usize, what: &str) -> Error {
@@ -581,9 +662,7 @@ impl Simulation {
     /// Advance `steps` time steps, stopping at the first error.
     /// (Particles that left the domain are dropped at the end.)
     pub fn run_steps(&mut self, steps: u64) -> Result<()> {
-        for _ in 0..steps {
-            self.step()?;
-        }
+        self.advance(steps)?;
         self.drop_retired();
         Ok(())
     }

@@ -56,15 +56,18 @@ pub type Springs = SmallVec<[WallSpring; 2]>;
 pub type Recs = SmallVec<[WallRec; 2]>;
 
 pub trait WallStageDyn: Send + Sync {
-    /// Sets `force = m g + wall forces` and `torque = wall torques` for every particle;
-    /// returns the tangential stiffness work of the step (J; see `NormalLaw::dkt_ddelta`).
+    /// Adds the wall forces and torques to `p.force`, `p.torque` (which hold gravity), and
+    /// with heat transfer the conduction of the step with the walls to the particles' `dq`
+    /// and `conductance` (temperatures of the start of the step). Returns the tangential
+    /// stiffness work of the step (J; see `NormalLaw::dkt_ddelta`) and the heat conducted
+    /// from the walls into the particles (J).
     fn compute(
         &mut self,
         ctx: &StepCtx,
         p: &mut Particles,
         nl: &NeighborList,
         meshes: &[WallMesh],
-    ) -> f64;
+    ) -> (f64, f64);
     /// Heat of the step after the final velocities; adds the wall shares to the triangles.
     fn heat(
         &mut self,
@@ -89,8 +92,9 @@ pub struct WallStage<N: NormalLaw, T: TangentialLaw, H: HeatMode> {
     pub recs: Vec<Recs>,
     /// Contacts found in the last step, per particle (for diagnostics and the energy budget).
     pub hits: Vec<SmallVec<[(u16, f64); 2]>>,
-    /// Per-particle stiffness work of the step (scratch).
-    pub work: Vec<f64>,
+    /// Per particle of `near`: the step's stiffness work, wall conduction and number of
+    /// contacts (the heat passes skip the particles without one).
+    pub work: Vec<(f64, f64, u32)>,
     /// Particles with wall candidates in the current neighbour list, ascending; the others
     /// have no contact, history or record and are not visited.
     pub near: Vec<u32>,
@@ -112,6 +116,78 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStage<N, T, H> {
             _m: PhantomData,
         }
     }
+
+    /// Surface heating of the wall contacts, particle side, after the final velocities: the
+    /// dissipated energies of each record (velocity-Verlet work of the damping forces with
+    /// the end-of-step velocities), the particle's share added to its `dq` (and tracked
+    /// columns 4–6), the wall's kept in the record for the wall side. In parallel over the
+    /// particles near a wall, each writing only its own state; the tally in particle order.
+    fn heat_particles(
+        &mut self,
+        ctx: &StepCtx,
+        p: &mut Particles,
+        meshes: &[WallMesh],
+        heat_n: bool,
+        heat_t: bool,
+        tally: &mut HeatTally,
+    ) {
+        let dt = ctx.dt;
+        let poses: Vec<_> = meshes.iter().map(|m| m.pose).collect();
+        let Particles {
+            v,
+            omega,
+            thermal,
+            heating,
+            ..
+        } = p;
+        let (v, omega) = (&*v, &*omega);
+        let th = thermal.as_mut().expect("thermal state with heat transfer");
+        let qw = SlotWriter(th.dq.as_mut_ptr());
+        let tw = heating
+            .as_mut()
+            .filter(|_| H::TRACK)
+            .map(|t| SlotWriter(t.as_mut_ptr()));
+        let recs_all = SlotWriter(self.recs.as_mut_ptr());
+        let per: Vec<[f64; 3]> = self
+            .near
+            .par_iter()
+            .zip(&self.work)
+            .with_min_len(64)
+            .map(|(&i, w)| {
+                if w.2 == 0 {
+                    return [0.0; 3];
+                }
+                let i = i as usize;
+                // SAFETY: `near` holds distinct indices < n (made from the same list), so
+                // each task takes a different record list and particle
+                let recs = unsafe { recs_all.get(i) };
+                let mut m = [0.0; 3];
+                for r in recs.iter_mut() {
+                    let vw = poses[r.mesh as usize].surface_velocity(&r.point);
+                    let vc = v[i] - vw - (omega[i] * r.lever).cross(&r.n);
+                    let e = dissipated(r.f_nd, &r.f_td, r.e_slip, &vc, &r.n, dt, heat_n, heat_t);
+                    let (sp, sw) = split(&e, r.beta_p);
+                    r.e_wall = sw;
+                    for c in 0..3 {
+                        m[c] += sp[c];
+                    }
+                }
+                unsafe { *qw.get(i) += m[0] + m[1] + m[2] };
+                if let Some(tw) = tw {
+                    let t = unsafe { tw.get(i) };
+                    for (t, m) in t[3..].iter_mut().zip(m) {
+                        *t += m;
+                    }
+                }
+                m
+            })
+            .collect();
+        for m in per {
+            for c in 0..3 {
+                tally.particle_columns[3 + c] += m[c];
+            }
+        }
+    }
 }
 
 impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, T, H> {
@@ -121,7 +197,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
         p: &mut Particles,
         nl: &NeighborList,
         meshes: &[WallMesh],
-    ) -> f64 {
+    ) -> (f64, f64) {
         let n = p.len();
         if T::HISTORY {
             self.springs.resize(n, Springs::new());
@@ -153,6 +229,13 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
         let dt = ctx.dt;
         let mut force = std::mem::take(&mut p.force);
         let mut torque = std::mem::take(&mut p.torque);
+        let (mut dq, mut cond) = match p.thermal.as_mut() {
+            Some(t) => (
+                std::mem::take(&mut t.dq),
+                std::mem::take(&mut t.conductance),
+            ),
+            None => (Vec::new(), Vec::new()),
+        };
         let pp = &*p;
         let temps = pp.thermal.as_ref().map(|t| &t.temperature[..]);
         let springs = &mut self.springs;
@@ -167,12 +250,12 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
                     raw: &mut Vec<WallHit>,
                     hits: &mut Vec<WallHit>,
                     cands: &mut Vec<u32>|
-         -> f64 {
+         -> (f64, f64, f64) {
             // `near` particles only: the others have no contact, history or records
             // (emptied when the list was made), so their memory is not touched
             let list = nl.walls_of(i);
             hit_log.clear();
-            let mut work = 0.0;
+            let (mut work, mut q_in, mut g_in) = (0.0, 0.0, 0.0);
             // the step's springs and records are written in place (no moves of the inline
             // arrays); the old springs are read from a copy
             let (mut spr, mut rec) = (spr, rec);
@@ -248,6 +331,8 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
                             }
                             _ => (0.0, 0.0),
                         };
+                        q_in += q * dt;
+                        g_in += hc;
                         rec.as_deref_mut()
                             .expect("records allocated")
                             .push(WallRec {
@@ -267,7 +352,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
                     }
                 }
             }
-            work
+            (work, q_in, g_in)
         };
         type Scratch = (Vec<WallHit>, Vec<WallHit>, Vec<u32>);
         let init = || -> Scratch { (Vec::new(), Vec::new(), Vec::new()) };
@@ -282,6 +367,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
             SlotWriter(springs.as_mut_ptr()),
             SlotWriter(recs.as_mut_ptr()),
         );
+        let (qw, gw) = (SlotWriter(dq.as_mut_ptr()), SlotWriter(cond.as_mut_ptr()));
         let mut work = std::mem::take(&mut self.work);
         self.near
             .par_iter()
@@ -294,13 +380,24 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
                 let (f, t, hl) = unsafe { (fw.get(i), tw.get(i), hw.get(i)) };
                 let s = T::HISTORY.then(|| unsafe { sw.get(i) });
                 let r = H::CONDUCTION.then(|| unsafe { rw.get(i) });
-                body(i, f, t, s, r, hl, &mut sc.0, &mut sc.1, &mut sc.2)
+                let (w, q, g) = body(i, f, t, s, r, hl, &mut sc.0, &mut sc.1, &mut sc.2);
+                if H::CONDUCTION {
+                    // SAFETY: as above; the thermal arrays have n entries with heat transfer
+                    unsafe {
+                        *qw.get(i) += q;
+                        *gw.get(i) += g;
+                    }
+                }
+                (w, q, hl.len() as u32)
             })
             .collect_into_vec(&mut work);
         p.force = force;
         p.torque = torque;
+        if let Some(t) = p.thermal.as_mut() {
+            (t.dq, t.conductance) = (dq, cond);
+        }
         // summed in particle order (`near` is ascending): the same for any thread count
-        let total = work.iter().sum();
+        let total = work.iter().fold((0.0, 0.0), |a, w| (a.0 + w.0, a.1 + w.1));
         self.work = work;
         total
     }
@@ -318,60 +415,11 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
             return;
         }
         let dt = ctx.dt;
-        let poses: Vec<_> = meshes.iter().map(|m| m.pose).collect();
-        let (v, omega) = (&p.v, &p.omega);
-        // particle side, parallel: dq and conductance of each particle, wall shares into recs
-        let recs_all = SlotWriter(self.recs.as_mut_ptr());
-        let per: Vec<(f64, f64, [f64; 3])> = self
-            .near
-            .par_iter()
-            .with_min_len(64)
-            .map(|&i| {
-                let i = i as usize;
-                // SAFETY: `near` holds distinct indices < recs.len() (made from the same
-                // list), so each task takes a different record list
-                let recs = unsafe { recs_all.get(i) };
-                let (mut dq, mut g, mut m) = (0.0, 0.0, [0.0; 3]);
-                for r in recs.iter_mut() {
-                    dq += r.q * dt;
-                    g += r.h;
-                    if H::HEATING {
-                        let vw = poses[r.mesh as usize].surface_velocity(&r.point);
-                        let vc = v[i] - vw - (omega[i] * r.lever).cross(&r.n);
-                        let e =
-                            dissipated(r.f_nd, &r.f_td, r.e_slip, &vc, &r.n, dt, heat_n, heat_t);
-                        let (sp, sw) = split(&e, r.beta_p);
-                        r.e_wall = sw;
-                        for c in 0..3 {
-                            m[c] += sp[c];
-                        }
-                    }
-                }
-                (dq, g, m)
-            })
-            .collect();
-        let th = p.thermal.as_mut().expect("thermal state");
-        let mut track = p.heating.as_mut();
-        for (&i, (dq, g, m)) in self.near.iter().zip(per) {
-            let i = i as usize;
-            th.dq[i] += dq + m[0] + m[1] + m[2];
-            th.conductance[i] += g;
-            tally.wall_conduction_to_particles += dq;
-            if H::HEATING {
-                for c in 0..3 {
-                    tally.particle_columns[3 + c] += m[c];
-                }
-                if H::TRACK {
-                    if let Some(t) = track.as_deref_mut() {
-                        for c in 0..3 {
-                            t[i][3 + c] += m[c];
-                        }
-                    }
-                }
-            }
+        if H::HEATING {
+            self.heat_particles(ctx, p, meshes, heat_n, heat_t, tally);
         }
-        // wall side, sequential in particle order
-        for &i in &self.near {
+        // wall side, sequential in particle order (the particles in contact with a wall)
+        for (&i, _) in self.near.iter().zip(&self.work).filter(|(_, w)| w.2 > 0) {
             for r in &self.recs[i as usize] {
                 let Some(wt) = meshes[r.mesh as usize].thermal.as_mut() else {
                     continue;

@@ -10,7 +10,8 @@ use crate::particles::Particles;
 pub const STABLE_RATIO: f64 = 0.5;
 
 /// Stable if `dt Σh_c / (m c) <` [`STABLE_RATIO`]; returns the worst particle index and
-/// ratio if not.
+/// ratio if not. (After a temperature update only the particles it refused still hold
+/// their `Σh_c`: the others count as stable.)
 pub fn check_stability(p: &Particles, dt: f64) -> Option<(usize, f64)> {
     let th = p.thermal.as_ref()?;
     // the common case without a division: every particle has dt Σh_c < ½ m c
@@ -32,18 +33,18 @@ pub fn check_stability(p: &Particles, dt: f64) -> Option<(usize, f64)> {
     worst
 }
 
-/// `T += dq / (m c)`, then clear the step's accumulators. Returns the index of the first
-/// particle whose temperature is not finite.
-pub fn update_temperatures(p: &mut Particles) -> Option<usize> {
-    let th = p.thermal.as_mut()?;
-    let mut bad = None;
-    for k in 0..th.temperature.len() {
-        th.temperature[k] += th.dq[k] / th.capacity[k];
-        th.dq[k] = 0.0;
-        th.conductance[k] = 0.0;
-        if bad.is_none() && !th.temperature[k].is_finite() {
-            bad = Some(k);
-        }
+/// One particle's explicit temperature step, `T += dq / (m c)`, with the step's accumulators
+/// (`dq`, `Σh_c`) cleared, if it is stable, `dt Σh_c < ½ m c` ([`STABLE_RATIO`]). An unstable
+/// particle is left as it was (its `Σh_c` stays for [`check_stability`] to report) and the
+/// function returns false: the run stops.
+#[inline(always)]
+pub fn advance_temperature(t: &mut f64, dq: &mut f64, g: &mut f64, capacity: f64, dt: f64) -> bool {
+    if dt * *g < STABLE_RATIO * capacity {
+        *t += *dq / capacity;
+        *dq = 0.0;
+        *g = 0.0;
+        true
+    } else {
+        false
     }
-    bad
 }

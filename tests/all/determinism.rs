@@ -50,3 +50,79 @@ fn two_thousand_particles_one_and_two_threads_bitwise_equal() {
     assert_eq!(a.len(), 2000);
     assert!(a == b, "states differ between 1 and 2 threads");
 }
+
+/// Every bit of a run's state that a step changes: particles (kinematics, temperatures,
+/// tracked energies), the heat tally and the wall temperatures.
+fn full_state(sim: &Simulation) -> Vec<u64> {
+    let p = &sim.particles;
+    let mut s: Vec<u64> = p.id.clone();
+    for k in 0..p.len() {
+        for a in [p.x[k], p.v[k], p.omega[k]] {
+            s.extend(a.iter().map(|x| x.to_bits()));
+        }
+    }
+    if let Some(th) = &p.thermal {
+        s.extend(th.temperature.iter().map(|t| t.to_bits()));
+    }
+    if let Some(h) = &p.heating {
+        s.extend(h.iter().flatten().map(|e| e.to_bits()));
+    }
+    let t = &sim.tally;
+    s.extend(
+        t.particle_columns
+            .iter()
+            .chain(&t.wall_modes)
+            .map(|e| e.to_bits()),
+    );
+    s.push(t.wall_conduction_to_particles.to_bits());
+    for m in &sim.meshes {
+        if let Some(wt) = &m.thermal {
+            s.extend(wt.temperature.iter().map(|e| e.to_bits()));
+        }
+    }
+    s.push(sim.step);
+    s
+}
+
+/// `advance(k)` fuses the end of each step with the start of the next into one sweep: it
+/// must give bitwise the state of k single steps, in every thermal mode (no heat; conduction,
+/// where the temperature update joins the kicks; surface heating with a tracked wall, where
+/// the second half-kick stays before the heat pass), whatever the split into calls.
+#[test]
+fn advance_in_chunks_equals_single_steps_bitwise() {
+    for mode in ["off", "conduction", "tracked"] {
+        let build = || {
+            let mut sim = thermogran::bench::bench_simulation(800, mode).unwrap();
+            // a temperature field that conduction acts on
+            if let Some(th) = sim.particles.thermal.as_mut() {
+                for (k, t) in th.temperature.iter_mut().enumerate() {
+                    *t = 280.0 + (k % 17) as f64;
+                }
+            }
+            sim
+        };
+        let (mut a, mut b) = (build(), build());
+        let steps = 5000;
+        for _ in 0..steps {
+            a.step().unwrap();
+        }
+        for k in [1, 2, 97, 400] {
+            b.advance(k).unwrap();
+        }
+        b.advance(steps - 500).unwrap();
+        assert!(
+            a.quantity("contacts").unwrap() > 100.0,
+            "{mode}: the pile is in contact"
+        );
+        if mode != "off" {
+            let th = a.particles.thermal.as_ref().unwrap();
+            let spread = th.temperature.iter().fold(0.0f64, |m, t| m.max(*t))
+                - th.temperature.iter().fold(f64::MAX, |m, t| m.min(*t));
+            assert!(spread > 1.0, "{mode}: temperatures still differ");
+        }
+        assert!(
+            full_state(&a) == full_state(&b),
+            "{mode}: advance in chunks differs from single steps"
+        );
+    }
+}
