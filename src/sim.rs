@@ -196,6 +196,14 @@ pub fn compose(
 }
 
 /// Inside the domain box (bounds included), with a finite position.
+/// The walls' side of the step's heat, then the walls' temperature update.
+fn wall_side(wall: &dyn WallStageDyn, ctx: &StepCtx, meshes: &mut [WallMesh], tally: &mut HeatTally) {
+    wall.wall_side(ctx, meshes, tally);
+    for m in meshes.iter_mut() {
+        m.update_temperature(ctx.dt);
+    }
+}
+
 fn in_domain(x: &V3, lo: &V3, hi: &V3) -> bool {
     x.iter().all(|c| c.is_finite()) && (0..3).all(|a| x[a] >= lo[a] && x[a] <= hi[a])
 }
@@ -584,6 +592,10 @@ impl Simulation {
     }
 
     /// The contact forces of the step (walls, then pairs), with the conduction of the step.
+    /// With conduction but no surface heating the walls' side of the heat is complete after
+    /// the wall pass: it runs on the calling thread beside the pair passes (one serial stretch
+    /// less per step: on two threads a worker left idle that long falls asleep, and waking
+    /// it costs more than the stretch).
     fn forces(&mut self) {
         let t1 = Instant::now();
         let (wall_work, wall_conduction) =
@@ -591,15 +603,28 @@ impl Simulation {
                 .compute(&self.ctx, &mut self.particles, &self.nl, &self.meshes);
         self.tally.wall_conduction_to_particles += wall_conduction;
         let t2 = Instant::now();
-        let pair_work = self.pp.forces(&self.ctx, &mut self.particles, &self.nl);
+        let beside = self.heat.is_some() && !self.heating();
+        let pair_work = {
+            let (ctx, nl, pp, p) = (&self.ctx, &self.nl, &mut self.pp, &mut self.particles);
+            if beside {
+                let (wall, meshes, tally) = (&self.wall, &mut self.meshes, &mut self.tally);
+                rayon::join(
+                    || wall_side(wall.as_ref(), ctx, meshes, tally),
+                    || pp.forces(ctx, p, nl),
+                )
+                .1
+            } else {
+                pp.forces(ctx, p, nl)
+            }
+        };
         self.stiffness_work += pair_work + wall_work;
         self.times.walls += t2 - t1;
         self.times.pairs += t2.elapsed();
     }
 
-    /// After the forces: with surface heating the second half-kick and the heat of the step;
-    /// the walls' share and their temperature update. Returns what the next sweep must do
-    /// to end the step.
+    /// After the forces, with surface heating: the second half-kick and the heat of the step
+    /// (the walls' side beside the pair heat pass). Returns what the next sweep must do to
+    /// end the step.
     fn after_forces(&mut self) -> Result<Parts> {
         let thermal = self.heat.is_some();
         let mut pending = Parts {
@@ -607,42 +632,40 @@ impl Simulation {
             temperature: thermal,
             start: false,
         };
-        if !thermal {
+        if !self.heating() {
             return Ok(pending);
         }
-        if self.heating() {
-            let t3 = Instant::now();
-            let rep = self.sweep(Parts {
-                end_kick: true,
-                ..Parts::default()
-            });
-            self.times.integrate += t3.elapsed();
-            self.check_end(&rep)?;
-            pending.end_kick = false;
-        }
+        let t3 = Instant::now();
+        let rep = self.sweep(Parts {
+            end_kick: true,
+            ..Parts::default()
+        });
+        self.times.integrate += t3.elapsed();
+        self.check_end(&rep)?;
+        pending.end_kick = false;
         let t4 = Instant::now();
-        let (hn, ht) = (
-            self.particle_model.heat_normal,
-            self.particle_model.heat_tangential,
-        );
-        let cols = self
-            .pp
-            .heat(&self.ctx, &mut self.particles, &self.nl, hn, ht);
-        for c in 0..3 {
-            self.tally.particle_columns[c] += cols[c];
-        }
         let (hn, ht) = (self.wall_model.heat_normal, self.wall_model.heat_tangential);
-        self.wall.heat(
+        self.wall.heat_particles(
             &self.ctx,
             &mut self.particles,
-            &mut self.meshes,
+            &self.meshes,
             hn,
             ht,
             &mut self.tally,
         );
-        let dt = self.ctx.dt;
-        for m in &mut self.meshes {
-            m.update_temperature(dt);
+        let (hn, ht) = (
+            self.particle_model.heat_normal,
+            self.particle_model.heat_tangential,
+        );
+        let (ctx, nl, pp, p) = (&self.ctx, &self.nl, &mut self.pp, &mut self.particles);
+        let (wall, meshes, tally) = (&self.wall, &mut self.meshes, &mut self.tally);
+        let cols = rayon::join(
+            || wall_side(wall.as_ref(), ctx, meshes, tally),
+            || pp.heat(ctx, p, nl, hn, ht),
+        )
+        .1;
+        for c in 0..3 {
+            self.tally.particle_columns[c] += cols[c];
         }
         self.times.heat += t4.elapsed();
         Ok(pending)

@@ -68,16 +68,22 @@ pub trait WallStageDyn: Send + Sync {
         nl: &NeighborList,
         meshes: &[WallMesh],
     ) -> (f64, f64);
-    /// Heat of the step after the final velocities; adds the wall shares to the triangles.
-    fn heat(
+    /// Surface heating of the wall contacts after the final velocities, particle side: the
+    /// particles' shares into their `dq` (and tracked columns), the walls' kept for
+    /// [`WallStageDyn::wall_side`]. Nothing without surface heating.
+    fn heat_particles(
         &mut self,
         ctx: &StepCtx,
         p: &mut Particles,
-        meshes: &mut [WallMesh],
+        meshes: &[WallMesh],
         heat_n: bool,
         heat_t: bool,
         tally: &mut HeatTally,
     );
+    /// The walls' side of the step's heat (conduction, and the heating shares once
+    /// [`WallStageDyn::heat_particles`] has run) added to the triangles, sequentially in
+    /// particle order. Reads only the stage's records: it can run beside the pair passes.
+    fn wall_side(&self, ctx: &StepCtx, meshes: &mut [WallMesh], tally: &mut HeatTally);
     /// Reorder per-particle state after a rebuild (new k = old order[k]).
     fn permute(&mut self, order: &[u32]);
     fn stored_energy(&self, ctx: &StepCtx, p: &Particles, meshes: &[WallMesh]) -> f64;
@@ -122,7 +128,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStage<N, T, H> {
     /// the end-of-step velocities), the particle's share added to its `dq` (and tracked
     /// columns 4–6), the wall's kept in the record for the wall side. In parallel over the
     /// particles near a wall, each writing only its own state; the tally in particle order.
-    fn heat_particles(
+    fn particle_shares(
         &mut self,
         ctx: &StepCtx,
         p: &mut Particles,
@@ -402,23 +408,26 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
         total
     }
 
-    fn heat(
+    fn heat_particles(
         &mut self,
         ctx: &StepCtx,
         p: &mut Particles,
-        meshes: &mut [WallMesh],
+        meshes: &[WallMesh],
         heat_n: bool,
         heat_t: bool,
         tally: &mut HeatTally,
     ) {
+        if H::HEATING {
+            self.particle_shares(ctx, p, meshes, heat_n, heat_t, tally);
+        }
+    }
+
+    fn wall_side(&self, ctx: &StepCtx, meshes: &mut [WallMesh], tally: &mut HeatTally) {
         if !H::CONDUCTION {
             return;
         }
         let dt = ctx.dt;
-        if H::HEATING {
-            self.heat_particles(ctx, p, meshes, heat_n, heat_t, tally);
-        }
-        // wall side, sequential in particle order (the particles in contact with a wall)
+        // the particles in contact with a wall (`work` is aligned with `near`)
         for (&i, _) in self.near.iter().zip(&self.work).filter(|(_, w)| w.2 > 0) {
             for r in &self.recs[i as usize] {
                 let Some(wt) = meshes[r.mesh as usize].thermal.as_mut() else {
