@@ -8,6 +8,7 @@
 //! region and one pass over memory less per step), with every particle's operations in the
 //! same order as in separate passes, so the results are bitwise the same.
 
+use crate::contact::pair_stage::Reverse;
 use crate::heat::particles::advance_temperature;
 use crate::laws::V3;
 use crate::particles::Particles;
@@ -32,6 +33,9 @@ fn per_thread_len(n: usize, min: usize) -> usize {
 /// The per-particle parts of the step a [`sweep`] does, in this order.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct Parts {
+    /// The particle's reverse shares of the step's pair contacts added to its force and
+    /// torque (and, with heat transfer, to its `dq` and `conductance`), in slot order.
+    pub gather: bool,
     /// Second half-kick of the step that ends, and the check of the new velocities.
     pub end_kick: bool,
     /// Temperature update of the step that ends ([`advance_temperature`]; only with
@@ -116,10 +120,17 @@ struct Chunk<'a> {
 /// The loop of one chunk, compiled for each combination of parts (the flags are constants:
 /// no test per particle, no bounds checks in the loop).
 #[inline(always)]
-fn sweep_chunk<const END: bool, const TEMP: bool, const START: bool>(
+fn sweep_chunk<
+    const GATHER: bool,
+    const COND: bool,
+    const END: bool,
+    const TEMP: bool,
+    const START: bool,
+>(
     c: Chunk,
     dt: f64,
     frame: &DriftFrame,
+    rev: &Reverse,
 ) -> ChunkReport {
     let h = 0.5 * dt;
     let limit_sq = MAX_TRAVEL_FRACTION * MAX_TRAVEL_FRACTION;
@@ -138,16 +149,38 @@ fn sweep_chunk<const END: bool, const TEMP: bool, const START: bool>(
         &mut c.t[..len],
     );
     let tl = if TEMP { len } else { 0 };
+    let ql = if TEMP || COND { len } else { 0 };
     let (temp, cap, dq, g) = (
         &mut c.temp[..tl],
         &c.cap[..tl],
-        &mut c.dq[..tl],
-        &mut c.g[..tl],
+        &mut c.dq[..ql],
+        &mut c.g[..ql],
     );
+    let starts = if GATHER {
+        &rev.start[c.k0..c.k0 + len + 1]
+    } else {
+        &[][..]
+    };
     let xb = &c.x_build[..c.x_build.len().min(len)];
     let mut r: ChunkReport = (0.0, false, false, None, None, None);
     for l in 0..len {
         let k = c.k0 + l;
+        if GATHER {
+            // the particle's reverse slots, contiguous, in list order
+            let slots = starts[l] as usize..starts[l + 1] as usize;
+            let (mut fi, mut ti) = (f[l], t[l]);
+            for o in &rev.out[slots.clone()] {
+                fi += o.f;
+                ti += o.t;
+            }
+            (f[l], t[l]) = (fi, ti);
+            if COND {
+                for h in &rev.cond[slots] {
+                    dq[l] += h.dq;
+                    g[l] += h.h;
+                }
+            }
+        }
         if END {
             v[l] += f[l] * (h * inv_m[l]);
             w[l] += t[l] * (h * inv_i[l]);
@@ -195,18 +228,107 @@ fn sweep_chunk<const END: bool, const TEMP: bool, const START: bool>(
     r
 }
 
+/// Cost of one particle of a sweep in reverse slots gathered (measured: ≈ 13 ns per
+/// particle, ≈ 4 ns per slot).
+const PARTICLE_SLOTS: usize = 3;
+
+/// The end indices of the chunks of a sweep over `n` particles: `n / chunk_len` chunks
+/// (rounded up) of `chunk_len` particles, or, when the sweep gathers the reverse slots
+/// (`starts`, the slot prefix sums), of equal cost (particles and slots): the pairs are
+/// denser in some parts of a scene than in others, and the static split left one thread
+/// waiting.
+fn chunk_ends(n: usize, chunk_len: usize, starts: Option<&[u32]>) -> Vec<usize> {
+    let count = n.div_ceil(chunk_len.max(1));
+    match starts {
+        Some(st) if count > 1 && st.len() == n + 1 => {
+            let cost = |k: usize| PARTICLE_SLOTS * k + st[k] as usize;
+            let total = cost(n);
+            let mut ends: Vec<usize> = (1..count)
+                .map(|m| {
+                    let goal = total * m / count;
+                    // the first k with cost(k) ≥ goal (cost is increasing)
+                    let (mut lo, mut hi) = (0, n);
+                    while lo < hi {
+                        let mid = (lo + hi) / 2;
+                        if cost(mid) < goal {
+                            lo = mid + 1;
+                        } else {
+                            hi = mid;
+                        }
+                    }
+                    lo
+                })
+                .collect();
+            ends.push(n);
+            ends.dedup();
+            ends.retain(|&e| e > 0);
+            ends
+        }
+        _ => (1..=count).map(|m| (m * chunk_len).min(n)).collect(),
+    }
+}
+
+/// A [`sweep_chunk`] compiled for one combination of parts.
+type Kernel = fn(Chunk, f64, &DriftFrame, &Reverse) -> ChunkReport;
+
+// The kernel for run-time flags, one flag per level (all 32 combinations are compiled).
+fn pick_g(g: bool, c: bool, e: bool, t: bool, s: bool) -> Kernel {
+    if g {
+        pick_c::<true>(c, e, t, s)
+    } else {
+        pick_c::<false>(c, e, t, s)
+    }
+}
+fn pick_c<const G: bool>(c: bool, e: bool, t: bool, s: bool) -> Kernel {
+    if c {
+        pick_e::<G, true>(e, t, s)
+    } else {
+        pick_e::<G, false>(e, t, s)
+    }
+}
+fn pick_e<const G: bool, const C: bool>(e: bool, t: bool, s: bool) -> Kernel {
+    if e {
+        pick_t::<G, C, true>(t, s)
+    } else {
+        pick_t::<G, C, false>(t, s)
+    }
+}
+fn pick_t<const G: bool, const C: bool, const E: bool>(t: bool, s: bool) -> Kernel {
+    if t {
+        pick_s::<G, C, E, true>(s)
+    } else {
+        pick_s::<G, C, E, false>(s)
+    }
+}
+fn pick_s<const G: bool, const C: bool, const E: bool, const T: bool>(s: bool) -> Kernel {
+    if s {
+        sweep_chunk::<G, C, E, T, true>
+    } else {
+        sweep_chunk::<G, C, E, T, false>
+    }
+}
+
 /// One pass over the particles doing `parts` (see [`Parts`]), in parallel, one task per
 /// thread. Per particle, in order:
+/// - `gather`: `F += Σ F_rev`, `τ += Σ τ_rev` (and `dq`, `Σh_c`) over the particle's
+///   reverse slots of the pair stage (`rev`), in slot order;
 /// - `end_kick`: `v += ½ dt F/m; ω += ½ dt τ/I`, then the finiteness check of v and ω;
 /// - `temperature`: `T += dq/(m c)` if stable ([`advance_temperature`]);
 /// - `start`: `v += ½ dt F/m; ω += ½ dt τ/I; F = m g; τ = 0; x += dt v`, the largest
 ///   displacement since the build, the travel check (`|v dt| ≤ MAX_TRAVEL_FRACTION R`) and
 ///   the domain check. A retired particle (radius 0, see `Simulation::retired`) is inert
 ///   and already recorded as removed: it is not checked.
-pub fn sweep(p: &mut Particles, dt: f64, parts: Parts, frame: &DriftFrame) -> SweepReport {
+pub fn sweep(
+    p: &mut Particles,
+    dt: f64,
+    parts: Parts,
+    frame: &DriftFrame,
+    rev: &Reverse,
+) -> SweepReport {
     let n = p.x.len();
     let chunk_len = per_thread_len(n, MIN_CHUNK);
     let temperature = parts.temperature && p.thermal.is_some();
+    let cond = parts.gather && !rev.cond.is_empty() && p.thermal.is_some();
     let Particles {
         x,
         v,
@@ -230,7 +352,8 @@ pub fn sweep(p: &mut Particles, dt: f64, parts: Parts, frame: &DriftFrame) -> Sw
     let empty = |_: ()| -> (&mut [f64], &[f64], &mut [f64], &mut [f64]) {
         (&mut [], &[], &mut [], &mut [])
     };
-    let (mut temp, mut cap, mut dq, mut g) = match thermal.as_mut().filter(|_| temperature) {
+    let (mut temp, mut cap, mut dq, mut g) = match thermal.as_mut().filter(|_| temperature || cond)
+    {
         Some(th) => (
             &mut th.temperature[..],
             &th.capacity[..],
@@ -246,11 +369,11 @@ pub fn sweep(p: &mut Particles, dt: f64, parts: Parts, frame: &DriftFrame) -> Sw
         a
     }
     let nb = frame.x_build.len();
-    let mut chunks = Vec::with_capacity(n.div_ceil(chunk_len));
+    let ends = chunk_ends(n, chunk_len, parts.gather.then_some(rev.start));
+    let mut chunks = Vec::with_capacity(ends.len());
     let mut k0 = 0;
-    while k0 < n {
-        let len = chunk_len.min(n - k0);
-        let k1 = k0 + len;
+    for k1 in ends {
+        let len = k1 - k0;
         let (c, rest) = cap.split_at(len.min(cap.len()));
         cap = rest;
         chunks.push(Chunk {
@@ -272,18 +395,8 @@ pub fn sweep(p: &mut Particles, dt: f64, parts: Parts, frame: &DriftFrame) -> Sw
         });
         k0 = k1;
     }
-    let run = |c: Chunk| -> ChunkReport {
-        match (parts.end_kick, temperature, parts.start) {
-            (false, false, false) => (0.0, false, false, None, None, None),
-            (false, false, true) => sweep_chunk::<false, false, true>(c, dt, frame),
-            (false, true, false) => sweep_chunk::<false, true, false>(c, dt, frame),
-            (false, true, true) => sweep_chunk::<false, true, true>(c, dt, frame),
-            (true, false, false) => sweep_chunk::<true, false, false>(c, dt, frame),
-            (true, false, true) => sweep_chunk::<true, false, true>(c, dt, frame),
-            (true, true, false) => sweep_chunk::<true, true, false>(c, dt, frame),
-            (true, true, true) => sweep_chunk::<true, true, true>(c, dt, frame),
-        }
-    };
+    let kernel = pick_g(parts.gather, cond, parts.end_kick, temperature, parts.start);
+    let run = |c: Chunk| kernel(c, dt, frame, rev);
     let report: ChunkReport = chunks.into_par_iter().map(run).reduce(
         || (0.0, false, false, None, None, None),
         |a, b| {
@@ -320,5 +433,55 @@ pub fn sweep(p: &mut Particles, dt: f64, parts: Parts, frame: &DriftFrame) -> Sw
         unstable: report.4,
         bad_temperature: report.5,
         drift,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn chunks_cover_the_particles_and_balance_the_gather() {
+        // slots per particle rising from 0 to 9 over the particles (a bed denser at one end)
+        let n = 10_000;
+        let mut starts = vec![0u32];
+        for k in 0..n {
+            starts.push(starts[k] + (k * 10 / n) as u32);
+        }
+        let cost = |a: usize, b: usize| PARTICLE_SLOTS * (b - a) + (starts[b] - starts[a]) as usize;
+        for count in [2, 3, 4] {
+            let len = n.div_ceil(count);
+            let ends = chunk_ends(n, len, Some(&starts));
+            assert_eq!(ends.len(), count);
+            assert_eq!(*ends.last().unwrap(), n);
+            assert!(ends.windows(2).all(|w| w[0] < w[1]));
+            let mut k0 = 0;
+            let costs: Vec<usize> = ends
+                .iter()
+                .map(|&k1| {
+                    let c = cost(k0, k1);
+                    k0 = k1;
+                    c
+                })
+                .collect();
+            let ideal = cost(0, n) as f64 / count as f64;
+            for c in &costs {
+                assert!(
+                    (*c as f64 - ideal).abs() < 0.01 * ideal,
+                    "{costs:?} vs {ideal}"
+                );
+            }
+            // the denser end gets fewer particles
+            assert!(ends[0] > n - ends[count - 2]);
+            // without the gather: equal particle counts
+            let plain = chunk_ends(n, len, None);
+            assert_eq!(
+                plain,
+                (1..=count).map(|m| (m * len).min(n)).collect::<Vec<_>>()
+            );
+        }
+        // fewer particles than a chunk: one chunk
+        assert_eq!(chunk_ends(100, 1024, Some(&starts[..101])), vec![100]);
+        assert_eq!(chunk_ends(0, 1024, None), Vec::<usize>::new());
     }
 }

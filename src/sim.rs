@@ -197,7 +197,12 @@ pub fn compose(
 
 /// Inside the domain box (bounds included), with a finite position.
 /// The walls' side of the step's heat, then the walls' temperature update.
-fn wall_side(wall: &dyn WallStageDyn, ctx: &StepCtx, meshes: &mut [WallMesh], tally: &mut HeatTally) {
+fn wall_side(
+    wall: &dyn WallStageDyn,
+    ctx: &StepCtx,
+    meshes: &mut [WallMesh],
+    tally: &mut HeatTally,
+) {
     wall.wall_side(ctx, meshes, tally);
     for m in meshes.iter_mut() {
         m.update_temperature(ctx.dt);
@@ -490,10 +495,11 @@ impl Simulation {
 
     /// Advance `steps` time steps, stopping at the first error. Within one call the end of
     /// a step and the start of the next are one sweep over the particles (see
-    /// [`crate::integrate::sweep`]): the second half-kick and the temperature update with
-    /// the next first half-kick and drift (with surface heating, whose energies need the
-    /// final velocities, the second half-kick stays before the heat pass and the
-    /// temperature update joins the next step). Every particle sees the same operations in
+    /// [`crate::integrate::sweep`]): each particle's reverse pair shares, second half-kick
+    /// and temperature update with the next first half-kick and drift (with surface
+    /// heating, whose energies need the final velocities, the shares and the second
+    /// half-kick are one sweep before the heat pass and the temperature update joins the
+    /// next step). Every particle sees the same operations in
     /// the same order as step by step, so the result is bitwise that of `steps` single
     /// steps. Between calls the state is complete (all of a step done).
     pub fn advance(&mut self, steps: u64) -> Result<()> {
@@ -526,7 +532,8 @@ impl Simulation {
             hi: &self.domain_max,
             gravity: &self.gravity,
         };
-        sweep(&mut self.particles, self.ctx.dt, parts, &frame)
+        let rev = self.pp.reverse(&self.nl);
+        sweep(&mut self.particles, self.ctx.dt, parts, &frame, &rev)
     }
 
     /// The errors of the end of a step found by a sweep.
@@ -628,6 +635,7 @@ impl Simulation {
     fn after_forces(&mut self) -> Result<Parts> {
         let thermal = self.heat.is_some();
         let mut pending = Parts {
+            gather: true,
             end_kick: true,
             temperature: thermal,
             start: false,
@@ -637,11 +645,13 @@ impl Simulation {
         }
         let t3 = Instant::now();
         let rep = self.sweep(Parts {
+            gather: true,
             end_kick: true,
             ..Parts::default()
         });
         self.times.integrate += t3.elapsed();
         self.check_end(&rep)?;
+        pending.gather = false;
         pending.end_kick = false;
         let t4 = Instant::now();
         let (hn, ht) = (self.wall_model.heat_normal, self.wall_model.heat_tangential);

@@ -3,12 +3,16 @@
 //! not compiled into the loop and allocates no state: the spring history exists only for
 //! `History`, the thermal buffers only with heat transfer.
 //!
-//! Per step, [`PairStageDyn::forces`] in two passes, parallel and deterministic:
-//! 1. per block of `BLOCK` particles, each particle's own pairs (i < j, list order): the
-//!    overlap test, and for a contact the laws; i's force, torque (and conduction) summed in
-//!    place, j's share written to the pair's slot of the reverse list (a pair out of contact
-//!    keeps zeros there: zeroed when the contact ends and at each new list);
-//! 2. per particle, its reverse slots summed contiguously in list order.
+//! Per step, in two passes, parallel and deterministic:
+//! 1. [`PairStageDyn::forces`], per block of `BLOCK` particles, each particle's own pairs
+//!    (i < j, list order): the overlap test, and for a contact the laws; i's force, torque
+//!    (and conduction) summed in place, j's share written to the pair's slot of the reverse
+//!    list (a pair out of contact keeps zeros there: zeroed when the contact ends and at each
+//!    new list);
+//! 2. per particle, its reverse slots ([`PairStageDyn::reverse`]) summed contiguously in list
+//!    order: done by the integrator's sweep ([`crate::integrate::sweep`]), which goes on with
+//!    the particle's half-kick while its force is at hand (one pass over the particles and
+//!    one parallel region less per step).
 //!
 //! With surface heating the force pass also keeps, per block, a compact list of the block's
 //! contacts with what the heat pass needs; after the final velocities
@@ -67,6 +71,16 @@ pub struct RevConduction {
     pub h: f64,
 }
 
+/// Body j's shares of the step's pair contacts, by reverse-list slot: the particle `k`
+/// sums `out[start[k]..start[k + 1]]` (and `cond` likewise; empty without heat transfer)
+/// in slot order. Slots of pairs out of contact hold zeros.
+#[derive(Debug, Clone, Copy)]
+pub struct Reverse<'a> {
+    pub start: &'a [u32],
+    pub out: &'a [RevOut],
+    pub cond: &'a [RevConduction],
+}
+
 /// What the heat pass needs of one pair in contact (allocated only with surface heating).
 #[derive(Debug, Clone, Copy, Default)]
 pub struct PairHeat {
@@ -83,13 +97,16 @@ pub struct PairHeat {
 }
 
 pub trait PairStageDyn: Send + Sync {
-    /// Adds the pair forces and torques to `p.force`, `p.torque` (which hold gravity and the
-    /// wall contacts): per particle, its own pairs in list order, then its reverse pairs.
-    /// With heat transfer, the conduction of the step is added the same way to the
+    /// Adds the pair forces and torques of each particle's own pairs (list order) to
+    /// `p.force`, `p.torque` (which hold gravity and the wall contacts), and writes the other
+    /// body's shares to the reverse slots ([`PairStageDyn::reverse`]), which the particles
+    /// then add. With heat transfer, the conduction of the step goes the same way into the
     /// particles' `dq` and `conductance` (temperatures of the start of the step).
     /// Returns the energy the tangential springs' stiffness change put into the contacts
     /// this step (J; see [`NormalLaw::dkt_ddelta`]).
     fn forces(&mut self, ctx: &StepCtx, p: &mut Particles, nl: &NeighborList) -> f64;
+    /// The reverse shares written by the last [`PairStageDyn::forces`] with `nl`.
+    fn reverse<'a>(&'a self, nl: &'a NeighborList) -> Reverse<'a>;
     /// Surface heating of the step (after the final velocities) into the particles' `dq`
     /// and tracked energies; returns the particles' column totals.
     fn heat(
@@ -452,38 +469,15 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
             work
         })
         .collect();
-        // pass 2: each particle adds its reverse slots, contiguous, in list order (the slots
-        // of pairs out of contact hold zeros, so no test is needed)
-        let (rev_out, rev_cond) = (&self.rev_out, &self.rev_cond);
-        let (dq, g) = match thermal.as_mut() {
-            Some(t) => (&mut t.dq[..], &mut t.conductance[..]),
-            None => (&mut [][..], &mut [][..]),
-        };
-        let rev_pass = |i: usize, f: &mut V3, t: &mut V3, heat: Option<(&mut f64, &mut f64)>| {
-            let slots = nl.rev_start[i] as usize..nl.rev_start[i + 1] as usize;
-            let (mut fi, mut ti) = (*f, *t);
-            for o in &rev_out[slots.clone()] {
-                fi += o.f;
-                ti += o.t;
-            }
-            (*f, *t) = (fi, ti);
-            if let Some((dq, g)) = heat {
-                for c in &rev_cond[slots] {
-                    *dq += c.dq;
-                    *g += c.h;
-                }
-            }
-        };
-        let it = force.par_iter_mut().zip(torque.par_iter_mut()).enumerate();
-        if H::CONDUCTION {
-            it.zip(dq.par_iter_mut().zip(g.par_iter_mut()))
-                .with_min_len(256)
-                .for_each(|((i, (f, t)), (dq, g))| rev_pass(i, f, t, Some((dq, g))));
-        } else {
-            it.with_min_len(256)
-                .for_each(|(i, (f, t))| rev_pass(i, f, t, None));
-        }
         block_work.iter().sum()
+    }
+
+    fn reverse<'a>(&'a self, nl: &'a NeighborList) -> Reverse<'a> {
+        Reverse {
+            start: &nl.rev_start,
+            out: &self.rev_out,
+            cond: &self.rev_cond,
+        }
     }
 
     fn heat(
