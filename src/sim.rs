@@ -66,7 +66,10 @@ pub struct SimState {
     pub removed: Vec<Removed>,
 }
 
-/// Wall-clock time spent per stage.
+/// Wall-clock time spent per stage. `walls`: the wall contacts (with their conduction);
+/// `pairs`: the pair contacts' first pass (with their conduction, and beside it the walls'
+/// side of the heat when there is no surface heating); `integrate`: the sweeps (the reverse
+/// pair shares, kicks, drift, temperature update); `heat`: the surface-heating passes.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct StageTimes {
     pub neighbor: Duration,
