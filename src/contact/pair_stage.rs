@@ -261,7 +261,8 @@ impl<T> Clone for SlotWriter<T> {
 impl<T> Copy for SlotWriter<T> {}
 // SAFETY: every user hands each slot to exactly one task of a pass (pairs: every pair k is
 // handled by one task, and `rev_pos` is a permutation of the slots; walls: `near` holds
-// distinct particles), and nobody else reads the buffer during the pass.
+// distinct particles; remap: a new pair is the image of at most one old pair), and nobody
+// else reads the buffer during the pass.
 unsafe impl<T> Send for SlotWriter<T> {}
 unsafe impl<T> Sync for SlotWriter<T> {}
 impl<T> SlotWriter<T> {
@@ -602,26 +603,38 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
         // before an output, must leave the step's contact count as it was)
         let mut spring = vec![V3::zeros(); if T::HISTORY { new.pairs.len() } else { 0 }];
         let mut touch = vec![0u8; new.pairs.len()];
-        for (k, pr) in old.pairs.iter().enumerate() {
-            let s = self.spring.get(k).copied().unwrap_or_else(V3::zeros);
-            let live = self.touch.get(k).is_some_and(|&t| t != 0);
-            if !live && s == V3::zeros() {
-                continue;
-            }
-            let (a, b) = (new_index[pr[0] as usize], new_index[pr[1] as usize]);
-            if a == NONE || b == NONE {
-                continue;
-            }
-            // the spring is oriented for the pair's first body
-            let (first, second, s) = if a < b { (a, b, s) } else { (b, a, -s) };
-            let own = new.own(first as usize);
-            if let Ok(pos) = new.pairs[own.clone()].binary_search_by_key(&second, |p| p[1]) {
-                touch[own.start + pos] = 1;
-                if T::HISTORY {
-                    spring[own.start + pos] = s;
+        // in parallel over the old pairs: each new pair is the image of at most one old pair,
+        // so every slot is written by one task (no sums: the same for any thread count)
+        let (tw, sw) = (
+            SlotWriter(touch.as_mut_ptr()),
+            SlotWriter(spring.as_mut_ptr()),
+        );
+        let (old_spring, old_touch) = (&self.spring, &self.touch);
+        old.pairs
+            .par_iter()
+            .enumerate()
+            .with_min_len(4096)
+            .for_each(|(k, pr)| {
+                let s = old_spring.get(k).copied().unwrap_or_else(V3::zeros);
+                let live = old_touch.get(k).is_some_and(|&t| t != 0);
+                if !live && s == V3::zeros() {
+                    return;
                 }
-            }
-        }
+                let (a, b) = (new_index[pr[0] as usize], new_index[pr[1] as usize]);
+                if a == NONE || b == NONE {
+                    return;
+                }
+                // the spring is oriented for the pair's first body
+                let (first, second, s) = if a < b { (a, b, s) } else { (b, a, -s) };
+                let own = new.own(first as usize);
+                if let Ok(pos) = new.pairs[own.clone()].binary_search_by_key(&second, |p| p[1]) {
+                    // SAFETY: see above and `SlotWriter`; own.start + pos < new.pairs.len()
+                    unsafe { tw.put(own.start + pos, 1) };
+                    if T::HISTORY {
+                        unsafe { sw.put(own.start + pos, s) };
+                    }
+                }
+            });
         self.touch = touch;
         self.spring = spring;
         self.heat.clear();

@@ -448,20 +448,28 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
     }
 
     fn permute(&mut self, order: &[u32]) {
-        // the step's springs, records and contacts follow their particles (a build after the
-        // step's forces, before an output, must leave the step's contact count as it was)
-        fn take<T: Clone + Default>(v: &mut Vec<T>, order: &[u32]) {
+        // the springs and the step's contacts follow their particles (moved, not copied; a
+        // build after the step's forces, before an output, must leave the step's contact
+        // count as it was). The heat records are the step's scratch, read only within the
+        // step (by the heat passes, before any build) and rewritten by the next wall pass:
+        // they are dropped (copying them was 16 % of a build in the hopper discharge)
+        fn take<T: Default>(v: &mut Vec<T>, order: &[u32]) {
             if !v.is_empty() {
+                let mut old = std::mem::take(v);
                 *v = order
                     .iter()
-                    .map(|&k| v.get(k as usize).cloned().unwrap_or_default())
+                    .map(|&k| {
+                        old.get_mut(k as usize)
+                            .map(std::mem::take)
+                            .unwrap_or_default()
+                    })
                     .collect();
             }
         }
         if T::HISTORY {
             take(&mut self.springs, order);
         }
-        take(&mut self.recs, order);
+        self.recs.clear();
         take(&mut self.hits, order);
         self.near_build = None;
     }

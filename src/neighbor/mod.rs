@@ -39,7 +39,8 @@ pub fn spatial_order(x: &[V3], id: &[u64], keep: &[bool], lo: &V3, h: f64) -> Ve
         .filter(|&k| keep[k])
         .map(|k| (cell_key(&x[k], lo, h), id[k], k as u32))
         .collect();
-    keyed.sort_unstable();
+    // the keys are distinct (ids are): any sort gives the same order
+    keyed.par_sort_unstable();
     keyed.into_iter().map(|(_, _, k)| k).collect()
 }
 
