@@ -12,10 +12,10 @@ use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
+use std::time::Instant;
 
 /// Most steps between two looks at an interrupt (Ctrl-C) request.
 const POLL_STEPS: u64 = 100;
-use std::time::Instant;
 
 #[derive(Debug, Clone, Default)]
 pub struct RunOptions {
@@ -264,18 +264,16 @@ pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<Ru
         // up to the next output (or at most `POLL_STEPS`, to see an interrupt soon): the
         // steps of one call share their kick sweeps (see `Simulation::advance`)
         let next = |every: u64| (sim.step / every + 1) * every;
+        let poll = if stop.load(Ordering::Relaxed) {
+            1
+        } else {
+            POLL_STEPS
+        };
         let to = next(frame_every)
             .min(next(status_every))
             .min(next(checkpoint_every))
             .min(total_steps)
-            .min(
-                sim.step
-                    + if stop.load(Ordering::Relaxed) {
-                        1
-                    } else {
-                        POLL_STEPS
-                    },
-            );
+            .min(sim.step + poll);
         if let Err(e) = sim.advance(to - sim.step) {
             failure = Some(e);
             break;

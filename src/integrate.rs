@@ -2,11 +2,13 @@
 //! that stop a run before it goes wrong (DESIGN.md §1.8).
 //!
 //! One step is `v += ½ dt F/m; ω += ½ dt τ/I; x += dt v` (first half-kick and drift), the
-//! forces, then `v += ½ dt F/m; ω += ½ dt τ/I` (second half-kick) and the particles'
-//! temperature update. [`sweep`] does any run of these per-particle parts in one pass over
-//! the particles: the end of one step and the start of the next are one sweep (one parallel
-//! region and one pass over memory less per step), with every particle's operations in the
-//! same order as in separate passes, so the results are bitwise the same.
+//! forces (the pair stage leaves each particle's shares of the pairs it is the second body
+//! of in the reverse slots), then the reverse shares added, `v += ½ dt F/m; ω += ½ dt τ/I`
+//! (second half-kick) and the particles' temperature update. [`sweep`] does any run of
+//! these per-particle parts in one pass over the particles: the end of one step and the
+//! start of the next are one sweep (parallel regions and passes over memory fewer per
+//! step), with every particle's operations in the same order as in separate passes, so the
+//! results are bitwise the same.
 
 use crate::contact::pair_stage::Reverse;
 use crate::heat::particles::advance_temperature;
@@ -97,7 +99,7 @@ pub struct DriftFrame<'a> {
 }
 
 /// One chunk of a sweep: the particles' arrays from index `k0` on (all of one length; the
-/// thermal ones empty unless `TEMP`; `x_build` shorter if the list was built for fewer
+/// thermal ones empty unless `TEMP` or `COND`; `x_build` shorter if the list was built for fewer
 /// particles: the others count as not displaced).
 struct Chunk<'a> {
     k0: usize,
@@ -118,7 +120,7 @@ struct Chunk<'a> {
 }
 
 /// The loop of one chunk, compiled for each combination of parts (the flags are constants:
-/// no test per particle, no bounds checks in the loop).
+/// no test of them per particle).
 #[inline(always)]
 fn sweep_chunk<
     const GATHER: bool,

@@ -198,7 +198,6 @@ pub fn compose(
     (pp, wall)
 }
 
-/// Inside the domain box (bounds included), with a finite position.
 /// The walls' side of the step's heat, then the walls' temperature update.
 fn wall_side(
     wall: &dyn WallStageDyn,
@@ -212,6 +211,7 @@ fn wall_side(
     }
 }
 
+/// Inside the domain box (bounds included), with a finite position.
 fn in_domain(x: &V3, lo: &V3, hi: &V3) -> bool {
     x.iter().all(|c| c.is_finite()) && (0..3).all(|a| x[a] >= lo[a] && x[a] <= hi[a])
 }
@@ -502,9 +502,9 @@ impl Simulation {
     /// and temperature update with the next first half-kick and drift (with surface
     /// heating, whose energies need the final velocities, the shares and the second
     /// half-kick are one sweep before the heat pass and the temperature update joins the
-    /// next step). Every particle sees the same operations in
-    /// the same order as step by step, so the result is bitwise that of `steps` single
-    /// steps. Between calls the state is complete (all of a step done).
+    /// next step). Every particle sees the same operations in the same order as step by
+    /// step, so the result is bitwise that of `steps` single steps. Between calls the state
+    /// is complete (all of a step done).
     pub fn advance(&mut self, steps: u64) -> Result<()> {
         let mut pending = Parts::default();
         for _ in 0..steps {
