@@ -4,11 +4,13 @@
 //! in parallel over the particles that have wall candidates in the neighbour list (`near`;
 //! the others are not visited), each finds its contacts with the meshes (in each mesh's
 //! reference frame, [`sphere_mesh_contacts`]), applies the laws with the exact surface
-//! velocity of the wall at the contact point, and writes only its own force, torque and
-//! contact records. The wall's heat shares are then
-//! added to the triangles in particle order (sequential, deterministic). The history of a
-//! contact is keyed by (mesh, patch): it follows the contact across coplanar neighbours and
-//! restarts only when the contact really ends.
+//! velocity of the wall at the contact point, and writes only its own force, torque,
+//! conduction and contact records. With surface heating, the particles' shares of the
+//! heat follow after the final velocities ([`WallStageDyn::heat_particles`]). The walls'
+//! shares (conduction and heating) are then added to the triangles in particle order
+//! ([`WallStageDyn::wall_side`]: sequential, deterministic; it runs beside the pair
+//! passes). The history of a contact is keyed by (mesh, patch): it follows the contact
+//! across coplanar neighbours and restarts only when the contact really ends.
 
 use super::pair_stage::{SlotWriter, StepCtx};
 use super::wall::{sphere_mesh_contacts, WallHit};
