@@ -677,8 +677,8 @@ impl Simulation {
             || pp.heat(ctx, p, nl, hn, ht),
         )
         .1;
-        for c in 0..3 {
-            self.tally.particle_columns[c] += cols[c];
+        for (t, c) in self.tally.particle_columns.iter_mut().zip(cols) {
+            *t += c;
         }
         self.times.heat += t4.elapsed();
         Ok(pending)

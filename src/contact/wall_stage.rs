@@ -191,8 +191,8 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStage<N, T, H> {
             })
             .collect();
         for m in per {
-            for c in 0..3 {
-                tally.particle_columns[3 + c] += m[c];
+            for (t, m) in tally.particle_columns[3..].iter_mut().zip(m) {
+                *t += m;
             }
         }
     }
