@@ -13,7 +13,7 @@
 use crate::contact::pair_stage::Reverse;
 use crate::heat::particles::advance_temperature;
 use crate::laws::V3;
-use crate::particles::Particles;
+use crate::particles::{take_front, Particles};
 use rayon::prelude::*;
 
 /// Largest fraction of its radius a particle may travel in one step before the run stops
@@ -351,25 +351,16 @@ pub fn sweep(
         &mut force[..],
         &mut torque[..],
     );
-    let empty = |_: ()| -> (&mut [f64], &[f64], &mut [f64], &mut [f64]) {
-        (&mut [], &[], &mut [], &mut [])
-    };
-    let (mut temp, mut cap, mut dq, mut g) = match thermal.as_mut().filter(|_| temperature || cond)
-    {
-        Some(th) => (
-            &mut th.temperature[..],
-            &th.capacity[..],
-            &mut th.dq[..],
-            &mut th.conductance[..],
-        ),
-        None => empty(()),
-    };
-    fn cut<'a, T>(s: &mut &'a mut [T], len: usize) -> &'a mut [T] {
-        let m = len.min(s.len());
-        let (a, b) = std::mem::take(s).split_at_mut(m);
-        *s = b;
-        a
-    }
+    let (mut temp, mut cap, mut dq, mut g): (&mut [f64], &[f64], &mut [f64], &mut [f64]) =
+        match thermal.as_mut().filter(|_| temperature || cond) {
+            Some(th) => (
+                &mut th.temperature,
+                &th.capacity,
+                &mut th.dq,
+                &mut th.conductance,
+            ),
+            None => (&mut [], &[], &mut [], &mut []),
+        };
     let nb = frame.x_build.len();
     let ends = chunk_ends(n, chunk_len, parts.gather.then_some(rev.start));
     let mut chunks = Vec::with_capacity(ends.len());
@@ -380,20 +371,20 @@ pub fn sweep(
         cap = rest;
         chunks.push(Chunk {
             k0,
-            x: cut(&mut x, len),
-            v: cut(&mut v, len),
-            w: cut(&mut w, len),
-            f: cut(&mut f, len),
-            t: cut(&mut t, len),
+            x: take_front(&mut x, len),
+            v: take_front(&mut v, len),
+            w: take_front(&mut w, len),
+            f: take_front(&mut f, len),
+            t: take_front(&mut t, len),
             inv_mass: &inv_mass[k0..k1],
             inv_inertia: &inv_inertia[k0..k1],
             mass: &mass[k0..k1],
             radius: &radius[k0..k1],
             x_build: &frame.x_build[k0.min(nb)..k1.min(nb)],
-            temp: cut(&mut temp, len),
+            temp: take_front(&mut temp, len),
             cap: c,
-            dq: cut(&mut dq, len),
-            g: cut(&mut g, len),
+            dq: take_front(&mut dq, len),
+            g: take_front(&mut g, len),
         });
         k0 = k1;
     }

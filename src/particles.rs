@@ -19,6 +19,16 @@ pub struct ParticleThermal {
     pub conductance: Vec<f64>,
 }
 
+/// Split the first `len` entries (fewer if there are fewer) off the front of `s`: cuts the
+/// struct-of-arrays into the per-task chunks of a parallel pass. An empty slice (state of an
+/// effect that is off) gives empty chunks.
+pub fn take_front<'a, T>(s: &mut &'a mut [T], len: usize) -> &'a mut [T] {
+    let m = len.min(s.len());
+    let (a, b) = std::mem::take(s).split_at_mut(m);
+    *s = b;
+    a
+}
+
 /// All particles. Index order changes at neighbour rebuilds (spatial sort, removal);
 /// `id` is stable.
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]

@@ -27,7 +27,7 @@ use crate::laws::pair::PairCoeff;
 use crate::laws::tangential::{history_step, no_history_force, TangentialLaw};
 use crate::laws::V3;
 use crate::neighbor::NeighborList;
-use crate::particles::Particles;
+use crate::particles::{take_front, Particles};
 use rayon::prelude::*;
 use std::marker::PhantomData;
 
@@ -212,28 +212,10 @@ fn blocks<'a>(
     while i0 < n {
         let i1 = (i0 + BLOCK).min(n);
         let (k0, k1) = (nl.own_start[i0] as usize, nl.own_start[i1] as usize);
-        let take = |s: &mut &'a mut [V3], len: usize| {
-            let (a, b) = std::mem::take(s).split_at_mut(len);
-            *s = b;
-            a
-        };
-        let (f, t) = (take(&mut force, i1 - i0), take(&mut torque, i1 - i0));
-        let take_f = |s: &mut &'a mut [f64]| -> &'a mut [f64] {
-            if s.is_empty() {
-                return &mut [];
-            }
-            let (a, b) = std::mem::take(s).split_at_mut(i1 - i0);
-            *s = b;
-            a
-        };
-        let (bdq, bg) = (take_f(&mut dq), take_f(&mut g));
-        let (c, rest) = std::mem::take(&mut touch).split_at_mut(k1 - k0);
-        touch = rest;
-        let s = if spring.is_empty() {
-            &mut []
-        } else {
-            take(&mut spring, k1 - k0)
-        };
+        let (np, nk) = (i1 - i0, k1 - k0);
+        let (f, t) = (take_front(&mut force, np), take_front(&mut torque, np));
+        let (bdq, bg) = (take_front(&mut dq, np), take_front(&mut g, np));
+        let (c, s) = (take_front(&mut touch, nk), take_front(&mut spring, nk));
         let h = heat.next();
         out.push(Block {
             i0,

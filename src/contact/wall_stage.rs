@@ -124,78 +124,6 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStage<N, T, H> {
             _m: PhantomData,
         }
     }
-
-    /// Surface heating of the wall contacts, particle side, after the final velocities: the
-    /// dissipated energies of each record (velocity-Verlet work of the damping forces with
-    /// the end-of-step velocities), the particle's share added to its `dq` (and tracked
-    /// columns 4–6), the wall's kept in the record for the wall side. In parallel over the
-    /// particles near a wall, each writing only its own state; the tally in particle order.
-    fn particle_shares(
-        &mut self,
-        ctx: &StepCtx,
-        p: &mut Particles,
-        meshes: &[WallMesh],
-        heat_n: bool,
-        heat_t: bool,
-        tally: &mut HeatTally,
-    ) {
-        let dt = ctx.dt;
-        let poses: Vec<_> = meshes.iter().map(|m| m.pose).collect();
-        let Particles {
-            v,
-            omega,
-            thermal,
-            heating,
-            ..
-        } = p;
-        let (v, omega) = (&*v, &*omega);
-        let th = thermal.as_mut().expect("thermal state with heat transfer");
-        let qw = SlotWriter(th.dq.as_mut_ptr());
-        let tw = heating
-            .as_mut()
-            .filter(|_| H::TRACK)
-            .map(|t| SlotWriter(t.as_mut_ptr()));
-        let recs_all = SlotWriter(self.recs.as_mut_ptr());
-        let per: Vec<[f64; 3]> = self
-            .near
-            .par_iter()
-            .zip(&self.work)
-            .with_min_len(64)
-            .map(|(&i, w)| {
-                if w.2 == 0 {
-                    return [0.0; 3];
-                }
-                let i = i as usize;
-                // SAFETY: `near` holds distinct indices < n (made from the same list), so
-                // each task takes a different record list and particle
-                let recs = unsafe { recs_all.get(i) };
-                let mut m = [0.0; 3];
-                for r in recs.iter_mut() {
-                    let vw = poses[r.mesh as usize].surface_velocity(&r.point);
-                    let vc = v[i] - vw - (omega[i] * r.lever).cross(&r.n);
-                    let e = dissipated(r.f_nd, &r.f_td, r.e_slip, &vc, &r.n, dt, heat_n, heat_t);
-                    let (sp, sw) = split(&e, r.beta_p);
-                    r.e_wall = sw;
-                    for c in 0..3 {
-                        m[c] += sp[c];
-                    }
-                }
-                unsafe { *qw.get(i) += m[0] + m[1] + m[2] };
-                if let Some(tw) = tw {
-                    let t = unsafe { tw.get(i) };
-                    for (t, m) in t[3..].iter_mut().zip(m) {
-                        *t += m;
-                    }
-                }
-                m
-            })
-            .collect();
-        for m in per {
-            for (t, m) in tally.particle_columns[3..].iter_mut().zip(m) {
-                *t += m;
-            }
-        }
-    }
 }
 
 impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, T, H> {
@@ -419,8 +347,69 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
         heat_t: bool,
         tally: &mut HeatTally,
     ) {
-        if H::HEATING {
-            self.particle_shares(ctx, p, meshes, heat_n, heat_t, tally);
+        // the dissipated energies of each record (velocity-Verlet work of the damping forces
+        // with the end-of-step velocities), the particle's share added to its `dq` (and
+        // tracked columns 4–6), the wall's kept in the record for the wall side; in parallel
+        // over the particles near a wall, each writing only its own state; the tally in
+        // particle order
+        if !H::HEATING {
+            return;
+        }
+        let dt = ctx.dt;
+        let poses: Vec<_> = meshes.iter().map(|m| m.pose).collect();
+        let Particles {
+            v,
+            omega,
+            thermal,
+            heating,
+            ..
+        } = p;
+        let (v, omega) = (&*v, &*omega);
+        let th = thermal.as_mut().expect("thermal state with heat transfer");
+        let qw = SlotWriter(th.dq.as_mut_ptr());
+        let tw = heating
+            .as_mut()
+            .filter(|_| H::TRACK)
+            .map(|t| SlotWriter(t.as_mut_ptr()));
+        let recs_all = SlotWriter(self.recs.as_mut_ptr());
+        let per: Vec<[f64; 3]> = self
+            .near
+            .par_iter()
+            .zip(&self.work)
+            .with_min_len(64)
+            .map(|(&i, w)| {
+                if w.2 == 0 {
+                    return [0.0; 3];
+                }
+                let i = i as usize;
+                // SAFETY: `near` holds distinct indices < n (made from the same list), so
+                // each task takes a different record list and particle
+                let recs = unsafe { recs_all.get(i) };
+                let mut m = [0.0; 3];
+                for r in recs.iter_mut() {
+                    let vw = poses[r.mesh as usize].surface_velocity(&r.point);
+                    let vc = v[i] - vw - (omega[i] * r.lever).cross(&r.n);
+                    let e = dissipated(r.f_nd, &r.f_td, r.e_slip, &vc, &r.n, dt, heat_n, heat_t);
+                    let (sp, sw) = split(&e, r.beta_p);
+                    r.e_wall = sw;
+                    for c in 0..3 {
+                        m[c] += sp[c];
+                    }
+                }
+                unsafe { *qw.get(i) += m[0] + m[1] + m[2] };
+                if let Some(tw) = tw {
+                    let t = unsafe { tw.get(i) };
+                    for (t, m) in t[3..].iter_mut().zip(m) {
+                        *t += m;
+                    }
+                }
+                m
+            })
+            .collect();
+        for m in per {
+            for (t, m) in tally.particle_columns[3..].iter_mut().zip(m) {
+                *t += m;
+            }
         }
     }
 
