@@ -17,6 +17,7 @@ pub mod mesh;
 pub mod neighbor;
 pub mod output;
 pub mod particles;
+pub mod pool;
 pub mod post;
 pub mod setup;
 pub mod sim;

@@ -15,6 +15,7 @@ use crate::laws::V3;
 use crate::mesh::wall::WallMesh;
 use crate::neighbor::{spatial_order, NeighborList};
 use crate::particles::Particles;
+use crate::pool::KeepWarm;
 use crate::setup::{HeatSpec, ModelSpec, NormalKind, Scene, TangentialKind};
 use std::time::{Duration, Instant};
 
@@ -506,6 +507,8 @@ impl Simulation {
     /// step, so the result is bitwise that of `steps` single steps. Between calls the state
     /// is complete (all of a step done).
     pub fn advance(&mut self, steps: u64) -> Result<()> {
+        // several steps: the other workers stay awake between the passes (see `KeepWarm`)
+        let _warm = (steps > 1).then(KeepWarm::start);
         let mut pending = Parts::default();
         for _ in 0..steps {
             self.start_step(pending)?;
