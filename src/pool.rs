@@ -3,14 +3,27 @@
 //! A step is a few parallel passes of 0.1–0.5 ms with short serial stretches between them.
 //! An idle rayon worker yields a few dozen times and then sleeps; on this kind of virtual
 //! machine waking it again costs 50–100 µs, a large part of a pass, so that two threads
-//! gained only 1.5× over one on the hopper discharge. [`KeepWarm`] gives every other worker
-//! of the current pool a job that looks for work (`rayon::yield_now`, which runs stolen jobs)
-//! until the guard is dropped: the workers never sleep between the passes of a step
-//! (OpenMP's "active" wait policy). Results do not depend on it: which thread runs a task
-//! never changes what a task computes.
+//! gained only 1.7× over one on the settled benchmark. [`KeepWarm`] gives every other
+//! worker of the current pool a job that looks for work (`rayon::yield_now`, which runs
+//! stolen jobs) until the guard is dropped: the workers do not sleep between the passes of
+//! a step (OpenMP's "active" wait policy). Results do not depend on it: which thread runs a
+//! task never changes what a task computes.
+//!
+//! The spinning job also gives up after [`IDLE_LIMIT`] without finding work. That bounds
+//! the one case where it could block: a worker that stole a task of a pass before it saw
+//! the spinning job may pick the job up while that task waits for a subtask; the task then
+//! resumes only when the job returns, and the pass waits for the task. With the limit this
+//! costs at most one `IDLE_LIMIT` (the pass has no work left to give); without it, it would
+//! wait until the guard is dropped, which needs the pass to end: a deadlock.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+/// How long a spinning job looks for work without finding any before it returns (the
+/// worker then idles and sleeps as rayon's own workers do). Longer than the serial
+/// stretches of a step (tens of µs), shorter than anything a user would notice.
+pub const IDLE_LIMIT: Duration = Duration::from_millis(1);
 
 /// While alive, the current pool's other workers spin looking for work instead of
 /// sleeping. Costs CPU time on the otherwise idle workers, no wall time.
@@ -33,10 +46,16 @@ impl KeepWarm {
             if ctx.index() == me {
                 return;
             }
+            let mut idle_since: Option<Instant> = None;
             while !seen.load(Ordering::Acquire) {
-                if rayon::yield_now() != Some(rayon::Yield::Executed) {
-                    std::hint::spin_loop();
+                if rayon::yield_now() == Some(rayon::Yield::Executed) {
+                    idle_since = None;
+                    continue;
                 }
+                if idle_since.get_or_insert_with(Instant::now).elapsed() > IDLE_LIMIT {
+                    return;
+                }
+                std::hint::spin_loop();
             }
         });
         Some(KeepWarm { stop })
@@ -74,8 +93,48 @@ mod tests {
         });
         assert!(warm);
         assert_eq!(sum, (0..100_000u64).map(|k| k * k % 7).sum::<u64>());
+        // many guards back to back around passes with nested joins (the tasks a worker
+        // steals wait for their own subtasks): never blocked for good (without the idle
+        // limit this hung in 2 of 5 runs of 3000 rounds), the same sums. Run on a thread of its own so
+        // that a hang fails the test instead of stalling the suite.
+        let rounds = |round: u64, par: bool| -> u64 {
+            let inner = |a: u64| -> u64 {
+                if par {
+                    (0..256u64)
+                        .into_par_iter()
+                        .map(|b| (a * b + round) % 11)
+                        .sum()
+                } else {
+                    (0..256u64).map(|b| (a * b + round) % 11).sum()
+                }
+            };
+            if par {
+                (0..64u64).into_par_iter().map(inner).sum()
+            } else {
+                (0..64u64).map(inner).sum()
+            }
+        };
+        let (tx, rx) = std::sync::mpsc::channel();
+        let pool = Arc::new(two);
+        let p2 = Arc::clone(&pool);
+        std::thread::spawn(move || {
+            let total: u64 = p2.install(|| {
+                (0..20_000u64)
+                    .map(|round| {
+                        let _w = KeepWarm::start();
+                        rounds(round, true)
+                    })
+                    .sum()
+            });
+            let _ = tx.send(total);
+        });
+        let nested = rx
+            .recv_timeout(Duration::from_secs(60))
+            .expect("passes under KeepWarm did not finish: a worker blocked");
+        let serial: u64 = (0..20_000u64).map(|round| rounds(round, false)).sum();
+        assert_eq!(nested, serial);
         // after the guard, both workers run a broadcast job again (the spinner has ended
         // or runs it for its thread: either way every thread answers)
-        assert_eq!(two.broadcast(|c| c.index()), vec![0, 1]);
+        assert_eq!(pool.broadcast(|c| c.index()), vec![0, 1]);
     }
 }

@@ -507,15 +507,23 @@ impl Simulation {
     /// step, so the result is bitwise that of `steps` single steps. Between calls the state
     /// is complete (all of a step done).
     pub fn advance(&mut self, steps: u64) -> Result<()> {
-        // several steps: the other workers stay awake between the passes (see `KeepWarm`)
-        let _warm = (steps > 1).then(KeepWarm::start);
+        /// Steps between renewals of the spinning jobs.
+        const WARM_STEPS: u64 = 32;
+        // several steps: the other workers stay awake between the passes (see `KeepWarm`);
+        // renewed every `WARM_STEPS` steps, since a spinning job gives up after a long
+        // serial stretch
+        let mut warm = None;
         let mut pending = Parts::default();
-        for _ in 0..steps {
+        for k in 0..steps {
+            if steps > 1 && k % WARM_STEPS == 0 {
+                warm = KeepWarm::start();
+            }
             self.start_step(pending)?;
             self.forces();
             self.step += 1;
             pending = self.after_forces()?;
         }
+        drop(warm);
         if pending != Parts::default() {
             let t0 = Instant::now();
             let rep = self.sweep(pending);
