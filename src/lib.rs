@@ -2,7 +2,8 @@
 //!
 //! The folders are the stages of the data flow (DESIGN.md §3):
 //! case file → [`case`] → [`setup`] (Scene) → every step: [`neighbor`] → [`contact`] →
-//! [`laws`] → [`heat`] → [`integrate`] → [`output`]; [`post`] renders results.
+//! [`laws`] → [`heat`] → [`integrate`] → [`output`]; [`post`] renders results; [`pool`] keeps
+//! the worker threads of a multi-threaded run awake between the passes of a step.
 
 pub mod bench;
 pub mod case;
