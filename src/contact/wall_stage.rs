@@ -97,6 +97,7 @@ pub trait WallStageDyn: Send + Sync {
 pub struct WallStage<N: NormalLaw, T: TangentialLaw, H: HeatMode> {
     pub law: N,
     pub springs: Vec<Springs>,
+    /// The step's heat records, by position in `near` (only with heat transfer).
     pub recs: Vec<Recs>,
     /// Contacts found in the last step, per particle (for diagnostics and the energy budget).
     pub hits: Vec<SmallVec<[(u16, f64); 2]>>,
@@ -138,9 +139,6 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
         if T::HISTORY {
             self.springs.resize(n, Springs::new());
         }
-        if H::CONDUCTION {
-            self.recs.resize(n, Recs::new());
-        }
         self.hits.resize(n, SmallVec::new());
         if self.near_build != Some(nl.builds) || self.near.last().is_some_and(|&i| i as usize >= n)
         {
@@ -151,15 +149,18 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
                     if T::HISTORY {
                         self.springs[i].clear();
                     }
-                    if H::CONDUCTION {
-                        self.recs[i].clear();
-                    }
                     self.hits[i].clear();
                 } else {
                     self.near.push(i as u32);
                 }
             }
             self.near_build = Some(nl.builds);
+        }
+        if H::CONDUCTION {
+            // by position in `near`: the step's records of a particle lie next to those of
+            // the particle before it (indexed by particle, reading them was a cache miss
+            // per near particle, a fifth of the wall pass)
+            self.recs.resize(self.near.len(), Recs::new());
         }
         let law = self.law;
         let dt = ctx.dt;
@@ -307,15 +308,16 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
         let mut work = std::mem::take(&mut self.work);
         self.near
             .par_iter()
+            .enumerate()
             .with_min_len(32)
-            .map_init(init, |sc, &i| {
+            .map_init(init, |sc, (k, &i)| {
                 let i = i as usize;
                 // SAFETY: `near` holds distinct particle indices < n (see `SlotWriter`), and
-                // the arrays have n entries (springs only with history, records only with
-                // heat transfer, each used only then)
+                // the arrays have n entries (springs only with history), the records one per
+                // position k in `near` (only with heat transfer), each used only then
                 let (f, t, hl) = unsafe { (fw.get(i), tw.get(i), hw.get(i)) };
                 let s = T::HISTORY.then(|| unsafe { sw.get(i) });
-                let r = H::CONDUCTION.then(|| unsafe { rw.get(i) });
+                let r = H::CONDUCTION.then(|| unsafe { rw.get(k) });
                 let (w, q, g) = body(i, f, t, s, r, hl, &mut sc.0, &mut sc.1, &mut sc.2);
                 if H::CONDUCTION {
                     // SAFETY: as above; the thermal arrays have n entries with heat transfer
@@ -371,20 +373,17 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
             .as_mut()
             .filter(|_| H::TRACK)
             .map(|t| SlotWriter(t.as_mut_ptr()));
-        let recs_all = SlotWriter(self.recs.as_mut_ptr());
         let per: Vec<[f64; 3]> = self
             .near
             .par_iter()
             .zip(&self.work)
+            .zip(self.recs.par_iter_mut())
             .with_min_len(64)
-            .map(|(&i, w)| {
+            .map(|((&i, w), recs)| {
                 if w.2 == 0 {
                     return [0.0; 3];
                 }
                 let i = i as usize;
-                // SAFETY: `near` holds distinct indices < n (made from the same list), so
-                // each task takes a different record list and particle
-                let recs = unsafe { recs_all.get(i) };
                 let mut m = [0.0; 3];
                 for r in recs.iter_mut() {
                     let vw = poses[r.mesh as usize].surface_velocity(&r.point);
@@ -396,6 +395,8 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
                         m[c] += sp[c];
                     }
                 }
+                // SAFETY: `near` holds distinct indices < n (made from the same list), so
+                // each task takes a different particle
                 unsafe { *qw.get(i) += m[0] + m[1] + m[2] };
                 if let Some(tw) = tw {
                     let t = unsafe { tw.get(i) };
@@ -418,9 +419,9 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
             return;
         }
         let dt = ctx.dt;
-        // the particles in contact with a wall (`work` is aligned with `near`)
-        for (&i, _) in self.near.iter().zip(&self.work).filter(|(_, w)| w.2 > 0) {
-            for r in &self.recs[i as usize] {
+        // the particles in contact with a wall (`work` and `recs` are aligned with `near`)
+        for (_, recs) in self.work.iter().zip(&self.recs).filter(|(w, _)| w.2 > 0) {
+            for r in recs {
                 let Some(wt) = meshes[r.mesh as usize].thermal.as_mut() else {
                     continue;
                 };
