@@ -95,8 +95,8 @@ mod tests {
         assert_eq!(sum, (0..100_000u64).map(|k| k * k % 7).sum::<u64>());
         // many guards back to back around passes with nested joins (the tasks a worker
         // steals wait for their own subtasks): never blocked for good (without the idle
-        // limit this hung in 2 of 5 runs of 3000 rounds), the same sums. Run on a thread of its own so
-        // that a hang fails the test instead of stalling the suite.
+        // limit, 3000 rounds hung in 2 of 5 runs), the same sums. Run on a thread of its
+        // own so that a hang fails the test instead of stalling the suite.
         let rounds = |round: u64, par: bool| -> u64 {
             let inner = |a: u64| -> u64 {
                 if par {

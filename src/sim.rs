@@ -516,6 +516,8 @@ impl Simulation {
         let mut pending = Parts::default();
         for k in 0..steps {
             if steps > 1 && k % WARM_STEPS == 0 {
+                // the old job told to stop before the new one is sent
+                drop(warm.take());
                 warm = KeepWarm::start();
             }
             self.start_step(pending)?;
