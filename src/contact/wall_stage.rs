@@ -47,7 +47,6 @@ pub struct WallRec {
     pub e_slip: f64,
     /// Conduction into the particle (W).
     pub q: f64,
-    pub h: f64,
     /// Particle's share of the partition.
     pub beta_p: f64,
     /// The wall's shares of this step (J), filled by the heat pass.
@@ -282,7 +281,6 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
                                 f_td,
                                 e_slip: pc.mu * f_n.abs() * slip,
                                 q,
-                                h: hc,
                                 beta_p: pc.beta_i,
                                 e_wall: [0.0; 3],
                             });
