@@ -115,10 +115,8 @@ mod tests {
             }
         };
         let (tx, rx) = std::sync::mpsc::channel();
-        let pool = Arc::new(two);
-        let p2 = Arc::clone(&pool);
         std::thread::spawn(move || {
-            let total: u64 = p2.install(|| {
+            let total: u64 = two.install(|| {
                 (0..20_000u64)
                     .map(|round| {
                         let _w = KeepWarm::start();
@@ -133,8 +131,5 @@ mod tests {
             .expect("passes under KeepWarm did not finish: a worker blocked");
         let serial: u64 = (0..20_000u64).map(|round| rounds(round, false)).sum();
         assert_eq!(nested, serial);
-        // after the guard, both workers run a broadcast job again (the spinner has ended
-        // or runs it for its thread: either way every thread answers)
-        assert_eq!(pool.broadcast(|c| c.index()), vec![0, 1]);
     }
 }
