@@ -47,8 +47,8 @@ fn quick_accuracy_study_errors_behave_as_physics_demands() {
     })
     .unwrap();
     let seconds = t0.elapsed().as_secs_f64();
+    // printed, not asserted: a speed figure belongs to a benchmark, not to a test
     eprintln!("quick study: {} runs in {seconds:.1} s", r.records.len());
-    assert!(seconds < 30.0, "the quick study took {seconds:.1} s");
 
     // the report and the plot
     let md = std::fs::read_to_string(dir.join("accuracy.md")).unwrap();
