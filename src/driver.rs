@@ -218,6 +218,23 @@ pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<Ru
     }
     let status_every = ((scene.output.status_every / dt).round() as u64).max(1);
     let terminal = std::io::stderr().is_terminal() && !opts.quiet;
+    if !opts.quiet {
+        // the plan first: a run whose step count is far off shows it at once
+        eprintln!(
+            "{} particles, {} meshes: {} steps of {:.4e} s to t = {} s{}; output in {}",
+            sim.particles.len(),
+            scene.meshes.len(),
+            total_steps - sim.step,
+            dt,
+            scene.end_time,
+            if opts.restart {
+                format!(" (from the checkpoint at step {})", sim.step)
+            } else {
+                String::new()
+            },
+            dir.display()
+        );
+    }
     let bar = if terminal {
         let b = ProgressBar::with_draw_target(Some(total_steps), ProgressDrawTarget::stderr());
         b.set_style(

@@ -49,8 +49,16 @@ pub struct TimestepReport {
     pub travel: f64,
     pub safe: f64,
     pub auto: bool,
+    /// Steps from t = 0 to `simulation.end_time`.
+    pub steps: f64,
+    pub end_time: f64,
     pub warnings: Vec<String>,
 }
+
+/// More steps than this to `end_time` gets a warning: at the ~1e7 particle-steps per second
+/// of one core, even 100 particles take more than a day; such a count is nearly always a unit
+/// slip (a radius in m given in mm, a modulus in Pa given in GPa, ...).
+pub const MANY_STEPS: f64 = 1e9;
 
 impl std::fmt::Display for TimestepReport {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -78,7 +86,12 @@ impl std::fmt::Display for TimestepReport {
             "  travel of {MAX_TRAVEL_FRACTION} R_min at v_max t_v = {:.4e} s",
             self.travel
         )?;
-        write!(f, "  safe limit min({SAFE_RAYLEIGH_FRACTION} t_R, t_H/{SAFE_STEPS_PER_CONTACT}, t_v) = {:.4e} s", self.safe)
+        writeln!(f, "  safe limit min({SAFE_RAYLEIGH_FRACTION} t_R, t_H/{SAFE_STEPS_PER_CONTACT}, t_v) = {:.4e} s", self.safe)?;
+        write!(
+            f,
+            "  {:.0} steps to simulation.end_time = {} s",
+            self.steps, self.end_time
+        )
     }
 }
 
@@ -277,6 +290,13 @@ pub fn analyse(
     } else {
         s.end_time / 1000.0
     };
+    let steps = (s.end_time / dt).round();
+    if steps > MANY_STEPS {
+        warnings.push(format!(
+            "simulation.end_time: {} s at a time step of {dt:.4e} s is {steps:.3e} steps (more than {MANY_STEPS:.0e}: days of computing even for a few particles); check the units of the radii (smallest {r_all:.4e} m), youngsModulus and density",
+            s.end_time
+        ));
+    }
     Ok(TimestepReport {
         dt,
         rayleigh: t_r,
@@ -285,6 +305,8 @@ pub fn analyse(
         travel,
         safe,
         auto,
+        steps,
+        end_time: s.end_time,
         warnings,
     })
 }

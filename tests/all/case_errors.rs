@@ -187,3 +187,32 @@ fn particle_id_rules() {
     assert_eq!(explicit_particle_ids(&case.file), vec![1, 50]);
     assert_eq!(inserted_particle_ids(&case.file), 51..=160);
 }
+
+/// A run of more than `MANY_STEPS` steps is warned about, with the step count and the
+/// smallest radius (the usual slip: a radius in mm written as m); the case as written is not.
+#[test]
+fn an_absurd_step_count_is_warned_about() {
+    use thermogran::setup::timestep::MANY_STEPS;
+    let dir = crate::common::scratch("many-steps");
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/three_particles.toml"),
+    )
+    .unwrap();
+    let scene = crate::common::scene_in(&dir, &text);
+    let ts = &scene.timestep;
+    assert!(scene.warnings.is_empty(), "{:?}", scene.warnings);
+    // independent check of the count: end_time / dt
+    assert_eq!(ts.steps, (0.06 / ts.dt).round());
+    // one sphere a million times smaller: the Rayleigh time, and with it dt, shrink a
+    // million-fold (t_R ∝ R)
+    let tiny = text.replacen("radius = 0.005", "radius = 0.005e-6", 1);
+    let scene = crate::common::scene_in(&dir, &tiny);
+    let ts = &scene.timestep;
+    assert!(ts.steps > MANY_STEPS, "{} steps", ts.steps);
+    let w = scene
+        .warnings
+        .iter()
+        .find(|w| w.starts_with("simulation.end_time"))
+        .unwrap_or_else(|| panic!("no warning in {:?}", scene.warnings));
+    assert!(w.contains("steps") && w.contains("5.0000e-9 m"), "{w}");
+}

@@ -261,9 +261,9 @@ fn restitution_of_steel_and_of_a_very_soft_material_within_one_percent() {
     restitution_within_one_percent(1.0, "");
     restitution_within_one_percent(0.9, "");
     // At lower e the damping force is still large when the overlap returns to zero and
-    // the first-order error of the explicit step grows (e = 0.5 comes out up to 1.3 % low,
-    // e = 0.3 1.7 %, e = 0.1 7 % at the default 20 steps per contact): checked with the
-    // finer steps that `steps_per_contact` asks for.
+    // the first-order error of the explicit step grows (worst over five starting phases at
+    // the default 20 steps per contact: e = 0.5 2.3 %, e = 0.3 6.2 %, e = 0.1 17 %, see
+    // cases/README.md): checked with the finer steps that `steps_per_contact` asks for.
     restitution_within_one_percent(0.5, "steps_per_contact = 100.0\n");
     restitution_within_one_percent(0.3, "steps_per_contact = 200.0\n");
     restitution_within_one_percent(0.1, "steps_per_contact = 1000.0\n");
