@@ -241,6 +241,35 @@ pub fn analyse(
             }
         }
     }
+    // materials or radii beyond double precision (youngsModulus = 1e308 Pa: Y*² overflows)
+    // give a zero, subnormal or NaN time scale, and a run that never advances
+    for (what, t) in [("Rayleigh time", t_r), ("Hertz contact time", t_h)] {
+        if !(t.is_normal() && t > 0.0) && t != f64::INFINITY {
+            let used: Vec<String> = (0..nm)
+                .filter(|&m| count[m] > 0)
+                .map(|m| {
+                    let mp = &materials[m];
+                    format!(
+                        "\"{}\": youngsModulus {:e} Pa, density {:e} kg/m³, smallest radius {:e} m",
+                        mp.name, mp.youngs, mp.density, rmin[m]
+                    )
+                })
+                .collect();
+            // the stiffest material in use is the likeliest culprit (Y*² overflows first)
+            let stiffest = (0..nm)
+                .filter(|&m| count[m] > 0)
+                .max_by(|&a, &b| materials[a].youngs.total_cmp(&materials[b].youngs))
+                .unwrap_or(0);
+            return Err(Error::Case(CaseError::invalid(
+                file,
+                format!("material[{stiffest}].youngsModulus"),
+                format!(
+                    "the {what} of the particles comes out as {t:e} s: the materials are outside the range a time step can be computed in ({}); check their units",
+                    used.join("; ")
+                ),
+            )));
+        }
+    }
     let r_all = rmin.iter().cloned().fold(f64::INFINITY, f64::min);
     let travel = MAX_TRAVEL_FRACTION * r_all / v_max;
     let safe = (SAFE_RAYLEIGH_FRACTION * t_r)

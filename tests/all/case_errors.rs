@@ -216,3 +216,30 @@ fn an_absurd_step_count_is_warned_about() {
         .unwrap_or_else(|| panic!("no warning in {:?}", scene.warnings));
     assert!(w.contains("steps") && w.contains("5.0000e-9 m"), "{w}");
 }
+
+/// A modulus beyond double precision's range (Y*² overflows, t_H = 0) is refused before
+/// the run, naming the material's key, instead of a run of zero-length steps.
+#[test]
+fn a_modulus_that_overflows_the_time_step_is_refused() {
+    use thermogran::setup::build_scene;
+    let dir = crate::common::scratch("overflow-modulus");
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/three_particles.toml"),
+    )
+    .unwrap()
+    .replace("youngsModulus = 5.0e6", "youngsModulus = 1e308");
+    let path = dir.join("case.toml");
+    let case = parse_case(&text, &path).expect("valid as a case file");
+    let msg = match build_scene(case) {
+        Ok(s) => panic!("accepted with dt = {:e} s", s.timestep.dt),
+        Err(e) => e.to_string(),
+    };
+    for needle in [
+        "case.toml",
+        "material[0].youngsModulus",
+        "Hertz contact time",
+        "1e308 Pa",
+    ] {
+        assert!(msg.contains(needle), "lacks {needle:?}: {msg}");
+    }
+}
