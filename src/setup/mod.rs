@@ -422,7 +422,29 @@ pub fn build_scene(case: Case) -> Result<Scene> {
         probes: out.map(|o| o.probes.clone()).unwrap_or_default(),
         checkpoint_every: out.and_then(|o| o.checkpoint_every),
     };
-    let warnings = ts.warnings.clone();
+    let mut warnings = ts.warnings.clone();
+    // an interval below the time step is met every step: say so, with what it writes
+    let steps = (s.end_time / ts.dt).round();
+    for (key, every, what) in [
+        ("output.every", Some(output.every), "result frame"),
+        (
+            "output.status_every",
+            Some(output.status_every),
+            "status row",
+        ),
+        (
+            "output.checkpoint_every",
+            output.checkpoint_every,
+            "checkpoint",
+        ),
+    ] {
+        if let Some(e) = every.filter(|&e| e < ts.dt) {
+            warnings.push(format!(
+                "{key}: {e:e} s is shorter than the time step {:.4e} s: a {what} is written every step ({steps:.0} of them to end_time)",
+                ts.dt
+            ));
+        }
+    }
     Ok(Scene {
         heating_id: f
             .enable_surface_heating

@@ -243,3 +243,28 @@ fn a_modulus_that_overflows_the_time_step_is_refused() {
         assert!(msg.contains(needle), "lacks {needle:?}: {msg}");
     }
 }
+
+/// An output interval below the time step writes every step: a warning names the key and
+/// the count (the three-particle case has 1024 steps of 5.86e-5 s to 0.06 s).
+#[test]
+fn an_output_interval_below_the_time_step_is_warned_about() {
+    let dir = crate::common::scratch("short-interval");
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/three_particles.toml"),
+    )
+    .unwrap();
+    assert!(crate::common::scene_in(&dir, &text).warnings.is_empty());
+    let short = text.replace("status_every = 0.001", "status_every = 1e-9");
+    let scene = crate::common::scene_in(&dir, &short);
+    let steps = (0.06 / scene.timestep.dt).round();
+    assert!(scene.timestep.dt > 1e-9);
+    let w = scene
+        .warnings
+        .iter()
+        .find(|w| w.starts_with("output.status_every"))
+        .unwrap_or_else(|| panic!("no warning in {:?}", scene.warnings));
+    assert!(
+        w.contains("every step") && w.contains(&format!("{steps:.0} of them")),
+        "{w}"
+    );
+}
