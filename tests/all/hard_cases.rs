@@ -260,6 +260,7 @@ fn restitution_within_one_percent(rest: f64, extra: &str) {
 fn restitution_of_steel_and_of_a_very_soft_material_within_one_percent() {
     restitution_within_one_percent(1.0, "");
     restitution_within_one_percent(0.9, "");
+    restitution_within_one_percent(0.8, "");
     // At lower e the damping force is still large when the overlap returns to zero and
     // the first-order error of the explicit step grows (worst over five starting phases at
     // the default 20 steps per contact: e = 0.5 2.3 %, e = 0.3 6.2 %, e = 0.1 17 %, see
@@ -270,7 +271,7 @@ fn restitution_of_steel_and_of_a_very_soft_material_within_one_percent() {
 }
 
 #[test]
-#[ignore = "ENGINE: at timestep = \"auto\" (20 steps per Hertz time at v_max) e = 0.5 rebounds 1.25 % low (steel, particle-particle, gap 0.01 R): the damping force uses the half-step velocity (first order in dt); needs more steps per contact for low e in setup/timestep.rs, or an end-of-step velocity estimate in the contact stages"]
+#[ignore = "ENGINE: at timestep = \"auto\" (20 steps per Hertz time at v_max) e = 0.5 rebounds up to 2.3 % off (1.25 % here, steel pair, gap 0.01 R): first order in dt, the contact ends between steps while the damping force is large; an end-of-step velocity estimate in the damping (tried, session 7) only halves it; more steps per contact for low e in setup/timestep.rs would cost dense flows 2-3x (cases/README.md, docs/accuracy.md)"]
 fn restitution_half_at_auto_timestep_within_one_percent() {
     restitution_within_one_percent(0.5, "");
 }
