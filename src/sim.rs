@@ -652,7 +652,7 @@ impl Simulation {
     /// into the particles (walls' shares first, then the pairs'), and the walls' side beside
     /// the pairs'. Returns what the next sweep must do to end the step.
     fn after_forces(&mut self) -> Result<Parts> {
-        let mut pending = Parts {
+        let pending = Parts {
             gather: true,
             end_kick: true,
             temperature: self.heat.is_some(),
@@ -661,19 +661,6 @@ impl Simulation {
         if !self.heating() {
             return Ok(pending);
         }
-        // the reverse shares and the second half-kick in a sweep of their own: with the
-        // heat's arrays as well, one sweep of all parts streams more arrays at once than
-        // two (measured: 0.77 against 0.64 s of the tracked benchmark's 4.4 s)
-        let t3 = Instant::now();
-        let rep = self.sweep(Parts {
-            gather: true,
-            end_kick: true,
-            ..Parts::default()
-        });
-        self.times.integrate += t3.elapsed();
-        self.check_end(&rep)?;
-        pending.gather = false;
-        pending.end_kick = false;
         let t4 = Instant::now();
         let (hn, ht) = (self.wall_model.heat_normal, self.wall_model.heat_tangential);
         self.wall.heat_particles(
