@@ -1,8 +1,7 @@
 //! Stage 5: time integration (velocity Verlet for translation and rotation) and the checks
 //! that stop a run before it goes wrong (DESIGN.md §1.8).
 //!
-//! One step is `v += ½ dt F/m; ω += ½ dt τ/I; x += dt v` (first half-kick and drift, with
-//! the damping velocities `v + ½ dt F/m`, the end-of-step velocity to O(dt²)), the
+//! One step is `v += ½ dt F/m; ω += ½ dt τ/I; x += dt v` (first half-kick and drift), the
 //! forces (the pair stage leaves each particle's shares of the pairs it is the second body
 //! of in the reverse slots), then the reverse shares added, `v += ½ dt F/m; ω += ½ dt τ/I`
 //! (second half-kick) and the particles' temperature update. [`sweep`] does any run of
@@ -109,9 +108,6 @@ struct Chunk<'a> {
     w: &'a mut [V3],
     f: &'a mut [V3],
     t: &'a mut [V3],
-    /// The damping velocities (written by `START`; empty otherwise).
-    vd: &'a mut [V3],
-    wd: &'a mut [V3],
     inv_mass: &'a [f64],
     inv_inertia: &'a [f64],
     mass: &'a [f64],
@@ -154,8 +150,6 @@ fn sweep_chunk<
         &mut c.f[..len],
         &mut c.t[..len],
     );
-    let sl = if START { len } else { 0 };
-    let (vd, wd) = (&mut c.vd[..sl], &mut c.wd[..sl]);
     let tl = if TEMP { len } else { 0 };
     let ql = if TEMP || COND { len } else { 0 };
     let (temp, cap, dq, g) = (
@@ -213,11 +207,8 @@ fn sweep_chunk<
             }
         }
         if START {
-            let (dv, dw) = (f[l] * (h * inv_m[l]), t[l] * (h * inv_i[l]));
-            v[l] += dv;
-            w[l] += dw;
-            vd[l] = v[l] + dv;
-            wd[l] = w[l] + dw;
+            v[l] += f[l] * (h * inv_m[l]);
+            w[l] += t[l] * (h * inv_i[l]);
             f[l] = *gravity * mass[l];
             t[l] = V3::zeros();
             let step = v[l] * dt;
@@ -325,8 +316,7 @@ fn pick_s<const G: bool, const C: bool, const E: bool, const T: bool>(s: bool) -
 ///   reverse slots of the pair stage (`rev`), in slot order;
 /// - `end_kick`: `v += ½ dt F/m; ω += ½ dt τ/I`, then the finiteness check of v and ω;
 /// - `temperature`: `T += dq/(m c)` if stable ([`advance_temperature`]);
-/// - `start`: `v += ½ dt F/m; ω += ½ dt τ/I`, the damping velocities `v_d = v + ½ dt F/m`,
-///   `ω_d = ω + ½ dt τ/I` (`Particles::v_damp`), `F = m g; τ = 0; x += dt v`, the largest
+/// - `start`: `v += ½ dt F/m; ω += ½ dt τ/I; F = m g; τ = 0; x += dt v`, the largest
 ///   displacement since the build, the travel check (`|v dt| ≤ MAX_TRAVEL_FRACTION R`) and
 ///   the domain check. A retired particle (radius 0, see `Simulation::retired`) is inert
 ///   and already recorded as removed: it is not checked.
@@ -352,14 +342,8 @@ pub fn sweep(
         inv_mass,
         inv_inertia,
         thermal,
-        v_damp,
-        w_damp,
         ..
     } = p;
-    if parts.start {
-        v_damp.resize(n, V3::zeros());
-        w_damp.resize(n, V3::zeros());
-    }
     let (mut x, mut v, mut w, mut f, mut t) = (
         &mut x[..],
         &mut v[..],
@@ -367,11 +351,6 @@ pub fn sweep(
         &mut force[..],
         &mut torque[..],
     );
-    let (mut vd, mut wd): (&mut [V3], &mut [V3]) = if parts.start {
-        (v_damp, w_damp)
-    } else {
-        (&mut [], &mut [])
-    };
     let (mut temp, mut cap, mut dq, mut g): (&mut [f64], &[f64], &mut [f64], &mut [f64]) =
         match thermal.as_mut().filter(|_| temperature || cond) {
             Some(th) => (
@@ -397,8 +376,6 @@ pub fn sweep(
             w: take_front(&mut w, len),
             f: take_front(&mut f, len),
             t: take_front(&mut t, len),
-            vd: take_front(&mut vd, len),
-            wd: take_front(&mut wd, len),
             inv_mass: &inv_mass[k0..k1],
             inv_inertia: &inv_inertia[k0..k1],
             mass: &mass[k0..k1],

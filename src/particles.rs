@@ -47,15 +47,6 @@ pub struct Particles {
     pub inv_mass: Vec<f64>,
     pub inv_inertia: Vec<f64>,
     pub material: Vec<u16>,
-    /// The step's estimate of the end-of-step velocity and angular velocity for the damping
-    /// forces, `v_d = v + ½ dt F/m`, `ω_d = ω + ½ dt τ/I` after the first half-kick (with
-    /// the force of the last step: `v(n) + dt F(n)/m`, the end-of-step velocity to O(dt²)).
-    /// Written by every first half-kick (see `integrate::sweep`), read by the contact
-    /// stages of the same step: scratch, not saved in checkpoints.
-    #[serde(skip)]
-    pub v_damp: Vec<V3>,
-    #[serde(skip)]
-    pub w_damp: Vec<V3>,
     pub thermal: Option<ParticleThermal>,
     /// The six accumulated energies of `track_heating` (J), seed order (DESIGN.md §1.5).
     pub heating: Option<Vec<[f64; 6]>>,
@@ -73,15 +64,6 @@ impl Particles {
     pub fn permute(&mut self, order: &[u32]) {
         fn take<T: Copy>(v: &mut Vec<T>, order: &[u32]) {
             *v = order.iter().map(|&k| v[k as usize]).collect();
-        }
-        // the damping velocities are scratch of the step: reordered if the step's first
-        // half-kick wrote them, else left for it to write
-        if self.v_damp.len() == self.id.len() && self.w_damp.len() == self.id.len() {
-            take(&mut self.v_damp, order);
-            take(&mut self.w_damp, order);
-        } else {
-            self.v_damp.clear();
-            self.w_damp.clear();
         }
         take(&mut self.id, order);
         take(&mut self.x, order);

@@ -228,10 +228,6 @@ impl Simulation {
             coeff,
             nm,
             stiffness_work: scene.output.status.iter().any(|q| q == "stiffness_work"),
-            pair_heating: [
-                scene.particle_model.heat_normal,
-                scene.particle_model.heat_tangential,
-            ],
         };
         let (pp, wall) = compose(
             scene.particle_model,
@@ -505,8 +501,9 @@ impl Simulation {
     /// a step and the start of the next are one sweep over the particles (see
     /// [`crate::integrate::sweep`]): each particle's reverse pair shares, second half-kick
     /// and temperature update with the next first half-kick and drift (with surface
-    /// heating, the particles' heat of the step is added between the forces and that
-    /// sweep). Every particle sees the same operations in the same order as step by
+    /// heating, whose energies need the final velocities, the shares and the second
+    /// half-kick are one sweep before the heat pass and the temperature update joins the
+    /// next step). Every particle sees the same operations in the same order as step by
     /// step, so the result is bitwise that of `steps` single steps. Between calls the state
     /// is complete (all of a step done).
     pub fn advance(&mut self, steps: u64) -> Result<()> {
@@ -538,7 +535,8 @@ impl Simulation {
         Ok(())
     }
 
-    /// Surface heating is on.
+    /// With surface heating, the heat pass needs the final velocities: the second half-kick
+    /// cannot wait for the next sweep.
     fn heating(&self) -> bool {
         self.heat.as_ref().is_some_and(|h| h.heating)
     }
@@ -647,20 +645,30 @@ impl Simulation {
         self.times.pairs += t2.elapsed();
     }
 
-    /// After the forces, with surface heating: the heat of the step, from the damping forces
-    /// and the velocities they were computed from (`Particles::v_damp`; DESIGN.md §1.5),
-    /// into the particles (walls' shares first, then the pairs'), and the walls' side beside
-    /// the pairs'. Returns what the next sweep must do to end the step.
+    /// After the forces, with surface heating: the second half-kick and the heat of the step
+    /// (the walls' side beside the pair heat pass). Returns what the next sweep must do to
+    /// end the step.
     fn after_forces(&mut self) -> Result<Parts> {
-        let pending = Parts {
+        let thermal = self.heat.is_some();
+        let mut pending = Parts {
             gather: true,
             end_kick: true,
-            temperature: self.heat.is_some(),
+            temperature: thermal,
             start: false,
         };
         if !self.heating() {
             return Ok(pending);
         }
+        let t3 = Instant::now();
+        let rep = self.sweep(Parts {
+            gather: true,
+            end_kick: true,
+            ..Parts::default()
+        });
+        self.times.integrate += t3.elapsed();
+        self.check_end(&rep)?;
+        pending.gather = false;
+        pending.end_kick = false;
         let t4 = Instant::now();
         let (hn, ht) = (self.wall_model.heat_normal, self.wall_model.heat_tangential);
         self.wall.heat_particles(
@@ -671,11 +679,15 @@ impl Simulation {
             ht,
             &mut self.tally,
         );
+        let (hn, ht) = (
+            self.particle_model.heat_normal,
+            self.particle_model.heat_tangential,
+        );
         let (ctx, nl, pp, p) = (&self.ctx, &self.nl, &mut self.pp, &mut self.particles);
         let (wall, meshes, tally) = (&self.wall, &mut self.meshes, &mut self.tally);
         let cols = rayon::join(
             || wall_side(wall.as_ref(), ctx, meshes, tally),
-            || pp.heat(p, nl),
+            || pp.heat(ctx, p, nl, hn, ht),
         )
         .1;
         for (t, c) in self.tally.particle_columns.iter_mut().zip(cols) {

@@ -14,12 +14,11 @@
 //!    the particle's half-kick while its force is at hand (one pass over the particles and
 //!    one parallel region less per step).
 //!
-//! The damping forces act on the end-of-step velocity estimate `Particles::v_damp`, the
-//! tangential spring grows with the half-step velocity that moved the bodies. With surface
-//! heating the force pass also evaluates each contact's dissipated energies (the work of
-//! its damping forces with the velocities they were computed from, and the slip energy),
-//! splits them by β and keeps body i's share per particle and body j's at the pair's
-//! reverse slot; [`PairStageDyn::heat`] gathers them per particle the same two-pass way.
+//! With surface heating the force pass also keeps, per block, a compact list of the block's
+//! contacts with what the heat pass needs; after the final velocities
+//! [`PairStageDyn::heat`] evaluates the dissipated energies with the end-of-step velocities
+//! (velocity-Verlet work of the damping force, `F_d · v_{n+1} dt`) from that list and
+//! gathers the shares per particle the same two-pass way.
 
 use crate::heat::{dissipated, split, HeatMode, ModeEnergies};
 use crate::laws::conduction::{conductance, overlap_circle_sq_spheres};
@@ -43,9 +42,6 @@ pub struct StepCtx {
     /// Sum the tangential stiffness work (a diagnostic of the energy budget, computed only
     /// when asked for: status quantity `stiffness_work`).
     pub stiffness_work: bool,
-    /// The particle–particle model's heating modes (normal damping; tangential damping and
-    /// slip), used with surface heating only.
-    pub pair_heating: [bool; 2],
 }
 
 impl StepCtx {
@@ -85,6 +81,21 @@ pub struct Reverse<'a> {
     pub cond: &'a [RevConduction],
 }
 
+/// What the heat pass needs of one pair in contact (allocated only with surface heating).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct PairHeat {
+    pub n: V3,
+    /// Lever arms `c = R − δ/2` of i and j (m).
+    pub ci: f64,
+    pub cj: f64,
+    /// Normal damping force along n (N).
+    pub f_nd: f64,
+    /// Tangential damping force (N).
+    pub f_td: V3,
+    /// Slip energy this step, μ|F_n| · slipped distance (J).
+    pub e_slip: f64,
+}
+
 pub trait PairStageDyn: Send + Sync {
     /// Adds the pair forces and torques of each particle's own pairs (list order) to
     /// `p.force`, `p.torque` (which hold gravity and the wall contacts), and writes the other
@@ -96,10 +107,16 @@ pub trait PairStageDyn: Send + Sync {
     fn forces(&mut self, ctx: &StepCtx, p: &mut Particles, nl: &NeighborList) -> f64;
     /// The reverse shares written by the last [`PairStageDyn::forces`] with `nl`.
     fn reverse<'a>(&'a self, nl: &'a NeighborList) -> Reverse<'a>;
-    /// The surface heating of the step's pair contacts (shares from the last
-    /// [`PairStageDyn::forces`]) into the particles' `dq` and tracked energies; returns the
-    /// particles' column totals.
-    fn heat(&mut self, p: &mut Particles, nl: &NeighborList) -> [f64; 3];
+    /// Surface heating of the step (after the final velocities) into the particles' `dq`
+    /// and tracked energies; returns the particles' column totals.
+    fn heat(
+        &mut self,
+        ctx: &StepCtx,
+        p: &mut Particles,
+        nl: &NeighborList,
+        heat_n: bool,
+        heat_t: bool,
+    ) -> [f64; 3];
     /// Keep spring histories across a rebuild: the new particle k is the old `order[k]`
     /// (particles not in `order` were removed).
     fn remap(&mut self, old: &NeighborList, order: &[u32], new: &NeighborList);
@@ -119,10 +136,12 @@ pub struct PairStage<N: NormalLaw, T: TangentialLaw, H: HeatMode> {
     pub rev_cond: Vec<RevConduction>,
     /// Body j's heating shares, by reverse slot.
     pub rev_heat: Vec<ModeEnergies>,
-    /// Per-particle shares of the step's heating of their own pairs (written by the force
-    /// pass, gathered by [`PairStageDyn::heat`]).
+    /// Per-particle heating shares of the step (scratch of the heat pass).
     pub own_heat: Vec<ModeEnergies>,
     pub spring: Vec<V3>,
+    /// Per block of `BLOCK` particles, the block's own pairs in contact this step: (pair,
+    /// record), in list order (only with surface heating).
+    pub heat: Vec<Vec<(u32, PairHeat)>>,
     _m: PhantomData<(T, H)>,
 }
 
@@ -136,9 +155,17 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStage<N, T, H> {
             rev_heat: Vec::new(),
             own_heat: Vec::new(),
             spring: Vec::new(),
+            heat: Vec::new(),
             _m: PhantomData,
         }
     }
+}
+
+/// Contact velocity of i relative to j at the contact point:
+/// `v_c = v_i − v_j − (c_i ω_i + c_j ω_j) × n`.
+#[inline(always)]
+fn contact_velocity(vi: V3, vj: V3, wi: V3, wj: V3, n: &V3, ci: f64, cj: f64) -> V3 {
+    (vi - vj) - (wi * ci + wj * cj).cross(n)
 }
 
 /// Contact flags for carried springs: a non-zero spring marks a live contact, so that it is
@@ -161,9 +188,8 @@ struct Block<'a> {
     k0: usize,
     touch: &'a mut [u8],
     spring: &'a mut [V3],
-    /// The particles' shares of their own pairs' heating (surface heating only; else
-    /// empty).
-    own_heat: &'a mut [ModeEnergies],
+    /// The block's heat records (surface heating only).
+    heat: Option<&'a mut Vec<(u32, PairHeat)>>,
 }
 
 /// Split the particle arrays and the pair arrays into blocks of `BLOCK` particles and their
@@ -177,8 +203,9 @@ fn blocks<'a>(
     mut g: &'a mut [f64],
     mut touch: &'a mut [u8],
     mut spring: &'a mut [V3],
-    mut own_heat: &'a mut [ModeEnergies],
+    heat: &'a mut [Vec<(u32, PairHeat)>],
 ) -> Vec<Block<'a>> {
+    let mut heat = heat.iter_mut();
     let n = force.len();
     let mut out = Vec::with_capacity(n.div_ceil(BLOCK));
     let mut i0 = 0;
@@ -189,7 +216,7 @@ fn blocks<'a>(
         let (f, t) = (take_front(&mut force, np), take_front(&mut torque, np));
         let (bdq, bg) = (take_front(&mut dq, np), take_front(&mut g, np));
         let (c, s) = (take_front(&mut touch, nk), take_front(&mut spring, nk));
-        let h = take_front(&mut own_heat, np);
+        let h = heat.next();
         out.push(Block {
             i0,
             force: f,
@@ -199,7 +226,7 @@ fn blocks<'a>(
             k0,
             touch: c,
             spring: s,
-            own_heat: h,
+            heat: h,
         });
         i0 = i1;
     }
@@ -248,7 +275,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
             self.rev_cond.resize(np, RevConduction::default());
         }
         if H::HEATING {
-            self.own_heat.resize(p.len(), [0.0; 3]);
+            self.heat.resize_with(p.len().div_ceil(BLOCK), Vec::new);
             self.rev_heat.resize(np, [0.0; 3]);
         }
         let law = self.law;
@@ -263,14 +290,10 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
             thermal,
             force,
             torque,
-            v_damp,
-            w_damp,
             ..
         } = p;
         let (x, v, omega, radius, mass, material) =
             (&*x, &*v, &*omega, &*radius, &*mass, &*material);
-        let (vd, wd) = (&v_damp[..], &w_damp[..]);
-        debug_assert!(vd.len() == x.len() && wd.len() == x.len());
         let (temps, dq, g) = match thermal.as_mut() {
             Some(t) => (
                 Some(&t.temperature[..]),
@@ -283,9 +306,8 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
         let cond_slots = SlotWriter(self.rev_cond.as_mut_ptr());
         let heat_slots = SlotWriter(self.rev_heat.as_mut_ptr());
         debug_assert_eq!(nl.rev_pos.len(), np);
-        let [heat_n, heat_t] = ctx.pair_heating;
-        // One pair (i, j) in contact, `d = x_i − x_j`, `r2 = |d|²`: spring updated and (with
-        // surface heating) the pair's dissipated energies split into `heat`; returns the force on i, the torque direction `−n × F_t` with the lever
+        // One pair (i, j) in contact, `d = x_i − x_j`, `r2 = |d|²`: spring and heat record
+        // updated; returns the force on i, the torque direction `−n × F_t` with the lever
         // arms, and (with heat transfer) the heat conducted into i this step and the
         // conductance.
         let kernel = |i: usize,
@@ -293,7 +315,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
                       d: V3,
                       r2: f64,
                       spring: Option<&mut V3>,
-                      heat: Option<&mut [ModeEnergies; 2]>|
+                      heat: Option<&mut PairHeat>|
          -> (V3, V3, f64, f64, f64, f64, f64) {
             let (ri, rj) = (radius[i], radius[j]);
             let rs = ri + rj;
@@ -305,14 +327,10 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
             let m_star = mass[i] * mass[j] / (mass[i] + mass[j]);
             let c = law.coeffs(pc, delta, r_star, m_star);
             let (ci, cj) = (ri - 0.5 * delta, rj - 0.5 * delta);
-            // displacement rate (half-step velocities) and damping velocity (end of step)
             let vr = v[i] - v[j];
             let vn = vr.dot(&n);
             let vt = (vr - n * vn) - (omega[i] * ci + omega[j] * cj).cross(&n);
-            let vrd = vd[i] - vd[j];
-            let vnd = vrd.dot(&n);
-            let vtd = (vrd - n * vnd) - (wd[i] * ci + wd[j] * cj).cross(&n);
-            let f_n = normal_force(&c, vnd, ctx.clip);
+            let f_n = normal_force(&c, vn, ctx.clip);
             let mut stiff = 0.0;
             let (f_t, f_td, slip) = if T::HISTORY {
                 let s = spring.expect("history allocated");
@@ -320,29 +338,22 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
                 if ctx.stiffness_work {
                     stiff = 0.5 * s.norm_squared() * law.dkt_ddelta(&c, delta) * (-vn * dt);
                 }
-                let st = history_step(*s, n, vt, vtd, dt, c.k_t, c.gamma_t, pc.mu, f_n.abs());
+                let st = history_step(*s, n, vt, dt, c.k_t, c.gamma_t, pc.mu, f_n.abs());
                 *s = st.spring;
                 (st.f_t, st.f_damp, st.slip_distance)
             } else {
-                let f = no_history_force(vtd, c.gamma_t, pc.mu, f_n.abs());
+                let f = no_history_force(vt, c.gamma_t, pc.mu, f_n.abs());
                 (f, f, 0.0)
             };
             if H::HEATING {
-                // the work of the damping forces over the step with the velocity they were
-                // computed from, the slip energy, split by β (DESIGN.md §1.5)
-                let vcd = vtd + n * vnd;
-                let e = dissipated(
-                    f_n - c.f_elastic,
-                    &f_td,
-                    pc.mu * f_n.abs() * slip,
-                    &vcd,
-                    &n,
-                    dt,
-                    heat_n,
-                    heat_t,
-                );
-                let (si, sj) = split(&e, pc.beta_i);
-                *heat.expect("heat allocated") = [si, sj];
+                *heat.expect("heat allocated") = PairHeat {
+                    n,
+                    ci,
+                    cj,
+                    f_nd: f_n - c.f_elastic,
+                    f_td,
+                    e_slip: pc.mu * f_n.abs() * slip,
+                };
             }
             let (dq, hc) = if H::CONDUCTION {
                 let t = temps.expect("temperatures allocated");
@@ -365,22 +376,21 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
             g,
             &mut self.touch,
             &mut self.spring,
-            if H::HEATING {
-                &mut self.own_heat
-            } else {
-                &mut []
-            },
+            &mut self.heat,
         )
         .into_par_iter()
         .map(|b| {
             let (w, wc, wh) = (slots, cond_slots, heat_slots);
             let mut work = 0.0;
+            let mut heat_out = b.heat;
+            if let Some(hl) = heat_out.as_deref_mut() {
+                hl.clear();
+            }
             for (li, (f, tq)) in b.force.iter_mut().zip(b.torque.iter_mut()).enumerate() {
                 let i = b.i0 + li;
                 let (xi, ri) = (x[i], radius[i]);
                 let (mut fi, mut ti) = (*f, *tq);
                 let (mut qi, mut gi) = (0.0, 0.0);
-                let mut ei: ModeEnergies = [0.0; 3];
                 let own = nl.own(i);
                 for (k, pr) in own.clone().zip(&nl.pairs[own]) {
                     let j = pr[1] as usize;
@@ -414,9 +424,12 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
                     } else {
                         None
                     };
-                    let mut shares = [[0.0; 3]; 2];
-                    let h = if H::HEATING { Some(&mut shares) } else { None };
+                    let mut rec = PairHeat::default();
+                    let h = if H::HEATING { Some(&mut rec) } else { None };
                     let (fp, t, ci, cj, q, hc, stiff) = kernel(i, j, d, r2, s, h);
+                    if let Some(hl) = heat_out.as_deref_mut() {
+                        hl.push((k as u32, rec));
+                    }
                     work += stiff;
                     fi += fp;
                     ti += t * ci;
@@ -428,21 +441,12 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
                         gi += hc;
                         unsafe { wc.put(slot, RevConduction { dq: -q, h: hc }) };
                     }
-                    if H::HEATING {
-                        for c in 0..3 {
-                            ei[c] += shares[0][c];
-                        }
-                        unsafe { wh.put(slot, shares[1]) };
-                    }
                 }
                 *f = fi;
                 *tq = ti;
                 if H::CONDUCTION {
                     b.dq[li] += qi;
                     b.g[li] += gi;
-                }
-                if H::HEATING {
-                    b.own_heat[li] = ei;
                 }
             }
             work
@@ -459,19 +463,58 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
         }
     }
 
-    fn heat(&mut self, p: &mut Particles, nl: &NeighborList) -> [f64; 3] {
+    fn heat(
+        &mut self,
+        ctx: &StepCtx,
+        p: &mut Particles,
+        nl: &NeighborList,
+        heat_n: bool,
+        heat_t: bool,
+    ) -> [f64; 3] {
         if !H::HEATING {
             return [0.0; 3];
         }
+        let dt = ctx.dt;
         let n = p.len();
-        // the force pass keeps rev_heat at np entries, zero for pairs out of contact, and
-        // own_heat at n
-        debug_assert_eq!(self.rev_heat.len(), nl.pairs.len());
-        debug_assert_eq!(self.own_heat.len(), n);
+        let np = nl.pairs.len();
+        // the force pass keeps rev_heat at np entries, zero for pairs out of contact
+        debug_assert_eq!(self.rev_heat.len(), np);
+        self.own_heat.resize(n, [0.0; 3]);
         let Particles {
-            thermal, heating, ..
+            v,
+            omega,
+            material,
+            thermal,
+            heating,
+            ..
         } = p;
-        // per block of particles: the own share, the reverse shares (contiguous; zeros for pairs
+        let (v, omega, mats) = (&*v, &*omega, &*material);
+        let w = SlotWriter(self.rev_heat.as_mut_ptr());
+        // pass 1, per block: each pair in contact once, by its first body (in the block):
+        // i's share summed, j's to j's slot. Energies with the end-of-step velocities: the
+        // velocity-Verlet work of the damping forces `−F_d · v_c dt` and the slip energy.
+        self.own_heat
+            .par_chunks_mut(BLOCK)
+            .zip(self.heat.par_iter())
+            .enumerate()
+            .for_each(|(b, (acc, list))| {
+                acc.iter_mut().for_each(|a| *a = [0.0; 3]);
+                let i0 = b * BLOCK;
+                for (k, h) in list {
+                    let [i, j] = nl.pairs[*k as usize];
+                    let (i, j) = (i as usize, j as usize);
+                    let vc = contact_velocity(v[i], v[j], omega[i], omega[j], &h.n, h.ci, h.cj);
+                    let e = dissipated(h.f_nd, &h.f_td, h.e_slip, &vc, &h.n, dt, heat_n, heat_t);
+                    let (si, sj) = split(&e, ctx.pair(mats[i], mats[j]).beta_i);
+                    let a = &mut acc[i - i0];
+                    for c in 0..3 {
+                        a[c] += si[c];
+                    }
+                    // SAFETY: see `SlotWriter`; slot < np = rev_heat.len().
+                    unsafe { w.put(nl.rev_pos[*k as usize] as usize, sj) };
+                }
+            });
+        // pass 2, per block of particles: the reverse shares (contiguous; zeros for pairs
         // out of contact) added in list order, the particle's heat applied, and the column
         // totals summed per block, then over the blocks in order (any thread count)
         let th = thermal.as_mut().expect("thermal state with heat transfer");
@@ -576,6 +619,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
             });
         self.touch = touch;
         self.spring = spring;
+        self.heat.clear();
     }
 
     fn stored_energy(&self, ctx: &StepCtx, p: &Particles, nl: &NeighborList) -> f64 {

@@ -6,8 +6,7 @@
 //! reference frame, [`sphere_mesh_contacts`]), applies the laws with the exact surface
 //! velocity of the wall at the contact point, and writes only its own force, torque,
 //! conduction and contact records. With surface heating, the particles' shares of the
-//! heat follow from those records ([`WallStageDyn::heat_particles`]: the damping forces'
-//! work with the velocities they were computed from, `Particles::v_damp`). The walls'
+//! heat follow after the final velocities ([`WallStageDyn::heat_particles`]). The walls'
 //! shares (conduction and heating) are then added to the triangles in particle order
 //! ([`WallStageDyn::wall_side`]: sequential, deterministic; it runs beside the pair
 //! passes). The history of a contact is keyed by (mesh, patch): it follows the contact
@@ -70,7 +69,7 @@ pub trait WallStageDyn: Send + Sync {
         nl: &NeighborList,
         meshes: &[WallMesh],
     ) -> (f64, f64);
-    /// Surface heating of the wall contacts of the step, particle side: the
+    /// Surface heating of the wall contacts after the final velocities, particle side: the
     /// particles' shares into their `dq` (and tracked columns), the walls' kept for
     /// [`WallStageDyn::wall_side`]. Nothing without surface heating.
     fn heat_particles(
@@ -227,16 +226,11 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
                     let delta = ri - h.dist;
                     let lever = h.dist;
                     let vw = mesh.pose.surface_velocity(&point);
-                    // displacement rate (half-step velocity) and damping velocity (end of
-                    // step); the wall's surface velocity is that of the step's end
                     let vr = pp.v[i] - vw;
                     let vn = vr.dot(&nrm);
                     let vt = (vr - nrm * vn) - (pp.omega[i] * lever).cross(&nrm);
-                    let vrd = pp.v_damp[i] - vw;
-                    let vnd = vrd.dot(&nrm);
-                    let vtd = (vrd - nrm * vnd) - (pp.w_damp[i] * lever).cross(&nrm);
                     let c = law.coeffs(pc, delta, ri, pp.mass[i]);
-                    let f_n = normal_force(&c, vnd, ctx.clip);
+                    let f_n = normal_force(&c, vn, ctx.clip);
                     let (f_t, f_td, slip) = if T::HISTORY {
                         let s0 = old
                             .iter()
@@ -248,8 +242,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
                             work +=
                                 0.5 * s0.norm_squared() * law.dkt_ddelta(&c, delta) * (-vn * dt);
                         }
-                        let st =
-                            history_step(s0, nrm, vt, vtd, dt, c.k_t, c.gamma_t, pc.mu, f_n.abs());
+                        let st = history_step(s0, nrm, vt, dt, c.k_t, c.gamma_t, pc.mu, f_n.abs());
                         spr.as_deref_mut()
                             .expect("history allocated")
                             .push(WallSpring {
@@ -259,7 +252,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
                             });
                         (st.f_t, st.f_damp, st.slip_distance)
                     } else {
-                        let ft = no_history_force(vtd, c.gamma_t, pc.mu, f_n.abs());
+                        let ft = no_history_force(vt, c.gamma_t, pc.mu, f_n.abs());
                         (ft, ft, 0.0)
                     };
                     *f += nrm * f_n + f_t;
@@ -354,8 +347,8 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
         heat_t: bool,
         tally: &mut HeatTally,
     ) {
-        // the dissipated energies of each record (the work of the damping forces with the
-        // velocities they were computed from, `Particles::v_damp`), the particle's share added to its `dq` (and
+        // the dissipated energies of each record (velocity-Verlet work of the damping forces
+        // with the end-of-step velocities), the particle's share added to its `dq` (and
         // tracked columns 4–6), the wall's kept in the record for the wall side; in parallel
         // over the particles near a wall, each writing only its own state; the tally in
         // particle order
@@ -365,13 +358,13 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
         let dt = ctx.dt;
         let poses: Vec<_> = meshes.iter().map(|m| m.pose).collect();
         let Particles {
-            v_damp,
-            w_damp,
+            v,
+            omega,
             thermal,
             heating,
             ..
         } = p;
-        let (v, omega) = (&*v_damp, &*w_damp);
+        let (v, omega) = (&*v, &*omega);
         let th = thermal.as_mut().expect("thermal state with heat transfer");
         let qw = SlotWriter(th.dq.as_mut_ptr());
         let tw = heating

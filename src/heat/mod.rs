@@ -46,10 +46,8 @@ impl<const T: bool> HeatMode for Heated<T> {
 /// normal damping, tangential damping, slip.
 pub type ModeEnergies = [f64; 3];
 
-/// Energies one contact dissipated over the step, with the contact velocity `v_c` the
-/// damping forces were computed from (the end-of-step estimate `Particles::v_damp`; the
-/// power of each force with the velocity of the same step, DESIGN.md §1.5; the heat then
-/// equals the mechanical loss to O(dt²): 0.16 % at 50 steps per contact, 9e-5 at 200):
+/// Energies one contact dissipated over the step, with the contact velocity `v_c` of the
+/// end of the step (velocity-Verlet work of the damping forces, DESIGN.md §1.5):
 /// normal damping `−F_nd (v_c · n) dt`, tangential damping `−F_td · v_c dt`, slip
 /// `μ|F_n| · slipped distance` (`e_slip`, from the force pass). A mode that is off
 /// (`heat_n`, `heat_t`: the seed's `heating_*` settings) is zero.

@@ -63,18 +63,12 @@ pub fn rotate_into_plane(s: V3, n: V3) -> V3 {
 /// One step of the history law (DESIGN.md §1.4):
 /// 1. `s ← rot(s) + v_t dt`; 2. `F_el = −k_t s`;
 /// 3. slip if `|F_el| > μ|F_n|`: `F_t = μ|F_n| F_el/|F_el|`, `s ← −F_t/k_t`, slipped `|s_trial − s|`;
-/// 4. stick: `F_t = F_el − γ_t v_t,d`.
-///
-/// `v_t` is the step's tangential displacement rate (the half-step velocity that moved the
-/// bodies), `v_t_damp` the velocity the damping force acts on (the estimate of the
-/// end-of-step velocity, see `Particles::v_damp`).
+/// 4. stick: `F_t = F_el − γ_t v_t`.
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
 pub fn history_step(
     s_old: V3,
     n: V3,
     v_t: V3,
-    v_t_damp: V3,
     dt: f64,
     k_t: f64,
     gamma_t: f64,
@@ -99,7 +93,7 @@ pub fn history_step(
             slip_distance: (s_trial - spring).norm(),
         }
     } else {
-        let f_damp = v_t_damp * (-gamma_t);
+        let f_damp = v_t * (-gamma_t);
         TangentialStep {
             f_t: f_el + f_damp,
             f_damp,
@@ -147,7 +141,7 @@ mod tests {
         let v = V3::new(0.2, 0.0, 0.0);
         let n = V3::new(0.0, 0.0, 1.0);
         let s0 = V3::new(mu * fnn / k, 0.0, 0.0);
-        let st = history_step(s0, n, v, v, dt, k, 3.0, mu, fnn);
+        let st = history_step(s0, n, v, dt, k, 3.0, mu, fnn);
         assert!((st.f_t.norm() - mu * fnn).abs() < 1e-12);
         assert!((st.slip_distance - 0.2 * dt).abs() < 1e-15);
         assert_eq!(st.f_damp, V3::zeros());
@@ -157,7 +151,7 @@ mod tests {
     fn stick_is_spring_plus_damping() {
         let n = V3::new(0.0, 0.0, 1.0);
         let v = V3::new(1e-3, 0.0, 0.0);
-        let st = history_step(V3::zeros(), n, v, v, 1e-4, 1000.0, 2.0, 0.5, 10.0);
+        let st = history_step(V3::zeros(), n, v, 1e-4, 1000.0, 2.0, 0.5, 10.0);
         assert_eq!(st.spring, v * 1e-4);
         assert!((st.f_t - (v * 1e-4 * -1000.0 - v * 2.0)).norm() < 1e-18);
         assert_eq!(st.slip_distance, 0.0);

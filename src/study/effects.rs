@@ -134,10 +134,10 @@ fn markdown(
         fmt("tracked"),
         100.0 * scatter,
         if bookkeeping <= noise {
-            "Conduction and surface heating (their energies evaluated inside the contact \
-             passes, gathered per particle in the `heat` stage) are what a thermal scene pays \
-             for; tracking the energies and the box's wall field cost no more than the \
-             scatter."
+            "Conduction (inside the contact passes and the sweeps) and surface heating, whose \
+             energies take a second pass over the contacts after the final velocities (the `heat` \
+             stage), are what a thermal scene pays for; tracking the energies and the box's wall \
+             field cost no more than the scatter."
         } else {
             "Tracking the energies or the wall field costs more than that scatter."
         }

@@ -263,15 +263,15 @@ fn restitution_of_steel_and_of_a_very_soft_material_within_one_percent() {
     restitution_within_one_percent(0.8, "");
     // At lower e the damping force is still large when the overlap returns to zero and
     // the first-order error of the explicit step grows (worst over five starting phases at
-    // the default 20 steps per contact: e = 0.5 1.6 %, e = 0.3 3.1 %, e = 0.1 5.5 %, see
-    // cases/README.md): checked with the steps per contact that cases/README.md advises.
-    restitution_within_one_percent(0.5, "steps_per_contact = 40.0\n");
-    restitution_within_one_percent(0.3, "steps_per_contact = 80.0\n");
-    restitution_within_one_percent(0.1, "steps_per_contact = 80.0\n");
+    // the default 20 steps per contact: e = 0.5 2.3 %, e = 0.3 6.2 %, e = 0.1 17 %, see
+    // cases/README.md): checked with the finer steps that `steps_per_contact` asks for.
+    restitution_within_one_percent(0.5, "steps_per_contact = 100.0\n");
+    restitution_within_one_percent(0.3, "steps_per_contact = 200.0\n");
+    restitution_within_one_percent(0.1, "steps_per_contact = 1000.0\n");
 }
 
 #[test]
-#[ignore = "ENGINE: at timestep = \"auto\" (20 steps per Hertz time at v_max) e = 0.5 rebounds up to 1.6 % off (1.5 % here, 1e5 Pa pair, gap 0.01 R): first order in dt, the contact ends between steps while the damping force is large (the end-of-step velocity estimate of the damping, session 7, took it from 2.3 %); more steps per contact for low e in setup/timestep.rs would cost dense flows 2-3x (cases/README.md, docs/accuracy.md)"]
+#[ignore = "ENGINE: at timestep = \"auto\" (20 steps per Hertz time at v_max) e = 0.5 rebounds up to 2.3 % off (1.25 % here, steel pair, gap 0.01 R): first order in dt, the contact ends between steps while the damping force is large; an end-of-step velocity estimate in the damping (tried, session 7) only halves it; more steps per contact for low e in setup/timestep.rs would cost dense flows 2-3x (cases/README.md, docs/accuracy.md)"]
 fn restitution_half_at_auto_timestep_within_one_percent() {
     restitution_within_one_percent(0.5, "");
 }
@@ -548,8 +548,8 @@ impl FeatureRun {
 /// A frictionless sphere (R = 5 mm, e = 0.5) on `raw` from `x0` at `v0`, under gravity,
 /// for at most `steps` steps. At every step the wall force of the simulation must be, to
 /// 1e-8 of the force (rounding), the Hertz force of the analytic closest point
-/// (`closest(mesh, x)`, from the geometry, not from the code under test) with the damping
-/// velocity v_½ + ½ dt F_prev/m (`Particles::v_damp`); so must its change from the step before (no jump that the smooth
+/// (`closest(mesh, x)`, from the geometry, not from the code under test) with the
+/// half-step velocity; so must its change from the step before (no jump that the smooth
 /// motion does not imply); and the number of wall contacts must be 1 when that point is
 /// within R and 0 otherwise. The run ends when the sphere leaves |x|, |y| < `bound` or
 /// falls below the mesh.
@@ -598,8 +598,6 @@ fn feature_run(
     };
     let (mut raw_hits, mut hits, mut cands) = (Vec::new(), Vec::new(), Vec::new());
     let mut last: Option<(V3, V3)> = None;
-    // the force of the step before (the state's force at the start)
-    let mut f_prev = sim.particles.force[0];
     for _ in 0..steps {
         sim.step().unwrap_or_else(|e| panic!("{tag}: {e}"));
         let p = &sim.particles;
@@ -608,16 +606,13 @@ fn feature_run(
         }
         let (x, f) = (p.x[0], p.force[0]);
         let f_wall = f - V3::new(0.0, 0.0, -g) * m;
-        // the damping acts on the end-of-step estimate v_½ + ½ dt F_prev/m
-        // (`Particles::v_damp`), v_½ = v − ½ dt F/m
-        let v_d = p.v[0] - f * (0.5 * dt / m) + f_prev * (0.5 * dt / m);
-        f_prev = f;
+        let v_half = p.v[0] - f * (0.5 * dt / m);
         let q = closest(&raw, &x);
         let d = (x - q).norm();
         let delta = r - d;
         let n = (x - q) / d;
         let want = if delta > 0.0 {
-            n * hertz_force(ys, r, m, rest, delta, v_d.dot(&n))
+            n * hertz_force(ys, r, m, rest, delta, v_half.dot(&n))
         } else {
             V3::zeros()
         };
