@@ -188,16 +188,21 @@ fn particle_id_rules() {
     assert_eq!(inserted_particle_ids(&case.file), 51..=160);
 }
 
+/// The text of `cases/three_particles.toml`.
+fn three_particles() -> String {
+    std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/three_particles.toml"),
+    )
+    .unwrap()
+}
+
 /// A run of more than `MANY_STEPS` steps is warned about, with the step count and the
 /// smallest radius (the usual slip: a radius in mm written as m); the case as written is not.
 #[test]
 fn an_absurd_step_count_is_warned_about() {
     use thermogran::setup::timestep::MANY_STEPS;
     let dir = crate::common::scratch("many-steps");
-    let text = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/three_particles.toml"),
-    )
-    .unwrap();
+    let text = three_particles();
     let scene = crate::common::scene_in(&dir, &text);
     let ts = &scene.timestep;
     assert!(scene.warnings.is_empty(), "{:?}", scene.warnings);
@@ -223,11 +228,7 @@ fn an_absurd_step_count_is_warned_about() {
 fn a_modulus_that_overflows_the_time_step_is_refused() {
     use thermogran::setup::build_scene;
     let dir = crate::common::scratch("overflow-modulus");
-    let text = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/three_particles.toml"),
-    )
-    .unwrap()
-    .replace("youngsModulus = 5.0e6", "youngsModulus = 1e308");
+    let text = three_particles().replace("youngsModulus = 5.0e6", "youngsModulus = 1e308");
     let path = dir.join("case.toml");
     let case = parse_case(&text, &path).expect("valid as a case file");
     let msg = match build_scene(case) {
@@ -249,10 +250,7 @@ fn a_modulus_that_overflows_the_time_step_is_refused() {
 #[test]
 fn an_output_interval_below_the_time_step_is_warned_about() {
     let dir = crate::common::scratch("short-interval");
-    let text = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/three_particles.toml"),
-    )
-    .unwrap();
+    let text = three_particles();
     assert!(crate::common::scene_in(&dir, &text).warnings.is_empty());
     let short = text.replace("status_every = 0.001", "status_every = 1e-9");
     let scene = crate::common::scene_in(&dir, &short);
