@@ -55,8 +55,9 @@ pub struct TimestepReport {
     pub warnings: Vec<String>,
 }
 
-/// More steps than this to `end_time` gets a warning: at the ~1e7 particle-steps per second
-/// of one core, even 100 particles take more than a day; such a count is nearly always a unit
+/// More steps than this to `end_time` gets a warning: a step costs about a microsecond even
+/// for a handful of particles (1e9 steps: a quarter of an hour and more) and ~1.5e-7 s per
+/// particle on one core (10,000 particles: 17 days); such a count is nearly always a unit
 /// slip (a radius in m given in mm, a modulus in Pa given in GPa, ...).
 pub const MANY_STEPS: f64 = 1e9;
 
@@ -322,7 +323,7 @@ pub fn analyse(
     let steps = (s.end_time / dt).round();
     if steps > MANY_STEPS {
         warnings.push(format!(
-            "simulation.end_time: {} s at a time step of {dt:.4e} s is {steps:.3e} steps (more than {MANY_STEPS:.0e}: days of computing even for a few particles); check the units of the radii (smallest {r_all:.4e} m), youngsModulus and density",
+            "simulation.end_time: {} s at a time step of {dt:.4e} s is {steps:.3e} steps (more than {MANY_STEPS:.0e}: a quarter of an hour at the very least, days for thousands of particles); check the units of the radii (smallest {r_all:.4e} m), youngsModulus and density",
             s.end_time
         ));
     }
