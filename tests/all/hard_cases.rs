@@ -271,7 +271,7 @@ fn restitution_of_steel_and_of_a_very_soft_material_within_one_percent() {
 }
 
 #[test]
-#[ignore = "ENGINE: at timestep = \"auto\" (20 steps per Hertz time at v_max) e = 0.5 rebounds up to 2.3 % off (1.25 % here, steel pair, gap 0.01 R): first order in dt, the contact ends between steps while the damping force is large; an end-of-step velocity estimate in the damping (tried, session 7) only halves it; more steps per contact for low e in setup/timestep.rs would cost dense flows 2-3x (cases/README.md, docs/accuracy.md)"]
+#[ignore = "ENGINE: at timestep = \"auto\" (20 steps per Hertz time at v_max) e = 0.5 rebounds up to 2.3 % off (1.25 % here, steel pair, gap 0.01 R): first order in dt, the contact ends between steps while the damping force is large; an end-of-step velocity estimate in the damping (tried in session 7: 2.3 -> 1.6 %, but dense flows worse, reverted) does not fix it; more steps per contact for low e in setup/timestep.rs would cost dense flows 2-3x (cases/README.md, docs/accuracy.md)"]
 fn restitution_half_at_auto_timestep_within_one_percent() {
     restitution_within_one_percent(0.5, "");
 }
