@@ -424,7 +424,7 @@ pub fn build_scene(case: Case) -> Result<Scene> {
     };
     let mut warnings = ts.warnings.clone();
     // an interval below the time step is met every step: say so, with what it writes
-    let steps = (s.end_time / ts.dt).round();
+    let steps = ts.steps;
     for (key, every, what) in [
         ("output.every", Some(output.every), "result frame"),
         (

@@ -204,15 +204,21 @@ fn an_absurd_step_count_is_warned_about() {
     let dir = crate::common::scratch("many-steps");
     let text = three_particles();
     let scene = crate::common::scene_in(&dir, &text);
-    let ts = &scene.timestep;
     assert!(scene.warnings.is_empty(), "{:?}", scene.warnings);
-    // independent check of the count: end_time / dt
-    assert_eq!(ts.steps, (0.06 / ts.dt).round());
-    // one sphere a million times smaller: the Rayleigh time, and with it dt, shrink a
-    // million-fold (t_R ∝ R)
+    let steps = scene.timestep.steps;
+    assert!(steps < MANY_STEPS);
+    // one sphere a million times smaller: every time-step limit (t_R, t_H and the travel
+    // time are all ∝ R at a given material and speed) and with it the count scale a
+    // million-fold
     let tiny = text.replacen("radius = 0.005", "radius = 0.005e-6", 1);
     let scene = crate::common::scene_in(&dir, &tiny);
     let ts = &scene.timestep;
+    let ratio = ts.steps / steps;
+    assert!(
+        (ratio / 1e6 - 1.0).abs() < 1e-3,
+        "{} / {steps} steps",
+        ts.steps
+    );
     assert!(ts.steps > MANY_STEPS, "{} steps", ts.steps);
     let w = scene
         .warnings
