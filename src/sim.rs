@@ -380,6 +380,10 @@ impl Simulation {
         if !history_ok {
             return Err("the checkpoint's contact histories do not fit its neighbour list".into());
         }
+        let triangles: Vec<usize> = sim.meshes.iter().map(|m| m.triangle_count()).collect();
+        if !st.nl.is_consistent(n, &triangles) {
+            return Err("the checkpoint's neighbour list does not fit its particles and meshes (the file is damaged)".into());
+        }
         sim.time = st.time;
         sim.step = st.step;
         sim.particles = st.particles;

@@ -4,15 +4,21 @@
 //! `History`, the thermal buffers only with heat transfer.
 //!
 //! Per step, in two passes, parallel and deterministic:
-//! 1. [`PairStageDyn::forces`], per block of `BLOCK` particles, each particle's own pairs
-//!    (i < j, list order): the overlap test, and for a contact the laws; i's force, torque
-//!    (and conduction) summed in place, j's share written to the pair's slot of the reverse
-//!    list (a pair out of contact keeps zeros there: zeroed when the contact ends and at each
-//!    new list);
+//! 1. [`PairStageDyn::forces`], per block of `BLOCK` (= [`crate::neighbor::NEWTON_BLOCK`])
+//!    particles, the block's own pairs (i < j, list order) in batches: first the overlap
+//!    test of the batch without a branch on its outcome, then the laws for the pairs that
+//!    touch; i's force, torque (and conduction) summed in place, and j's share too when j
+//!    is in the same block (Newton's third law in place); otherwise j's share is written to
+//!    the pair's slot of the reverse list (a pair out of contact keeps zeros there: zeroed
+//!    when the contact ends and at each new list);
 //! 2. per particle, its reverse slots ([`PairStageDyn::reverse`]) summed contiguously in list
 //!    order: done by the integrator's sweep ([`crate::integrate::sweep`]), which goes on with
 //!    the particle's half-kick while its force is at hand (one pass over the particles and
 //!    one parallel region less per step).
+//!
+//! A particle's sum is thus its start value (gravity, walls), the shares of its pairs with
+//! earlier particles of its block, its own pairs, then its reverse slots, each in list
+//! order: the same for any thread count, since the blocks are fixed.
 //!
 //! With surface heating the force pass also keeps, per block, a compact list of the block's
 //! contacts with what the heat pass needs; after the final velocities
@@ -26,7 +32,10 @@ use crate::laws::normal::{normal_force, NormalLaw};
 use crate::laws::pair::PairCoeff;
 use crate::laws::tangential::{history_step, no_history_force, TangentialLaw};
 use crate::laws::V3;
-use crate::neighbor::NeighborList;
+use crate::neighbor::{NeighborList, NEWTON_BLOCK as BLOCK, NO_SLOT};
+
+/// Listed pairs per overlap-test batch of the force pass (a stack buffer of their indices).
+const HITS: usize = 256;
 use crate::particles::{take_front, Particles};
 use rayon::prelude::*;
 use std::marker::PhantomData;
@@ -174,9 +183,6 @@ fn live_contacts(spring: &[V3]) -> Vec<u8> {
     spring.iter().map(|s| u8::from(*s != V3::zeros())).collect()
 }
 
-/// Particles per parallel task of the force pass.
-const BLOCK: usize = 128;
-
 /// The per-pair state of a block of particles (their own pairs are contiguous).
 struct Block<'a> {
     i0: usize,
@@ -233,6 +239,21 @@ fn blocks<'a>(
     out
 }
 
+/// A particle array read by pair index in the force pass, without a bounds check per
+/// read: every index of a neighbour list built for n particles is below n, and the force
+/// pass asserts once that the arrays have the list's n (DESIGN: a hot loop where the
+/// check was measured to pay).
+#[derive(Clone, Copy)]
+struct Unchecked<'a, T>(&'a [T]);
+impl<T: Copy> Unchecked<'_, T> {
+    #[inline(always)]
+    fn at(self, i: usize) -> T {
+        debug_assert!(i < self.0.len());
+        // SAFETY: i is a particle index of the list, < n = len (asserted in `forces`).
+        unsafe { *self.0.get_unchecked(i) }
+    }
+}
+
 /// A raw pointer to a slot-indexed buffer shared by the tasks of a pass.
 pub(super) struct SlotWriter<T>(pub(super) *mut T);
 impl<T> Clone for SlotWriter<T> {
@@ -242,7 +263,8 @@ impl<T> Clone for SlotWriter<T> {
 }
 impl<T> Copy for SlotWriter<T> {}
 // SAFETY: every user hands each slot to exactly one task of a pass (pairs: every pair k is
-// handled by one task, and `rev_pos` is a permutation of the slots; walls: `near` holds
+// handled by one task, and `rev_pos` maps the pairs across blocks one-to-one onto the
+// slots; walls: `near` holds
 // distinct particles; remap: a new pair is the image of at most one old pair), and nobody
 // else reads the buffer during the pass.
 unsafe impl<T> Send for SlotWriter<T> {}
@@ -265,18 +287,18 @@ impl<T> SlotWriter<T> {
 
 impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, T, H> {
     fn forces(&mut self, ctx: &StepCtx, p: &mut Particles, nl: &NeighborList) -> f64 {
-        let np = nl.pairs.len();
+        let (np, nr) = (nl.pairs.len(), nl.rev.len());
         self.touch.resize(np, 0);
-        self.rev_out.resize(np, RevOut::default());
+        self.rev_out.resize(nr, RevOut::default());
         if T::HISTORY {
             self.spring.resize(np, V3::zeros());
         }
         if H::CONDUCTION {
-            self.rev_cond.resize(np, RevConduction::default());
+            self.rev_cond.resize(nr, RevConduction::default());
         }
         if H::HEATING {
             self.heat.resize_with(p.len().div_ceil(BLOCK), Vec::new);
-            self.rev_heat.resize(np, [0.0; 3]);
+            self.rev_heat.resize(nr, [0.0; 3]);
         }
         let law = self.law;
         let dt = ctx.dt;
@@ -292,8 +314,26 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
             torque,
             ..
         } = p;
-        let (x, v, omega, radius, mass, material) =
-            (&*x, &*v, &*omega, &*radius, &*mass, &*material);
+        let n_p = x.len();
+        assert!(
+            nl.own_start.len() == n_p + 1
+                && [
+                    v.len(),
+                    omega.len(),
+                    radius.len(),
+                    mass.len(),
+                    material.len()
+                ] == [n_p; 5],
+            "pair list and particle arrays of one length"
+        );
+        let (x, v, omega, radius, mass, material) = (
+            Unchecked(&x[..]),
+            Unchecked(&v[..]),
+            Unchecked(&omega[..]),
+            Unchecked(&radius[..]),
+            Unchecked(&mass[..]),
+            Unchecked(&material[..]),
+        );
         let (temps, dq, g) = match thermal.as_mut() {
             Some(t) => (
                 Some(&t.temperature[..]),
@@ -317,19 +357,20 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
                       spring: Option<&mut V3>,
                       heat: Option<&mut PairHeat>|
          -> (V3, V3, f64, f64, f64, f64, f64) {
-            let (ri, rj) = (radius[i], radius[j]);
+            let (ri, rj) = (radius.at(i), radius.at(j));
             let rs = ri + rj;
             let r = r2.sqrt();
             let n = d / r;
             let delta = rs - r;
-            let pc = ctx.pair(material[i], material[j]);
+            let pc = ctx.pair(material.at(i), material.at(j));
             let r_star = ri * rj / rs;
-            let m_star = mass[i] * mass[j] / (mass[i] + mass[j]);
+            let (mi, mj) = (mass.at(i), mass.at(j));
+            let m_star = mi * mj / (mi + mj);
             let c = law.coeffs(pc, delta, r_star, m_star);
             let (ci, cj) = (ri - 0.5 * delta, rj - 0.5 * delta);
-            let vr = v[i] - v[j];
+            let vr = v.at(i) - v.at(j);
             let vn = vr.dot(&n);
-            let vt = (vr - n * vn) - (omega[i] * ci + omega[j] * cj).cross(&n);
+            let vt = (vr - n * vn) - (omega.at(i) * ci + omega.at(j) * cj).cross(&n);
             let f_n = normal_force(&c, vn, ctx.clip);
             let mut stiff = 0.0;
             let (f_t, f_td, slip) = if T::HISTORY {
@@ -386,28 +427,41 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
             if let Some(hl) = heat_out.as_deref_mut() {
                 hl.clear();
             }
-            for (li, (f, tq)) in b.force.iter_mut().zip(b.torque.iter_mut()).enumerate() {
-                let i = b.i0 + li;
-                let (xi, ri) = (x[i], radius[i]);
-                let (mut fi, mut ti) = (*f, *tq);
-                let (mut qi, mut gi) = (0.0, 0.0);
-                let own = nl.own(i);
-                for (k, pr) in own.clone().zip(&nl.pairs[own]) {
-                    let j = pr[1] as usize;
-                    let lk = k - b.k0;
-                    let d = xi - x[j];
-                    let r2 = d.norm_squared();
-                    let rs = ri + radius[j];
-                    if r2 >= rs * rs {
-                        // the contact ended (or never began): the history and the reverse
-                        // share are reset (a non-contact's reverse slot holds zeros)
-                        if b.touch[lk] != 0 {
-                            if T::HISTORY {
-                                b.spring[lk] = V3::zeros();
-                            }
-                            b.touch[lk] = 0;
-                            let slot = nl.rev_pos[k] as usize;
-                            // SAFETY: see `SlotWriter`; slot < np.
+            let k1 = b.k0 + b.touch.len();
+            // the block's own conduction sums, from zero, added at the end
+            let (mut q_acc, mut g_acc) = ([0.0; BLOCK], [0.0; BLOCK]);
+            let mut hits = [0u32; HITS];
+            let mut k = b.k0;
+            while k < k1 {
+                let kend = (k + HITS).min(k1);
+                // a: the overlap test of up to `HITS` listed pairs with no branch on its
+                // outcome (about half the listed pairs touch, in an order no predictor
+                // learns: a mispredicted branch per pair cost more than the laws of the
+                // pairs that touch), the touching pairs kept in list order; a contact that
+                // ended (rare: one predictable test) resets its history and reverse share
+                let mut nh = 0;
+                for kk in k..kend {
+                    let [i, j] = nl.pairs[kk];
+                    let (i, j) = (i as usize, j as usize);
+                    let r2 = (x.at(i) - x.at(j)).norm_squared();
+                    let rs = radius.at(i) + radius.at(j);
+                    // NaN counts as touching: a non-finite position gives non-finite
+                    // forces, which stop the run
+                    #[allow(clippy::neg_cmp_op_on_partial_ord)]
+                    let touching = u8::from(!(r2 >= rs * rs));
+                    hits[nh] = kk as u32;
+                    nh += usize::from(touching);
+                    let lk = kk - b.k0;
+                    if b.touch[lk] > touching {
+                        // the contact ended: its history and reverse share are reset (a
+                        // non-contact's reverse slot holds zeros)
+                        if T::HISTORY {
+                            b.spring[lk] = V3::zeros();
+                        }
+                        let slot = nl.rev_pos[kk];
+                        if slot != NO_SLOT {
+                            let slot = slot as usize;
+                            // SAFETY: see `SlotWriter`; slot < rev.len().
                             unsafe { w.put(slot, RevOut::default()) };
                             if H::CONDUCTION {
                                 unsafe { wc.put(slot, RevConduction::default()) };
@@ -416,9 +470,20 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
                                 unsafe { wh.put(slot, [0.0; 3]) };
                             }
                         }
-                        continue;
                     }
-                    b.touch[lk] = 1;
+                    b.touch[lk] = touching;
+                }
+                // b: the laws for the touching pairs in list order; each particle's sum
+                // is its start value, the shares of its pairs with earlier particles of
+                // the block, then its own pairs in list order (the same for any thread
+                // count: the blocks are fixed)
+                for &kk in &hits[..nh] {
+                    let kk = kk as usize;
+                    let [i, j] = nl.pairs[kk];
+                    let (i, j) = (i as usize, j as usize);
+                    let d = x.at(i) - x.at(j);
+                    let r2 = d.norm_squared();
+                    let lk = kk - b.k0;
                     let s = if T::HISTORY {
                         Some(&mut b.spring[lk])
                     } else {
@@ -428,25 +493,41 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
                     let h = if H::HEATING { Some(&mut rec) } else { None };
                     let (fp, t, ci, cj, q, hc, stiff) = kernel(i, j, d, r2, s, h);
                     if let Some(hl) = heat_out.as_deref_mut() {
-                        hl.push((k as u32, rec));
+                        hl.push((kk as u32, rec));
                     }
                     work += stiff;
-                    fi += fp;
-                    ti += t * ci;
-                    let slot = nl.rev_pos[k] as usize;
-                    // SAFETY: see `SlotWriter`; slot < np = rev_out.len() = rev_cond.len().
-                    unsafe { w.put(slot, RevOut { f: -fp, t: t * cj }) };
+                    let li = i - b.i0;
+                    b.force[li] += fp;
+                    b.torque[li] += t * ci;
                     if H::CONDUCTION {
-                        qi += q;
-                        gi += hc;
-                        unsafe { wc.put(slot, RevConduction { dq: -q, h: hc }) };
+                        q_acc[li] += q;
+                        g_acc[li] += hc;
+                    }
+                    let slot = nl.rev_pos[kk];
+                    if slot == NO_SLOT {
+                        // j later in this block: its share added in place
+                        let lj = j - b.i0;
+                        b.force[lj] += -fp;
+                        b.torque[lj] += t * cj;
+                        if H::CONDUCTION {
+                            b.dq[lj] += -q;
+                            b.g[lj] += hc;
+                        }
+                    } else {
+                        let slot = slot as usize;
+                        // SAFETY: see `SlotWriter`; slot < rev.len() = rev_out.len() = rev_cond.len().
+                        unsafe { w.put(slot, RevOut { f: -fp, t: t * cj }) };
+                        if H::CONDUCTION {
+                            unsafe { wc.put(slot, RevConduction { dq: -q, h: hc }) };
+                        }
                     }
                 }
-                *f = fi;
-                *tq = ti;
-                if H::CONDUCTION {
-                    b.dq[li] += qi;
-                    b.g[li] += gi;
+                k = kend;
+            }
+            if H::CONDUCTION {
+                for (li, (dq, g)) in b.dq.iter_mut().zip(b.g.iter_mut()).enumerate() {
+                    *dq += q_acc[li];
+                    *g += g_acc[li];
                 }
             }
             work
@@ -476,9 +557,9 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
         }
         let dt = ctx.dt;
         let n = p.len();
-        let np = nl.pairs.len();
-        // the force pass keeps rev_heat at np entries, zero for pairs out of contact
-        debug_assert_eq!(self.rev_heat.len(), np);
+        // the force pass keeps rev_heat at one entry per reverse slot, zero for pairs out of
+        // contact
+        debug_assert_eq!(self.rev_heat.len(), nl.rev.len());
         self.own_heat.resize(n, [0.0; 3]);
         let Particles {
             v,
@@ -510,8 +591,16 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
                     for c in 0..3 {
                         a[c] += si[c];
                     }
-                    // SAFETY: see `SlotWriter`; slot < np = rev_heat.len().
-                    unsafe { w.put(nl.rev_pos[*k as usize] as usize, sj) };
+                    let slot = nl.rev_pos[*k as usize];
+                    if slot == NO_SLOT {
+                        let b = &mut acc[j - i0];
+                        for c in 0..3 {
+                            b[c] += sj[c];
+                        }
+                    } else {
+                        // SAFETY: see `SlotWriter`; slot < rev.len() = rev_heat.len().
+                        unsafe { w.put(slot as usize, sj) };
+                    }
                 }
             });
         // pass 2, per block of particles: the reverse shares (contiguous; zeros for pairs
@@ -564,15 +653,15 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
     fn remap(&mut self, old: &NeighborList, order: &[u32], new: &NeighborList) {
         // a new list: every reverse slot starts at zero (no contact evaluated yet)
         self.rev_out.clear();
-        self.rev_out.resize(new.pairs.len(), RevOut::default());
+        self.rev_out.resize(new.rev.len(), RevOut::default());
         if H::CONDUCTION {
             self.rev_cond.clear();
             self.rev_cond
-                .resize(new.pairs.len(), RevConduction::default());
+                .resize(new.rev.len(), RevConduction::default());
         }
         if H::HEATING {
             self.rev_heat.clear();
-            self.rev_heat.resize(new.pairs.len(), [0.0; 3]);
+            self.rev_heat.resize(new.rev.len(), [0.0; 3]);
         }
         // new index of each old particle (NONE: removed)
         const NONE: u32 = u32::MAX;

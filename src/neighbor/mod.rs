@@ -2,9 +2,11 @@
 //!
 //! Particles are sorted by cell (cell size ≥ largest diameter + skin) at each rebuild, so
 //! index order is spatial; the half list holds pairs (i, j), i < j, whose surfaces are
-//! closer than the skin, sorted by i then j. `rev` lists, per particle, the pairs in which
-//! it is the second body, so forces can be gathered per particle in a fixed order
-//! (deterministic for any thread count). Wall candidates per particle come from parry's BVH.
+//! closer than the skin, sorted by i then j. The pair pass works in blocks of
+//! [`NEWTON_BLOCK`] particles: a pair of two particles of one block is summed into both by
+//! the block's own task. `rev` lists, per particle, the other pairs in which it is the
+//! second body (the first body in an earlier block), so those forces can be gathered per
+//! particle in a fixed order (deterministic for any thread count). Wall candidates per particle come from parry's BVH.
 
 use crate::contact::triangle::closest_point;
 use crate::laws::V3;
@@ -12,16 +14,32 @@ use crate::mesh::wall::WallMesh;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+/// Particles per block of the pair pass (aligned: block b holds particles
+/// `b·NEWTON_BLOCK ..`): a pair whose two particles are in one block is applied to both
+/// in place (Newton's third law); only pairs across blocks have a reverse slot.
+pub const NEWTON_BLOCK: usize = 128;
+
+/// `rev_pos` of a pair inside one block: it has no reverse slot.
+pub const NO_SLOT: u32 = u32::MAX;
+
+/// Whether pair (i, j) lies inside one block of [`NEWTON_BLOCK`] particles.
+#[inline(always)]
+pub fn same_block(i: usize, j: usize) -> bool {
+    i / NEWTON_BLOCK == j / NEWTON_BLOCK
+}
+
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]
 pub struct NeighborList {
     /// Pairs (i, j), i < j.
     pub pairs: Vec<[u32; 2]>,
     /// Pairs of particle i as first body: `own_start[i]..own_start[i+1]`.
     pub own_start: Vec<u32>,
-    /// Pair indices where the particle is the second body (CSR).
+    /// Pair indices where the particle is the second body and the first is in another
+    /// block ([`same_block`] false), in list order (CSR).
     pub rev_start: Vec<u32>,
     pub rev: Vec<u32>,
-    /// Inverse of `rev`: the slot of pair k in the reverse CSR (a permutation of 0..pairs).
+    /// Inverse of `rev`: the slot of pair k in the reverse CSR, [`NO_SLOT`] for a pair
+    /// inside one block.
     pub rev_pos: Vec<u32>,
     /// Wall candidates per particle (CSR): (mesh, triangle).
     pub wall_start: Vec<u32>,
@@ -205,17 +223,18 @@ impl NeighborList {
             }
         }
         drop(chunks);
+        let across = |p: &[u32; 2]| !same_block(p[0] as usize, p[1] as usize);
         let mut count = vec![0u32; n + 1];
-        for p in &pairs {
+        for p in pairs.iter().filter(|p| across(p)) {
             count[p[1] as usize + 1] += 1;
         }
         for i in 0..n {
             count[i + 1] += count[i];
         }
         let rev_start = count.clone();
-        let mut rev = vec![0u32; pairs.len()];
-        let mut rev_pos = vec![0u32; pairs.len()];
-        for (k, p) in pairs.iter().enumerate() {
+        let mut rev = vec![0u32; count[n] as usize];
+        let mut rev_pos = vec![NO_SLOT; pairs.len()];
+        for (k, p) in pairs.iter().enumerate().filter(|(_, p)| across(p)) {
             let slot = &mut count[p[1] as usize];
             rev[*slot as usize] = k as u32;
             rev_pos[k] = *slot;
@@ -234,6 +253,55 @@ impl NeighborList {
             t_build: t,
             builds: 0,
         }
+    }
+
+    /// Whether the list is one that [`NeighborList::build`] could have made for `n`
+    /// particles and meshes of `triangles[m]` triangles: every index in range, pairs
+    /// (i, j) with i < j < n under their first body, the reverse lists the inverse of
+    /// `rev_pos` over the pairs across blocks. The contact passes index by these without
+    /// further checks, so a list read from a file must pass this first.
+    pub fn is_consistent(&self, n: usize, triangles: &[usize]) -> bool {
+        let csr = |start: &[u32], len: usize| {
+            start.len() == n + 1
+                && start[0] == 0
+                && start.windows(2).all(|w| w[0] <= w[1])
+                && start[n] as usize == len
+        };
+        if !csr(&self.own_start, self.pairs.len())
+            || !csr(&self.rev_start, self.rev.len())
+            || !csr(&self.wall_start, self.wall.len())
+            || self.rev_pos.len() != self.pairs.len()
+            || self.x_build.len() != n
+        {
+            return false;
+        }
+        let pairs_ok = (0..n).all(|i| {
+            self.pairs[self.own(i)]
+                .iter()
+                .all(|p| p[0] as usize == i && i < p[1] as usize && (p[1] as usize) < n)
+        });
+        let rev_ok = pairs_ok
+            && self
+                .pairs
+                .iter()
+                .zip(&self.rev_pos)
+                .enumerate()
+                .all(|(k, (p, &slot))| {
+                    let (i, j) = (p[0] as usize, p[1] as usize);
+                    if same_block(i, j) {
+                        return slot == NO_SLOT;
+                    }
+                    let s = slot as usize;
+                    slot != NO_SLOT
+                        && (self.rev_start[j] as usize..self.rev_start[j + 1] as usize).contains(&s)
+                        && self.rev[s] as usize == k
+                });
+        let wall_ok = self.wall.iter().all(|&(m, t)| {
+            triangles
+                .get(m as usize)
+                .is_some_and(|&nt| (t as usize) < nt)
+        });
+        rev_ok && wall_ok
     }
 
     #[inline]
@@ -465,10 +533,42 @@ mod tests {
         );
         let brute = brute_pairs(&xs, &rs, skin);
         assert_eq!(nl.pairs, brute);
-        let total_rev: usize = (0..n).map(|i| nl.rev_of(i).len()).sum();
-        assert_eq!(total_rev, brute.len());
+        // every pair across blocks once in the reverse lists, those inside a block not
+        let across: Vec<usize> = (0..brute.len())
+            .filter(|&k| !same_block(brute[k][0] as usize, brute[k][1] as usize))
+            .collect();
+        assert!(!across.is_empty() && across.len() < brute.len());
+        let mut listed: Vec<usize> = (0..n)
+            .flat_map(|i| nl.rev_of(i).iter().map(|&k| k as usize))
+            .collect();
+        listed.sort_unstable();
+        assert_eq!(listed, across);
+        assert!(nl.is_consistent(n, &[]));
+        let mut bad = nl.clone();
+        bad.pairs[0][1] = n as u32;
+        assert!(
+            !bad.is_consistent(n, &[]),
+            "a pair index out of range is refused"
+        );
+        let mut bad = nl.clone();
+        let k = across[0];
+        bad.rev_pos[k] = NO_SLOT;
+        assert!(
+            !bad.is_consistent(n, &[]),
+            "a pair across blocks without its slot is refused"
+        );
         for (k, &slot) in nl.rev_pos.iter().enumerate() {
-            assert_eq!(nl.rev[slot as usize] as usize, k);
+            if same_block(brute[k][0] as usize, brute[k][1] as usize) {
+                assert_eq!(slot, NO_SLOT);
+            } else {
+                assert_eq!(nl.rev[slot as usize] as usize, k);
+                assert_eq!(
+                    brute[k][1] as usize,
+                    (0..n)
+                        .find(|&i| nl.rev_of(i).contains(&(k as u32)))
+                        .unwrap()
+                );
+            }
         }
     }
 }

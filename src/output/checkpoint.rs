@@ -14,8 +14,9 @@ use std::path::{Path, PathBuf};
 
 pub const CHECKPOINT_FILE: &str = "checkpoint.bin";
 const MAGIC: &[u8; 15] = b"THERMOGRAN-CKPT";
-/// Format 2: particles carry 1/m and 1/I.
-const FORMAT: u32 = 2;
+/// Format 2: particles carry 1/m and 1/I. Format 3: the reverse pair list holds only pairs
+/// across blocks of the pair pass (`neighbor::NEWTON_BLOCK`).
+const FORMAT: u32 = 3;
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Checkpoint {
