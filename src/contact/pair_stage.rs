@@ -26,11 +26,11 @@
 //! (velocity-Verlet work of the damping force, `F_d · v_{n+1} dt`) from that list and
 //! gathers the shares per particle the same two-pass way.
 
+use super::pair_lanes::{KernelCtx, Lanes, PairIn, LANES};
 use crate::heat::{dissipated, split, HeatMode, ModeEnergies};
-use crate::laws::conduction::{conductance, overlap_circle_sq_spheres};
-use crate::laws::normal::{normal_force, NormalLaw};
+use crate::laws::normal::NormalLaw;
 use crate::laws::pair::PairCoeff;
-use crate::laws::tangential::{history_step, no_history_force, TangentialLaw};
+use crate::laws::tangential::TangentialLaw;
 use crate::laws::V3;
 use crate::neighbor::{NeighborList, NEWTON_BLOCK as BLOCK, NO_SLOT};
 
@@ -346,64 +346,11 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
         let cond_slots = SlotWriter(self.rev_cond.as_mut_ptr());
         let heat_slots = SlotWriter(self.rev_heat.as_mut_ptr());
         debug_assert_eq!(nl.rev_pos.len(), np);
-        // One pair (i, j) in contact, `d = x_i − x_j`, `r2 = |d|²`: spring and heat record
-        // updated; returns the force on i, the torque direction `−n × F_t` with the lever
-        // arms, and (with heat transfer) the heat conducted into i this step and the
-        // conductance.
-        let kernel = |i: usize,
-                      j: usize,
-                      d: V3,
-                      r2: f64,
-                      spring: Option<&mut V3>,
-                      heat: Option<&mut PairHeat>|
-         -> (V3, V3, f64, f64, f64, f64, f64) {
-            let (ri, rj) = (radius.at(i), radius.at(j));
-            let rs = ri + rj;
-            let r = r2.sqrt();
-            let n = d / r;
-            let delta = rs - r;
-            let pc = ctx.pair(material.at(i), material.at(j));
-            let r_star = ri * rj / rs;
-            let (mi, mj) = (mass.at(i), mass.at(j));
-            let m_star = mi * mj / (mi + mj);
-            let c = law.coeffs(pc, delta, r_star, m_star);
-            let (ci, cj) = (ri - 0.5 * delta, rj - 0.5 * delta);
-            let vr = v.at(i) - v.at(j);
-            let vn = vr.dot(&n);
-            let vt = (vr - n * vn) - (omega.at(i) * ci + omega.at(j) * cj).cross(&n);
-            let f_n = normal_force(&c, vn, ctx.clip);
-            let mut stiff = 0.0;
-            let (f_t, f_td, slip) = if T::HISTORY {
-                let s = spring.expect("history allocated");
-                // δ̇ = −v_n: the step's change of k_t at the old spring length
-                if ctx.stiffness_work {
-                    stiff = 0.5 * s.norm_squared() * law.dkt_ddelta(&c, delta) * (-vn * dt);
-                }
-                let st = history_step(*s, n, vt, dt, c.k_t, c.gamma_t, pc.mu, f_n.abs());
-                *s = st.spring;
-                (st.f_t, st.f_damp, st.slip_distance)
-            } else {
-                let f = no_history_force(vt, c.gamma_t, pc.mu, f_n.abs());
-                (f, f, 0.0)
-            };
-            if H::HEATING {
-                *heat.expect("heat allocated") = PairHeat {
-                    n,
-                    ci,
-                    cj,
-                    f_nd: f_n - c.f_elastic,
-                    f_td,
-                    e_slip: pc.mu * f_n.abs() * slip,
-                };
-            }
-            let (dq, hc) = if H::CONDUCTION {
-                let t = temps.expect("temperatures allocated");
-                let hc = conductance(pc.lambda_eff, overlap_circle_sq_spheres(ri, rj, r));
-                (hc * (t[j] - t[i]) * dt, hc)
-            } else {
-                (0.0, 0.0)
-            };
-            (n * f_n + f_t, -n.cross(&f_t), ci, cj, dq, hc, stiff)
+        let kc = KernelCtx {
+            law,
+            dt,
+            clip: ctx.clip,
+            stiffness_work: ctx.stiffness_work,
         };
         // pass 1, per block of particles: own pairs summed into the particle (accumulated
         // locally, stored once), the reverse share written to the pair's reverse slot; the
@@ -431,6 +378,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
             // the block's own conduction sums, from zero, added at the end
             let (mut q_acc, mut g_acc) = ([0.0; BLOCK], [0.0; BLOCK]);
             let mut hits = [0u32; HITS];
+            let mut lanes = Lanes::new();
             let mut k = b.k0;
             while k < k1 {
                 let kend = (k + HITS).min(k1);
@@ -473,52 +421,80 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
                     }
                     b.touch[lk] = touching;
                 }
-                // b: the laws for the touching pairs in list order; each particle's sum
-                // is its start value, the shares of its pairs with earlier particles of
-                // the block, then its own pairs in list order (the same for any thread
-                // count: the blocks are fixed)
-                for &kk in &hits[..nh] {
-                    let kk = kk as usize;
-                    let [i, j] = nl.pairs[kk];
-                    let (i, j) = (i as usize, j as usize);
-                    let d = x.at(i) - x.at(j);
-                    let r2 = d.norm_squared();
-                    let lk = kk - b.k0;
-                    let s = if T::HISTORY {
-                        Some(&mut b.spring[lk])
-                    } else {
-                        None
-                    };
-                    let mut rec = PairHeat::default();
-                    let h = if H::HEATING { Some(&mut rec) } else { None };
-                    let (fp, t, ci, cj, q, hc, stiff) = kernel(i, j, d, r2, s, h);
-                    if let Some(hl) = heat_out.as_deref_mut() {
-                        hl.push((kk as u32, rec));
+                // b: the laws for the touching pairs in list order, evaluated in lanes of
+                // `LANES` contacts (`pair_lanes`); each particle's sum is its start value,
+                // the shares of its pairs with earlier particles of the block, then its own
+                // pairs in list order (the same for any thread count: the blocks are fixed)
+                for batch in hits[..nh].chunks(LANES) {
+                    lanes.len = 0;
+                    for &kk in batch {
+                        let kk = kk as usize;
+                        let [i, j] = nl.pairs[kk];
+                        let (i, j) = (i as usize, j as usize);
+                        let d = x.at(i) - x.at(j);
+                        let input = PairIn {
+                            d,
+                            r2: d.norm_squared(),
+                            ri: radius.at(i),
+                            rj: radius.at(j),
+                            mi: mass.at(i),
+                            mj: mass.at(j),
+                            vr: v.at(i) - v.at(j),
+                            wi: omega.at(i),
+                            wj: omega.at(j),
+                            s: if T::HISTORY {
+                                b.spring[kk - b.k0]
+                            } else {
+                                V3::zeros()
+                            },
+                            ti: temps.map_or(0.0, |t| t[i]),
+                            tj: temps.map_or(0.0, |t| t[j]),
+                        };
+                        let pc = ctx.pair(material.at(i), material.at(j));
+                        lanes.push(kk, i - b.i0, &input, pc);
                     }
-                    work += stiff;
-                    let li = i - b.i0;
-                    b.force[li] += fp;
-                    b.torque[li] += t * ci;
-                    if H::CONDUCTION {
-                        q_acc[li] += q;
-                        g_acc[li] += hc;
-                    }
-                    let slot = nl.rev_pos[kk];
-                    if slot == NO_SLOT {
-                        // j later in this block: its share added in place
-                        let lj = j - b.i0;
-                        b.force[lj] += -fp;
-                        b.torque[lj] += t * cj;
-                        if H::CONDUCTION {
-                            b.dq[lj] += -q;
-                            b.g[lj] += hc;
+                    lanes.eval::<N, T, H>(&kc);
+                    for l in 0..lanes.len {
+                        let (kk, li) = (lanes.k[l] as usize, lanes.li[l] as usize);
+                        let o = lanes.result(l);
+                        if T::HISTORY {
+                            b.spring[kk - b.k0] = o.s;
                         }
-                    } else {
-                        let slot = slot as usize;
-                        // SAFETY: see `SlotWriter`; slot < rev.len() = rev_out.len() = rev_cond.len().
-                        unsafe { w.put(slot, RevOut { f: -fp, t: t * cj }) };
+                        if let Some(hl) = heat_out.as_deref_mut() {
+                            hl.push((kk as u32, o.heat));
+                        }
+                        work += o.stiff;
+                        b.force[li] += o.f;
+                        b.torque[li] += o.t * o.ci;
                         if H::CONDUCTION {
-                            unsafe { wc.put(slot, RevConduction { dq: -q, h: hc }) };
+                            q_acc[li] += o.dq;
+                            g_acc[li] += o.hc;
+                        }
+                        let slot = nl.rev_pos[kk];
+                        if slot == NO_SLOT {
+                            // j later in this block: its share added in place
+                            let lj = nl.pairs[kk][1] as usize - b.i0;
+                            b.force[lj] += -o.f;
+                            b.torque[lj] += o.t * o.cj;
+                            if H::CONDUCTION {
+                                b.dq[lj] += -o.dq;
+                                b.g[lj] += o.hc;
+                            }
+                        } else {
+                            let slot = slot as usize;
+                            // SAFETY: see `SlotWriter`; slot < rev.len() = rev_out.len() = rev_cond.len().
+                            unsafe {
+                                w.put(
+                                    slot,
+                                    RevOut {
+                                        f: -o.f,
+                                        t: o.t * o.cj,
+                                    },
+                                )
+                            };
+                            if H::CONDUCTION {
+                                unsafe { wc.put(slot, RevConduction { dq: -o.dq, h: o.hc }) };
+                            }
                         }
                     }
                 }

@@ -1,0 +1,453 @@
+//! The particle–particle contact kernel, evaluated over batches of contacts laid out as
+//! lanes (structure of arrays) so that the compiler evaluates several contacts per
+//! instruction (the kernel's chained square roots and divisions dominate a scalar loop).
+//!
+//! [`pair_contact`] is the kernel of one contact, a pure function; [`Lanes::eval`] applies
+//! it to every filled lane. Results are the same to the bit as one contact at a time: each
+//! lane runs the same operations in the same order, rustc never contracts `a * b + c` into
+//! a fused multiply–add, and IEEE division and square root are correctly rounded in every
+//! instruction set. On x86-64 the loop is compiled a second time with AVX2 and chosen at run
+//! time when the processor has it (an AVX-512 build of it was slower on this machine).
+//!
+//! Measured (10k settled spheres, 1 thread, best of 3 interleaved): the pair stage 1.67 →
+//! 1.44 s per 2000 steps against the scalar kernel over the same batch of touching pairs.
+//! Tried once before with the overlap test's branch inside the batch filling, the lanes
+//! gained nothing: the mispredicted branch per listed pair, not the arithmetic, was the
+//! cost; the pair stage now tests a batch of listed pairs without that branch first.
+
+use crate::heat::HeatMode;
+use crate::laws::conduction::{conductance, overlap_circle_sq_spheres};
+use crate::laws::normal::{normal_force, NormalLaw};
+use crate::laws::pair::PairCoeff;
+use crate::laws::tangential::{history_step, no_history_force, TangentialLaw};
+use crate::laws::V3;
+
+use super::pair_stage::PairHeat;
+
+/// One pair (i, j) in contact, as the kernel sees it.
+#[derive(Debug, Clone, Copy)]
+pub struct PairIn {
+    /// `d = x_i − x_j` (m) and `|d|²`.
+    pub d: V3,
+    pub r2: f64,
+    pub ri: f64,
+    pub rj: f64,
+    pub mi: f64,
+    pub mj: f64,
+    /// `v_i − v_j` (m/s).
+    pub vr: V3,
+    pub wi: V3,
+    pub wj: V3,
+    /// Spring of the previous step (history only).
+    pub s: V3,
+    /// Temperatures of the start of the step (conduction only).
+    pub ti: f64,
+    pub tj: f64,
+}
+
+/// What one contact gives.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct PairOut {
+    /// Force on i (N).
+    pub f: V3,
+    /// Torque direction `−n × F_t`; i's torque is `c_i` times it, j's `c_j` times it.
+    pub t: V3,
+    pub ci: f64,
+    pub cj: f64,
+    /// Spring to keep (history only).
+    pub s: V3,
+    /// The heat pass's record (surface heating only).
+    pub heat: PairHeat,
+    /// Heat conducted into i this step (J) and the conductance (W/K) (conduction only).
+    pub dq: f64,
+    pub hc: f64,
+    /// Energy the tangential spring's stiffness change put in this step (J).
+    pub stiff: f64,
+}
+
+/// The per-step settings the kernel reads.
+#[derive(Debug, Clone, Copy)]
+pub struct KernelCtx<N> {
+    pub law: N,
+    pub dt: f64,
+    pub clip: bool,
+    pub stiffness_work: bool,
+}
+
+/// One particle–particle contact (DESIGN.md §1.2–1.6), overlap `δ = R_i + R_j − |d| > 0`:
+/// - `n = d/|d|`, `R* = R_i R_j/(R_i + R_j)`, `m* = m_i m_j/(m_i + m_j)`, lever arms
+///   `c = R − δ/2`;
+/// - contact velocity `v_n = (v_i − v_j)·n`,
+///   `v_t = (v_i − v_j) − v_n n − (c_i ω_i + c_j ω_j) × n`;
+/// - normal force `F_n = k_n δ − γ_n v_n` (the normal law; clipped at 0 if asked);
+/// - tangential force by the tangential law (history: spring rotated into the tangent
+///   plane, `s += v_t dt`, Coulomb cap `μ|F_n|`);
+/// - force on i `F = F_n n + F_t`, torque on i `c_i (−n × F_t)`, on j `c_j (−n × F_t)`;
+/// - conduction `dQ_i = h_c (T_j − T_i) dt` with `h_c = λ_eff sqrt(π a²)`;
+/// - stiffness work `½ |s|² dk_t/dδ · (−v_n dt)` (when asked).
+#[inline(always)]
+pub fn pair_contact<N: NormalLaw, T: TangentialLaw, H: HeatMode>(
+    k: &KernelCtx<N>,
+    pc: &PairCoeff,
+    p: &PairIn,
+) -> PairOut {
+    let dt = k.dt;
+    let rs = p.ri + p.rj;
+    let r = p.r2.sqrt();
+    let n = p.d / r;
+    let delta = rs - r;
+    let r_star = p.ri * p.rj / rs;
+    let m_star = p.mi * p.mj / (p.mi + p.mj);
+    let c = k.law.coeffs(pc, delta, r_star, m_star);
+    let (ci, cj) = (p.ri - 0.5 * delta, p.rj - 0.5 * delta);
+    let vn = p.vr.dot(&n);
+    let vt = (p.vr - n * vn) - (p.wi * ci + p.wj * cj).cross(&n);
+    let f_n = normal_force(&c, vn, k.clip);
+    let mut out = PairOut::default();
+    let (f_t, f_td, slip) = if T::HISTORY {
+        // δ̇ = −v_n: the step's change of k_t at the old spring length
+        if k.stiffness_work {
+            out.stiff = 0.5 * p.s.norm_squared() * k.law.dkt_ddelta(&c, delta) * (-vn * dt);
+        }
+        let st = history_step(p.s, n, vt, dt, c.k_t, c.gamma_t, pc.mu, f_n.abs());
+        out.s = st.spring;
+        (st.f_t, st.f_damp, st.slip_distance)
+    } else {
+        let f = no_history_force(vt, c.gamma_t, pc.mu, f_n.abs());
+        (f, f, 0.0)
+    };
+    if H::HEATING {
+        out.heat = PairHeat {
+            n,
+            ci,
+            cj,
+            f_nd: f_n - c.f_elastic,
+            f_td,
+            e_slip: pc.mu * f_n.abs() * slip,
+        };
+    }
+    if H::CONDUCTION {
+        let hc = conductance(pc.lambda_eff, overlap_circle_sq_spheres(p.ri, p.rj, r));
+        out.dq = hc * (p.tj - p.ti) * dt;
+        out.hc = hc;
+    }
+    out.f = n * f_n + f_t;
+    out.t = -n.cross(&f_t);
+    out.ci = ci;
+    out.cj = cj;
+    out
+}
+
+/// Contacts per batch.
+pub const LANES: usize = 32;
+
+// input rows
+const DX: usize = 0;
+const R2: usize = 3;
+const RI: usize = 4;
+const RJ: usize = 5;
+const MI: usize = 6;
+const MJ: usize = 7;
+const VX: usize = 8;
+const WIX: usize = 11;
+const WJX: usize = 14;
+const SX: usize = 17;
+const TI: usize = 20;
+const TJ: usize = 21;
+const PC: usize = 22;
+const N_IN: usize = PC + 9;
+// output rows
+const FX: usize = 0;
+const TX: usize = 3;
+const CI: usize = 6;
+const CJ: usize = 7;
+const OSX: usize = 8;
+const NX: usize = 11;
+const FND: usize = 14;
+const FTDX: usize = 15;
+const ESLIP: usize = 18;
+const DQ: usize = 19;
+const HC: usize = 20;
+const STIFF: usize = 21;
+const N_OUT: usize = 22;
+
+/// A batch of up to [`LANES`] contacts: what each needs, row by row (one row per scalar),
+/// and what each gives.
+pub struct Lanes {
+    pub len: usize,
+    /// The pair of each lane and its first body's index in the block.
+    pub k: [u32; LANES],
+    pub li: [u32; LANES],
+    inp: [[f64; LANES]; N_IN],
+    out: [[f64; LANES]; N_OUT],
+}
+
+#[inline(always)]
+fn put3(rows: &mut [[f64; LANES]], row: usize, l: usize, v: &V3) {
+    rows[row][l] = v.x;
+    rows[row + 1][l] = v.y;
+    rows[row + 2][l] = v.z;
+}
+
+#[inline(always)]
+fn get3(rows: &[[f64; LANES]], row: usize, l: usize) -> V3 {
+    V3::new(rows[row][l], rows[row + 1][l], rows[row + 2][l])
+}
+
+impl Lanes {
+    pub fn new() -> Self {
+        Lanes {
+            len: 0,
+            k: [0; LANES],
+            li: [0; LANES],
+            inp: [[0.0; LANES]; N_IN],
+            out: [[0.0; LANES]; N_OUT],
+        }
+    }
+
+    pub fn is_full(&self) -> bool {
+        self.len == LANES
+    }
+
+    /// Fill the next lane (`is_full` must be false).
+    #[inline(always)]
+    pub fn push(&mut self, k: usize, li: usize, p: &PairIn, pc: &PairCoeff) {
+        let l = self.len;
+        self.k[l] = k as u32;
+        self.li[l] = li as u32;
+        let r = &mut self.inp;
+        put3(r, DX, l, &p.d);
+        r[R2][l] = p.r2;
+        r[RI][l] = p.ri;
+        r[RJ][l] = p.rj;
+        r[MI][l] = p.mi;
+        r[MJ][l] = p.mj;
+        put3(r, VX, l, &p.vr);
+        put3(r, WIX, l, &p.wi);
+        put3(r, WJX, l, &p.wj);
+        put3(r, SX, l, &p.s);
+        r[TI][l] = p.ti;
+        r[TJ][l] = p.tj;
+        let c = [
+            pc.y_star,
+            pc.g_star,
+            pc.beta_e,
+            pc.e,
+            pc.mu,
+            pc.beta_i,
+            pc.lambda_eff,
+            pc.sqrt_2y,
+            pc.sqrt_8g,
+        ];
+        for (q, v) in c.into_iter().enumerate() {
+            r[PC + q][l] = v;
+        }
+        self.len = l + 1;
+    }
+
+    /// The result of lane `l` (after [`Lanes::eval`]).
+    #[inline(always)]
+    pub fn result(&self, l: usize) -> PairOut {
+        let o = &self.out;
+        PairOut {
+            f: get3(o, FX, l),
+            t: get3(o, TX, l),
+            ci: o[CI][l],
+            cj: o[CJ][l],
+            s: get3(o, OSX, l),
+            heat: PairHeat {
+                n: get3(o, NX, l),
+                ci: o[CI][l],
+                cj: o[CJ][l],
+                f_nd: o[FND][l],
+                f_td: get3(o, FTDX, l),
+                e_slip: o[ESLIP][l],
+            },
+            dq: o[DQ][l],
+            hc: o[HC][l],
+            stiff: o[STIFF][l],
+        }
+    }
+
+    /// Evaluate [`pair_contact`] on every filled lane.
+    pub fn eval<N: NormalLaw, T: TangentialLaw, H: HeatMode>(&mut self, k: &KernelCtx<N>) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the processor has AVX2 (checked just above).
+            unsafe { self.eval_avx2::<N, T, H>(k) };
+            return;
+        }
+        self.eval_lanes::<N, T, H>(k);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn eval_avx2<N: NormalLaw, T: TangentialLaw, H: HeatMode>(&mut self, k: &KernelCtx<N>) {
+        self.eval_lanes::<N, T, H>(k);
+    }
+
+    #[inline(always)]
+    fn eval_lanes<N: NormalLaw, T: TangentialLaw, H: HeatMode>(&mut self, k: &KernelCtx<N>) {
+        let (inp, out) = (&self.inp, &mut self.out);
+        for l in 0..self.len.min(LANES) {
+            let p = PairIn {
+                d: get3(inp, DX, l),
+                r2: inp[R2][l],
+                ri: inp[RI][l],
+                rj: inp[RJ][l],
+                mi: inp[MI][l],
+                mj: inp[MJ][l],
+                vr: get3(inp, VX, l),
+                wi: get3(inp, WIX, l),
+                wj: get3(inp, WJX, l),
+                s: get3(inp, SX, l),
+                ti: inp[TI][l],
+                tj: inp[TJ][l],
+            };
+            let pc = PairCoeff {
+                y_star: inp[PC][l],
+                g_star: inp[PC + 1][l],
+                beta_e: inp[PC + 2][l],
+                e: inp[PC + 3][l],
+                mu: inp[PC + 4][l],
+                beta_i: inp[PC + 5][l],
+                lambda_eff: inp[PC + 6][l],
+                sqrt_2y: inp[PC + 7][l],
+                sqrt_8g: inp[PC + 8][l],
+            };
+            let o = pair_contact::<N, T, H>(k, &pc, &p);
+            put3(out, FX, l, &o.f);
+            put3(out, TX, l, &o.t);
+            out[CI][l] = o.ci;
+            out[CJ][l] = o.cj;
+            if T::HISTORY {
+                put3(out, OSX, l, &o.s);
+            }
+            if H::HEATING {
+                put3(out, NX, l, &o.heat.n);
+                out[FND][l] = o.heat.f_nd;
+                put3(out, FTDX, l, &o.heat.f_td);
+                out[ESLIP][l] = o.heat.e_slip;
+            }
+            if H::CONDUCTION {
+                out[DQ][l] = o.dq;
+                out[HC][l] = o.hc;
+            }
+            out[STIFF][l] = o.stiff;
+        }
+    }
+}
+
+impl Default for Lanes {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::heat::Heated;
+    use crate::laws::normal::{Hertz, Hooke};
+    use crate::laws::tangential::{History, NoHistory};
+
+    /// A reproducible scatter of contacts: overlaps from tiny to 5 %, sticking and slipping
+    /// springs, two materials (xorshift generator, fixed seed).
+    fn contacts(n: usize) -> Vec<(PairIn, PairCoeff)> {
+        let mut s = 0x9e37_79b9_7f4a_7c15u64;
+        let mut u = move || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let pcs = [
+            PairCoeff::mix(1e7, 0.3, 1e7, 0.3, 0.5, 0.5, 0.5, 1.0),
+            PairCoeff::mix(1e7, 0.3, 2e11, 0.29, 0.9, 0.3, 0.1, 4.0),
+        ];
+        (0..n)
+            .map(|k| {
+                let (ri, rj) = (0.001 * (0.5 + u()), 0.001 * (0.5 + u()));
+                let dir = V3::new(u() - 0.5, u() - 0.5, u() - 0.5).normalize();
+                let d = dir * ((ri + rj) * (1.0 - 0.05 * u() * u()));
+                let mut v3 = |a: f64| V3::new(a * (u() - 0.5), a * (u() - 0.5), a * (u() - 0.5));
+                let p = PairIn {
+                    d,
+                    r2: d.norm_squared(),
+                    ri,
+                    rj,
+                    mi: 1e-5 * (0.5 + ri * 1e3),
+                    mj: 2e-5,
+                    vr: v3(2.0),
+                    wi: v3(100.0),
+                    wj: v3(100.0),
+                    // up to 10 µm: sticking for small springs, slipping for large ones
+                    s: v3(2e-5),
+                    ti: 300.0 + 50.0 * k as f64 / n as f64,
+                    tj: 310.0,
+                };
+                (p, pcs[k % 2])
+            })
+            .collect()
+    }
+
+    /// Lanes give bit for bit what the scalar kernel gives one contact at a time, on the
+    /// dispatched path (AVX2 where the processor has it) and on the baseline one, for a
+    /// batch that is full and one that is not.
+    fn lanes_equal_scalar<N: NormalLaw, T: TangentialLaw, H: HeatMode>(law: N) {
+        let k = KernelCtx {
+            law,
+            dt: 1e-5,
+            clip: false,
+            stiffness_work: true,
+        };
+        let all = contacts(LANES + 7);
+        let (mut slip, mut stick) = (0, 0);
+        for chunk in all.chunks(LANES) {
+            for dispatched in [true, false] {
+                let mut lanes = Lanes::new();
+                for (l, (p, pc)) in chunk.iter().enumerate() {
+                    lanes.push(l, l, p, pc);
+                }
+                if dispatched {
+                    lanes.eval::<N, T, H>(&k);
+                } else {
+                    lanes.eval_lanes::<N, T, H>(&k);
+                }
+                for (l, (p, pc)) in chunk.iter().enumerate() {
+                    let want = pair_contact::<N, T, H>(&k, pc, p);
+                    let got = lanes.result(l);
+                    let bits = |o: &PairOut| {
+                        let mut v = vec![o.ci, o.cj, o.dq, o.hc, o.stiff];
+                        for w in [o.f, o.t, o.s, o.heat.n, o.heat.f_td] {
+                            v.extend(w.iter());
+                        }
+                        v.extend([o.heat.f_nd, o.heat.e_slip]);
+                        v.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
+                    };
+                    assert_eq!(bits(&got), bits(&want), "lane {l}, dispatched {dispatched}");
+                    if want.heat.e_slip > 0.0 {
+                        slip += 1;
+                    } else {
+                        stick += 1;
+                    }
+                }
+            }
+        }
+        if T::HISTORY {
+            assert!(
+                slip > 4 && stick > 4,
+                "both branches: {slip} slip, {stick} stick"
+            );
+        }
+    }
+
+    #[test]
+    fn lanes_are_bitwise_the_scalar_kernel() {
+        lanes_equal_scalar::<Hertz, History, Heated<true>>(Hertz);
+        lanes_equal_scalar::<Hertz, NoHistory, Heated<false>>(Hertz);
+        lanes_equal_scalar::<Hooke, History, Heated<true>>(Hooke {
+            characteristic_velocity: 1.0,
+        });
+    }
+}
