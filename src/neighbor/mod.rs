@@ -194,13 +194,18 @@ impl NeighborList {
                     let [cx, cy, cz] = coords[i];
                     let before = pairs.len();
                     let (xi, ri) = (x[i], radius[i] + skin);
+                    // every candidate written, the count advanced only for those within
+                    // reach: a branch on the distance would be mispredicted for a good part
+                    // of the candidates (no order in which they are near)
                     let mut scan = |js: std::ops::Range<usize>| {
+                        let mut end = pairs.len();
+                        pairs.resize(end + js.len(), [0, 0]);
                         for j in js {
                             let reach = ri + radius[j];
-                            if (xi - x[j]).norm_squared() < reach * reach {
-                                pairs.push([i as u32, j as u32]);
-                            }
+                            pairs[end] = [i as u32, j as u32];
+                            end += usize::from((xi - x[j]).norm_squared() < reach * reach);
                         }
+                        pairs.truncate(end);
                     };
                     scan(i + 1..column(cx, cy, cz).end);
                     scan(column(cx, cy + 1, cz));
