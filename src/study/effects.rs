@@ -139,7 +139,14 @@ fn markdown(
              stage), are what a thermal scene pays for; tracking the energies and the box's wall \
              field cost no more than the scatter."
         } else {
-            "Tracking the energies or the wall field costs more than that scatter."
+            match (
+                change("tracked_no_wall").is_some_and(|c| c.abs() > noise),
+                change("tracked").is_some_and(|c| c.abs() > noise),
+            ) {
+                (true, true) => "Tracking the energies and the wall field each cost more than that scatter.",
+                (true, false) => "Tracking the energies costs more than that scatter; the wall field does not.",
+                _ => "The wall field costs more than that scatter; tracking the energies does not.",
+            }
         }
     );
     let _ = writeln!(
