@@ -33,12 +33,12 @@ use crate::laws::pair::PairCoeff;
 use crate::laws::tangential::TangentialLaw;
 use crate::laws::V3;
 use crate::neighbor::{NeighborList, NEWTON_BLOCK as BLOCK, NO_SLOT};
-
-/// Listed pairs per overlap-test batch of the force pass (a stack buffer of their indices).
-const HITS: usize = 256;
 use crate::particles::{take_front, Particles};
 use rayon::prelude::*;
 use std::marker::PhantomData;
+
+/// Listed pairs per overlap-test batch of the force pass (a stack buffer of their indices).
+const HITS: usize = 256;
 
 /// Settings shared by the contact stages in one step.
 #[derive(Debug, Clone)]
@@ -239,21 +239,6 @@ fn blocks<'a>(
     out
 }
 
-/// A particle array read by pair index in the force pass, without a bounds check per
-/// read: every index of a neighbour list built for n particles is below n, and the force
-/// pass asserts once that the arrays have the list's n (DESIGN: a hot loop where the
-/// check was measured to pay).
-#[derive(Clone, Copy)]
-struct Unchecked<'a, T>(&'a [T]);
-impl<T: Copy> Unchecked<'_, T> {
-    #[inline(always)]
-    fn at(self, i: usize) -> T {
-        debug_assert!(i < self.0.len());
-        // SAFETY: i is a particle index of the list, < n = len (asserted in `forces`).
-        unsafe { *self.0.get_unchecked(i) }
-    }
-}
-
 /// A raw pointer to a slot-indexed buffer shared by the tasks of a pass.
 pub(super) struct SlotWriter<T>(pub(super) *mut T);
 impl<T> Clone for SlotWriter<T> {
@@ -264,9 +249,9 @@ impl<T> Clone for SlotWriter<T> {
 impl<T> Copy for SlotWriter<T> {}
 // SAFETY: every user hands each slot to exactly one task of a pass (pairs: every pair k is
 // handled by one task, and `rev_pos` maps the pairs across blocks one-to-one onto the
-// slots; walls: `near` holds
-// distinct particles; remap: a new pair is the image of at most one old pair), and nobody
-// else reads the buffer during the pass.
+// slots, which `NeighborList::is_consistent` checks for a list read from a checkpoint;
+// walls: `near` holds distinct particles; remap: a new pair is the image of at most one old
+// pair), and nobody else reads the buffer during the pass.
 unsafe impl<T> Send for SlotWriter<T> {}
 unsafe impl<T> Sync for SlotWriter<T> {}
 impl<T> SlotWriter<T> {
@@ -314,26 +299,8 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
             torque,
             ..
         } = p;
-        let n_p = x.len();
-        assert!(
-            nl.own_start.len() == n_p + 1
-                && [
-                    v.len(),
-                    omega.len(),
-                    radius.len(),
-                    mass.len(),
-                    material.len()
-                ] == [n_p; 5],
-            "pair list and particle arrays of one length"
-        );
-        let (x, v, omega, radius, mass, material) = (
-            Unchecked(&x[..]),
-            Unchecked(&v[..]),
-            Unchecked(&omega[..]),
-            Unchecked(&radius[..]),
-            Unchecked(&mass[..]),
-            Unchecked(&material[..]),
-        );
+        let (x, v, omega, radius, mass, material) =
+            (&*x, &*v, &*omega, &*radius, &*mass, &*material);
         let (temps, dq, g) = match thermal.as_mut() {
             Some(t) => (
                 Some(&t.temperature[..]),
@@ -352,8 +319,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
             clip: ctx.clip,
             stiffness_work: ctx.stiffness_work,
         };
-        // pass 1, per block of particles: own pairs summed into the particle (accumulated
-        // locally, stored once), the reverse share written to the pair's reverse slot; the
+        // pass 1, per block of particles: the block's pairs in batches (a, b below); the
         // stiffness work summed per block, then over the blocks in order (the same sum for
         // any thread count)
         let block_work: Vec<f64> = blocks(
@@ -391,8 +357,8 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
                 for kk in k..kend {
                     let [i, j] = nl.pairs[kk];
                     let (i, j) = (i as usize, j as usize);
-                    let r2 = (x.at(i) - x.at(j)).norm_squared();
-                    let rs = radius.at(i) + radius.at(j);
+                    let r2 = (x[i] - x[j]).norm_squared();
+                    let rs = radius[i] + radius[j];
                     // NaN counts as touching: a non-finite position gives non-finite
                     // forces, which stop the run
                     #[allow(clippy::neg_cmp_op_on_partial_ord)]
@@ -431,17 +397,17 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
                         let kk = kk as usize;
                         let [i, j] = nl.pairs[kk];
                         let (i, j) = (i as usize, j as usize);
-                        let d = x.at(i) - x.at(j);
+                        let d = x[i] - x[j];
                         let input = PairIn {
                             d,
                             r2: d.norm_squared(),
-                            ri: radius.at(i),
-                            rj: radius.at(j),
-                            mi: mass.at(i),
-                            mj: mass.at(j),
-                            vr: v.at(i) - v.at(j),
-                            wi: omega.at(i),
-                            wj: omega.at(j),
+                            ri: radius[i],
+                            rj: radius[j],
+                            mi: mass[i],
+                            mj: mass[j],
+                            vr: v[i] - v[j],
+                            wi: omega[i],
+                            wj: omega[j],
                             s: if T::HISTORY {
                                 b.spring[kk - b.k0]
                             } else {
@@ -450,7 +416,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
                             ti: temps.map_or(0.0, |t| t[i]),
                             tj: temps.map_or(0.0, |t| t[j]),
                         };
-                        let pc = ctx.pair(material.at(i), material.at(j));
+                        let pc = ctx.pair(material[i], material[j]);
                         lanes.push(kk, i - b.i0, &input, pc);
                     }
                     lanes.eval::<N, T, H>(&kc);

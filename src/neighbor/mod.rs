@@ -6,7 +6,8 @@
 //! [`NEWTON_BLOCK`] particles: a pair of two particles of one block is summed into both by
 //! the block's own task. `rev` lists, per particle, the other pairs in which it is the
 //! second body (the first body in an earlier block), so those forces can be gathered per
-//! particle in a fixed order (deterministic for any thread count). Wall candidates per particle come from parry's BVH.
+//! particle in a fixed order (deterministic for any thread count). Wall candidates per
+//! particle come from parry's BVH.
 
 use crate::contact::triangle::closest_point;
 use crate::laws::V3;
