@@ -995,3 +995,75 @@ fn large_initial_overlap_is_an_error_naming_the_particles() {
         "KE {ke:e} from stored {stored:e}"
     );
 }
+
+/// Newton's third law for the pair contacts, with pairs inside a block of the pair pass
+/// (shares added in place) and across blocks (reverse slots) both present: two clouds of
+/// 700 spheres each (hertz + history, friction, no gravity, no walls) thrown into each
+/// other. Every pair force and torque is equal and opposite (the torques' lever arms add
+/// up to the centre distance), and velocity Verlet conserves the discrete linear and
+/// angular momentum (orbital + spin) of pairwise antisymmetric interactions exactly: both
+/// stay at their initial values up to rounding while the collision dissipates energy.
+#[test]
+fn two_colliding_clouds_conserve_linear_and_angular_momentum() {
+    let dir = scratch("hard-clouds");
+    let cloud = |x0: f64, x1: f64, v: [f64; 3], seed: u64| {
+        format!(
+            "[[insertion]]\nregion = {{ box = {{ min = [{x0}, -0.01, -0.01], max = [{x1}, 0.01, 0.01] }} }}\ncount = 700\nradius = {{ uniform = [0.0008, 0.0012] }}\nmaterial = \"g\"\nseed = {seed}\nvelocity = [{:e}, {:e}, {:e}]\n",
+            v[0], v[1], v[2]
+        )
+    };
+    let text = format!(
+        "{h}{m}{i}{a}{b}",
+        h = header(1.0, 0.0, 0.2),
+        m = tmat("g", 1e7, 2500.0, 1.0, 840.0),
+        i = interaction("g", "g", 0.5, 0.5),
+        a = cloud(-0.021, -0.0005, [1.0, 0.2, 0.0], 11),
+        b = cloud(0.0005, 0.021, [-0.6, 0.0, 0.3], 12),
+    );
+    let mut sim = sim_in(&dir, &text);
+    let n = sim.particles.len();
+    assert_eq!(n, 1400);
+    let moments = |s: &Simulation| {
+        let p = &s.particles;
+        let (mut lin, mut ang, mut scale_p, mut scale_l) = (V3::zeros(), V3::zeros(), 0.0, 0.0);
+        for k in 0..p.len() {
+            let mv = p.v[k] * p.mass[k];
+            lin += mv;
+            ang += p.x[k].cross(&mv) + p.omega[k] * p.inertia[k];
+            scale_p += mv.norm();
+            scale_l += p.x[k].norm() * mv.norm() + p.inertia[k] * p.omega[k].norm();
+        }
+        (lin, ang, scale_p, scale_l)
+    };
+    let (p0, l0, sp, sl) = moments(&sim);
+    let ke0 = sim.kinetic_energy();
+    let mut most_contacts = 0.0f64;
+    for _ in 0..40 {
+        sim.run_steps(100).unwrap();
+        most_contacts = most_contacts.max(sim.quantity("contacts").unwrap());
+        let (p, l, _, _) = moments(&sim);
+        assert!(
+            (p - p0).norm() <= 1e-12 * sp,
+            "linear momentum {p:?} vs {p0:?}"
+        );
+        assert!(
+            (l - l0).norm() <= 1e-12 * sl,
+            "angular momentum {l:?} vs {l0:?}"
+        );
+    }
+    assert_eq!(sim.particles.len(), n, "no particle left the domain");
+    assert!(
+        most_contacts > 300.0,
+        "the clouds collided ({most_contacts} contacts at most)"
+    );
+    let ke = sim.kinetic_energy();
+    assert!(
+        ke < 0.9 * ke0,
+        "the collision dissipated energy: {ke:e} of {ke0:e} J"
+    );
+    // the spins took up angular momentum from the orbits: the torques did act
+    let spin: f64 = (0..n)
+        .map(|k| (sim.particles.omega[k] * sim.particles.inertia[k]).norm())
+        .sum();
+    assert!(spin > 1e-6 * sl, "spin angular momentum {spin:e}");
+}
