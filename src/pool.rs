@@ -15,10 +15,27 @@
 //! resumes only when the job returns, and the pass waits for the task. With the limit this
 //! costs at most one `IDLE_LIMIT` (the pass has no work left to give); without it, it would
 //! wait until the guard is dropped, which needs the pass to end: a deadlock.
+//!
+//! # Task size
+//! The two CPUs of this kind of virtual machine do not run at one speed: for seconds at a
+//! time one of them gets through the same work up to 1.4× slower than the other (the busy
+//! time of the two threads over the same number of blocks of the pair pass, 1.09 s against
+//! 0.75 s per 2000 steps of the settled benchmark). Rayon's adaptive splitting cuts a pass
+//! into about two leaf tasks per thread, each run start to end by the thread that took it;
+//! the fast thread then finds nothing left to take while the slow one works through its
+//! leaf, and the pass lasts as long as the slow thread's half. The per-step passes are
+//! therefore cut finer (`with_max_len`: one block of the pair pass, [`TASKS_PER_THREAD`]
+//! tasks per thread for the sweeps, 32–64 particles of the wall pass), so that the fast
+//! thread takes over the slow one's remaining tasks: with tasks of one block the busy
+//! times of the two threads were equal to 1 %. Rayon still hands out the halves first,
+//! so each thread keeps mostly the same particles from pass to pass.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
+
+/// Tasks per thread of a sweep over the particles (see "Task size" above).
+pub const TASKS_PER_THREAD: usize = 8;
 
 /// How long a spinning job looks for work without finding any before it returns (the
 /// worker then idles and sleeps as rayon's own workers do). Longer than the serial
