@@ -23,9 +23,28 @@ pub struct BenchResult {
     pub stages: StageTimes,
     /// Neighbour-list builds during the timed steps.
     pub builds: u64,
+    /// Pairs in the neighbour list at the end.
+    pub listed_pairs: usize,
     /// CPU time of the calling thread over the timed steps (s): the cost of the run when
     /// it is on one thread, whatever else the machine is doing.
     pub thread_cpu_seconds: Option<f64>,
+}
+
+impl BenchResult {
+    /// The wall time per stage, one line.
+    pub fn stage_line(&self) -> String {
+        let t = &self.stages;
+        format!(
+            "stages: neighbour {:.3} s ({} builds), walls {:.3} s, pairs {:.3} s, {} listed pairs, integrate {:.3} s, heat {:.3} s",
+            t.neighbor.as_secs_f64(),
+            self.builds,
+            t.walls.as_secs_f64(),
+            t.pairs.as_secs_f64(),
+            self.listed_pairs,
+            t.integrate.as_secs_f64(),
+            t.heat.as_secs_f64()
+        )
+    }
 }
 
 impl std::fmt::Display for BenchResult {
@@ -208,6 +227,7 @@ pub fn settle_benchmark_best_of(
             wall_contacts: sim.quantity("wall_contacts").unwrap_or(0.0) as usize,
             stages: sim.times,
             builds: sim.nl.builds - builds0,
+            listed_pairs: sim.nl.pairs.len(),
             thread_cpu_seconds: cpu,
         };
         let cost = |r: &BenchResult| r.thread_cpu_seconds.unwrap_or(r.seconds);
@@ -216,16 +236,102 @@ pub fn settle_benchmark_best_of(
         }
     }
     let r = best.expect("at least one repeat");
-    let t = &r.stages;
-    eprintln!(
-                "stages: neighbour {:.3} s ({} builds), walls {:.3} s, pairs {:.3} s, {} listed pairs, integrate {:.3} s, heat {:.3} s",
-        t.neighbor.as_secs_f64(),
-        r.builds,
-        t.walls.as_secs_f64(),
-        t.pairs.as_secs_f64(),
-        sim.nl.pairs.len(),
-        t.integrate.as_secs_f64(),
-        t.heat.as_secs_f64()
-    );
     Ok(r)
+}
+
+/// Steps per stretch of [`interleaved_benchmark`].
+pub const STRETCH_STEPS: u64 = 100;
+
+/// One settled benchmark timed on several thread counts in turn: `steps` steps for each,
+/// in stretches of `stretch` steps, one stretch per thread count per round (the results
+/// are the same for any thread count, so the run goes on from where the last stretch
+/// left it). Every thread count sees the same minutes of the machine, so the ratio of
+/// their speeds does not depend on how busy the machine was while one of them ran (on
+/// this kind of virtual machine one thread's speed moves by 10–40 % from minute to
+/// minute, more than the difference being measured).
+pub fn interleaved_benchmark(
+    n: usize,
+    steps: u64,
+    heat: &str,
+    threads: &[usize],
+    stretch: u64,
+) -> Result<Vec<BenchResult>> {
+    let Some(&widest) = threads.iter().max() else {
+        return Ok(Vec::new());
+    };
+    let mut sim = pool(widest)?.install(|| -> Result<Simulation> {
+        let mut sim = bench_simulation(n, heat)?;
+        sim.run_steps(10_000)?;
+        Ok(sim)
+    })?;
+    time_in_turns(&mut sim, steps, threads, stretch)
+}
+
+fn pool(threads: usize) -> Result<rayon::ThreadPool> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| Error::Output(format!("a pool of {threads} threads: {e}")))
+}
+
+/// `steps` steps of `sim` for each thread count of `threads`, taking turns in stretches of
+/// `stretch` steps (see [`interleaved_benchmark`]); the simulation goes on through all of
+/// them (`steps × threads.len()` steps in all).
+pub fn time_in_turns(
+    sim: &mut Simulation,
+    steps: u64,
+    threads: &[usize],
+    stretch: u64,
+) -> Result<Vec<BenchResult>> {
+    let pools = threads
+        .iter()
+        .map(|&t| pool(t))
+        .collect::<Result<Vec<_>>>()?;
+    let stretch = stretch.max(1);
+    let mut out: Vec<BenchResult> = threads
+        .iter()
+        .map(|_| BenchResult {
+            particles: sim.particles.len(),
+            steps: 0,
+            seconds: 0.0,
+            particle_steps_per_second: 0.0,
+            pair_contacts: 0,
+            wall_contacts: 0,
+            stages: StageTimes::default(),
+            builds: 0,
+            listed_pairs: 0,
+            thread_cpu_seconds: Some(0.0),
+        })
+        .collect();
+    let mut done = 0;
+    while done < steps {
+        let len = stretch.min(steps - done);
+        for (pool, r) in pools.iter().zip(out.iter_mut()) {
+            sim.times = StageTimes::default();
+            let builds0 = sim.nl.builds;
+            let (seconds, cpu) = pool.install(|| -> Result<(f64, Option<f64>)> {
+                let cpu0 = thread_cpu_seconds();
+                let start = Instant::now();
+                sim.run_steps(len)?;
+                let seconds = start.elapsed().as_secs_f64();
+                Ok((seconds, thread_cpu_seconds().zip(cpu0).map(|(b, a)| b - a)))
+            })?;
+            r.steps += len;
+            r.seconds += seconds;
+            r.particle_steps_per_second += sim.particles.len() as f64 * len as f64;
+            r.stages.add(&sim.times);
+            r.builds += sim.nl.builds - builds0;
+            r.thread_cpu_seconds = r.thread_cpu_seconds.zip(cpu).map(|(a, b)| a + b);
+        }
+        done += len;
+    }
+    for r in &mut out {
+        // the particle-steps summed above, per second of the stretches
+        r.particle_steps_per_second /= r.seconds;
+        r.particles = sim.particles.len();
+        r.pair_contacts = sim.quantity("contacts").unwrap_or(0.0) as usize;
+        r.wall_contacts = sim.quantity("wall_contacts").unwrap_or(0.0) as usize;
+        r.listed_pairs = sim.nl.pairs.len();
+    }
+    Ok(out)
 }

@@ -76,6 +76,11 @@ pub enum Command {
         /// Thermal variant: off | conduction | heating | tracked_no_wall | tracked
         #[arg(long, default_value = "off")]
         heat: String,
+        /// With several thread counts: steps per stretch, the thread counts taking turns
+        /// on one settled benchmark (so that all see the same minutes of the machine);
+        /// 0: each thread count settles and runs on its own, one after the other.
+        #[arg(long, default_value_t = crate::bench::STRETCH_STEPS)]
+        stretch: u64,
     },
     /// Accuracy against cost of the numerical settings; cost of the thermal effects.
     Study(crate::study::StudyArgs),

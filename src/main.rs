@@ -152,12 +152,31 @@ fn real_main(cli: Cli) -> Result<()> {
             steps,
             threads,
             heat,
+            stretch,
         } => {
-            for t in threads {
-                let pool = rayon::ThreadPoolBuilder::new().num_threads(t).build()?;
-                let r =
-                    pool.install(|| thermogran::bench::settle_benchmark(particles, steps, &heat))?;
+            if threads.len() < 2 || stretch == 0 {
+                for t in threads {
+                    let pool = rayon::ThreadPoolBuilder::new().num_threads(t).build()?;
+                    let r = pool
+                        .install(|| thermogran::bench::settle_benchmark(particles, steps, &heat))?;
+                    eprintln!("{}", r.stage_line());
+                    say(format!("{t} thread(s): {}", r));
+                }
+                return Ok(());
+            }
+            let rs = thermogran::bench::interleaved_benchmark(
+                particles, steps, &heat, &threads, stretch,
+            )?;
+            for (t, r) in threads.iter().zip(&rs) {
+                eprintln!("{}", r.stage_line());
                 say(format!("{t} thread(s): {}", r));
+            }
+            for (t, r) in threads.iter().zip(&rs).skip(1) {
+                say(format!(
+                    "{t} thread(s): {:.2}× the speed of {} thread(s) (taking turns in stretches of {stretch} steps)",
+                    r.particle_steps_per_second / rs[0].particle_steps_per_second,
+                    threads[0]
+                ));
             }
             Ok(())
         }

@@ -80,6 +80,17 @@ pub struct StageTimes {
     pub heat: Duration,
 }
 
+impl StageTimes {
+    /// Add another stretch's times, stage by stage.
+    pub fn add(&mut self, o: &StageTimes) {
+        self.neighbor += o.neighbor;
+        self.walls += o.walls;
+        self.pairs += o.pairs;
+        self.integrate += o.integrate;
+        self.heat += o.heat;
+    }
+}
+
 pub struct Simulation {
     pub particles: Particles,
     pub meshes: Vec<WallMesh>,

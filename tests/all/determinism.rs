@@ -126,3 +126,42 @@ fn advance_in_chunks_equals_single_steps_bitwise() {
         );
     }
 }
+
+/// The benchmark's thread counts taking turns on one simulation (`bench --threads 1,2`)
+/// measure the same physics as one pool running all the steps: the state after the turns
+/// is bitwise that of the same number of steps on two threads, with conduction (the
+/// temperature update and reverse shares cross the pool changes).
+#[test]
+fn turns_of_thread_counts_leave_the_run_bitwise_unchanged() {
+    let build = || {
+        let mut sim = thermogran::bench::bench_simulation(800, "conduction").unwrap();
+        if let Some(th) = sim.particles.thermal.as_mut() {
+            for (k, t) in th.temperature.iter_mut().enumerate() {
+                *t = 280.0 + (k % 13) as f64;
+            }
+        }
+        sim.run_steps(3000).unwrap();
+        sim
+    };
+    let mut turns = build();
+    let rs = thermogran::bench::time_in_turns(&mut turns, 300, &[1, 2], 70).unwrap();
+    assert_eq!(rs.len(), 2);
+    for r in &rs {
+        assert_eq!(r.steps, 300, "every thread count runs the steps asked for");
+        assert!(r.seconds > 0.0 && r.particle_steps_per_second > 0.0);
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    let mut one = build();
+    pool.install(|| one.run_steps(600)).unwrap();
+    assert!(
+        one.quantity("contacts").unwrap() > 100.0,
+        "the pile is in contact"
+    );
+    assert!(
+        full_state(&turns) == full_state(&one),
+        "turns of 1 and 2 threads differ from one run on 2 threads"
+    );
+}
