@@ -16,8 +16,6 @@ use crate::laws::V3;
 use crate::particles::{take_front, Particles};
 use rayon::prelude::*;
 
-use crate::pool::TASKS_PER_THREAD;
-
 /// Largest fraction of its radius a particle may travel in one step before the run stops
 /// (tunnelling through thin walls).
 pub const MAX_TRAVEL_FRACTION: f64 = 0.2;
@@ -25,13 +23,13 @@ pub const MAX_TRAVEL_FRACTION: f64 = 0.2;
 /// Fewest particles per parallel task of the integration passes.
 const MIN_CHUNK: usize = 1024;
 
-/// Particles per task of a sweep over `n` particles: [`TASKS_PER_THREAD`] tasks per thread
-/// (so that a fast thread can take over a slow one's, see [`crate::pool`]), at least `min`.
-/// Every particle is updated on its own and the reductions (max, or, lowest index) are
-/// exact, so the results do not depend on the task size.
+/// Particles per task of a sweep over `n` particles: one task per thread, at least `min`.
+/// The sweeps are short and memory-bound: fixed 2048-particle tasks split 10,000 particles
+/// 3 : 2 over two threads and woke a worker per task (the kicks took longer on 2 threads
+/// than on 1). Every particle is updated on its own and the reductions (max, or, lowest
+/// index) are exact, so the results do not depend on the task size.
 fn per_thread_len(n: usize, min: usize) -> usize {
-    n.div_ceil(rayon::current_num_threads().max(1) * TASKS_PER_THREAD)
-        .max(min)
+    n.div_ceil(rayon::current_num_threads().max(1)).max(min)
 }
 
 /// The per-particle parts of the step a [`sweep`] does, in this order.
@@ -392,7 +390,7 @@ pub fn sweep(
     }
     let kernel = pick_g(parts.gather, cond, parts.end_kick, temperature, parts.start);
     let run = |c: Chunk| kernel(c, dt, frame, rev);
-    let report: ChunkReport = chunks.into_par_iter().with_max_len(1).map(run).reduce(
+    let report: ChunkReport = chunks.into_par_iter().map(run).reduce(
         || (0.0, false, false, None, None, None),
         |a, b| {
             (

@@ -22,20 +22,19 @@
 //! time of the two threads over the same number of blocks of the pair pass, 1.09 s against
 //! 0.75 s per 2000 steps of the settled benchmark). Rayon's adaptive splitting cuts a pass
 //! into about two leaf tasks per thread, each run start to end by the thread that took it;
-//! the fast thread then finds nothing left to take while the slow one works through its
-//! leaf, and the pass lasts as long as the slow thread's half. The per-step passes are
-//! therefore cut finer (`with_max_len`: one block of the pair pass, [`TASKS_PER_THREAD`]
-//! tasks per thread for the sweeps, 32–64 particles of the wall pass), so that the fast
-//! thread takes over the slow one's remaining tasks: with tasks of one block the busy
-//! times of the two threads were equal to 1 %. Rayon still hands out the halves first,
-//! so each thread keeps mostly the same particles from pass to pass.
+//! the fast thread then finds nothing left while the slow one works through its leaf. The
+//! pair pass, the longest, is therefore cut into tasks of one block (`with_max_len(1)`):
+//! the fast thread takes over the slow one's remaining blocks, and the busy times of the
+//! two threads came out equal to 1 %; on two threads the pairs stage of a 15,000-step
+//! discharge went from 8.25 to 7.6 s (mean of 4 interleaved runs). The same for the sweeps
+//! and the neighbour build cost more than it gained there (integration +12 % with eight
+//! sweep tasks per thread, +6 % with two; lists +12 %): they stay at rayon's splitting and
+//! one cost-balanced sweep task per thread, which also keeps each particle's data on the
+//! CPU that wrote it.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
-
-/// Tasks per thread of a sweep over the particles (see "Task size" above).
-pub const TASKS_PER_THREAD: usize = 8;
 
 /// How long a spinning job looks for work without finding any before it returns (the
 /// worker then idles and sleeps as rayon's own workers do). Longer than the serial

@@ -333,6 +333,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
             &mut self.heat,
         )
         .into_par_iter()
+        // one block per task: see "Task size" in `crate::pool`
         .with_max_len(1)
         .map(|b| {
             let (w, wc, wh) = (slots, cond_slots, heat_slots);
@@ -521,7 +522,6 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
             .par_chunks_mut(BLOCK)
             .zip(self.heat.par_iter())
             .enumerate()
-            .with_max_len(1)
             .for_each(|(b, (acc, list))| {
                 acc.iter_mut().for_each(|a| *a = [0.0; 3]);
                 let i0 = b * BLOCK;
@@ -562,7 +562,6 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
                 None => (0..n.div_ceil(BLOCK)).map(|_| None).collect(),
             })
             .enumerate()
-            .with_max_len(1)
             .map(|(b, ((acc, dq), mut tr))| {
                 let mut cols = [0.0; 3];
                 for (li, (m, dq)) in acc.iter_mut().zip(dq.iter_mut()).enumerate() {

@@ -308,7 +308,6 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
             .par_iter()
             .enumerate()
             .with_min_len(32)
-            .with_max_len(64)
             .map_init(init, |sc, (k, &i)| {
                 let i = i as usize;
                 // SAFETY: `near` holds distinct particle indices < n (see `SlotWriter`), and
@@ -378,7 +377,6 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
             .zip(&self.work)
             .zip(self.recs.par_iter_mut())
             .with_min_len(64)
-            .with_max_len(128)
             .map(|((&i, w), recs)| {
                 if w.2 == 0 {
                     return [0.0; 3];

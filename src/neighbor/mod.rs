@@ -187,7 +187,6 @@ impl NeighborList {
         };
         let chunks: Vec<(Vec<[u32; 2]>, Vec<u32>)> = (0..n.div_ceil(CHUNK))
             .into_par_iter()
-            .with_max_len(1)
             .map(|b| {
                 let (i0, i1) = (b * CHUNK, ((b + 1) * CHUNK).min(n));
                 let mut pairs = Vec::with_capacity(8 * (i1 - i0));
@@ -364,7 +363,6 @@ fn wall_candidates(
         .collect();
     let groups: Vec<(Vec<(u16, u32)>, Vec<u32>)> = (0..n.div_ceil(WALL_GROUP))
         .into_par_iter()
-        .with_max_len(1)
         .map_init(
             || (Vec::new(), Vec::new()),
             |(group_tris, c_ref): &mut (Vec<u32>, Vec<V3>), b| {
