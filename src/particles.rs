@@ -4,7 +4,11 @@
 //! without heat transfer, `heating` is `None` unless `track_heating = "yes"`.
 
 use crate::laws::V3;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+
+/// Fewest particles per task of the parallel reordering at a neighbour build.
+const GATHER_TASK: usize = 2048;
 
 /// Per-particle thermal state (present only with `[enable_heat_transfer]`).
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]
@@ -62,8 +66,16 @@ impl Particles {
 
     /// Reorder (and drop) particles: the new particle k is the old `order[k]`.
     pub fn permute(&mut self, order: &[u32]) {
-        fn take<T: Copy>(v: &mut Vec<T>, order: &[u32]) {
-            *v = order.iter().map(|&k| v[k as usize]).collect();
+        // in parallel: a build is a serial stretch of the run otherwise (each gather is
+        // a copy, the same for any thread count)
+        fn take<T: Copy + Send + Sync>(v: &mut Vec<T>, order: &[u32]) {
+            let src = &*v;
+            let out = order
+                .par_iter()
+                .with_min_len(GATHER_TASK)
+                .map(|&k| src[k as usize])
+                .collect();
+            *v = out;
         }
         take(&mut self.id, order);
         take(&mut self.x, order);

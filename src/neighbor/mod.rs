@@ -55,12 +55,18 @@ pub struct NeighborList {
 /// Spatial order: particle indices sorted by (cell key, id). `h` is the cell size.
 pub fn spatial_order(x: &[V3], id: &[u64], keep: &[bool], lo: &V3, h: f64) -> Vec<u32> {
     let mut keyed: Vec<(u64, u64, u32)> = (0..x.len())
+        .into_par_iter()
+        .with_min_len(CHUNK)
         .filter(|&k| keep[k])
         .map(|k| (cell_key(&x[k], lo, h), id[k], k as u32))
         .collect();
     // the keys are distinct (ids are): any sort gives the same order
     keyed.par_sort_unstable();
-    keyed.into_iter().map(|(_, _, k)| k).collect()
+    keyed
+        .par_iter()
+        .with_min_len(CHUNK)
+        .map(|&(_, _, k)| k)
+        .collect()
 }
 
 const BITS: u64 = 21;
@@ -167,7 +173,11 @@ impl NeighborList {
         t: f64,
     ) -> NeighborList {
         let n = x.len();
-        let coords: Vec<[u64; 3]> = x.iter().map(|p| cell_coords(p, lo, h)).collect();
+        let coords: Vec<[u64; 3]> = x
+            .par_iter()
+            .with_min_len(CHUNK)
+            .map(|p| cell_coords(p, lo, h))
+            .collect();
         debug_assert!(coords.windows(2).all(|w| pack(w[0]) <= pack(w[1])));
         let grid = DenseGrid::new(&coords);
         let keys: Vec<u64> = if grid.is_none() {
@@ -549,6 +559,8 @@ mod tests {
             .collect();
         listed.sort_unstable();
         assert_eq!(listed, across);
+        // each particle's reverse shares are summed in list order
+        assert!((0..n).all(|i| nl.rev_of(i).windows(2).all(|w| w[0] < w[1])));
         assert!(nl.is_consistent(n, &[]));
         let mut bad = nl.clone();
         bad.pairs[0][1] = n as u32;
