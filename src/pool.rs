@@ -26,11 +26,22 @@
 //! pair pass, the longest, is therefore cut into tasks of one block (`with_max_len(1)`):
 //! the fast thread takes over the slow one's remaining blocks, and the busy times of the
 //! two threads came out equal to 1 %; on two threads the pairs stage of a 15,000-step
-//! discharge went from 8.25 to 7.6 s (mean of 4 interleaved runs). The same for the sweeps
-//! and the neighbour build cost more than it gained there (integration +12 % with eight
-//! sweep tasks per thread, +6 % with two; lists +12 %): they stay at rayon's splitting and
-//! one cost-balanced sweep task per thread, which also keeps each particle's data on the
-//! CPU that wrote it.
+//! discharge went from 8.05 to 7.65 s (mean of 4 interleaved runs). The same for the
+//! sweeps and the neighbour build cost more than it gained there (integration +12 % with
+//! eight sweep tasks per thread, +6 % with two; lists +12 %): the build stays at rayon's
+//! splitting, a sweep at one cost-balanced task per thread until the pair pass has run,
+//! then at the owner-affine chunks below.
+//!
+//! # Where the data is
+//! A sweep reads what the pair pass before it wrote (forces, torques, reverse shares), and
+//! a line written by the other CPU costs a transfer between the caches: on two threads the
+//! sweep took 1.46× the CPU time of one thread (perf, 15,000 discharge steps) while the
+//! compute-bound lane kernel took 1.08×. The pair pass therefore records which thread ran
+//! each block ([`crate::contact::pair_stage::Reverse::owner`]), and the sweep offers each
+//! chunk of two blocks first to that thread (rayon's `broadcast`, each thread taking its
+//! own chunks from the front and what is left of the others' from the back): integration
+//! stage of the 15,000-step discharge on two threads 2.33 → 2.08 s, mean of 6 interleaved
+//! runs.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;

@@ -88,6 +88,10 @@ pub struct Reverse<'a> {
     pub start: &'a [u32],
     pub out: &'a [RevOut],
     pub cond: &'a [RevConduction],
+    /// The worker thread that ran each block of `BLOCK` particles in the last force pass
+    /// (empty before the first, or on one thread): where the block's forces and shares
+    /// are in cache. Scheduling only; no result depends on it.
+    pub owner: &'a [u8],
 }
 
 /// What the heat pass needs of one pair in contact (allocated only with surface heating).
@@ -151,6 +155,8 @@ pub struct PairStage<N: NormalLaw, T: TangentialLaw, H: HeatMode> {
     /// Per block of `BLOCK` particles, the block's own pairs in contact this step: (pair,
     /// record), in list order (only with surface heating).
     pub heat: Vec<Vec<(u32, PairHeat)>>,
+    /// See [`Reverse::owner`].
+    pub owner: Vec<u8>,
     _m: PhantomData<(T, H)>,
 }
 
@@ -162,6 +168,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStage<N, T, H> {
             rev_out: Vec::new(),
             rev_cond: Vec::new(),
             rev_heat: Vec::new(),
+            owner: Vec::new(),
             own_heat: Vec::new(),
             spring: Vec::new(),
             heat: Vec::new(),
@@ -322,7 +329,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
         // pass 1, per block of particles: the block's pairs in batches (a, b below); the
         // stiffness work summed per block, then over the blocks in order (the same sum for
         // any thread count)
-        let block_work: Vec<f64> = blocks(
+        let block_work: Vec<(f64, u8)> = blocks(
             nl,
             force,
             torque,
@@ -474,14 +481,19 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
                     *g += g_acc[li];
                 }
             }
-            work
+            (work, rayon::current_thread_index().unwrap_or(0) as u8)
         })
         .collect();
-        block_work.iter().sum()
+        self.owner.clear();
+        if rayon::current_num_threads() > 1 {
+            self.owner.extend(block_work.iter().map(|w| w.1));
+        }
+        block_work.iter().map(|w| w.0).sum()
     }
 
     fn reverse<'a>(&'a self, nl: &'a NeighborList) -> Reverse<'a> {
         Reverse {
+            owner: &self.owner,
             start: &nl.rev_start,
             out: &self.rev_out,
             cond: &self.rev_cond,
