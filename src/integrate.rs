@@ -15,6 +15,7 @@ use crate::heat::particles::advance_temperature;
 use crate::laws::V3;
 use crate::neighbor::NEWTON_BLOCK;
 use crate::particles::{take_front, Particles};
+use crate::pool::{run_affine, AFFINE_BLOCKS};
 use rayon::prelude::*;
 
 /// Largest fraction of its radius a particle may travel in one step before the run stops
@@ -94,46 +95,6 @@ fn merge_reports(a: ChunkReport, b: ChunkReport) -> ChunkReport {
         lowest(a.4, b.4),
         lowest(a.5, b.5),
     )
-}
-
-/// Blocks of the pair pass per chunk of an owner-affine sweep.
-const AFFINE_BLOCKS: usize = 2;
-
-/// Runs the chunks on the pool's threads, each thread first its own chunks (`owner`: the
-/// thread that last wrote the chunk's forces and shares) from the front, then what is left
-/// of the others' from the back. The reports merge exactly in any order.
-fn run_affine<C: Send>(
-    chunks: Vec<C>,
-    owner: impl Fn(&C) -> usize + Sync,
-    run: impl Fn(C) -> ChunkReport + Sync,
-) -> ChunkReport {
-    use std::sync::Mutex;
-    let nt = rayon::current_num_threads();
-    let mut mine: Vec<Vec<usize>> = vec![Vec::new(); nt];
-    for (k, c) in chunks.iter().enumerate() {
-        mine[owner(c).min(nt - 1)].push(k);
-    }
-    let slots: Vec<Mutex<Option<C>>> = chunks.into_iter().map(|c| Mutex::new(Some(c))).collect();
-    let take = |k: usize| slots[k].lock().unwrap_or_else(|e| e.into_inner()).take();
-    rayon::broadcast(|ctx| {
-        let me = ctx.index();
-        let mut r = NO_REPORT;
-        for &k in &mine[me] {
-            if let Some(c) = take(k) {
-                r = merge_reports(r, run(c));
-            }
-        }
-        for other in (0..nt).filter(|&o| o != me) {
-            for &k in mine[other].iter().rev() {
-                if let Some(c) = take(k) {
-                    r = merge_reports(r, run(c));
-                }
-            }
-        }
-        r
-    })
-    .into_iter()
-    .fold(NO_REPORT, merge_reports)
 }
 
 fn lowest(a: Option<usize>, b: Option<usize>) -> Option<usize> {
@@ -454,7 +415,7 @@ pub fn sweep(
     let run = |c: Chunk| kernel(c, dt, frame, rev);
     let report: ChunkReport = if affine {
         let owner_of = |c: &Chunk| rev.owner[c.k0 / NEWTON_BLOCK] as usize;
-        run_affine(chunks, owner_of, run)
+        run_affine(chunks, owner_of, run, NO_REPORT, merge_reports)
     } else {
         chunks
             .into_par_iter()
@@ -534,42 +495,5 @@ mod tests {
         // fewer particles than a chunk: one chunk
         assert_eq!(chunk_ends(100, 1024, Some(&starts[..101])), vec![100]);
         assert_eq!(chunk_ends(0, 1024, None), Vec::<usize>::new());
-    }
-
-    #[test]
-    fn owner_affine_runs_every_chunk_once_and_merges_exactly() {
-        use std::sync::atomic::{AtomicUsize, Ordering};
-        let n = 40;
-        // owners: all on one thread, alternating, out of range (a pool that shrank)
-        let layouts: [fn(usize) -> usize; 3] = [|_| 1, |k| k % 2, |k| 5 + k];
-        for threads in [2, 3] {
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .unwrap();
-            for owner in layouts {
-                let runs: Vec<AtomicUsize> = (0..n).map(|_| AtomicUsize::new(0)).collect();
-                let r = pool.install(|| {
-                    run_affine(
-                        (0..n).collect(),
-                        |&k: &usize| owner(k),
-                        |k: usize| {
-                            runs[k].fetch_add(1, Ordering::Relaxed);
-                            // a report that names its chunk
-                            (
-                                k as f64,
-                                k == 7,
-                                k == 30,
-                                Some(k + 3),
-                                None,
-                                (k > 20).then_some(k),
-                            )
-                        },
-                    )
-                });
-                assert!(runs.iter().all(|c| c.load(Ordering::Relaxed) == 1));
-                assert_eq!(r, ((n - 1) as f64, true, true, Some(3), None, Some(21)));
-            }
-        }
     }
 }

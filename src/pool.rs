@@ -41,11 +41,57 @@
 //! chunk of two blocks first to that thread (rayon's `broadcast`, each thread taking its
 //! own chunks from the front and what is left of the others' from the back): integration
 //! stage of the 15,000-step discharge on two threads 2.33 → 2.08 s, mean of 6 interleaved
-//! runs.
+//! runs. The wall pass, which runs right after the sweep, splits its near-wall particles
+//! the same way (walls 1.73 → 1.60 s, the whole 15,000 steps 10.6 → 10.2 s, 3 runs each).
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
+
+/// Blocks of the pair pass per chunk of an owner-affine pass (see "Where the data is").
+pub const AFFINE_BLOCKS: usize = 2;
+
+/// Runs `chunks` on the current pool's threads, each thread first its own chunks (`owner`:
+/// the worker that last wrote the chunk's data; out-of-range owners count as the last
+/// worker) from the front, then what is left of the others' from the back, and merges the
+/// results with `merge` from `identity`. Each chunk runs once; `merge` must be exact in
+/// any order (max, or, lowest index, or no result at all).
+pub fn run_affine<C: Send, R: Send + Copy + Sync>(
+    chunks: Vec<C>,
+    owner: impl Fn(&C) -> usize + Sync,
+    run: impl Fn(C) -> R + Sync,
+    identity: R,
+    merge: fn(R, R) -> R,
+) -> R {
+    use std::sync::Mutex;
+    let nt = rayon::current_num_threads().max(1);
+    let mut mine: Vec<Vec<usize>> = vec![Vec::new(); nt];
+    for (k, c) in chunks.iter().enumerate() {
+        mine[owner(c).min(nt - 1)].push(k);
+    }
+    let slots: Vec<Mutex<Option<C>>> = chunks.into_iter().map(|c| Mutex::new(Some(c))).collect();
+    // a poisoned lock only follows a panic in `run`, which the broadcast passes on anyway
+    let take = |k: usize| slots[k].lock().unwrap_or_else(|e| e.into_inner()).take();
+    rayon::broadcast(|ctx| {
+        let me = ctx.index().min(nt - 1);
+        let mut r = identity;
+        for &k in &mine[me] {
+            if let Some(c) = take(k) {
+                r = merge(r, run(c));
+            }
+        }
+        for other in (0..nt).filter(|&o| o != me) {
+            for &k in mine[other].iter().rev() {
+                if let Some(c) = take(k) {
+                    r = merge(r, run(c));
+                }
+            }
+        }
+        r
+    })
+    .into_iter()
+    .fold(identity, merge)
+}
 
 /// How long a spinning job looks for work without finding any before it returns (the
 /// worker then idles and sleeps as rayon's own workers do). Longer than the serial
@@ -158,5 +204,41 @@ mod tests {
             .expect("passes under KeepWarm did not finish: a worker blocked");
         let serial: u64 = (0..20_000u64).map(|round| rounds(round, false)).sum();
         assert_eq!(nested, serial);
+    }
+
+    #[test]
+    fn owner_affine_runs_every_chunk_once_and_merges_exactly() {
+        use std::sync::atomic::AtomicUsize;
+        let n = 40;
+        // (largest chunk, lowest chunk above 20): merges exact in any order
+        type R = (usize, Option<usize>);
+        fn merge(a: R, b: R) -> R {
+            (a.0.max(b.0), a.1.into_iter().chain(b.1).min())
+        }
+        // owners: all on one thread, alternating, out of range (a pool that shrank)
+        let layouts: [fn(usize) -> usize; 3] = [|_| 1, |k| k % 2, |k| 5 + k];
+        for threads in [2, 3] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            for owner in layouts {
+                let runs: Vec<AtomicUsize> = (0..n).map(|_| AtomicUsize::new(0)).collect();
+                let r = pool.install(|| {
+                    run_affine(
+                        (0..n).collect(),
+                        |&k: &usize| owner(k),
+                        |k: usize| {
+                            runs[k].fetch_add(1, Ordering::Relaxed);
+                            (k, (k > 20).then_some(k))
+                        },
+                        (0, None),
+                        merge,
+                    )
+                });
+                assert!(runs.iter().all(|c| c.load(Ordering::Relaxed) == 1));
+                assert_eq!(r, (n - 1, Some(21)));
+            }
+        }
     }
 }

@@ -636,9 +636,14 @@ impl Simulation {
     /// it costs more than the stretch).
     fn forces(&mut self) {
         let t1 = Instant::now();
-        let (wall_work, wall_conduction) =
-            self.wall
-                .compute(&self.ctx, &mut self.particles, &self.nl, &self.meshes);
+        let owner = self.pp.reverse(&self.nl).owner;
+        let (wall_work, wall_conduction) = self.wall.compute(
+            &self.ctx,
+            &mut self.particles,
+            &self.nl,
+            &self.meshes,
+            owner,
+        );
         self.tally.wall_conduction_to_particles += wall_conduction;
         let t2 = Instant::now();
         let beside = self.heat.is_some() && !self.heating();

@@ -20,8 +20,9 @@ use crate::laws::normal::{normal_force, NormalLaw};
 use crate::laws::tangential::{history_step, no_history_force, TangentialLaw};
 use crate::laws::V3;
 use crate::mesh::wall::WallMesh;
-use crate::neighbor::NeighborList;
+use crate::neighbor::{NeighborList, NEWTON_BLOCK};
 use crate::particles::Particles;
+use crate::pool::{run_affine, AFFINE_BLOCKS};
 use rayon::prelude::*;
 use smallvec::SmallVec;
 use std::marker::PhantomData;
@@ -68,6 +69,7 @@ pub trait WallStageDyn: Send + Sync {
         p: &mut Particles,
         nl: &NeighborList,
         meshes: &[WallMesh],
+        owner: &[u8],
     ) -> (f64, f64);
     /// Surface heating of the wall contacts after the final velocities, particle side: the
     /// particles' shares into their `dq` (and tracked columns), the walls' kept for
@@ -133,6 +135,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
         p: &mut Particles,
         nl: &NeighborList,
         meshes: &[WallMesh],
+        owner: &[u8],
     ) -> (f64, f64) {
         let n = p.len();
         if T::HISTORY {
@@ -304,29 +307,61 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
         );
         let (qw, gw) = (SlotWriter(dq.as_mut_ptr()), SlotWriter(cond.as_mut_ptr()));
         let mut work = std::mem::take(&mut self.work);
-        self.near
-            .par_iter()
-            .enumerate()
-            .with_min_len(32)
-            .map_init(init, |sc, (k, &i)| {
-                let i = i as usize;
-                // SAFETY: `near` holds distinct particle indices < n (see `SlotWriter`), and
-                // the arrays have n entries (springs only with history), the records one per
-                // position k in `near` (only with heat transfer), each used only then
-                let (f, t, hl) = unsafe { (fw.get(i), tw.get(i), hw.get(i)) };
-                let s = T::HISTORY.then(|| unsafe { sw.get(i) });
-                let r = H::CONDUCTION.then(|| unsafe { rw.get(k) });
-                let (w, q, g) = body(i, f, t, s, r, hl, &mut sc.0, &mut sc.1, &mut sc.2);
-                if H::CONDUCTION {
-                    // SAFETY: as above; the thermal arrays have n entries with heat transfer
-                    unsafe {
-                        *qw.get(i) += q;
-                        *gw.get(i) += g;
-                    }
+        let one = |sc: &mut Scratch, k: usize, i: u32| {
+            let i = i as usize;
+            // SAFETY: `near` holds distinct particle indices < n (see `SlotWriter`), and
+            // the arrays have n entries (springs only with history), the records one per
+            // position k in `near` (only with heat transfer), each used only then
+            let (f, t, hl) = unsafe { (fw.get(i), tw.get(i), hw.get(i)) };
+            let s = T::HISTORY.then(|| unsafe { sw.get(i) });
+            let r = H::CONDUCTION.then(|| unsafe { rw.get(k) });
+            let (w, q, g) = body(i, f, t, s, r, hl, &mut sc.0, &mut sc.1, &mut sc.2);
+            if H::CONDUCTION {
+                // SAFETY: as above; the thermal arrays have n entries with heat transfer
+                unsafe {
+                    *qw.get(i) += q;
+                    *gw.get(i) += g;
                 }
-                (w, q, hl.len() as u32)
-            })
-            .collect_into_vec(&mut work);
+            }
+            (w, q, hl.len() as u32)
+        };
+        let near = &self.near[..];
+        if rayon::current_num_threads() > 1 && owner.len() == n.div_ceil(NEWTON_BLOCK) {
+            // the near particles of each span of `AFFINE_BLOCKS` blocks, first offered to
+            // the thread that ran those blocks in the last pair pass (and swept them since)
+            let span = AFFINE_BLOCKS * NEWTON_BLOCK;
+            work.clear();
+            work.resize(near.len(), (0.0, 0.0, 0));
+            let mut chunks = Vec::new();
+            let (mut rest, mut k0) = (&mut work[..], 0);
+            while k0 < near.len() {
+                let b = near[k0] as usize / span;
+                let k1 = k0 + near[k0..].partition_point(|&i| i as usize / span == b);
+                let (head, tail) = std::mem::take(&mut rest).split_at_mut(k1 - k0);
+                chunks.push((k0, head));
+                (rest, k0) = (tail, k1);
+            }
+            run_affine(
+                chunks,
+                |c: &(usize, &mut [(f64, f64, u32)])| {
+                    owner[near[c.0] as usize / NEWTON_BLOCK] as usize
+                },
+                |(k0, out): (usize, &mut [(f64, f64, u32)])| {
+                    let mut sc = init();
+                    for (j, w) in out.iter_mut().enumerate() {
+                        *w = one(&mut sc, k0 + j, near[k0 + j]);
+                    }
+                },
+                (),
+                |_, _| (),
+            );
+        } else {
+            near.par_iter()
+                .enumerate()
+                .with_min_len(32)
+                .map_init(init, |sc, (k, &i)| one(sc, k, i))
+                .collect_into_vec(&mut work);
+        }
         p.force = force;
         p.torque = torque;
         if let Some(t) = p.thermal.as_mut() {
