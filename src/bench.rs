@@ -259,7 +259,7 @@ pub fn interleaved_benchmark(
     let Some(&widest) = threads.iter().max() else {
         return Ok(Vec::new());
     };
-    let mut sim = pool(widest)?.install(|| -> Result<Simulation> {
+    let mut sim = thread_pool(widest)?.install(|| -> Result<Simulation> {
         let mut sim = bench_simulation(n, heat)?;
         sim.run_steps(10_000)?;
         Ok(sim)
@@ -267,7 +267,8 @@ pub fn interleaved_benchmark(
     time_in_turns(&mut sim, steps, threads, stretch)
 }
 
-fn pool(threads: usize) -> Result<rayon::ThreadPool> {
+/// A rayon pool of `threads` threads (0: one per core).
+pub fn thread_pool(threads: usize) -> Result<rayon::ThreadPool> {
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -285,7 +286,7 @@ pub fn time_in_turns(
 ) -> Result<Vec<BenchResult>> {
     let pools = threads
         .iter()
-        .map(|&t| pool(t))
+        .map(|&t| thread_pool(t))
         .collect::<Result<Vec<_>>>()?;
     let stretch = stretch.max(1);
     let mut out: Vec<BenchResult> = threads
@@ -303,10 +304,12 @@ pub fn time_in_turns(
             thread_cpu_seconds: Some(0.0),
         })
         .collect();
+    // particle-steps per thread count (the particle count changes as particles leave)
+    let mut work = vec![0.0; threads.len()];
     let mut done = 0;
     while done < steps {
         let len = stretch.min(steps - done);
-        for (pool, r) in pools.iter().zip(out.iter_mut()) {
+        for ((pool, r), work) in pools.iter().zip(out.iter_mut()).zip(work.iter_mut()) {
             sim.times = StageTimes::default();
             let builds0 = sim.nl.builds;
             let (seconds, cpu) = pool.install(|| -> Result<(f64, Option<f64>)> {
@@ -318,16 +321,19 @@ pub fn time_in_turns(
             })?;
             r.steps += len;
             r.seconds += seconds;
-            r.particle_steps_per_second += sim.particles.len() as f64 * len as f64;
+            *work += sim.particles.len() as f64 * len as f64;
             r.stages.add(&sim.times);
             r.builds += sim.nl.builds - builds0;
             r.thread_cpu_seconds = r.thread_cpu_seconds.zip(cpu).map(|(a, b)| a + b);
         }
         done += len;
     }
-    for r in &mut out {
-        // the particle-steps summed above, per second of the stretches
-        r.particle_steps_per_second /= r.seconds;
+    for (r, work) in out.iter_mut().zip(work) {
+        r.particle_steps_per_second = if r.seconds > 0.0 {
+            work / r.seconds
+        } else {
+            0.0
+        };
         r.particles = sim.particles.len();
         r.pair_contacts = sim.quantity("contacts").unwrap_or(0.0) as usize;
         r.wall_contacts = sim.quantity("wall_contacts").unwrap_or(0.0) as usize;

@@ -67,8 +67,8 @@ pub enum Command {
         /// Particles (default 10000).
         #[arg(long, default_value_t = 10000)]
         particles: usize,
-        /// Steps to time (after settling).
-        #[arg(long, default_value_t = 2000)]
+        /// Steps to time (after settling), at least 1.
+        #[arg(long, default_value_t = 2000, value_parser = clap::value_parser!(u64).range(1..))]
         steps: u64,
         /// Thread counts to measure.
         #[arg(long, value_delimiter = ',', default_value = "1,2")]

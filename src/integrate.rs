@@ -15,7 +15,7 @@ use crate::heat::particles::advance_temperature;
 use crate::laws::V3;
 use crate::neighbor::NEWTON_BLOCK;
 use crate::particles::{take_front, Particles};
-use crate::pool::{run_affine, AFFINE_BLOCKS};
+use crate::pool::{follow_owners, run_affine, AFFINE_BLOCKS};
 use rayon::prelude::*;
 
 /// Largest fraction of its radius a particle may travel in one step before the run stops
@@ -380,7 +380,7 @@ pub fn sweep(
     let nb = frame.x_build.len();
     // with the owners of the last force pass: chunks of `AFFINE_BLOCKS` blocks, each
     // first offered to the thread that ran its blocks
-    let affine = rayon::current_num_threads() > 1 && rev.owner.len() == n.div_ceil(NEWTON_BLOCK);
+    let affine = follow_owners(rev.owner, n);
     let ends = if affine {
         chunk_ends(n, AFFINE_BLOCKS * NEWTON_BLOCK, None)
     } else {

@@ -156,8 +156,7 @@ fn real_main(cli: Cli) -> Result<()> {
         } => {
             if threads.len() < 2 || stretch == 0 {
                 for t in threads {
-                    let pool = rayon::ThreadPoolBuilder::new().num_threads(t).build()?;
-                    let r = pool
+                    let r = thermogran::bench::thread_pool(t)?
                         .install(|| thermogran::bench::settle_benchmark(particles, steps, &heat))?;
                     eprintln!("{}", r.stage_line());
                     say(format!("{t} thread(s): {}", r));

@@ -44,12 +44,20 @@
 //! runs. The wall pass, which runs right after the sweep, splits its near-wall particles
 //! the same way (walls 1.73 → 1.60 s, the whole 15,000 steps 10.6 → 10.2 s, 3 runs each).
 
+use crate::neighbor::NEWTON_BLOCK;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 /// Blocks of the pair pass per chunk of an owner-affine pass (see "Where the data is").
 pub const AFFINE_BLOCKS: usize = 2;
+
+/// Whether a pass over `n` particles on the current pool should follow `owner` (the
+/// workers of the last pair pass, one per block): on two or more threads, and only while
+/// the blocks are the ones `owner` was recorded for.
+pub fn follow_owners(owner: &[u8], n: usize) -> bool {
+    rayon::current_num_threads() > 1 && owner.len() == n.div_ceil(NEWTON_BLOCK)
+}
 
 /// Runs `chunks` on the current pool's threads, each thread first its own chunks (`owner`:
 /// the worker that last wrote the chunk's data; out-of-range owners count as the last

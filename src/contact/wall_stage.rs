@@ -22,7 +22,7 @@ use crate::laws::V3;
 use crate::mesh::wall::WallMesh;
 use crate::neighbor::{NeighborList, NEWTON_BLOCK};
 use crate::particles::Particles;
-use crate::pool::{run_affine, AFFINE_BLOCKS};
+use crate::pool::{follow_owners, run_affine, AFFINE_BLOCKS};
 use rayon::prelude::*;
 use smallvec::SmallVec;
 use std::marker::PhantomData;
@@ -326,7 +326,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
             (w, q, hl.len() as u32)
         };
         let near = &self.near[..];
-        if rayon::current_num_threads() > 1 && owner.len() == n.div_ceil(NEWTON_BLOCK) {
+        if follow_owners(owner, n) {
             // the near particles of each span of `AFFINE_BLOCKS` blocks, first offered to
             // the thread that ran those blocks in the last pair pass (and swept them since)
             let span = AFFINE_BLOCKS * NEWTON_BLOCK;
