@@ -4,11 +4,7 @@
 //! without heat transfer, `heating` is `None` unless `track_heating = "yes"`.
 
 use crate::laws::V3;
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-
-/// Fewest particles per task of the parallel reordering at a neighbour build.
-const GATHER_TASK: usize = 2048;
 
 /// Per-particle thermal state (present only with `[enable_heat_transfer]`).
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]
@@ -66,38 +62,41 @@ impl Particles {
 
     /// Reorder (and drop) particles: the new particle k is the old `order[k]`.
     pub fn permute(&mut self, order: &[u32]) {
-        // in parallel: a build is a serial stretch of the run otherwise (each gather is
-        // a copy, the same for any thread count)
-        fn take<T: Copy + Send + Sync>(v: &mut Vec<T>, order: &[u32]) {
-            let src = &*v;
-            let out = order
-                .par_iter()
-                .with_min_len(GATHER_TASK)
-                .map(|&k| src[k as usize])
-                .collect();
-            *v = out;
+        // the arrays in parallel, each gathered by one task: a build is a serial stretch of
+        // the run otherwise (each gather is a copy, the same for any thread count). One
+        // task per array rather than each array split over the threads: one fork-join
+        // instead of one per array (16 of them cost 0.14 ms of a 0.17 ms reordering on two
+        // threads in the hopper discharge)
+        fn take<'s, T: Copy + Send + Sync + 's>(
+            s: &rayon::Scope<'s>,
+            v: &'s mut Vec<T>,
+            order: &'s [u32],
+        ) {
+            s.spawn(move |_| *v = order.iter().map(|&k| v[k as usize]).collect());
         }
-        take(&mut self.id, order);
-        take(&mut self.x, order);
-        take(&mut self.v, order);
-        take(&mut self.omega, order);
-        take(&mut self.force, order);
-        take(&mut self.torque, order);
-        take(&mut self.radius, order);
-        take(&mut self.mass, order);
-        take(&mut self.inertia, order);
-        take(&mut self.inv_mass, order);
-        take(&mut self.inv_inertia, order);
-        take(&mut self.material, order);
-        if let Some(t) = &mut self.thermal {
-            take(&mut t.temperature, order);
-            take(&mut t.capacity, order);
-            take(&mut t.dq, order);
-            take(&mut t.conductance, order);
-        }
-        if let Some(h) = &mut self.heating {
-            take(h, order);
-        }
+        rayon::scope(|s| {
+            take(s, &mut self.id, order);
+            take(s, &mut self.x, order);
+            take(s, &mut self.v, order);
+            take(s, &mut self.omega, order);
+            take(s, &mut self.force, order);
+            take(s, &mut self.torque, order);
+            take(s, &mut self.radius, order);
+            take(s, &mut self.mass, order);
+            take(s, &mut self.inertia, order);
+            take(s, &mut self.inv_mass, order);
+            take(s, &mut self.inv_inertia, order);
+            take(s, &mut self.material, order);
+            if let Some(t) = &mut self.thermal {
+                take(s, &mut t.temperature, order);
+                take(s, &mut t.capacity, order);
+                take(s, &mut t.dq, order);
+                take(s, &mut t.conductance, order);
+            }
+            if let Some(h) = &mut self.heating {
+                take(s, h, order);
+            }
+        });
     }
 
     /// Translational + rotational kinetic energy (J), summed in index order.

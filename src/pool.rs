@@ -52,6 +52,37 @@ use std::time::{Duration, Instant};
 /// Blocks of the pair pass per chunk of an owner-affine pass (see "Where the data is").
 pub const AFFINE_BLOCKS: usize = 2;
 
+/// A raw pointer to a slot-indexed buffer shared by the tasks of a pass.
+pub(crate) struct SlotWriter<T>(pub(crate) *mut T);
+impl<T> Clone for SlotWriter<T> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+impl<T> Copy for SlotWriter<T> {}
+// SAFETY: every user hands each slot to exactly one task of a pass (pairs: every pair k is
+// handled by one task, and `rev_pos` maps the pairs across blocks one-to-one onto the
+// slots, which `NeighborList::is_consistent` checks for a list read from a checkpoint;
+// walls: `near` holds distinct particles; remap: a new pair is the image of at most one old
+// pair; the reverse lists of a neighbour build: each pair across blocks has its own slot), and nobody else reads the buffer during the pass.
+unsafe impl<T> Send for SlotWriter<T> {}
+unsafe impl<T> Sync for SlotWriter<T> {}
+impl<T> SlotWriter<T> {
+    /// # Safety
+    /// `slot` is in bounds and written by this task only (see above).
+    #[inline(always)]
+    pub(crate) unsafe fn put(self, slot: usize, v: T) {
+        unsafe { *self.0.add(slot) = v };
+    }
+    /// # Safety
+    /// `slot` is in bounds and used by this task only (see above).
+    #[inline(always)]
+    #[allow(clippy::mut_from_ref)]
+    pub(crate) unsafe fn get<'a>(self, slot: usize) -> &'a mut T {
+        unsafe { &mut *self.0.add(slot) }
+    }
+}
+
 /// Whether a pass over `n` particles on the current pool should follow `owner` (the
 /// workers of the last pair pass, one per block): on two or more threads, and only while
 /// the blocks are the ones `owner` was recorded for.

@@ -470,8 +470,9 @@ impl Simulation {
         let keep: Vec<bool> = p.radius.iter().map(|&r| r > 0.0).collect();
         let order = spatial_order(&p.x, &p.id, &keep, &lo, self.cell);
         let old_nl = std::mem::take(&mut self.nl);
-        self.particles.permute(&order);
-        self.wall.permute(&order);
+        // the wall stage's per-particle state beside the particles' arrays
+        let (particles, wall) = (&mut self.particles, &mut self.wall);
+        rayon::join(|| particles.permute(&order), || wall.permute(&order));
         let builds = old_nl.builds;
         self.nl = NeighborList::build(
             &self.particles.x,

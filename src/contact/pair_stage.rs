@@ -34,6 +34,7 @@ use crate::laws::tangential::TangentialLaw;
 use crate::laws::V3;
 use crate::neighbor::{NeighborList, NEWTON_BLOCK as BLOCK, NO_SLOT};
 use crate::particles::{take_front, Particles};
+use crate::pool::SlotWriter;
 use rayon::prelude::*;
 use std::marker::PhantomData;
 
@@ -184,6 +185,12 @@ fn contact_velocity(vi: V3, vj: V3, wi: V3, wj: V3, n: &V3, ci: f64, cj: f64) ->
     (vi - vj) - (wi * ci + wj * cj).cross(n)
 }
 
+/// `v` made `len` copies of `value`, written in parallel.
+fn fill<T: Copy + Send + Sync>(v: &mut Vec<T>, len: usize, value: T) {
+    v.clear();
+    v.par_extend(rayon::iter::repeat_n(value, len));
+}
+
 /// Contact flags for carried springs: a non-zero spring marks a live contact, so that it is
 /// reset when the contact ends.
 fn live_contacts(spring: &[V3]) -> Vec<u8> {
@@ -244,37 +251,6 @@ fn blocks<'a>(
         i0 = i1;
     }
     out
-}
-
-/// A raw pointer to a slot-indexed buffer shared by the tasks of a pass.
-pub(super) struct SlotWriter<T>(pub(super) *mut T);
-impl<T> Clone for SlotWriter<T> {
-    fn clone(&self) -> Self {
-        *self
-    }
-}
-impl<T> Copy for SlotWriter<T> {}
-// SAFETY: every user hands each slot to exactly one task of a pass (pairs: every pair k is
-// handled by one task, and `rev_pos` maps the pairs across blocks one-to-one onto the
-// slots, which `NeighborList::is_consistent` checks for a list read from a checkpoint;
-// walls: `near` holds distinct particles; remap: a new pair is the image of at most one old
-// pair), and nobody else reads the buffer during the pass.
-unsafe impl<T> Send for SlotWriter<T> {}
-unsafe impl<T> Sync for SlotWriter<T> {}
-impl<T> SlotWriter<T> {
-    /// # Safety
-    /// `slot` is in bounds and written by this task only (see above).
-    #[inline(always)]
-    unsafe fn put(self, slot: usize, v: T) {
-        unsafe { *self.0.add(slot) = v };
-    }
-    /// # Safety
-    /// `slot` is in bounds and used by this task only (see above).
-    #[inline(always)]
-    #[allow(clippy::mut_from_ref)]
-    pub(super) unsafe fn get<'a>(self, slot: usize) -> &'a mut T {
-        unsafe { &mut *self.0.add(slot) }
-    }
 }
 
 impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, T, H> {
@@ -607,17 +583,14 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
     }
 
     fn remap(&mut self, old: &NeighborList, order: &[u32], new: &NeighborList) {
-        // a new list: every reverse slot starts at zero (no contact evaluated yet)
-        self.rev_out.clear();
-        self.rev_out.resize(new.rev.len(), RevOut::default());
+        // a new list: every reverse slot starts at zero (no contact evaluated yet). These
+        // are megabytes for 10,000 particles: filled in parallel
+        fill(&mut self.rev_out, new.rev.len(), RevOut::default());
         if H::CONDUCTION {
-            self.rev_cond.clear();
-            self.rev_cond
-                .resize(new.rev.len(), RevConduction::default());
+            fill(&mut self.rev_cond, new.rev.len(), RevConduction::default());
         }
         if H::HEATING {
-            self.rev_heat.clear();
-            self.rev_heat.resize(new.rev.len(), [0.0; 3]);
+            fill(&mut self.rev_heat, new.rev.len(), [0.0; 3]);
         }
         // new index of each old particle (NONE: removed)
         const NONE: u32 = u32::MAX;
@@ -628,8 +601,13 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
         }
         // the contact flags and springs follow their pairs (a build after the step's forces,
         // before an output, must leave the step's contact count as it was)
-        let mut spring = vec![V3::zeros(); if T::HISTORY { new.pairs.len() } else { 0 }];
-        let mut touch = vec![0u8; new.pairs.len()];
+        let (mut spring, mut touch) = (Vec::new(), Vec::new());
+        fill(
+            &mut spring,
+            if T::HISTORY { new.pairs.len() } else { 0 },
+            V3::zeros(),
+        );
+        fill(&mut touch, new.pairs.len(), 0);
         // in parallel over the old pairs: each new pair is the image of at most one old pair,
         // so every slot is written by one task (no sums: the same for any thread count)
         let (tw, sw) = (

@@ -12,7 +12,7 @@
 //! passes). The history of a contact is keyed by (mesh, patch): it follows the contact
 //! across coplanar neighbours and restarts only when the contact really ends.
 
-use super::pair_stage::{SlotWriter, StepCtx};
+use super::pair_stage::StepCtx;
 use super::wall::{sphere_mesh_contacts, WallHit};
 use crate::heat::{dissipated, split, HeatMode, HeatTally};
 use crate::laws::conduction::{conductance, overlap_circle_sq_wall};
@@ -22,6 +22,7 @@ use crate::laws::V3;
 use crate::mesh::wall::WallMesh;
 use crate::neighbor::{NeighborList, NEWTON_BLOCK};
 use crate::particles::Particles;
+use crate::pool::SlotWriter;
 use crate::pool::{follow_owners, run_affine, AFFINE_BLOCKS};
 use rayon::prelude::*;
 use smallvec::SmallVec;

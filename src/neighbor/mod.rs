@@ -12,6 +12,7 @@
 use crate::contact::triangle::closest_point;
 use crate::laws::V3;
 use crate::mesh::wall::WallMesh;
+use crate::pool::SlotWriter;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -239,23 +240,7 @@ impl NeighborList {
             }
         }
         drop(chunks);
-        let across = |p: &[u32; 2]| !same_block(p[0] as usize, p[1] as usize);
-        let mut count = vec![0u32; n + 1];
-        for p in pairs.iter().filter(|p| across(p)) {
-            count[p[1] as usize + 1] += 1;
-        }
-        for i in 0..n {
-            count[i + 1] += count[i];
-        }
-        let rev_start = count.clone();
-        let mut rev = vec![0u32; count[n] as usize];
-        let mut rev_pos = vec![NO_SLOT; pairs.len()];
-        for (k, p) in pairs.iter().enumerate().filter(|(_, p)| across(p)) {
-            let slot = &mut count[p[1] as usize];
-            rev[*slot as usize] = k as u32;
-            rev_pos[k] = *slot;
-            *slot += 1;
-        }
+        let (rev_start, rev, rev_pos) = reverse_lists(&pairs, n);
         let (wall_start, wall) = wall_candidates(x, radius, skin, meshes);
         NeighborList {
             pairs,
@@ -332,6 +317,65 @@ impl NeighborList {
     pub fn walls_of(&self, i: usize) -> &[(u16, u32)] {
         &self.wall[self.wall_start[i] as usize..self.wall_start[i + 1] as usize]
     }
+}
+
+/// The reverse lists of `pairs` (sorted by first body) over `n` particles: per particle j,
+/// the pairs across blocks in which j is the second body, in list order (CSR `rev_start`,
+/// `rev`), and `rev_pos`, each pair's slot ([`NO_SLOT`] inside a block).
+///
+/// A counting sort in parallel over as many ranges of the pairs as the pool has threads:
+/// each range counts its pairs per second body; the share of range r in particle j's list
+/// starts at `rev_start[j]` plus the counts of the ranges before r. Each range writes its
+/// own slots, and every list comes out in list order whatever the number of ranges, so the
+/// result is the same for any thread count (on one thread it is the serial counting sort).
+fn reverse_lists(pairs: &[[u32; 2]], n: usize) -> (Vec<u32>, Vec<u32>, Vec<u32>) {
+    let across = |p: &[u32; 2]| !same_block(p[0] as usize, p[1] as usize);
+    let ranges = rayon::current_num_threads().clamp(1, pairs.len().div_ceil(CHUNK).max(1));
+    let len = pairs.len().div_ceil(ranges).max(1);
+    // counts[r][j]: pairs of range r with second body j
+    let mut counts: Vec<Vec<u32>> = pairs
+        .par_chunks(len)
+        .map(|range| {
+            let mut c = vec![0u32; n];
+            for p in range.iter().filter(|p| across(p)) {
+                c[p[1] as usize] += 1;
+            }
+            c
+        })
+        .collect();
+    // rev_start, and counts[r][j] turned into the first slot of range r in j's list
+    let mut rev_start = Vec::with_capacity(n + 1);
+    let mut next = 0u32;
+    for j in 0..n {
+        rev_start.push(next);
+        for c in counts.iter_mut() {
+            let k = c[j];
+            c[j] = next;
+            next += k;
+        }
+    }
+    rev_start.push(next);
+    let mut rev = vec![0u32; next as usize];
+    let mut rev_pos = vec![NO_SLOT; pairs.len()];
+    let slots = SlotWriter(rev.as_mut_ptr());
+    rev_pos
+        .par_chunks_mut(len)
+        .zip(pairs.par_chunks(len))
+        .zip(counts.par_iter_mut())
+        .enumerate()
+        .for_each(|(r, ((pos, range), first))| {
+            for (q, (p, slot_of)) in range.iter().zip(pos.iter_mut()).enumerate() {
+                if across(p) {
+                    let slot = &mut first[p[1] as usize];
+                    // SAFETY: the slots first[j]..(first[j] + count) of range r are its own
+                    // (see `SlotWriter`) and lie below rev_start[n] = rev.len()
+                    unsafe { slots.put(*slot as usize, (r * len + q) as u32) };
+                    *slot_of = *slot;
+                    *slot += 1;
+                }
+            }
+        });
+    (rev_start, rev, rev_pos)
 }
 
 /// Is triangle `t` closer than `reach` to the reference-frame point `c`? Cheap box and
@@ -529,6 +573,45 @@ mod tests {
     }
 
     #[test]
+    fn reverse_lists_hold_each_pair_under_its_second_body_in_list_order() {
+        // a list in which most second bodies have pairs in every range of the counting sort
+        let n = 700;
+        let pairs: Vec<[u32; 2]> = (0..n as u32)
+            .flat_map(|i| {
+                (i + 1..(i + 400).min(n as u32))
+                    .step_by(7)
+                    .map(move |j| [i, j])
+            })
+            .collect();
+        // expected: for each particle j, the pairs (i, j) across blocks by ascending k
+        let mut expected: Vec<Vec<u32>> = vec![Vec::new(); n];
+        for (k, p) in pairs.iter().enumerate() {
+            if !same_block(p[0] as usize, p[1] as usize) {
+                expected[p[1] as usize].push(k as u32);
+            }
+        }
+        for threads in [1, 2, 3] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let (start, rev, pos) = pool.install(|| reverse_lists(&pairs, n));
+            for (j, want) in expected.iter().enumerate() {
+                let got = &rev[start[j] as usize..start[j + 1] as usize];
+                assert_eq!(got, &want[..], "particle {j}, {threads} threads");
+            }
+            assert_eq!(start[n] as usize, rev.len());
+            for (k, &slot) in pos.iter().enumerate() {
+                if same_block(pairs[k][0] as usize, pairs[k][1] as usize) {
+                    assert_eq!(slot, NO_SLOT);
+                } else {
+                    assert_eq!(rev[slot as usize] as usize, k, "{threads} threads");
+                }
+            }
+        }
+    }
+
+    #[test]
     fn half_list_equals_brute_force() {
         let mut rnd = uniform(7);
         let n = 400;
@@ -575,6 +658,20 @@ mod tests {
             !bad.is_consistent(n, &[]),
             "a pair across blocks without its slot is refused"
         );
+        // the reverse lists are counted in one range per thread: the same lists from pools
+        // of one and three threads (and the default pool above)
+        for threads in [1, 3] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let other = pool.install(|| NeighborList::build(&xs, &rs, &lo, h, skin, &[], 0.0));
+            assert_eq!(
+                (&other.rev_start, &other.rev, &other.rev_pos),
+                (&nl.rev_start, &nl.rev, &nl.rev_pos),
+                "{threads} threads"
+            );
+        }
         for (k, &slot) in nl.rev_pos.iter().enumerate() {
             if same_block(brute[k][0] as usize, brute[k][1] as usize) {
                 assert_eq!(slot, NO_SLOT);
