@@ -239,8 +239,12 @@ pub fn settle_benchmark_best_of(
     Ok(r)
 }
 
-/// Steps per stretch of [`interleaved_benchmark`].
-pub const STRETCH_STEPS: u64 = 100;
+/// Steps per stretch of [`interleaved_benchmark`]. Each change of turn costs the incoming
+/// pool its caches and the wake-up of its workers: in stretches of 100 steps two threads
+/// took 1.34–1.51 s for 2000 steps of the 10,000-sphere pile where they took 1.22–1.32 s on
+/// their own, one thread 2.48–2.55 s against 2.36–2.39 s (speed-up 1.65–1.89× against
+/// 1.81–1.95×); in stretches of 500 steps, 1.80–1.84× (three runs each, same half hour).
+pub const STRETCH_STEPS: u64 = 500;
 
 /// One settled benchmark timed on several thread counts in turn: `steps` steps for each,
 /// in stretches of `stretch` steps, one stretch per thread count per round (the results
@@ -248,7 +252,10 @@ pub const STRETCH_STEPS: u64 = 100;
 /// left it). Every thread count sees the same minutes of the machine, so the ratio of
 /// their speeds does not depend on how busy the machine was while one of them ran (on
 /// this kind of virtual machine one thread's speed moves by 10–40 % from minute to
-/// minute, more than the difference being measured).
+/// minute, more than the difference being measured). The order of the turns is reversed
+/// every other round (1, 2, 2, 1, 1, 2, …): the settled pile still changes (a step of the
+/// 10,000-sphere pile costs a few per cent more 2000 steps later), and in a fixed order
+/// the later turn of each round would always get the dearer steps.
 pub fn interleaved_benchmark(
     n: usize,
     steps: u64,
@@ -307,9 +314,11 @@ pub fn time_in_turns(
     // particle-steps per thread count (the particle count changes as particles leave)
     let mut work = vec![0.0; threads.len()];
     let mut done = 0;
+    let mut turns: Vec<usize> = (0..threads.len()).collect();
     while done < steps {
         let len = stretch.min(steps - done);
-        for ((pool, r), work) in pools.iter().zip(out.iter_mut()).zip(work.iter_mut()) {
+        for &t in &turns {
+            let (pool, r, work) = (&pools[t], &mut out[t], &mut work[t]);
             sim.times = StageTimes::default();
             let builds0 = sim.nl.builds;
             let (seconds, cpu) = pool.install(|| -> Result<(f64, Option<f64>)> {
@@ -327,6 +336,7 @@ pub fn time_in_turns(
             r.thread_cpu_seconds = r.thread_cpu_seconds.zip(cpu).map(|(a, b)| a + b);
         }
         done += len;
+        turns.reverse();
     }
     for (r, work) in out.iter_mut().zip(work) {
         r.particle_steps_per_second = if r.seconds > 0.0 {
