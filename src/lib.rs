@@ -5,6 +5,10 @@
 //! [`laws`] → [`heat`] → [`integrate`] → [`output`]; [`post`] renders results; [`pool`] keeps
 //! the worker threads of a multi-threaded run awake between the passes of a step.
 
+// `!(x > 0.0)` is how this crate refuses NaN together with the values out of range (a NaN
+// compares false either way): deliberate, not a comparison to be turned around
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 pub mod bench;
 pub mod case;
 pub mod cli;

@@ -88,7 +88,7 @@ fn real_main(cli: Cli) -> Result<()> {
             Ok(())
         }
         Command::MeshInfo { file } => {
-            say(format!("{}", thermogran::mesh::import::mesh_info(&file)?));
+            say(thermogran::mesh::import::mesh_info(&file)?.to_string());
             Ok(())
         }
         Command::Map {

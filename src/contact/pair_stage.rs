@@ -545,7 +545,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
             .own_heat
             .par_chunks_mut(BLOCK)
             .zip(th.dq.par_chunks_mut(BLOCK))
-            .zip(match track.as_deref_mut() {
+            .zip(match track.as_mut() {
                 Some(t) => t.par_chunks_mut(BLOCK).map(Some).collect::<Vec<_>>(),
                 None => (0..n.div_ceil(BLOCK)).map(|_| None).collect(),
             })

@@ -65,6 +65,7 @@ pub fn rotate_into_plane(s: V3, n: V3) -> V3 {
 /// 3. slip if `|F_el| > μ|F_n|`: `F_t = μ|F_n| F_el/|F_el|`, `s ← −F_t/k_t`, slipped `|s_trial − s|`;
 /// 4. stick: `F_t = F_el − γ_t v_t`.
 #[inline(always)]
+#[allow(clippy::too_many_arguments)] // the law's inputs, as the contact passes have them
 pub fn history_step(
     s_old: V3,
     n: V3,

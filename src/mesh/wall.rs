@@ -165,8 +165,8 @@ impl WallMesh {
                     for (k, &ga) in tr.outside.iter().enumerate() {
                         flow[k] += ga * (tr.t_out - th.temperature[k]);
                     }
-                    for k in 0..flow.len() {
-                        th.temperature[k] += h * flow[k] / tr.capacity[k];
+                    for ((t, f), c) in th.temperature.iter_mut().zip(&flow).zip(&tr.capacity) {
+                        *t += h * f / c;
                     }
                 }
             }

@@ -415,7 +415,9 @@ fn wall_candidates(
         .enumerate()
         .filter(|(_, m)| !m.removed)
         .collect();
-    let groups: Vec<(Vec<(u16, u32)>, Vec<u32>)> = (0..n.div_ceil(WALL_GROUP))
+    // per group: its particles' candidates one after the other, and their counts
+    type Group = (Vec<(u16, u32)>, Vec<u32>);
+    let groups: Vec<Group> = (0..n.div_ceil(WALL_GROUP))
         .into_par_iter()
         .map_init(
             || (Vec::new(), Vec::new()),
