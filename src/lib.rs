@@ -3,7 +3,8 @@
 //! The folders are the stages of the data flow (DESIGN.md §3):
 //! case file → [`case`] → [`setup`] (Scene) → every step: [`neighbor`] → [`contact`] →
 //! [`laws`] → [`heat`] → [`integrate`] → [`output`]; [`post`] renders results; [`pool`] keeps
-//! the worker threads of a multi-threaded run awake between the passes of a step.
+//! the worker threads of a multi-threaded run awake between the passes of a step and holds
+//! what the passes share to schedule and write in parallel.
 
 // `!(x > 0.0)` is how this crate refuses NaN together with the values out of range (a NaN
 // compares false either way): deliberate, not a comparison to be turned around

@@ -65,8 +65,9 @@ impl Particles {
         // the arrays in parallel, each gathered by one task: a build is a serial stretch of
         // the run otherwise (each gather is a copy, the same for any thread count). One
         // task per array rather than each array split over the threads: one fork-join
-        // instead of one per array (16 of them cost 0.14 ms of a 0.17 ms reordering on two
-        // threads in the hopper discharge)
+        // instead of one per array (up to 17). With the wall stage's reordering beside it
+        // (see `Simulation::rebuild`), 0.16–0.20 ms per build of the hopper discharge on two
+        // threads, against 0.14 + 0.11 ms for the split arrays and then the wall stage's
         fn take<'s, T: Copy + Send + Sync + 's>(
             s: &rayon::Scope<'s>,
             v: &'s mut Vec<T>,

@@ -64,7 +64,8 @@ impl<T> Copy for SlotWriter<T> {}
 // handled by one task, and `rev_pos` maps the pairs across blocks one-to-one onto the
 // slots, which `NeighborList::is_consistent` checks for a list read from a checkpoint;
 // walls: `near` holds distinct particles; remap: a new pair is the image of at most one old
-// pair; the reverse lists of a neighbour build: each pair across blocks has its own slot), and nobody else reads the buffer during the pass.
+// pair; the reverse lists of a neighbour build: each range of pairs has its own slots), and
+// nobody else reads the buffer during the pass.
 unsafe impl<T> Send for SlotWriter<T> {}
 unsafe impl<T> Sync for SlotWriter<T> {}
 impl<T> SlotWriter<T> {
