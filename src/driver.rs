@@ -40,6 +40,8 @@ pub struct RunSummary {
     /// Time per stage of the simulation, neighbour-list builds, and the time spent writing
     /// output (frames, rows, checkpoints).
     pub stage_times: crate::sim::StageTimes,
+    /// Neighbour-list builds of this run (a restart counts from its checkpoint, as `steps`
+    /// and the stage times do).
     pub builds: u64,
     pub output_seconds: f64,
 }
@@ -249,6 +251,7 @@ pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<Ru
     };
     let start = Instant::now();
     let step0 = sim.step;
+    let builds0 = if opts.restart { sim.nl.builds } else { 0 };
     // a status row to the files, and to the progress bar or the terminal
     let write_status = |sim: &Simulation, out: &mut Rows| -> Result<()> {
         let Some(row) = out.write(sim)? else {
@@ -342,7 +345,7 @@ pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<Ru
         interrupted,
         directory: dir,
         stage_times: sim.times,
-        builds: sim.nl.builds,
+        builds: sim.nl.builds - builds0,
         output_seconds: output_time.as_secs_f64(),
     })
 }

@@ -114,7 +114,7 @@ fn hopper_n_plus_restart_plus_n_equals_2n_bitwise() {
     let (one, two) = (scratch("restart-straight"), scratch("restart-split"));
     let full = small_case("hopper_short", 400, 0.2);
     let half = small_case("hopper_short", 400, 0.1);
-    run_in(&one, &full, false, false).unwrap();
+    let straight = run_in(&one, &full, false, false).unwrap();
     let first = run_in(&two, &half, false, false).unwrap();
     assert_eq!(first.steps, 10_000);
     let second = run_in(&two, &full, true, false).unwrap();
@@ -122,6 +122,9 @@ fn hopper_n_plus_restart_plus_n_equals_2n_bitwise() {
         second.steps, 10_000,
         "the restart continues from step 10,000"
     );
+    // the same builds in both: each part reports its own (not the checkpoint's as well)
+    assert!(first.builds > 1 && second.builds > 0);
+    assert_eq!(first.builds + second.builds, straight.builds);
     let (a, b) = (state(&one), state(&two));
     assert!(
         !a.removed.is_empty(),
