@@ -19,6 +19,7 @@ fn hertz_closed_form(e_star: f64, r_star: f64, m_star: f64, v: f64) -> (f64, f64
 }
 
 /// Two spheres of radius r at ±v along x. Returns the measured impact.
+#[allow(clippy::too_many_arguments)] // the material, the impact and the resolution of one test
 fn pp_impact(
     e: f64,
     nu: f64,
@@ -52,6 +53,7 @@ fn pp_impact(
 }
 
 /// A sphere falling at v onto a mesh wall (plane z = 0 of many triangles), rigid wall.
+#[allow(clippy::too_many_arguments)] // the material, the impact and the resolution of one test
 fn wall_impact(
     e: f64,
     nu: f64,

@@ -192,23 +192,23 @@ fn normal_impact_two_spheres_heat_is_restitution_loss_split_in_halves() {
     close("KE loss vs heat", run.ke_loss, q, 0.005);
     let cols = sim.tally.particle_columns;
     assert_eq!(sim.tally.to_walls(), 0.0, "no wall in the case");
-    for c in 1..6 {
+    for (c, col) in cols.iter().enumerate().skip(1) {
         assert!(
-            cols[c].abs() <= 1e-12 * q,
+            col.abs() <= 1e-12 * q,
             "column {} = {:e}, want 0",
             c + 1,
-            cols[c]
+            col
         );
     }
     let h = sim.particles.heating.as_ref().expect("track_heating = yes");
     let (a, b) = (sim.index_of(1).unwrap(), sim.index_of(2).unwrap());
-    for c in 1..6 {
+    for (c, (ha, hb)) in h[a].iter().zip(&h[b]).enumerate().skip(1) {
         assert!(
-            h[a][c].abs() <= 1e-12 * q && h[b][c].abs() <= 1e-12 * q,
+            ha.abs() <= 1e-12 * q && hb.abs() <= 1e-12 * q,
             "column {}: {:e} {:e}",
             c + 1,
-            h[a][c],
-            h[b][c]
+            ha,
+            hb
         );
     }
     close("particle 1 share = ½", h[a][0], 0.5 * q, 1e-12);
@@ -407,7 +407,7 @@ fn resting_sphere_relaxes_to_wall_temperature() {
     let mut worst: f64 = 0.0;
     while sim.time - start < 2.0 * tau {
         sim.step().unwrap();
-        if sim.step % 100 == 0 {
+        if sim.step.is_multiple_of(100) {
             let t = sim.time - start;
             let got = (sim.particles.thermal.as_ref().unwrap().temperature[0] - t_w) / (t0 - t_w);
             let want = (-t / tau).exp();
@@ -482,6 +482,7 @@ fn stacked_spheres_conserve_thermal_energy() {
 }
 
 /// 300 (or `count`) spheres thrown into an open steel box, friction 0.5, all heating on.
+#[allow(clippy::too_many_arguments)] // the scene's knobs, named at each call
 fn pile(
     tag: &str,
     count: usize,
@@ -709,13 +710,13 @@ fn tracked_wall_temperature_is_received_energy_over_capacity() {
     );
     let area = &tr.meshes[0].topo.area;
     let (mut worst, mut heated, mut max_dt): (f64, usize, f64) = (0.0, 0, 0.0);
-    for k in 0..area.len() {
+    for (k, &area_k) in area.iter().enumerate() {
         assert_eq!(
             wt.conduction[k], 0.0,
             "triangle {k}: conduction with λ_wall = 0"
         );
         let q = wt.heat_received[k][0] + wt.heat_received[k][1] + wt.heat_received[k][2];
-        let want = q / (rho_w * c_w * thick * area[k]);
+        let want = q / (rho_w * c_w * thick * area_k);
         let got = wt.temperature[k] - t0;
         if q == 0.0 {
             assert_eq!(got, 0.0, "triangle {k} warmed without heat");
