@@ -17,6 +17,10 @@ use std::path::Path;
 /// Attempts per particle before the insertion gives up.
 const ATTEMPTS_PER_PARTICLE: usize = 2000;
 
+/// Failed attempts in a row after which the region counts as full (a fraction of a second;
+/// a region that still takes a sphere in this many tries takes it in far fewer).
+const STALL_ATTEMPTS: usize = 200_000;
+
 enum Shape {
     Box {
         lo: V3,
@@ -64,6 +68,30 @@ fn max_radius(d: &RadiusDistribution) -> f64 {
             .as_ref()
             .map(|l| l.iter().map(|p| p[0]).fold(0.0, f64::max)))
         .unwrap_or(0.0)
+}
+
+/// The smallest radius the distribution can draw (discrete: of the radii with a positive
+/// weight).
+fn min_radius(d: &RadiusDistribution) -> f64 {
+    d.constant
+        .or(d.uniform.map(|u| u[0]))
+        .or(d.discrete.as_ref().map(|l| {
+            l.iter()
+                .filter(|p| p[1] > 0.0)
+                .map(|p| p[0])
+                .fold(f64::INFINITY, f64::min)
+        }))
+        .unwrap_or(0.0)
+}
+
+impl Shape {
+    /// Volume of the region (m³).
+    fn volume(&self) -> f64 {
+        match self {
+            Shape::Box { lo, hi } => (hi - lo).iter().map(|e| e.max(0.0)).product(),
+            Shape::Cyl { r, lo, hi, .. } => std::f64::consts::PI * r * r * (hi - lo).max(0.0),
+        }
+    }
 }
 
 /// The triangle closest to the sphere (centre `x`, radius `r`) among those it overlaps,
@@ -148,6 +176,24 @@ pub fn insert(
             "radii must be positive".to_string(),
         )));
     }
+    // a count whose spheres cannot fit by volume alone (however packed: their volume is at
+    // most the region's) is refused at once, before the attempts (which would take hours
+    // for a mistyped count) and before any memory is reserved for it
+    let r_min = min_radius(&ins.radius);
+    let (least, room) = (
+        ins.count as f64 * 4.0 / 3.0 * std::f64::consts::PI * r_min.powi(3),
+        shape.volume(),
+    );
+    if least > room {
+        return Err(Error::Case(CaseError::invalid(
+            file,
+            key("count"),
+            format!(
+                "{} spheres of radius at least {r_min:.3e} m have a volume of at least {least:.3e} m³, more than the region's {room:.3e} m³; lower the count or enlarge the region (random insertion fills about a third of a region)",
+                ins.count
+            ),
+        )));
+    }
     let h = 2.0 * r_big;
     let cell = |p: &V3| {
         (
@@ -167,9 +213,11 @@ pub fn insert(
     let mut rng = Pcg64::seed_from_u64(ins.seed.unwrap_or(1));
     let mut placed = Vec::with_capacity(ins.count);
     let mut cands = Vec::new();
-    let mut attempts = 0usize;
+    let (mut attempts, mut last_placed) = (0usize, 0usize);
     while placed.len() < ins.count {
-        if attempts > ATTEMPTS_PER_PARTICLE * ins.count.max(1) {
+        if attempts > ATTEMPTS_PER_PARTICLE * ins.count.max(1)
+            || attempts - last_placed > STALL_ATTEMPTS
+        {
             return Err(Error::Case(CaseError::invalid(
                 file,
                 key("count"),
@@ -263,6 +311,7 @@ pub fn insert(
         all.push((x, r));
         grid.entry(cell(&x)).or_default().push(all.len() - 1);
         placed.push((x, r));
+        last_placed = attempts;
     }
     Ok(placed)
 }

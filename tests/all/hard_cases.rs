@@ -996,6 +996,53 @@ fn large_initial_overlap_is_an_error_naming_the_particles() {
     );
 }
 
+/// An insertion that cannot fit: a count whose spheres' volume alone exceeds the region's
+/// is refused before any attempt, with both volumes; a count below that bound but above
+/// what random insertion can place (about a third of the volume: the jamming of random
+/// sequential addition) is refused once the region stops taking spheres; a count well
+/// below fits. All in well under a second (a mistyped count used to try for hours).
+#[test]
+fn an_insertion_that_cannot_fit_is_refused_naming_the_count() {
+    let dir = scratch("hard-insertion");
+    // a 10 mm cube and spheres of radius 1 mm: at most 1e-6 / (4/3 π 1e-9) = 238 by volume
+    let case = |count: usize| {
+        format!(
+            "{h}{m}{i}[[insertion]]\nregion = {{ box = {{ min = [0.0, 0.0, 0.0], max = [0.01, 0.01, 0.01] }} }}\ncount = {count}\nradius = {{ constant = 0.001 }}\nmaterial = \"g\"\n",
+            h = header(1.0, 0.0, 0.5),
+            m = tmat("g", 1e7, 2500.0, 1.0, 840.0),
+            i = interaction("g", "g", 0.5, 0.5),
+        )
+    };
+    let bound = 1e-6 / (4.0 / 3.0 * std::f64::consts::PI * 1e-9);
+    let msg = refused(&dir, &case(bound.ceil() as usize));
+    assert_names(
+        &msg,
+        &[
+            "`insertion[0].count`",
+            "239 spheres of radius at least 1.000e-3 m have a volume of at least 1.001e-6 m³, more than the region's 1.000e-6 m³",
+        ],
+    );
+    // centres within [r, 9 mm]: an 8 mm cube of centres, spheres 2 mm across; random
+    // insertion jams well below the volume bound
+    let msg = refused(&dir, &case(bound.floor() as usize));
+    assert_names(&msg, &["`insertion[0].count`", "of 238 particles fit"]);
+    let placed: usize = msg
+        .split("only ")
+        .nth(1)
+        .and_then(|t| t.split(' ').next())
+        .and_then(|n| n.parse().ok())
+        .expect("the count placed");
+    // the jamming density of random sequential addition of equal spheres is 0.38 (Torquato,
+    // Uche & Stillinger 2006, Phys. Rev. E 74, 061308); the walls lower it in a small box
+    let fraction = placed as f64 / bound;
+    assert!(
+        (0.15..0.40).contains(&fraction),
+        "{placed} placed: {fraction:.3} of the region's volume"
+    );
+    let scene = try_scene(&dir, &case(placed / 2)).expect("half the jammed count fits");
+    assert_eq!(scene.particles.len(), placed / 2);
+}
+
 /// Newton's third law for the pair contacts, with pairs inside a block of the pair pass
 /// (shares added in place) and across blocks (reverse slots) both present: two clouds of
 /// 700 spheres each (hertz + history, friction, no gravity, no walls) thrown into each
