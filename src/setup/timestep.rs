@@ -34,6 +34,16 @@ pub const SAFE_RAYLEIGH_FRACTION: f64 = 0.25;
 pub const SAFE_STEPS_PER_CONTACT: f64 = 8.0;
 pub const DEFAULT_RAYLEIGH_FRACTION: f64 = 0.15;
 pub const DEFAULT_STEPS_PER_CONTACT: f64 = 20.0;
+/// A speed for a message (m/s): three decimals, or three significant digits with an
+/// exponent when it is absurdly large.
+fn speed(v: f64) -> String {
+    if v.abs() < 1e6 {
+        format!("{v:.3}")
+    } else {
+        format!("{v:.3e}")
+    }
+}
+
 /// Share of the travel limit [`MAX_TRAVEL_FRACTION`] that `auto` uses at `v_max`.
 pub const AUTO_TRAVEL_SHARE: f64 = 0.5;
 /// Largest overlap of an elastic impact at `v_max`, as a fraction of the smaller radius.
@@ -179,22 +189,37 @@ pub fn analyse(
     } else {
         0.0
     };
-    let wall_speed = meshes
+    // the fastest wall point, and its mesh
+    let (wall_speed, fastest) = meshes
         .iter()
         .map(|m| {
-            m.motion
+            let v = m
+                .motion
                 .rotation
                 .map(|r| r.omega.abs() * m.reach)
                 .unwrap_or(0.0)
                 + m.motion
                     .translation
                     .map(|t| t.velocity.norm())
-                    .unwrap_or(0.0)
+                    .unwrap_or(0.0);
+            (v, Some(m.id.as_str()))
         })
-        .fold(0.0, f64::max);
+        .fold((0.0, None), |a, b| if b.0 > a.0 { b } else { a });
     let v_max = s
         .max_velocity
         .unwrap_or((vmax0 + fall + wall_speed).max(0.1));
+    // where v_max comes from, for the messages that refuse a case because of it
+    let v_origin = match (s.max_velocity, fastest) {
+        (Some(_), _) => "simulation.max_velocity".to_string(),
+        (None, wall) => format!(
+            "initial speeds {} + free fall over the domain {} + walls {}{} m/s, at least 0.1",
+            speed(vmax0),
+            speed(fall),
+            speed(wall_speed),
+            wall.map(|id| format!(" (mesh \"{id}\")"))
+                .unwrap_or_default()
+        ),
+    };
     let mass =
         |m: usize, r: f64| materials[m].density * 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
     let too_deep = |a: usize, what: String, r_small: f64, delta: f64| {
@@ -203,8 +228,9 @@ pub fn analyse(
             file,
             format!("material[{a}].youngsModulus"),
             format!(
-                "an elastic impact of \"{}\" particles {what} at v_max = {v_max:.3} m/s would overlap by {delta:.3e} m = {:.2} of the radius {r_small:.3e} m (limit {MAX_IMPACT_OVERLAP}): a sphere would pass through a thin wall and the contact law is far outside its range; use a stiffer material (youngsModulus = {:e} Pa now) or lower speeds, or give the real largest speed as simulation.max_velocity",
+                "an elastic impact of \"{}\" particles {what} at v_max = {} m/s ({v_origin}) would overlap by {delta:.3e} m = {:.2} of the radius {r_small:.3e} m (limit {MAX_IMPACT_OVERLAP}): a sphere would pass through a thin wall and the contact law is far outside its range; use a stiffer material (youngsModulus = {:e} Pa now) or lower speeds, or give the real largest speed as simulation.max_velocity",
                 mp.name,
+                speed(v_max),
                 delta / r_small,
                 mp.youngs
             ),
@@ -299,8 +325,9 @@ pub fn analyse(
                 )));
             }
             if *dt > safe {
+                let v = speed(v_max);
                 let msg = format!(
-                    "{dt:.4e} s is above the safe limit {safe:.4e} s = min({SAFE_RAYLEIGH_FRACTION} × Rayleigh time {t_r:.4e} s, Hertz contact time {t_h:.4e} s / {SAFE_STEPS_PER_CONTACT} at {v_max:.3} m/s, time {travel:.4e} s to travel {MAX_TRAVEL_FRACTION} of the smallest radius at {v_max:.3} m/s); use a smaller timestep, \"auto\", or allow_unsafe_timestep = true"
+                    "{dt:.4e} s is above the safe limit {safe:.4e} s = min({SAFE_RAYLEIGH_FRACTION} × Rayleigh time {t_r:.4e} s, Hertz contact time {t_h:.4e} s / {SAFE_STEPS_PER_CONTACT} at {v} m/s, time {travel:.4e} s to travel {MAX_TRAVEL_FRACTION} of the smallest radius at {v} m/s; v_max = {v_origin}); use a smaller timestep, \"auto\", or allow_unsafe_timestep = true"
                 );
                 if s.allow_unsafe_timestep.unwrap_or(false) {
                     warnings.push(format!("simulation.timestep: {msg}"));

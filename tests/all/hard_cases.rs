@@ -138,6 +138,36 @@ fn impact_case(dir: &Path, e: f64, rho: f64) -> String {
     )
 }
 
+/// A wall speed far beyond any contact law (a plate spinning at 1e300 rad/s): refused
+/// before the run, and the message says that v_max comes from that mesh, in a readable
+/// number (it used to print v_max with 300 digits and not say where it came from).
+#[test]
+fn an_absurd_wall_speed_is_refused_naming_the_mesh() {
+    let dir = scratch("hard-wall-speed");
+    let text = impact_case(&dir, 2e11, 7800.0).replace(
+        "file = \"plate.stl\"\n",
+        "file = \"plate.stl\"\nmotion = { rotation = { axis = [0.0, 0.0, 1.0], origin = [0.0, 0.0, 0.0], angular_velocity = 1e300 } }\n",
+    );
+    let msg = refused(&dir, &text);
+    assert_names(
+        &msg,
+        &[
+            "`material[0].youngsModulus`",
+            "(initial speeds 50.000 + free fall over the domain 0.000 + walls ",
+            "(mesh \"plate\") m/s",
+        ],
+    );
+    let v: f64 = msg
+        .split("v_max = ")
+        .nth(1)
+        .and_then(|t| t.split(' ').next())
+        .and_then(|t| t.parse().ok())
+        .expect("v_max in the message");
+    // the plate's corners at 0.05 √2 m from the axis
+    assert!(v > 1e298 && v.is_finite(), "v_max {v:e}");
+    assert!(msg.len() < 1000, "{} characters: {msg}", msg.len());
+}
+
 #[test]
 fn fifty_m_s_impact_on_a_thin_plate_bounces_or_is_refused() {
     let r = 0.005;
@@ -155,7 +185,7 @@ fn fifty_m_s_impact_on_a_thin_plate_bounces_or_is_refused() {
             "case.toml",
             "`material[0].youngsModulus`",
             "on mesh \"plate\"",
-            "v_max = 50.000 m/s",
+            "v_max = 50.000 m/s (initial speeds 50.000 + free fall over the domain",
             "limit 0.5",
             "pass through a thin wall",
         ],
