@@ -190,7 +190,8 @@ pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<Ru
         if dir.join("status.csv").exists() && !opts.overwrite {
             return Err(Error::io(&dir, "holds the output of an earlier run; choose another --output directory, pass --overwrite, or continue it with --restart"));
         }
-        std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
+        std::fs::create_dir_all(&dir)
+            .map_err(|e| Error::io(&dir, format!("cannot create the output directory: {e}")))?;
         // a checkpoint of the run being replaced must not be continued later
         let old = dir.join(checkpoint::CHECKPOINT_FILE);
         if old.exists() {

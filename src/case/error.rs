@@ -5,11 +5,11 @@ use std::path::PathBuf;
 #[derive(Debug, thiserror::Error)]
 pub enum CaseError {
     /// The file cannot be read.
-    #[error("{file}: cannot read the case file: {source}")]
+    /// (`cause` is in the message, not the error chain: printed once)
+    #[error("{file}: cannot read the case file: {cause}")]
     Io {
         file: PathBuf,
-        #[source]
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     /// TOML syntax or shape (unknown key, wrong type, missing key), with the location.
     #[error("{file}: {message}")]

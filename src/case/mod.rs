@@ -26,9 +26,9 @@ pub struct Case {
 
 /// Read, parse and validate a case file.
 pub fn load_case(path: &Path) -> Result<Case, CaseError> {
-    let text = std::fs::read_to_string(path).map_err(|source| CaseError::Io {
+    let text = std::fs::read_to_string(path).map_err(|cause| CaseError::Io {
         file: path.to_path_buf(),
-        source,
+        cause,
     })?;
     parse_case(&text, path)
 }

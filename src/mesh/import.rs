@@ -77,11 +77,11 @@ pub struct DoctorReport {
 pub enum MeshError {
     #[error("{file}: {message}")]
     Invalid { file: PathBuf, message: String },
-    #[error("{file}: cannot read: {source}")]
+    /// (`cause` is in the message, not the error chain: printed once)
+    #[error("{file}: cannot read: {cause}")]
     Io {
         file: PathBuf,
-        #[source]
-        source: std::io::Error,
+        cause: std::io::Error,
     },
 }
 
@@ -129,9 +129,9 @@ pub fn mesh_info(path: &Path) -> Result<String, MeshError> {
 /// Read the triangles of an STL file (m as written, `f32` converted to `f64`, `-0.0`
 /// canonicalised to `0.0`) and the detected format (`"ascii"` or `"binary"`).
 pub fn read_stl_triangles(path: &Path) -> Result<(Vec<Triangle>, &'static str), MeshError> {
-    let bytes = std::fs::read(path).map_err(|source| MeshError::Io {
+    let bytes = std::fs::read(path).map_err(|cause| MeshError::Io {
         file: path.to_path_buf(),
-        source,
+        cause,
     })?;
     parse_stl_bytes(&bytes).map_err(|m| invalid(path, m))
 }

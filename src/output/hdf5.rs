@@ -78,17 +78,16 @@ pub struct WallFrame<'a> {
 pub enum OutputError {
     #[error("{}: result file already exists (use overwrite to replace it)", path.display())]
     AlreadyExists { path: PathBuf },
-    #[error("{}: {source}", path.display())]
+    /// (`cause` is in the message, not the error chain: printed once; also below)
+    #[error("{}: {cause}", path.display())]
     Io {
         path: PathBuf,
-        #[source]
-        source: std::io::Error,
+        cause: std::io::Error,
     },
-    #[error("{}: HDF5: {source}", path.display())]
+    #[error("{}: HDF5: {cause}", path.display())]
     Hdf5 {
         path: PathBuf,
-        #[source]
-        source: hdf5_pure::Error,
+        cause: hdf5_pure::Error,
     },
     /// The data handed to the writer, or found in the file, is not what the layout says.
     #[error("{}: {message}", path.display())]
@@ -111,16 +110,16 @@ impl OutputError {
 }
 
 fn h5err(path: &Path) -> impl Fn(hdf5_pure::Error) -> OutputError + '_ {
-    move |source| OutputError::Hdf5 {
+    move |cause| OutputError::Hdf5 {
         path: path.to_path_buf(),
-        source,
+        cause,
     }
 }
 
 fn ioerr(path: &Path) -> impl Fn(std::io::Error) -> OutputError + '_ {
-    move |source| OutputError::Io {
+    move |cause| OutputError::Io {
         path: path.to_path_buf(),
-        source,
+        cause,
     }
 }
 
@@ -332,7 +331,7 @@ impl ResultWriter {
         if !h5_path.exists() {
             return Err(OutputError::Io {
                 path: h5_path,
-                source: std::io::Error::new(std::io::ErrorKind::NotFound, "no result to append to"),
+                cause: std::io::Error::new(std::io::ErrorKind::NotFound, "no result to append to"),
             });
         }
         let scan = scan_file(&h5_path)?;
@@ -687,7 +686,7 @@ fn open_read(path: &Path) -> Result<File, OutputError> {
     if !path.exists() {
         return Err(OutputError::Io {
             path: path.to_path_buf(),
-            source: std::io::Error::new(std::io::ErrorKind::NotFound, "no such result file"),
+            cause: std::io::Error::new(std::io::ErrorKind::NotFound, "no such result file"),
         });
     }
     File::open_streaming(path).map_err(h5err(path))

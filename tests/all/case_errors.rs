@@ -272,3 +272,24 @@ fn an_output_interval_below_the_time_step_is_warned_about() {
         "{w}"
     );
 }
+
+/// A file that cannot be read: the message names it and gives the system's reason once,
+/// also as the command line prints it (the error with its chain of causes, `{:#}`).
+#[test]
+fn an_unreadable_file_is_named_with_its_reason_once() {
+    let missing = std::env::temp_dir().join("thermogran-test-no-such-case.toml");
+    let case = thermogran::case::load_case(&missing).expect_err("no such file");
+    let stl = thermogran::mesh::import::read_stl_triangles(&missing.with_extension("stl"))
+        .expect_err("no such file");
+    for (msg, name) in [
+        (format!("{:#}", anyhow::Error::new(case)), "toml"),
+        (format!("{:#}", anyhow::Error::new(stl)), "stl"),
+    ] {
+        assert!(
+            msg.contains(&format!("thermogran-test-no-such-case.{name}")),
+            "{msg}"
+        );
+        // ENOENT's reason, once
+        assert_eq!(msg.matches("(os error 2)").count(), 1, "{msg}");
+    }
+}
