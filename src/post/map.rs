@@ -179,7 +179,7 @@ pub enum MapError {
     BadRange { path: PathBuf, lo: f64, hi: f64 },
     #[error("map {}: invalid view: {reason}", .path.display())]
     BadView { path: PathBuf, reason: String },
-    #[error("map {}: image size {width}x{height} is too small (at least {MIN_W}x{MIN_H})", .path.display())]
+    #[error("map {}: image size {width}x{height} is out of range (at least {MIN_W}x{MIN_H}, at most {MAX_SIDE}x{MAX_SIDE})", .path.display())]
     BadSize {
         path: PathBuf,
         width: u32,
@@ -195,6 +195,9 @@ pub enum MapError {
 
 const MIN_W: u32 = 200;
 const MIN_H: u32 = 150;
+/// Largest side (pixels): 16384² RGB is 0.8 GB in memory; the drawing backend's byte
+/// offsets overflow not far above (100000² panicked inside it).
+const MAX_SIDE: u32 = 16384;
 /// |n·axis| at and above which a triangle is an end cap (not part of the mantle).
 const CAP_COS: f64 = 0.9;
 
@@ -389,7 +392,7 @@ fn validate(req: &MapRequest, out: &Path) -> Result<(), MapError> {
     if !is_png {
         return Err(MapError::NotPng { path: path() });
     }
-    if req.width < MIN_W || req.height < MIN_H {
+    if req.width < MIN_W || req.height < MIN_H || req.width.max(req.height) > MAX_SIDE {
         return Err(MapError::BadSize {
             path: path(),
             width: req.width,

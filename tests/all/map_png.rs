@@ -312,6 +312,11 @@ fn explicit_views_and_sizes() {
     req.width = 199;
     let e = render_map(&req, &out("too_small.png")).unwrap_err();
     assert!(matches!(e, MapError::BadSize { .. }), "{e}");
+    // far too large: refused with the rule, not a panic of the drawing backend (or 30 GB)
+    (req.width, req.height) = (100_000, 100_000);
+    let e = render_map(&req, &out("too_large.png")).unwrap_err();
+    assert!(matches!(e, MapError::BadSize { .. }), "{e}");
+    assert!(e.to_string().contains("at most 16384x16384"), "{e}");
 }
 
 #[test]
