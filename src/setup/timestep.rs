@@ -34,16 +34,6 @@ pub const SAFE_RAYLEIGH_FRACTION: f64 = 0.25;
 pub const SAFE_STEPS_PER_CONTACT: f64 = 8.0;
 pub const DEFAULT_RAYLEIGH_FRACTION: f64 = 0.15;
 pub const DEFAULT_STEPS_PER_CONTACT: f64 = 20.0;
-/// A speed for a message (m/s): three decimals, or three significant digits with an
-/// exponent when it is absurdly large.
-fn speed(v: f64) -> String {
-    if v.abs() < 1e6 {
-        format!("{v:.3}")
-    } else {
-        format!("{v:.3e}")
-    }
-}
-
 /// Share of the travel limit [`MAX_TRAVEL_FRACTION`] that `auto` uses at `v_max`.
 pub const AUTO_TRAVEL_SHARE: f64 = 0.5;
 /// Largest overlap of an elastic impact at `v_max`, as a fraction of the smaller radius.
@@ -146,6 +136,16 @@ impl NormalLaws {
                 v * (m / k_n).sqrt()
             }
         }
+    }
+}
+
+/// A speed for a message (m/s): three decimals, or three significant digits with an
+/// exponent when it is absurdly large.
+fn speed(v: f64) -> String {
+    if v.abs() < 1e6 {
+        format!("{v:.3}")
+    } else {
+        format!("{v:.3e}")
     }
 }
 
