@@ -366,8 +366,15 @@ fn resume(scene: &Scene, dir: &std::path::Path) -> Result<(Simulation, Frames, R
     let mut a = earlier.file.clone();
     a.simulation.end_time = scene.case.file.simulation.end_time;
     if format!("{a:?}") != format!("{:?}", scene.case.file) {
+        let which = crate::case::first_difference(
+            &ck.case_text,
+            &scene.case.text,
+            &["simulation.end_time"],
+        )
+        .map(|k| format!(" (first at `{k}`)"))
+        .unwrap_or_default();
         return Err(Error::Output(format!(
-            "{}: the case differs from the one the checkpoint was written with; a restart may change only simulation.end_time",
+            "{}: the case differs from the one the checkpoint was written with{which}; a restart may change only simulation.end_time",
             ck_path.display()
         )));
     }

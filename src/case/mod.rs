@@ -48,3 +48,75 @@ pub fn parse_case(text: &str, path: &Path) -> Result<Case, CaseError> {
         dir,
     })
 }
+
+/// The first key (dotted path, as in the messages: `interaction[0].coefficientFriction`)
+/// whose value differs between two case texts, in key order, skipping the keys in `skip`;
+/// `None` if they hold the same values (or either does not parse). Formatting and comments
+/// do not count, but `1` and `1.0` do.
+pub fn first_difference(a: &str, b: &str, skip: &[&str]) -> Option<String> {
+    fn walk(
+        a: Option<&toml::Value>,
+        b: Option<&toml::Value>,
+        path: &str,
+        skip: &[&str],
+    ) -> Option<String> {
+        use toml::Value;
+        if skip.contains(&path) {
+            return None;
+        }
+        match (a, b) {
+            (Some(Value::Table(x)), Some(Value::Table(y))) => {
+                let mut keys: Vec<&String> = x.keys().chain(y.keys()).collect();
+                keys.sort();
+                keys.dedup();
+                keys.into_iter().find_map(|k| {
+                    let p = if path.is_empty() {
+                        k.clone()
+                    } else {
+                        format!("{path}.{k}")
+                    };
+                    walk(x.get(k), y.get(k), &p, skip)
+                })
+            }
+            (Some(Value::Array(x)), Some(Value::Array(y))) => (0..x.len().max(y.len()))
+                .find_map(|i| walk(x.get(i), y.get(i), &format!("{path}[{i}]"), skip)),
+            (x, y) if x == y => None,
+            _ => Some(path.to_string()),
+        }
+    }
+    let a: toml::Value = toml::from_str(a).ok()?;
+    let b: toml::Value = toml::from_str(b).ok()?;
+    walk(Some(&a), Some(&b), "", skip)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::first_difference;
+
+    #[test]
+    fn first_difference_names_the_first_changed_key_in_key_order() {
+        let a = "[simulation]\nend_time = 1.0\n# a comment\n[[mesh]]\nid = \"a\"\n[[mesh]]\nid = \"b\"\n";
+        // formatting, comments and the skipped key do not count
+        let same =
+            "[simulation]\nend_time   =   2.0\n[[mesh]]\nid = \"a\"\n\n[[mesh]]\nid = \"b\"\n";
+        assert_eq!(first_difference(a, same, &["simulation.end_time"]), None);
+        assert_eq!(
+            first_difference(a, same, &[]).as_deref(),
+            Some("simulation.end_time")
+        );
+        let changed = a.replace("id = \"b\"", "id = \"c\"");
+        assert_eq!(
+            first_difference(a, &changed, &[]).as_deref(),
+            Some("mesh[1].id")
+        );
+        // a table or entry that only one has
+        let more = format!("{a}[[mesh]]\nid = \"d\"\n");
+        assert_eq!(first_difference(a, &more, &[]).as_deref(), Some("mesh[2]"));
+        let key = a.replace("[simulation]\n", "[simulation]\nskin = 0.1\n");
+        assert_eq!(
+            first_difference(&key, a, &[]).as_deref(),
+            Some("simulation.skin")
+        );
+        assert_eq!(first_difference(a, "not = [toml", &[]), None);
+    }
+}

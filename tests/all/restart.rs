@@ -173,6 +173,17 @@ fn restart_refuses_a_changed_case_a_missing_checkpoint_and_a_finished_run() {
     let changed = text.replace("coefficientFriction = 0.5", "coefficientFriction = 0.3");
     let e = run_in(&dir, &changed, true, false).unwrap_err().to_string();
     assert!(e.contains("may change only simulation.end_time"), "{e}");
+    let k = text
+        .split("[[interaction]]")
+        .position(|part| part.contains("coefficientFriction = 0.5"))
+        .expect("an interaction with friction 0.5")
+        - 1;
+    assert!(
+        e.contains(&format!(
+            "(first at `interaction[{k}].coefficientFriction`)"
+        )),
+        "{e}"
+    );
     // a checkpoint that decodes but whose arrays disagree (one particle's 1/m missing) is
     // refused before the run, not an index panic during it
     let longer = small_case("drum_short", 50, 0.004);
