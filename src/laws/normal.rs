@@ -73,8 +73,9 @@ pub struct Hooke {
 }
 
 impl Hooke {
+    /// Normal stiffness (N/m), independent of the overlap.
     #[inline(always)]
-    fn k_n(&self, p: &PairCoeff, r_star: f64, m_star: f64) -> f64 {
+    pub fn k_n(&self, p: &PairCoeff, r_star: f64, m_star: f64) -> f64 {
         let v = self.characteristic_velocity;
         let sr = r_star.sqrt();
         16.0 / 15.0 * sr * p.y_star * (15.0 * m_star * v * v / (16.0 * sr * p.y_star)).powf(0.2)

@@ -23,7 +23,7 @@ use crate::case::schema::{CaseFile, Timestep};
 use crate::case::CaseError;
 use crate::error::{Error, Result};
 use crate::integrate::MAX_TRAVEL_FRACTION;
-use crate::laws::normal::{Hooke, NormalLaw};
+use crate::laws::normal::Hooke;
 use crate::laws::pair::PairCoeff;
 use crate::laws::V3;
 use crate::mesh::wall::WallMesh;
@@ -131,9 +131,7 @@ impl NormalLaws {
                 let law = Hooke {
                     characteristic_velocity: self.hooke_velocity,
                 };
-                // k_n does not depend on δ: evaluate at any overlap
-                let k_n = law.coeffs(pc, r, r, m).k_t;
-                v * (m / k_n).sqrt()
+                v * (m / law.k_n(pc, r, m)).sqrt()
             }
         }
     }
