@@ -70,17 +70,14 @@ fn max_radius(d: &RadiusDistribution) -> f64 {
         .unwrap_or(0.0)
 }
 
-/// The smallest radius the distribution can draw (discrete: of the radii with a positive
-/// weight).
+/// The smallest radius the distribution can draw (the weights are positive: see validation).
 fn min_radius(d: &RadiusDistribution) -> f64 {
     d.constant
         .or(d.uniform.map(|u| u[0]))
-        .or(d.discrete.as_ref().map(|l| {
-            l.iter()
-                .filter(|p| p[1] > 0.0)
-                .map(|p| p[0])
-                .fold(f64::INFINITY, f64::min)
-        }))
+        .or(d
+            .discrete
+            .as_ref()
+            .map(|l| l.iter().map(|p| p[0]).fold(f64::INFINITY, f64::min)))
         .unwrap_or(0.0)
 }
 

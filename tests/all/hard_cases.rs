@@ -44,6 +44,11 @@ fn assert_names(msg: &str, parts: &[&str]) {
     }
 }
 
+/// The number that follows the first `marker` in `msg` (up to the next space).
+fn number_after(msg: &str, marker: &str) -> Option<f64> {
+    msg.split(marker).nth(1)?.split(' ').next()?.parse().ok()
+}
+
 fn write_mesh(dir: &Path, name: &str, raw: &RawMesh) {
     write_binary_stl(&dir.join(format!("{name}.stl")), raw, name).unwrap();
 }
@@ -157,14 +162,13 @@ fn an_absurd_wall_speed_is_refused_naming_the_mesh() {
             "(mesh \"plate\") m/s",
         ],
     );
-    let v: f64 = msg
-        .split("v_max = ")
-        .nth(1)
-        .and_then(|t| t.split(' ').next())
-        .and_then(|t| t.parse().ok())
-        .expect("v_max in the message");
-    // the plate's corners at 0.05 √2 m from the axis
-    assert!(v > 1e298 && v.is_finite(), "v_max {v:e}");
+    let v = number_after(&msg, "v_max = ").expect("v_max in the message");
+    // the plate's corners at 0.05 √2 m from the axis, printed to four digits
+    let want = 1e300 * 0.05 * 2f64.sqrt();
+    assert!(
+        (v - want).abs() <= 1e-3 * want,
+        "v_max {v:e}, want {want:e}"
+    );
     assert!(msg.len() < 1000, "{} characters: {msg}", msg.len());
 }
 
@@ -1056,12 +1060,7 @@ fn an_insertion_that_cannot_fit_is_refused_naming_the_count() {
     // insertion jams well below the volume bound
     let msg = refused(&dir, &case(bound.floor() as usize));
     assert_names(&msg, &["`insertion[0].count`", "of 238 particles fit"]);
-    let placed: usize = msg
-        .split("only ")
-        .nth(1)
-        .and_then(|t| t.split(' ').next())
-        .and_then(|n| n.parse().ok())
-        .expect("the count placed");
+    let placed = number_after(&msg, "only ").expect("the count placed") as usize;
     // the jamming density of random sequential addition of equal spheres is 0.38 (Torquato,
     // Uche & Stillinger 2006, Phys. Rev. E 74, 061308); the walls lower it in a small box
     let fraction = placed as f64 / bound;
