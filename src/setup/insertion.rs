@@ -60,25 +60,19 @@ fn sample_radius(d: &RadiusDistribution, rng: &mut Pcg64) -> f64 {
     }
 }
 
-fn max_radius(d: &RadiusDistribution) -> f64 {
-    d.constant
-        .or(d.uniform.map(|u| u[1]))
-        .or(d
-            .discrete
-            .as_ref()
-            .map(|l| l.iter().map(|p| p[0]).fold(0.0, f64::max)))
-        .unwrap_or(0.0)
-}
-
-/// The smallest radius the distribution can draw (the weights are positive: see validation).
-fn min_radius(d: &RadiusDistribution) -> f64 {
-    d.constant
-        .or(d.uniform.map(|u| u[0]))
-        .or(d
-            .discrete
-            .as_ref()
-            .map(|l| l.iter().map(|p| p[0]).fold(f64::INFINITY, f64::min)))
-        .unwrap_or(0.0)
+/// The smallest and largest radius the distribution can draw (m; (0, 0) for none).
+fn radius_bounds(d: &RadiusDistribution) -> (f64, f64) {
+    if let Some(c) = d.constant {
+        (c, c)
+    } else if let Some([lo, hi]) = d.uniform {
+        (lo, hi)
+    } else if let Some(list) = &d.discrete {
+        list.iter().fold((f64::INFINITY, 0.0), |(lo, hi), p| {
+            (lo.min(p[0]), hi.max(p[0]))
+        })
+    } else {
+        (0.0, 0.0)
+    }
 }
 
 impl Shape {
@@ -165,7 +159,8 @@ pub fn insert(
             )))
         }
     };
-    let r_big = max_radius(&ins.radius).max(existing.radius.iter().cloned().fold(0.0, f64::max));
+    let (r_min, r_max) = radius_bounds(&ins.radius);
+    let r_big = r_max.max(existing.radius.iter().cloned().fold(0.0, f64::max));
     if !(r_big > 0.0) {
         return Err(Error::Case(CaseError::invalid(
             file,
@@ -176,7 +171,6 @@ pub fn insert(
     // a count whose spheres cannot fit by volume alone (however packed: their volume is at
     // most the region's) is refused at once, before the attempts (which would take hours
     // for a mistyped count) and before any memory is reserved for it
-    let r_min = min_radius(&ins.radius);
     let (least, room) = (
         ins.count as f64 * 4.0 / 3.0 * std::f64::consts::PI * r_min.powi(3),
         shape.volume(),
