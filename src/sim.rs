@@ -10,7 +10,7 @@ use crate::heat::{particles as heat_particles, Cold, Conduct, HeatMode, HeatTall
 use crate::integrate::{sweep, DriftFrame, Parts, SweepReport, MAX_TRAVEL_FRACTION};
 use crate::laws::normal::{Hertz, Hooke, NormalLaw};
 use crate::laws::pair::PairCoeff;
-use crate::laws::tangential::{History, NoHistory, TangentialLaw};
+use crate::laws::tangential::{History, NoHistory, TangentialCap, TangentialLaw};
 use crate::laws::V3;
 use crate::mesh::wall::WallMesh;
 use crate::neighbor::{spatial_order, NeighborList};
@@ -147,33 +147,41 @@ where
 
 fn pair_stage<N: NormalLaw, T: TangentialLaw>(
     law: N,
+    cap: TangentialCap,
     heat: Option<HeatSpec>,
 ) -> Box<dyn PairStageDyn> {
-    fn mk<N: NormalLaw, T: TangentialLaw, H: HeatMode>(law: N) -> Box<dyn PairStageDyn> {
-        Box::new(PairStage::<N, T, H>::new(law))
+    fn mk<N: NormalLaw, T: TangentialLaw, H: HeatMode>(
+        law: N,
+        cap: TangentialCap,
+    ) -> Box<dyn PairStageDyn> {
+        Box::new(PairStage::<N, T, H>::new(law, cap))
     }
     with_heat(
         heat,
-        || mk::<N, T, Cold>(law),
-        || mk::<N, T, Conduct>(law),
-        || mk::<N, T, Heated<false>>(law),
-        || mk::<N, T, Heated<true>>(law),
+        || mk::<N, T, Cold>(law, cap),
+        || mk::<N, T, Conduct>(law, cap),
+        || mk::<N, T, Heated<false>>(law, cap),
+        || mk::<N, T, Heated<true>>(law, cap),
     )
 }
 
 fn wall_stage<N: NormalLaw, T: TangentialLaw>(
     law: N,
+    cap: TangentialCap,
     heat: Option<HeatSpec>,
 ) -> Box<dyn WallStageDyn> {
-    fn mk<N: NormalLaw, T: TangentialLaw, H: HeatMode>(law: N) -> Box<dyn WallStageDyn> {
-        Box::new(WallStage::<N, T, H>::new(law))
+    fn mk<N: NormalLaw, T: TangentialLaw, H: HeatMode>(
+        law: N,
+        cap: TangentialCap,
+    ) -> Box<dyn WallStageDyn> {
+        Box::new(WallStage::<N, T, H>::new(law, cap))
     }
     with_heat(
         heat,
-        || mk::<N, T, Cold>(law),
-        || mk::<N, T, Conduct>(law),
-        || mk::<N, T, Heated<false>>(law),
-        || mk::<N, T, Heated<true>>(law),
+        || mk::<N, T, Cold>(law, cap),
+        || mk::<N, T, Conduct>(law, cap),
+        || mk::<N, T, Heated<false>>(law, cap),
+        || mk::<N, T, Heated<true>>(law, cap),
     )
 }
 
@@ -188,23 +196,23 @@ pub fn compose(
         characteristic_velocity: hooke_v,
     };
     let pp = match (pm.normal, pm.tangential) {
-        (NormalKind::Hertz, TangentialKind::History) => pair_stage::<Hertz, History>(Hertz, heat),
+        (NormalKind::Hertz, TangentialKind::History) => pair_stage::<Hertz, History>(Hertz, pm.cap, heat),
         (NormalKind::Hertz, TangentialKind::NoHistory) => {
-            pair_stage::<Hertz, NoHistory>(Hertz, heat)
+            pair_stage::<Hertz, NoHistory>(Hertz, pm.cap, heat)
         }
-        (NormalKind::Hooke, TangentialKind::History) => pair_stage::<Hooke, History>(hooke, heat),
+        (NormalKind::Hooke, TangentialKind::History) => pair_stage::<Hooke, History>(hooke, pm.cap, heat),
         (NormalKind::Hooke, TangentialKind::NoHistory) => {
-            pair_stage::<Hooke, NoHistory>(hooke, heat)
+            pair_stage::<Hooke, NoHistory>(hooke, pm.cap, heat)
         }
     };
     let wall = match (wm.normal, wm.tangential) {
-        (NormalKind::Hertz, TangentialKind::History) => wall_stage::<Hertz, History>(Hertz, heat),
+        (NormalKind::Hertz, TangentialKind::History) => wall_stage::<Hertz, History>(Hertz, wm.cap, heat),
         (NormalKind::Hertz, TangentialKind::NoHistory) => {
-            wall_stage::<Hertz, NoHistory>(Hertz, heat)
+            wall_stage::<Hertz, NoHistory>(Hertz, wm.cap, heat)
         }
-        (NormalKind::Hooke, TangentialKind::History) => wall_stage::<Hooke, History>(hooke, heat),
+        (NormalKind::Hooke, TangentialKind::History) => wall_stage::<Hooke, History>(hooke, wm.cap, heat),
         (NormalKind::Hooke, TangentialKind::NoHistory) => {
-            wall_stage::<Hooke, NoHistory>(hooke, heat)
+            wall_stage::<Hooke, NoHistory>(hooke, wm.cap, heat)
         }
     };
     (pp, wall)

@@ -4,6 +4,8 @@
 //! doc comments here and in `cases/README.md`. Values are checked in [`super::validate`];
 //! this layer only gives the shape.
 
+use crate::laws::registry::{NormalModel, TangentialModel};
+use crate::laws::tangential::TangentialCap;
 use serde::Deserialize;
 use std::collections::BTreeMap;
 
@@ -107,10 +109,13 @@ pub struct Interaction {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ContactModel {
-    /// `"hertz"` (default) or `"hooke"`.
-    pub normal: Option<String>,
-    /// `"history"` (default) or `"no_history"`.
-    pub tangential: Option<String>,
+    /// The normal law, default `"hertz"` (the names: [`NormalModel`]).
+    pub normal: Option<NormalModel>,
+    /// The tangential law, default `"history"` (the names: [`TangentialModel`]).
+    pub tangential: Option<TangentialModel>,
+    /// How Coulomb bounds the tangential force: `"coulomb"` (default: the whole force,
+    /// damping included, within `μ max(F_n, 0)`) or `"liggghts"` (LIGGGHTS's order).
+    pub tangential_cap: Option<TangentialCap>,
     /// Model settings, e.g. `heating_normal_hertz = "on"`; values are `"on"`/`"off"`.
     #[serde(default)]
     pub settings: BTreeMap<String, String>,

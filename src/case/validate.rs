@@ -7,6 +7,7 @@
 
 use super::schema::*;
 use super::{CaseError, CaseFile};
+use crate::laws::registry::{heating_settings, Named, NormalModel, TangentialModel};
 use std::collections::{BTreeSet, HashMap};
 use std::path::Path;
 
@@ -126,16 +127,6 @@ pub const STATUS_QUANTITIES: &[&str] = &[
     "contacts",
     "wall_contacts",
 ];
-
-/// Keys of a contact model's `settings`.
-pub const HEATING_SETTINGS: &[&str] = &[
-    "heating_normal_hertz",
-    "heating_normal_hooke",
-    "heating_tangential_history",
-];
-
-pub const NORMAL_MODELS: &[&str] = &["hertz", "hooke"];
-pub const TANGENTIAL_MODELS: &[&str] = &["history", "no_history"];
 
 type R = Result<(), CaseError>;
 
@@ -491,32 +482,13 @@ impl Checker<'_> {
             ("wall_contact_model", &file.wall_contact_model),
         ] {
             let Some(m) = model else { continue };
-            let normal = m.normal.as_deref().unwrap_or("hertz");
-            let tangential = m.tangential.as_deref().unwrap_or("history");
-            if !NORMAL_MODELS.contains(&normal) {
-                return Err(self.err(
-                    format!("{section}.normal"),
-                    format!(
-                        "unknown normal model \"{normal}\"; the normal models are {}{}",
-                        quoted_list(NORMAL_MODELS),
-                        did_you_mean(normal, NORMAL_MODELS)
-                    ),
-                ));
-            }
-            if !TANGENTIAL_MODELS.contains(&tangential) {
-                return Err(self.err(
-                    format!("{section}.tangential"),
-                    format!(
-                        "unknown tangential model \"{tangential}\"; the tangential models are {}{}",
-                        quoted_list(TANGENTIAL_MODELS),
-                        did_you_mean(tangential, TANGENTIAL_MODELS)
-                    ),
-                ));
-            }
+            let normal = m.normal.unwrap_or_default();
+            let tangential = m.tangential.unwrap_or_default();
+            let settings = heating_settings();
             for (key, value) in &m.settings {
                 let full = format!("{section}.settings.{key}");
-                if !HEATING_SETTINGS.contains(&key.as_str()) {
-                    let hint = match nearest(key, HEATING_SETTINGS) {
+                if !settings.contains(&key.as_str()) {
+                    let hint = match nearest(key, &settings) {
                         Some(n) => format!("; did you mean `{n}`?"),
                         None => String::new(),
                     };
@@ -524,7 +496,7 @@ impl Checker<'_> {
                         full,
                         format!(
                             "unknown setting `{key}`; the settings are {}{hint}",
-                            HEATING_SETTINGS
+                            settings
                                 .iter()
                                 .map(|s| format!("`{s}`"))
                                 .collect::<Vec<_>>()
@@ -538,21 +510,31 @@ impl Checker<'_> {
                         format!("must be \"on\" or \"off\" (found \"{value}\")"),
                     ));
                 }
-                let (belongs, what, model_key) = match key.as_str() {
-                    "heating_normal_hertz" => (normal == "hertz", "hertz", "normal"),
-                    "heating_normal_hooke" => (normal == "hooke", "hooke", "normal"),
-                    _ => (tangential == "history", "history", "tangential"),
-                };
-                if !belongs {
-                    let current = if model_key == "normal" {
-                        normal
+                // the law the key belongs to: this model's, or the one that has the key
+                let (belongs, model_key, current, owner) =
+                    if NormalModel::TABLE.iter().any(|e| e.0.heating_key() == key) {
+                        let owner = NormalModel::TABLE
+                            .iter()
+                            .find(|e| e.0.heating_key() == key)
+                            .map_or("", |e| e.1);
+                        (normal.heating_key() == key, "normal", normal.name(), owner)
                     } else {
-                        tangential
+                        let owner = TangentialModel::TABLE
+                            .iter()
+                            .find(|e| e.0.heating_key() == Some(key.as_str()))
+                            .map_or("", |e| e.1);
+                        (
+                            tangential.heating_key() == Some(key.as_str()),
+                            "tangential",
+                            tangential.name(),
+                            owner,
+                        )
                     };
+                if !belongs {
                     return Err(self.err(
                         full,
                         format!(
-                            "`{key}` belongs to the {model_key} model \"{what}\", but this model has {model_key} = \"{current}\"; remove `{key}` or set {model_key} = \"{what}\""
+                            "`{key}` belongs to the {model_key} model \"{owner}\", but this model has {model_key} = \"{current}\"; remove `{key}` or set {model_key} = \"{owner}\""
                         ),
                     ));
                 }

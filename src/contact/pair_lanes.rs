@@ -15,11 +15,13 @@
 //! gained nothing: the mispredicted branch per listed pair, not the arithmetic, was the
 //! cost; the pair stage now tests a batch of listed pairs without that branch first.
 
+use super::kernel::{contact, Geometry};
+pub use super::kernel::KernelCtx;
 use crate::heat::HeatMode;
-use crate::laws::conduction::{conductance, overlap_circle_sq_spheres};
-use crate::laws::normal::{normal_force, NormalLaw};
+use crate::laws::conduction::overlap_circle_sq_spheres;
+use crate::laws::normal::NormalLaw;
 use crate::laws::pair::PairCoeff;
-use crate::laws::tangential::{history_step, no_history_force, TangentialLaw};
+use crate::laws::tangential::TangentialLaw;
 use crate::laws::V3;
 
 use super::pair_stage::PairHeat;
@@ -65,77 +67,67 @@ pub struct PairOut {
     pub stiff: f64,
 }
 
-/// The per-step settings the kernel reads.
-#[derive(Debug, Clone, Copy)]
-pub struct KernelCtx<N> {
-    pub law: N,
-    pub dt: f64,
-    pub clip: bool,
-    pub stiffness_work: bool,
-}
-
-/// One particle–particle contact (DESIGN.md §1.2–1.6), overlap `δ = R_i + R_j − |d| > 0`:
+/// One particle–particle contact, overlap `δ = R_i + R_j − |d| > 0`: its geometry
 /// - `n = d/|d|`, `R* = R_i R_j/(R_i + R_j)`, `m* = m_i m_j/(m_i + m_j)`, lever arms
 ///   `c = R − δ/2`;
 /// - contact velocity `v_n = (v_i − v_j)·n`,
 ///   `v_t = (v_i − v_j) − v_n n − (c_i ω_i + c_j ω_j) × n`;
-/// - normal force `F_n = k_n δ − γ_n v_n` (the normal law; clipped at 0 if asked);
-/// - tangential force by the tangential law (history: spring rotated into the tangent
-///   plane, `s += v_t dt`, Coulomb cap `μ|F_n|`);
-/// - force on i `F = F_n n + F_t`, torque on i `c_i (−n × F_t)`, on j `c_j (−n × F_t)`;
-/// - conduction `dQ_i = h_c (T_j − T_i) dt` with `h_c = λ_eff sqrt(π a²)`;
-/// - stiffness work `½ |s|² dk_t/dδ · (−v_n dt)` (when asked).
+/// - the overlap circle of the two spheres,
+///
+/// then the laws of [`contact`]; torque on i `c_i (−n × F_t)`, on j `c_j (−n × F_t)`;
+/// conduction `dQ_i = h_c (T_j − T_i) dt`.
 #[inline(always)]
 pub fn pair_contact<N: NormalLaw, T: TangentialLaw, H: HeatMode>(
     k: &KernelCtx<N>,
     pc: &PairCoeff,
     p: &PairIn,
 ) -> PairOut {
-    let dt = k.dt;
     let rs = p.ri + p.rj;
     let r = p.r2.sqrt();
     let n = p.d / r;
     let delta = rs - r;
-    let r_star = p.ri * p.rj / rs;
-    let m_star = p.mi * p.mj / (p.mi + p.mj);
-    let c = k.law.coeffs(pc, delta, r_star, m_star);
     let (ci, cj) = (p.ri - 0.5 * delta, p.rj - 0.5 * delta);
     let vn = p.vr.dot(&n);
-    let vt = (p.vr - n * vn) - (p.wi * ci + p.wj * cj).cross(&n);
-    let f_n = normal_force(&c, vn, k.clip);
-    let mut out = PairOut::default();
-    let (f_t, f_td, slip) = if T::HISTORY {
-        // δ̇ = −v_n: the step's change of k_t at the old spring length
-        if k.stiffness_work {
-            out.stiff = 0.5 * p.s.norm_squared() * k.law.dkt_ddelta(&c, delta) * (-vn * dt);
-        }
-        let st = history_step(p.s, n, vt, dt, c.k_t, c.gamma_t, pc.mu, f_n.abs());
-        out.s = st.spring;
-        (st.f_t, st.f_damp, st.slip_distance)
-    } else {
-        let f = no_history_force(vt, c.gamma_t, pc.mu, f_n.abs());
-        (f, f, 0.0)
+    let g = Geometry {
+        n,
+        delta,
+        r_star: p.ri * p.rj / rs,
+        m_star: p.mi * p.mj / (p.mi + p.mj),
+        vn,
+        vt: (p.vr - n * vn) - (p.wi * ci + p.wj * cj).cross(&n),
+        a2: if H::CONDUCTION {
+            overlap_circle_sq_spheres(p.ri, p.rj, r)
+        } else {
+            0.0
+        },
     };
-    if H::HEATING {
-        out.heat = PairHeat {
-            n,
-            ci,
-            cj,
-            f_nd: f_n - c.f_elastic,
-            f_td,
-            e_slip: pc.mu * f_n.abs() * slip,
-        };
+    let o = contact::<N, T, H>(k, pc, &g, p.s);
+    PairOut {
+        f: o.f,
+        t: o.t,
+        ci,
+        cj,
+        s: o.s,
+        heat: if H::HEATING {
+            PairHeat {
+                n,
+                ci,
+                cj,
+                f_nd: o.f_nd,
+                f_td: o.f_td,
+                e_slip: o.e_slip,
+            }
+        } else {
+            PairHeat::default()
+        },
+        dq: if H::CONDUCTION {
+            o.hc * (p.tj - p.ti) * k.dt
+        } else {
+            0.0
+        },
+        hc: o.hc,
+        stiff: o.stiff,
     }
-    if H::CONDUCTION {
-        let hc = conductance(pc.lambda_eff, overlap_circle_sq_spheres(p.ri, p.rj, r));
-        out.dq = hc * (p.tj - p.ti) * dt;
-        out.hc = hc;
-    }
-    out.f = n * f_n + f_t;
-    out.t = -n.cross(&f_t);
-    out.ci = ci;
-    out.cj = cj;
-    out
 }
 
 /// Contacts per batch.
@@ -400,6 +392,7 @@ mod tests {
             dt: 1e-5,
             clip: false,
             stiffness_work: true,
+            cap: Default::default(),
         };
         let all = contacts(LANES + 7);
         let (mut slip, mut stick) = (0, 0);

@@ -30,7 +30,7 @@ use super::pair_lanes::{KernelCtx, Lanes, PairIn, LANES};
 use crate::heat::{dissipated, split, HeatMode, ModeEnergies};
 use crate::laws::normal::NormalLaw;
 use crate::laws::pair::PairCoeff;
-use crate::laws::tangential::TangentialLaw;
+use crate::laws::tangential::{TangentialCap, TangentialLaw};
 use crate::laws::V3;
 use crate::neighbor::{NeighborList, NEWTON_BLOCK as BLOCK, NO_SLOT};
 use crate::particles::{take_front, Particles};
@@ -143,6 +143,7 @@ pub trait PairStageDyn: Send + Sync {
 
 pub struct PairStage<N: NormalLaw, T: TangentialLaw, H: HeatMode> {
     pub law: N,
+    pub cap: TangentialCap,
     /// 1 where the pair is in contact this step; `rev_out` is valid only there.
     pub touch: Vec<u8>,
     /// Body j's share, by reverse-list slot.
@@ -162,9 +163,10 @@ pub struct PairStage<N: NormalLaw, T: TangentialLaw, H: HeatMode> {
 }
 
 impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStage<N, T, H> {
-    pub fn new(law: N) -> Self {
+    pub fn new(law: N, cap: TangentialCap) -> Self {
         PairStage {
             law,
+            cap,
             touch: Vec::new(),
             rev_out: Vec::new(),
             rev_cond: Vec::new(),
@@ -301,6 +303,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
             dt,
             clip: ctx.clip,
             stiffness_work: ctx.stiffness_work,
+            cap: self.cap,
         };
         // pass 1, per block of particles: the block's pairs in batches (a, b below); the
         // stiffness work summed per block, then over the blocks in order (the same sum for

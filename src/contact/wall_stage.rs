@@ -15,9 +15,10 @@
 use super::pair_stage::StepCtx;
 use super::wall::{sphere_mesh_contacts, WallHit};
 use crate::heat::{dissipated, split, HeatMode, HeatTally};
-use crate::laws::conduction::{conductance, overlap_circle_sq_wall};
-use crate::laws::normal::{normal_force, NormalLaw};
-use crate::laws::tangential::{history_step, no_history_force, TangentialLaw};
+use super::kernel::{contact, Geometry, KernelCtx};
+use crate::laws::conduction::overlap_circle_sq_wall;
+use crate::laws::normal::NormalLaw;
+use crate::laws::tangential::{TangentialCap, TangentialLaw};
 use crate::laws::V3;
 use crate::mesh::wall::WallMesh;
 use crate::neighbor::{NeighborList, NEWTON_BLOCK};
@@ -97,6 +98,7 @@ pub trait WallStageDyn: Send + Sync {
 
 pub struct WallStage<N: NormalLaw, T: TangentialLaw, H: HeatMode> {
     pub law: N,
+    pub cap: TangentialCap,
     pub springs: Vec<Springs>,
     /// The step's heat records, by position in `near` (only with heat transfer).
     pub recs: Vec<Recs>,
@@ -114,9 +116,10 @@ pub struct WallStage<N: NormalLaw, T: TangentialLaw, H: HeatMode> {
 }
 
 impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStage<N, T, H> {
-    pub fn new(law: N) -> Self {
+    pub fn new(law: N, cap: TangentialCap) -> Self {
         WallStage {
             law,
+            cap,
             springs: Vec::new(),
             recs: Vec::new(),
             hits: Vec::new(),
@@ -164,8 +167,13 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
             // per near particle, a fifth of the wall pass)
             self.recs.resize(self.near.len(), Recs::new());
         }
-        let law = self.law;
-        let dt = ctx.dt;
+        let kc = KernelCtx {
+            law: self.law,
+            dt: ctx.dt,
+            clip: ctx.clip,
+            stiffness_work: ctx.stiffness_work,
+            cap: self.cap,
+        };
         let mut force = std::mem::take(&mut p.force);
         let mut torque = std::mem::take(&mut p.torque);
         let (mut dq, mut cond) = match p.thermal.as_mut() {
@@ -231,46 +239,49 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
                     let vw = mesh.pose.surface_velocity(&point);
                     let vr = pp.v[i] - vw;
                     let vn = vr.dot(&nrm);
-                    let vt = (vr - nrm * vn) - (pp.omega[i] * lever).cross(&nrm);
-                    let c = law.coeffs(pc, delta, ri, pp.mass[i]);
-                    let f_n = normal_force(&c, vn, ctx.clip);
-                    let (f_t, f_td, slip) = if T::HISTORY {
-                        let s0 = old
-                            .iter()
+                    let g = Geometry {
+                        n: nrm,
+                        delta,
+                        r_star: ri,
+                        m_star: pp.mass[i],
+                        vn,
+                        vt: (vr - nrm * vn) - (pp.omega[i] * lever).cross(&nrm),
+                        a2: if H::CONDUCTION {
+                            overlap_circle_sq_wall(ri, delta)
+                        } else {
+                            0.0
+                        },
+                    };
+                    let s0 = if T::HISTORY {
+                        old.iter()
                             .find(|s| s.mesh == m && s.patch == h.patch)
                             .map(|s| s.spring)
-                            .unwrap_or_else(V3::zeros);
-                        // the stiffness work of the step (see NormalLaw::dkt_ddelta)
-                        if ctx.stiffness_work {
-                            work +=
-                                0.5 * s0.norm_squared() * law.dkt_ddelta(&c, delta) * (-vn * dt);
-                        }
-                        let st = history_step(s0, nrm, vt, dt, c.k_t, c.gamma_t, pc.mu, f_n.abs());
+                            .unwrap_or_else(V3::zeros)
+                    } else {
+                        V3::zeros()
+                    };
+                    let o = contact::<N, T, H>(&kc, pc, &g, s0);
+                    if T::HISTORY {
+                        work += o.stiff;
                         spr.as_deref_mut()
                             .expect("history allocated")
                             .push(WallSpring {
                                 mesh: m,
                                 patch: h.patch,
-                                spring: st.spring,
+                                spring: o.s,
                             });
-                        (st.f_t, st.f_damp, st.slip_distance)
-                    } else {
-                        let ft = no_history_force(vt, c.gamma_t, pc.mu, f_n.abs());
-                        (ft, ft, 0.0)
-                    };
-                    *f += nrm * f_n + f_t;
-                    *tq += -nrm.cross(&f_t) * lever;
+                    }
+                    *f += o.f;
+                    *tq += o.t * lever;
                     hit_log.push((m, delta));
                     if H::CONDUCTION {
                         let (q, hc) = match (&mesh.thermal, temps) {
                             (Some(wt), Some(t)) => {
-                                let hc =
-                                    conductance(pc.lambda_eff, overlap_circle_sq_wall(ri, delta));
-                                (hc * (wt.temperature[h.tri as usize] - t[i]), hc)
+                                (o.hc * (wt.temperature[h.tri as usize] - t[i]), o.hc)
                             }
                             _ => (0.0, 0.0),
                         };
-                        q_in += q * dt;
+                        q_in += q * kc.dt;
                         g_in += hc;
                         rec.as_deref_mut()
                             .expect("records allocated")
@@ -280,9 +291,9 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
                                 n: nrm,
                                 point,
                                 lever,
-                                f_nd: f_n - c.f_elastic,
-                                f_td,
-                                e_slip: pc.mu * f_n.abs() * slip,
+                                f_nd: o.f_nd,
+                                f_td: o.f_td,
+                                e_slip: o.e_slip,
                                 q,
                                 beta_p: pc.beta_i,
                                 e_wall: [0.0; 3],

@@ -8,6 +8,7 @@ pub mod conduction;
 pub mod normal;
 pub mod pair;
 pub mod partition;
+pub mod registry;
 pub mod tangential;
 
 pub use nalgebra::Vector3;

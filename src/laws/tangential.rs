@@ -60,12 +60,44 @@ pub fn rotate_into_plane(s: V3, n: V3) -> V3 {
     p * scale
 }
 
-/// One step of the history law (DESIGN.md §1.4):
-/// 1. `s ← rot(s) + v_t dt`; 2. `F_el = −k_t s`;
-/// 3. slip if `|F_el| > μ|F_n|`: `F_t = μ|F_n| F_el/|F_el|`, `s ← −F_t/k_t`, slipped `|s_trial − s|`;
-/// 4. stick: `F_t = F_el − γ_t v_t`.
+/// How Coulomb's law bounds the tangential force (contact-model setting `tangential_cap`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum TangentialCap {
+    /// The whole tangential force, damping included, is bounded by `μ max(F_n, 0)`: no
+    /// friction while the damped normal force is tensile (Coulomb's law; the default).
+    Coulomb,
+    /// LIGGGHTS's order: the spring alone is checked against `μ |F_n|` and the damping is
+    /// added after the check, so the force can exceed Coulomb at contact onset (for
+    /// side-by-side runs with LIGGGHTS).
+    #[default]
+    Liggghts,
+}
+
+impl TangentialCap {
+    /// The friction bound: `μ max(F_n, 0)` (Coulomb) or `μ |F_n|` (LIGGGHTS) (N).
+    #[inline(always)]
+    pub fn bound(self, mu: f64, f_n: f64) -> f64 {
+        match self {
+            TangentialCap::Coulomb => mu * f_n.max(0.0),
+            TangentialCap::Liggghts => mu * f_n.abs(),
+        }
+    }
+}
+
+/// One step of the history law (Mindlin spring with Coulomb friction), with `f_n` the
+/// total normal force along n (N) and `B` the friction bound of `cap`:
+/// 1. `s ← rot(s) + v_t dt`; elastic trial force `F_el = −k_t s`, damping `F_d = −γ_t v_t`;
+/// 2. slip if `|F_el| > B`: `F_t = B F_el/|F_el|`, `s ← −F_t/k_t`, slipped `|s_trial − s|`,
+///    no damping;
+/// 3. stick: `F_t = F_el + F_d`; with `cap = Coulomb` a force above `B` is scaled back onto
+///    the Coulomb circle (the spring kept), so `|F_t| ≤ μ max(F_n, 0)` at every step.
+///
+/// The returned `f_damp` is the dissipative part `F_t − F_el` of the force (zero in slip):
+/// the damping force, or in a stick step whose force was scaled back, what remains of it
+/// after the scaling, so that the work of `f_damp` and of the slip is exactly the energy
+/// the contact takes out of the motion beyond what the spring stores.
 #[inline(always)]
-#[allow(clippy::too_many_arguments)] // the law's inputs, as the contact passes have them
+#[allow(clippy::too_many_arguments)] // the law's inputs, as the contact kernel has them
 pub fn history_step(
     s_old: V3,
     n: V3,
@@ -74,15 +106,16 @@ pub fn history_step(
     k_t: f64,
     gamma_t: f64,
     mu: f64,
-    f_n_abs: f64,
+    f_n: f64,
+    cap: TangentialCap,
 ) -> TangentialStep {
     let s_trial = rotate_into_plane(s_old, n) + v_t * dt;
     let f_el = s_trial * (-k_t);
-    let cap = mu * f_n_abs;
+    let bound = cap.bound(mu, f_n);
     let f_el2 = f_el.norm_squared();
-    if f_el2 > cap * cap {
+    if f_el2 > bound * bound {
         let f_t = if f_el2 > 0.0 {
-            f_el * (cap / f_el2.sqrt())
+            f_el * (bound / f_el2.sqrt())
         } else {
             V3::zeros()
         };
@@ -95,8 +128,21 @@ pub fn history_step(
         }
     } else {
         let f_damp = v_t * (-gamma_t);
+        let f_t = f_el + f_damp;
+        if cap == TangentialCap::Coulomb {
+            let f2 = f_t.norm_squared();
+            if f2 > bound * bound {
+                let f_t = f_t * (bound / f2.sqrt());
+                return TangentialStep {
+                    f_t,
+                    f_damp: f_t - f_el,
+                    spring: s_trial,
+                    slip_distance: 0.0,
+                };
+            }
+        }
         TangentialStep {
-            f_t: f_el + f_damp,
+            f_t,
             f_damp,
             spring: s_trial,
             slip_distance: 0.0,
@@ -104,14 +150,14 @@ pub fn history_step(
     }
 }
 
-/// The no-history law: `F_t = −γ_t v_t`, capped at `μ|F_n|`.
+/// The no-history law: `F_t = −γ_t v_t`, bounded by the friction bound of `cap`.
 #[inline(always)]
-pub fn no_history_force(v_t: V3, gamma_t: f64, mu: f64, f_n_abs: f64) -> V3 {
+pub fn no_history_force(v_t: V3, gamma_t: f64, mu: f64, f_n: f64, cap: TangentialCap) -> V3 {
     let f = v_t * (-gamma_t);
-    let cap = mu * f_n_abs;
+    let bound = cap.bound(mu, f_n);
     let f2 = f.norm_squared();
-    if f2 > cap * cap {
-        f * (cap / f2.sqrt())
+    if f2 > bound * bound {
+        f * (bound / f2.sqrt())
     } else {
         f
     }
@@ -142,7 +188,7 @@ mod tests {
         let v = V3::new(0.2, 0.0, 0.0);
         let n = V3::new(0.0, 0.0, 1.0);
         let s0 = V3::new(mu * fnn / k, 0.0, 0.0);
-        let st = history_step(s0, n, v, dt, k, 3.0, mu, fnn);
+        let st = history_step(s0, n, v, dt, k, 3.0, mu, fnn, TangentialCap::Coulomb);
         assert!((st.f_t.norm() - mu * fnn).abs() < 1e-12);
         assert!((st.slip_distance - 0.2 * dt).abs() < 1e-15);
         assert_eq!(st.f_damp, V3::zeros());
@@ -152,7 +198,7 @@ mod tests {
     fn stick_is_spring_plus_damping() {
         let n = V3::new(0.0, 0.0, 1.0);
         let v = V3::new(1e-3, 0.0, 0.0);
-        let st = history_step(V3::zeros(), n, v, 1e-4, 1000.0, 2.0, 0.5, 10.0);
+        let st = history_step(V3::zeros(), n, v, 1e-4, 1000.0, 2.0, 0.5, 10.0, TangentialCap::Coulomb);
         assert_eq!(st.spring, v * 1e-4);
         assert!((st.f_t - (v * 1e-4 * -1000.0 - v * 2.0)).norm() < 1e-18);
         assert_eq!(st.slip_distance, 0.0);

@@ -19,25 +19,19 @@ use crate::particles::{ParticleThermal, Particles};
 use nalgebra::Unit;
 use std::path::PathBuf;
 
-/// Normal law of a contact model.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum NormalKind {
-    Hertz,
-    Hooke,
-}
-
-/// Tangential law of a contact model.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum TangentialKind {
-    History,
-    NoHistory,
-}
+/// Normal law of a contact model (the registry's enum).
+pub use crate::laws::registry::NormalModel as NormalKind;
+/// Tangential law of a contact model (the registry's enum).
+pub use crate::laws::registry::TangentialModel as TangentialKind;
+use crate::laws::tangential::TangentialCap;
 
 /// A resolved contact model (`particle_contact_model` or `wall_contact_model`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ModelSpec {
     pub normal: NormalKind,
     pub tangential: TangentialKind,
+    /// `tangential_cap`: how Coulomb bounds the tangential force.
+    pub cap: TangentialCap,
     /// `heating_normal_hertz` / `heating_normal_hooke` on.
     pub heat_normal: bool,
     /// `heating_tangential_history` on.
@@ -117,53 +111,27 @@ fn on(settings: &std::collections::BTreeMap<String, String>, key: &str) -> bool 
     settings.get(key).map(|v| v == "on").unwrap_or(false)
 }
 
-fn model(
-    file: &PathBuf,
-    key: &str,
-    m: &Option<schema::ContactModel>,
-) -> std::result::Result<ModelSpec, CaseError> {
+fn model(m: &Option<schema::ContactModel>) -> ModelSpec {
     let Some(m) = m else {
-        return Ok(ModelSpec {
-            normal: NormalKind::Hertz,
-            tangential: TangentialKind::History,
+        return ModelSpec {
+            normal: NormalKind::default(),
+            tangential: TangentialKind::default(),
+            cap: TangentialCap::default(),
             heat_normal: false,
             heat_tangential: false,
-        });
+        };
     };
-    let normal = match m.normal.as_deref().unwrap_or("hertz") {
-        "hertz" => NormalKind::Hertz,
-        "hooke" => NormalKind::Hooke,
-        other => {
-            return Err(CaseError::invalid(
-                file,
-                format!("{key}.normal"),
-                format!("must be \"hertz\" or \"hooke\", found \"{other}\""),
-            ))
-        }
-    };
-    let tangential = match m.tangential.as_deref().unwrap_or("history") {
-        "history" => TangentialKind::History,
-        "no_history" => TangentialKind::NoHistory,
-        other => {
-            return Err(CaseError::invalid(
-                file,
-                format!("{key}.tangential"),
-                format!("must be \"history\" or \"no_history\", found \"{other}\""),
-            ))
-        }
-    };
-    let heat_normal = match normal {
-        NormalKind::Hertz => on(&m.settings, "heating_normal_hertz"),
-        NormalKind::Hooke => on(&m.settings, "heating_normal_hooke"),
-    };
-    let heat_tangential =
-        tangential == TangentialKind::History && on(&m.settings, "heating_tangential_history");
-    Ok(ModelSpec {
+    let normal = m.normal.unwrap_or_default();
+    let tangential = m.tangential.unwrap_or_default();
+    ModelSpec {
         normal,
         tangential,
-        heat_normal,
-        heat_tangential,
-    })
+        cap: m.tangential_cap.unwrap_or_default(),
+        heat_normal: on(&m.settings, normal.heating_key()),
+        heat_tangential: tangential
+            .heating_key()
+            .is_some_and(|k| on(&m.settings, k)),
+    }
 }
 
 /// Resolve a validated case into a scene: load meshes, insert particles, choose dt.
@@ -216,8 +184,8 @@ pub fn build_scene(case: Case) -> Result<Scene> {
             ));
         }
     }
-    let particle_model = model(&file, "particle_contact_model", &f.particle_contact_model)?;
-    let wall_model = model(&file, "wall_contact_model", &f.wall_contact_model)?;
+    let particle_model = model(&f.particle_contact_model);
+    let wall_model = model(&f.wall_contact_model);
     let heating = f.enable_surface_heating.is_some();
     if heating && !heat_on {
         return Err(inv(

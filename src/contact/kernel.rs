@@ -1,0 +1,109 @@
+//! The contact kernel: the laws of one contact, the same code for a particle–particle and
+//! a particle–wall contact once its geometry is known.
+//!
+//! The pair stage ([`super::pair_lanes`]) and the wall stage ([`super::wall_stage`]) each
+//! turn what they see (two spheres; a sphere and a triangle feature of a moving mesh) into
+//! a [`Geometry`]: normal, overlap, effective radius and mass, lever arms, the contact
+//! velocity and the overlap circle. [`contact`] applies the normal law, the tangential law
+//! with its Coulomb bound, the records the surface-heating pass needs and the conduction,
+//! for both.
+
+use crate::heat::HeatMode;
+use crate::laws::conduction::conductance;
+use crate::laws::normal::{normal_force, NormalLaw};
+use crate::laws::pair::PairCoeff;
+use crate::laws::tangential::{history_step, no_history_force, TangentialCap, TangentialLaw};
+use crate::laws::V3;
+
+/// A contact as the laws see it (see the physics notes, "Contact geometry").
+#[derive(Debug, Clone, Copy)]
+pub struct Geometry {
+    /// Unit normal from body j (or the wall) to body i.
+    pub n: V3,
+    /// Overlap δ > 0 (m).
+    pub delta: f64,
+    /// Effective radius R* and mass m* (a wall counts as infinitely large and heavy).
+    pub r_star: f64,
+    pub m_star: f64,
+    /// Normal part of the relative velocity `v_n = (v_i − v_j)·n` (m/s, < 0 approaching).
+    pub vn: f64,
+    /// Tangential velocity of the contact points, `(v_r − v_n n) − (c_i ω_i + c_j ω_j) × n`.
+    pub vt: V3,
+    /// Squared radius of the overlap circle (m²), for conduction.
+    pub a2: f64,
+}
+
+/// The per-run settings the kernel reads, the same for every contact of a stage.
+#[derive(Debug, Clone, Copy)]
+pub struct KernelCtx<N> {
+    pub law: N,
+    pub dt: f64,
+    pub clip: bool,
+    pub stiffness_work: bool,
+    pub cap: TangentialCap,
+}
+
+/// What one contact gives.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct ContactOut {
+    /// Force on body i (N); body j receives `−f`.
+    pub f: V3,
+    /// Torque direction `−n × F_t`; body i's torque is its lever arm times it.
+    pub t: V3,
+    /// Spring to keep (history only).
+    pub s: V3,
+    /// Damping part of the normal force along n (N).
+    pub f_nd: f64,
+    /// Dissipative part of the tangential force (N): the force minus the spring's
+    /// elastic force (zero in a slip step).
+    pub f_td: V3,
+    /// Energy slipped this step, `μ F_n⁺ · slipped distance` (J).
+    pub e_slip: f64,
+    /// Conductance of the contact (W/K), conduction only.
+    pub hc: f64,
+    /// Energy the tangential spring's stiffness change put in this step (J).
+    pub stiff: f64,
+}
+
+/// One contact (normal law, tangential law, heating records, conductance):
+/// - normal force `F_n = k_n δ − γ_n v_n`, clipped at 0 if asked;
+/// - tangential force by the tangential law with the spring `s_old` of the previous
+///   step, bounded by Coulomb (`|F_t| ≤ μ max(F_n, 0)` with `cap = Coulomb`, LIGGGHTS's
+///   order with `cap = Liggghts`);
+/// - force on i `F = F_n n + F_t`, torque direction `−n × F_t`;
+/// - conductance `h_c = λ_eff sqrt(π a²)`;
+/// - stiffness work `½ |s|² dk_t/dδ · (−v_n dt)` (when asked).
+#[inline(always)]
+pub fn contact<N: NormalLaw, T: TangentialLaw, H: HeatMode>(
+    k: &KernelCtx<N>,
+    pc: &PairCoeff,
+    g: &Geometry,
+    s_old: V3,
+) -> ContactOut {
+    let c = k.law.coeffs(pc, g.delta, g.r_star, g.m_star);
+    let f_n = normal_force(&c, g.vn, k.clip);
+    let mut out = ContactOut::default();
+    let (f_t, f_td, slip) = if T::HISTORY {
+        // δ̇ = −v_n: the step's change of k_t at the old spring length
+        if k.stiffness_work {
+            out.stiff = 0.5 * s_old.norm_squared() * k.law.dkt_ddelta(&c, g.delta) * (-g.vn * k.dt);
+        }
+        let st = history_step(s_old, g.n, g.vt, k.dt, c.k_t, c.gamma_t, pc.mu, f_n, k.cap);
+        out.s = st.spring;
+        (st.f_t, st.f_damp, st.slip_distance)
+    } else {
+        let f = no_history_force(g.vt, c.gamma_t, pc.mu, f_n, k.cap);
+        (f, f, 0.0)
+    };
+    if H::HEATING {
+        out.f_nd = f_n - c.f_elastic;
+        out.f_td = f_td;
+        out.e_slip = k.cap.bound(pc.mu, f_n) * slip;
+    }
+    if H::CONDUCTION {
+        out.hc = conductance(pc.lambda_eff, g.a2);
+    }
+    out.f = g.n * f_n + f_t;
+    out.t = -g.n.cross(&f_t);
+    out
+}

@@ -1,0 +1,183 @@
+//! The registry of contact laws: one entry per law, from which the case file's model names,
+//! their validation messages, the heating keys and the composition of the contact stages
+//! are derived. A model name is turned into its enum when the case is parsed; nothing
+//! after that looks at the string.
+//!
+//! Adding a law: a file in `laws/` with its kernel, a variant here with its entry in the
+//! enum's table, and its arm in the composition (`sim::compose`).
+
+use super::tangential::TangentialCap;
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+/// A closed set of names a case key takes (a law, a mode), with its table.
+pub trait Named: Copy + PartialEq + Sized + 'static {
+    /// What the names are, for messages ("normal model").
+    const WHAT: &'static str;
+    /// Every variant with its case-file name and the other spellings accepted for it.
+    const TABLE: &'static [(Self, &'static str, &'static [&'static str])];
+
+    /// The name a case file writes.
+    fn name(self) -> &'static str {
+        Self::TABLE
+            .iter()
+            .find(|e| e.0 == self)
+            .map(|e| e.1)
+            .expect("every variant is in its table")
+    }
+
+    /// The names, for messages and the documentation.
+    fn names() -> Vec<&'static str> {
+        Self::TABLE.iter().map(|e| e.1).collect()
+    }
+
+    /// The variant a case-file name means, or the message that says what the names are.
+    fn parse(s: &str) -> Result<Self, String> {
+        if let Some(e) = Self::TABLE
+            .iter()
+            .find(|e| e.1 == s || e.2.contains(&s))
+        {
+            return Ok(e.0);
+        }
+        let names = Self::names();
+        let list = names
+            .iter()
+            .map(|n| format!("\"{n}\""))
+            .collect::<Vec<_>>()
+            .join(", ");
+        let hint = crate::case::validate::nearest(s, &names)
+            .map(|n| format!("; did you mean \"{n}\"?"))
+            .unwrap_or_default();
+        Err(format!(
+            "unknown {} \"{s}\"; the {}s are {list}{hint}",
+            Self::WHAT,
+            Self::WHAT
+        ))
+    }
+}
+
+/// Serde for a [`Named`] enum: its case-file name (and its aliases when reading).
+macro_rules! named_serde {
+    ($t:ty) => {
+        impl<'de> Deserialize<'de> for $t {
+            fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+                let s = String::deserialize(d)?;
+                <$t as Named>::parse(&s).map_err(serde::de::Error::custom)
+            }
+        }
+        impl Serialize for $t {
+            fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+                s.serialize_str(self.name())
+            }
+        }
+    };
+}
+
+/// The normal laws (`normal = …` of a contact model).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum NormalModel {
+    /// Hertz–Mindlin with LIGGGHTS's damping ([`super::normal::Hertz`]).
+    #[default]
+    Hertz,
+    /// Linear spring–dashpot with stiffness from a characteristic velocity
+    /// ([`super::normal::Hooke`]).
+    Hooke,
+}
+
+impl Named for NormalModel {
+    const WHAT: &'static str = "normal model";
+    const TABLE: &'static [(Self, &'static str, &'static [&'static str])] = &[
+        (NormalModel::Hertz, "hertz", &[]),
+        (NormalModel::Hooke, "hooke", &[]),
+    ];
+}
+named_serde!(NormalModel);
+
+impl NormalModel {
+    /// The setting that turns the normal-damping heat of this law on: one key per family
+    /// (`heating_normal_hertz` for every hertz-family law).
+    pub fn heating_key(self) -> &'static str {
+        match self {
+            NormalModel::Hertz => "heating_normal_hertz",
+            NormalModel::Hooke => "heating_normal_hooke",
+        }
+    }
+}
+
+/// The tangential laws (`tangential = …` of a contact model).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum TangentialModel {
+    /// Mindlin spring with Coulomb friction (LIGGGHTS `tangential history`).
+    #[default]
+    History,
+    /// Viscous tangential force with Coulomb friction, no spring.
+    NoHistory,
+}
+
+impl Named for TangentialModel {
+    const WHAT: &'static str = "tangential model";
+    const TABLE: &'static [(Self, &'static str, &'static [&'static str])] = &[
+        (TangentialModel::History, "history", &[]),
+        (TangentialModel::NoHistory, "no_history", &["no history"]),
+    ];
+}
+named_serde!(TangentialModel);
+
+impl TangentialModel {
+    /// The setting that turns the tangential-damping and slip heat of this law on, if the
+    /// law has one (the seed's laws are the history family).
+    pub fn heating_key(self) -> Option<&'static str> {
+        match self {
+            TangentialModel::History => Some("heating_tangential_history"),
+            TangentialModel::NoHistory => None,
+        }
+    }
+
+    /// Whether the law keeps a spring per contact.
+    pub fn has_history(self) -> bool {
+        matches!(self, TangentialModel::History)
+    }
+}
+
+impl Named for TangentialCap {
+    const WHAT: &'static str = "tangential cap";
+    const TABLE: &'static [(Self, &'static str, &'static [&'static str])] = &[
+        (TangentialCap::Coulomb, "coulomb", &[]),
+        (TangentialCap::Liggghts, "liggghts", &[]),
+    ];
+}
+named_serde!(TangentialCap);
+
+/// Every heating setting a contact model can take, from the laws above.
+pub fn heating_settings() -> Vec<&'static str> {
+    let mut v: Vec<&'static str> = NormalModel::TABLE
+        .iter()
+        .map(|e| e.0.heating_key())
+        .chain(TangentialModel::TABLE.iter().filter_map(|e| e.0.heating_key()))
+        .collect();
+    v.dedup();
+    v
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_round_trip_and_unknown_names_are_explained() {
+        for e in NormalModel::TABLE {
+            assert_eq!(NormalModel::parse(e.1), Ok(e.0));
+        }
+        assert_eq!(TangentialModel::parse("no history"), Ok(TangentialModel::NoHistory));
+        let m = NormalModel::parse("hertzian").unwrap_err();
+        assert!(m.contains("unknown normal model \"hertzian\""), "{m}");
+        assert!(m.contains("did you mean \"hertz\"?"), "{m}");
+        assert_eq!(
+            heating_settings(),
+            [
+                "heating_normal_hertz",
+                "heating_normal_hooke",
+                "heating_tangential_history"
+            ]
+        );
+    }
+}
