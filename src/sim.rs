@@ -8,15 +8,17 @@ use crate::error::{Error, Result};
 use crate::heat::particles::STABLE_RATIO;
 use crate::heat::{particles as heat_particles, Cold, Conduct, HeatMode, HeatTally, Heated};
 use crate::integrate::{sweep, DriftFrame, Parts, SweepReport, MAX_TRAVEL_FRACTION};
-use crate::laws::normal::{Hertz, Hooke, NormalLaw};
+use crate::laws::normal::AnyNormal;
 use crate::laws::pair::PairCoeff;
-use crate::laws::tangential::{History, NoHistory, TangentialCap, TangentialLaw};
+use crate::laws::registry::RollingModel;
+use crate::laws::rolling::{NoRolling, Rolling, RollingMode};
+use crate::laws::tangential::{History, NoHistory, TangentialLaw};
 use crate::laws::V3;
 use crate::mesh::wall::WallMesh;
 use crate::neighbor::{spatial_order, NeighborList};
 use crate::particles::Particles;
 use crate::pool::KeepWarm;
-use crate::setup::{HeatSpec, ModelSpec, NormalKind, Scene, TangentialKind};
+use crate::setup::{HeatSpec, ModelSpec, Scene};
 use std::time::{Duration, Instant};
 
 /// A particle that left the domain.
@@ -60,10 +62,13 @@ pub struct SimState {
     pub particles: Particles,
     pub nl: NeighborList,
     pub pair_history: Vec<V3>,
+    /// Rolling springs by pair of `nl` (empty without rolling friction).
+    pub pair_rolling: Vec<V3>,
     pub wall_history: Vec<crate::contact::wall_stage::Springs>,
     pub walls: Vec<WallState>,
     pub tally: HeatTally,
     pub stiffness_work: f64,
+    pub rolling_dissipation: f64,
     pub removed: Vec<Removed>,
 }
 
@@ -113,6 +118,9 @@ pub struct Simulation {
     /// Summed only when `ctx.stiffness_work` is set (the case asks for it in its status
     /// quantities); zero otherwise.
     pub stiffness_work: f64,
+    /// Energy dissipated by rolling resistance (J, cumulative; status quantity
+    /// `rolling_dissipation`).
+    pub rolling_dissipation: f64,
     pub removed: Vec<Removed>,
     /// Particles that left the domain since the last neighbour build: already in `removed`
     /// and inert (radius 0: no contact, no force, no heat), dropped from the arrays at the
@@ -145,75 +153,72 @@ where
     }
 }
 
-fn pair_stage<N: NormalLaw, T: TangentialLaw>(
-    law: N,
-    cap: TangentialCap,
+fn pair_stage<T: TangentialLaw, R: RollingMode>(
+    m: ModelSpec,
+    law: AnyNormal,
     heat: Option<HeatSpec>,
 ) -> Box<dyn PairStageDyn> {
-    fn mk<N: NormalLaw, T: TangentialLaw, H: HeatMode>(
-        law: N,
-        cap: TangentialCap,
+    let mk = |h: fn(AnyNormal, ModelSpec) -> Box<dyn PairStageDyn>| h(law, m);
+    fn stage<T: TangentialLaw, R: RollingMode, H: HeatMode>(
+        law: AnyNormal,
+        m: ModelSpec,
     ) -> Box<dyn PairStageDyn> {
-        Box::new(PairStage::<N, T, H>::new(law, cap))
+        Box::new(PairStage::<AnyNormal, T, H, R>::new(law, m.cap, m.rolling))
     }
     with_heat(
         heat,
-        || mk::<N, T, Cold>(law, cap),
-        || mk::<N, T, Conduct>(law, cap),
-        || mk::<N, T, Heated<false>>(law, cap),
-        || mk::<N, T, Heated<true>>(law, cap),
+        || mk(stage::<T, R, Cold>),
+        || mk(stage::<T, R, Conduct>),
+        || mk(stage::<T, R, Heated<false>>),
+        || mk(stage::<T, R, Heated<true>>),
     )
 }
 
-fn wall_stage<N: NormalLaw, T: TangentialLaw>(
-    law: N,
-    cap: TangentialCap,
+fn wall_stage<T: TangentialLaw, R: RollingMode>(
+    m: ModelSpec,
+    law: AnyNormal,
     heat: Option<HeatSpec>,
 ) -> Box<dyn WallStageDyn> {
-    fn mk<N: NormalLaw, T: TangentialLaw, H: HeatMode>(
-        law: N,
-        cap: TangentialCap,
+    let mk = |h: fn(AnyNormal, ModelSpec) -> Box<dyn WallStageDyn>| h(law, m);
+    fn stage<T: TangentialLaw, R: RollingMode, H: HeatMode>(
+        law: AnyNormal,
+        m: ModelSpec,
     ) -> Box<dyn WallStageDyn> {
-        Box::new(WallStage::<N, T, H>::new(law, cap))
+        Box::new(WallStage::<AnyNormal, T, H, R>::new(law, m.cap, m.rolling))
     }
     with_heat(
         heat,
-        || mk::<N, T, Cold>(law, cap),
-        || mk::<N, T, Conduct>(law, cap),
-        || mk::<N, T, Heated<false>>(law, cap),
-        || mk::<N, T, Heated<true>>(law, cap),
+        || mk(stage::<T, R, Cold>),
+        || mk(stage::<T, R, Conduct>),
+        || mk(stage::<T, R, Heated<false>>),
+        || mk(stage::<T, R, Heated<true>>),
     )
 }
 
-/// The one exhaustive match from the case's model names to the composed stages.
+/// The composition of the contact stages from the case's models: the stages are
+/// monomorphised over what changes the shape of their loops and the state they keep
+/// (tangential spring or not, rolling spring or not, the heat mode), and the normal law is
+/// a value of [`AnyNormal`] inside them, so the number of compiled stages does not grow
+/// with the number of normal laws.
 pub fn compose(
     pm: ModelSpec,
     wm: ModelSpec,
     heat: Option<HeatSpec>,
     hooke_v: f64,
 ) -> (Box<dyn PairStageDyn>, Box<dyn WallStageDyn>) {
-    let hooke = Hooke {
-        characteristic_velocity: hooke_v,
+    let (pl, wl) = (AnyNormal::new(pm.normal, hooke_v), AnyNormal::new(wm.normal, hooke_v));
+    let roll = |m: &ModelSpec| m.rolling != RollingModel::Off;
+    let pp = match (pm.tangential.has_history(), roll(&pm)) {
+        (true, false) => pair_stage::<History, NoRolling>(pm, pl, heat),
+        (true, true) => pair_stage::<History, Rolling>(pm, pl, heat),
+        (false, false) => pair_stage::<NoHistory, NoRolling>(pm, pl, heat),
+        (false, true) => pair_stage::<NoHistory, Rolling>(pm, pl, heat),
     };
-    let pp = match (pm.normal, pm.tangential) {
-        (NormalKind::Hertz, TangentialKind::History) => pair_stage::<Hertz, History>(Hertz, pm.cap, heat),
-        (NormalKind::Hertz, TangentialKind::NoHistory) => {
-            pair_stage::<Hertz, NoHistory>(Hertz, pm.cap, heat)
-        }
-        (NormalKind::Hooke, TangentialKind::History) => pair_stage::<Hooke, History>(hooke, pm.cap, heat),
-        (NormalKind::Hooke, TangentialKind::NoHistory) => {
-            pair_stage::<Hooke, NoHistory>(hooke, pm.cap, heat)
-        }
-    };
-    let wall = match (wm.normal, wm.tangential) {
-        (NormalKind::Hertz, TangentialKind::History) => wall_stage::<Hertz, History>(Hertz, wm.cap, heat),
-        (NormalKind::Hertz, TangentialKind::NoHistory) => {
-            wall_stage::<Hertz, NoHistory>(Hertz, wm.cap, heat)
-        }
-        (NormalKind::Hooke, TangentialKind::History) => wall_stage::<Hooke, History>(hooke, wm.cap, heat),
-        (NormalKind::Hooke, TangentialKind::NoHistory) => {
-            wall_stage::<Hooke, NoHistory>(hooke, wm.cap, heat)
-        }
+    let wall = match (wm.tangential.has_history(), roll(&wm)) {
+        (true, false) => wall_stage::<History, NoRolling>(wm, wl, heat),
+        (true, true) => wall_stage::<History, Rolling>(wm, wl, heat),
+        (false, false) => wall_stage::<NoHistory, NoRolling>(wm, wl, heat),
+        (false, true) => wall_stage::<NoHistory, Rolling>(wm, wl, heat),
     };
     (pp, wall)
 }
@@ -273,6 +278,7 @@ impl Simulation {
             wall_model: scene.wall_model,
             tally: HeatTally::default(),
             stiffness_work: 0.0,
+            rolling_dissipation: 0.0,
             removed: Vec::new(),
             retired: 0,
             times: StageTimes::default(),
@@ -301,6 +307,7 @@ impl Simulation {
             particles: self.particles.clone(),
             nl: self.nl.clone(),
             pair_history: self.pp.history().to_vec(),
+            pair_rolling: self.pp.rolling_history().to_vec(),
             wall_history: self.wall.springs().to_vec(),
             walls: self
                 .meshes
@@ -319,6 +326,7 @@ impl Simulation {
                 .collect(),
             tally: self.tally,
             stiffness_work: self.stiffness_work,
+            rolling_dissipation: self.rolling_dissipation,
             removed: self.removed.clone(),
         }
     }
@@ -395,6 +403,7 @@ impl Simulation {
             );
         }
         let history_ok = (st.pair_history.is_empty() || st.pair_history.len() == st.nl.pairs.len())
+            && (st.pair_rolling.is_empty() || st.pair_rolling.len() == st.nl.pairs.len())
             && (st.wall_history.is_empty() || st.wall_history.len() == n);
         if !history_ok {
             return Err("the checkpoint's contact histories do not fit its neighbour list".into());
@@ -408,6 +417,7 @@ impl Simulation {
         sim.particles = st.particles;
         sim.nl = st.nl;
         sim.pp.set_history(st.pair_history);
+        sim.pp.set_rolling_history(st.pair_rolling);
         sim.wall.set_springs(st.wall_history);
         for (m, w) in sim.meshes.iter_mut().zip(st.walls) {
             m.removed = w.removed;
@@ -422,6 +432,7 @@ impl Simulation {
         sim.update_meshes();
         sim.tally = st.tally;
         sim.stiffness_work = st.stiffness_work;
+        sim.rolling_dissipation = st.rolling_dissipation;
         sim.removed = st.removed;
         Ok(sim)
     }
@@ -646,7 +657,7 @@ impl Simulation {
     fn forces(&mut self) {
         let t1 = Instant::now();
         let owner = self.pp.reverse(&self.nl).owner;
-        let (wall_work, wall_conduction) = self.wall.compute(
+        let (wall_work, wall_conduction, wall_rolled) = self.wall.compute(
             &self.ctx,
             &mut self.particles,
             &self.nl,
@@ -656,7 +667,7 @@ impl Simulation {
         self.tally.wall_conduction_to_particles += wall_conduction;
         let t2 = Instant::now();
         let beside = self.heat.is_some() && !self.heating();
-        let pair_work = {
+        let (pair_work, pair_rolled) = {
             let (ctx, nl, pp, p) = (&self.ctx, &self.nl, &mut self.pp, &mut self.particles);
             if beside {
                 let (wall, meshes, tally) = (&self.wall, &mut self.meshes, &mut self.tally);
@@ -670,6 +681,7 @@ impl Simulation {
             }
         };
         self.stiffness_work += pair_work + wall_work;
+        self.rolling_dissipation += pair_rolled + wall_rolled;
         self.times.walls += t2 - t1;
         self.times.pairs += t2.elapsed();
     }
@@ -778,6 +790,7 @@ impl Simulation {
             "potential_energy" => self.potential_energy(),
             "elastic_energy" => self.elastic_energy(),
             "stiffness_work" => self.stiffness_work,
+            "rolling_dissipation" => self.rolling_dissipation,
             "heat_to_particles" => self.tally.to_particles(),
             "heat_to_walls" => self.tally.to_walls(),
             "heat_generated" => self.tally.generated(),

@@ -4,7 +4,7 @@
 //! doc comments here and in `cases/README.md`. Values are checked in [`super::validate`];
 //! this layer only gives the shape.
 
-use crate::laws::registry::{NormalModel, TangentialModel};
+use crate::laws::registry::{NormalModel, RollingModel, TangentialModel};
 use crate::laws::tangential::TangentialCap;
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -104,6 +104,9 @@ pub struct Interaction {
     pub coefficient_restitution: f64,
     #[serde(rename = "coefficientFriction")]
     pub coefficient_friction: f64,
+    /// Coefficient of rolling friction μ_r (≥ 0), for `rolling_friction` "cdt"/"epsd2".
+    #[serde(rename = "coefficientRollingFriction")]
+    pub coefficient_rolling_friction: Option<f64>,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -116,6 +119,9 @@ pub struct ContactModel {
     /// How Coulomb bounds the tangential force: `"coulomb"` (default: the whole force,
     /// damping included, within `μ max(F_n, 0)`) or `"liggghts"` (LIGGGHTS's order).
     pub tangential_cap: Option<TangentialCap>,
+    /// Rolling resistance: `"off"` (default), `"cdt"` or `"epsd2"`; needs
+    /// `coefficientRollingFriction` in the interactions it applies to.
+    pub rolling_friction: Option<RollingModel>,
     /// Model settings, e.g. `heating_normal_hertz = "on"`; values are `"on"`/`"off"`.
     #[serde(default)]
     pub settings: BTreeMap<String, String>,

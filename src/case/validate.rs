@@ -7,7 +7,7 @@
 
 use super::schema::*;
 use super::{CaseError, CaseFile};
-use crate::laws::registry::{heating_settings, Named, NormalModel, TangentialModel};
+use crate::laws::registry::{heating_settings, Named, NormalModel, RollingModel, TangentialModel};
 use std::collections::{BTreeSet, HashMap};
 use std::path::Path;
 
@@ -110,6 +110,7 @@ pub const STATUS_QUANTITIES: &[&str] = &[
     "kinetic_energy",
     "potential_energy",
     "stiffness_work",
+    "rolling_dissipation",
     "heat_to_particles",
     "heat_to_walls",
     "heat_generated",
@@ -403,6 +404,11 @@ impl Checker<'_> {
                 ));
             }
             self.non_negative(&k("coefficientFriction"), it.coefficient_friction)?;
+            self.opt(
+                &k("coefficientRollingFriction"),
+                it.coefficient_rolling_friction,
+                Self::non_negative,
+            )?;
             let [a, b] = &it.materials;
             let pair = if a <= b {
                 (a.clone(), b.clone())
@@ -546,6 +552,45 @@ impl Checker<'_> {
                         ),
                     ));
                 }
+            }
+        }
+        self.rolling_coefficients(file)?;
+        Ok(())
+    }
+
+    /// `rolling_friction` and `coefficientRollingFriction` go together: a model with rolling
+    /// friction needs μ_r in every interaction, and μ_r without such a model does nothing.
+    fn rolling_coefficients(&self, file: &CaseFile) -> R {
+        let rolling = [
+            ("particle_contact_model", &file.particle_contact_model),
+            ("wall_contact_model", &file.wall_contact_model),
+        ]
+        .into_iter()
+        .find_map(|(section, m)| {
+            m.as_ref()
+                .and_then(|m| m.rolling_friction)
+                .filter(|r| *r != RollingModel::Off)
+                .map(|r| (section, r))
+        });
+        for (k, it) in file.interaction.iter().enumerate() {
+            let key = format!("interaction[{k}].coefficientRollingFriction");
+            match (rolling, it.coefficient_rolling_friction) {
+                (Some((section, r)), None) => {
+                    return Err(self.err(
+                        key,
+                        format!(
+                            "missing: `{section}.rolling_friction` = \"{}\" needs the coefficient of rolling friction of every interaction (0 for none)",
+                            r.name()
+                        ),
+                    ))
+                }
+                (None, Some(_)) => {
+                    return Err(self.err(
+                        key,
+                        "has no effect without rolling friction: set `rolling_friction` = \"cdt\" or \"epsd2\" in a contact model, or remove it".to_string(),
+                    ))
+                }
+                _ => {}
             }
         }
         Ok(())

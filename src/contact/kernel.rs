@@ -12,6 +12,8 @@ use crate::heat::HeatMode;
 use crate::laws::conduction::conductance;
 use crate::laws::normal::{normal_force, NormalLaw};
 use crate::laws::pair::PairCoeff;
+use crate::laws::registry::RollingModel;
+use crate::laws::rolling::{rolling_step, RollingMode};
 use crate::laws::tangential::{history_step, no_history_force, TangentialCap, TangentialLaw};
 use crate::laws::V3;
 
@@ -31,6 +33,8 @@ pub struct Geometry {
     pub vt: V3,
     /// Squared radius of the overlap circle (m²), for conduction.
     pub a2: f64,
+    /// Relative angular velocity `ω_i − ω_j` (a wall: `ω_i`) (rad/s), for rolling.
+    pub wr: V3,
 }
 
 /// The per-run settings the kernel reads, the same for every contact of a stage.
@@ -41,6 +45,7 @@ pub struct KernelCtx<N> {
     pub clip: bool,
     pub stiffness_work: bool,
     pub cap: TangentialCap,
+    pub rolling: RollingModel,
 }
 
 /// What one contact gives.
@@ -63,6 +68,11 @@ pub struct ContactOut {
     pub hc: f64,
     /// Energy the tangential spring's stiffness change put in this step (J).
     pub stiff: f64,
+    /// Rolling torque on body i (N m; body j receives `−m_r`), the rolling spring to keep
+    /// and the energy the rolling resistance dissipated this step (J) (rolling only).
+    pub m_r: V3,
+    pub roll: V3,
+    pub e_roll: f64,
 }
 
 /// One contact (normal law, tangential law, heating records, conductance):
@@ -71,26 +81,28 @@ pub struct ContactOut {
 ///   step, bounded by Coulomb (`|F_t| ≤ μ max(F_n, 0)` with `cap = Coulomb`, LIGGGHTS's
 ///   order with `cap = Liggghts`);
 /// - force on i `F = F_n n + F_t`, torque direction `−n × F_t`;
+/// - rolling torque by the rolling model from the rolling spring `r_old` (rolling only);
 /// - conductance `h_c = λ_eff sqrt(π a²)`;
 /// - stiffness work `½ |s|² dk_t/dδ · (−v_n dt)` (when asked).
 #[inline(always)]
-pub fn contact<N: NormalLaw, T: TangentialLaw, H: HeatMode>(
+pub fn contact<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode>(
     k: &KernelCtx<N>,
     pc: &PairCoeff,
     g: &Geometry,
     s_old: V3,
+    r_old: V3,
 ) -> ContactOut {
     let c = k.law.coeffs(pc, g.delta, g.r_star, g.m_star);
     let f_n = normal_force(&c, g.vn, k.clip);
     let mut out = ContactOut::default();
-    let (f_t, f_td, slip) = if T::HISTORY {
+    let (f_t, f_td, e_slip) = if T::HISTORY {
         // δ̇ = −v_n: the step's change of k_t at the old spring length
         if k.stiffness_work {
             out.stiff = 0.5 * s_old.norm_squared() * k.law.dkt_ddelta(&c, g.delta) * (-g.vn * k.dt);
         }
         let st = history_step(s_old, g.n, g.vt, k.dt, c.k_t, c.gamma_t, pc.mu, f_n, k.cap);
         out.s = st.spring;
-        (st.f_t, st.f_damp, st.slip_distance)
+        (st.f_t, st.f_damp, st.e_slip)
     } else {
         let f = no_history_force(g.vt, c.gamma_t, pc.mu, f_n, k.cap);
         (f, f, 0.0)
@@ -98,7 +110,15 @@ pub fn contact<N: NormalLaw, T: TangentialLaw, H: HeatMode>(
     if H::HEATING {
         out.f_nd = f_n - c.f_elastic;
         out.f_td = f_td;
-        out.e_slip = k.cap.bound(pc.mu, f_n) * slip;
+        out.e_slip = e_slip;
+    }
+    if R::ON {
+        // k_n from the elastic force k_n δ of the normal law
+        let k_n = c.f_elastic / g.delta;
+        let st = rolling_step(k.rolling, r_old, g.n, g.wr, k.dt, k_n, f_n, g.r_star, pc.mu_r);
+        out.m_r = st.torque;
+        out.roll = st.spring;
+        out.e_roll = st.dissipated;
     }
     if H::CONDUCTION {
         out.hc = conductance(pc.lambda_eff, g.a2);

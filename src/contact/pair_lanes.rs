@@ -21,6 +21,7 @@ use crate::heat::HeatMode;
 use crate::laws::conduction::overlap_circle_sq_spheres;
 use crate::laws::normal::NormalLaw;
 use crate::laws::pair::PairCoeff;
+use crate::laws::rolling::RollingMode;
 use crate::laws::tangential::TangentialLaw;
 use crate::laws::V3;
 
@@ -45,6 +46,8 @@ pub struct PairIn {
     /// Temperatures of the start of the step (conduction only).
     pub ti: f64,
     pub tj: f64,
+    /// Rolling spring of the previous step (rolling only).
+    pub roll: V3,
 }
 
 /// What one contact gives.
@@ -65,6 +68,11 @@ pub struct PairOut {
     pub hc: f64,
     /// Energy the tangential spring's stiffness change put in this step (J).
     pub stiff: f64,
+    /// Rolling torque on i (N m), rolling spring to keep, rolling dissipation (J) (rolling
+    /// only).
+    pub m_r: V3,
+    pub roll: V3,
+    pub e_roll: f64,
 }
 
 /// One particle–particle contact, overlap `δ = R_i + R_j − |d| > 0`: its geometry
@@ -77,7 +85,7 @@ pub struct PairOut {
 /// then the laws of [`contact`]; torque on i `c_i (−n × F_t)`, on j `c_j (−n × F_t)`;
 /// conduction `dQ_i = h_c (T_j − T_i) dt`.
 #[inline(always)]
-pub fn pair_contact<N: NormalLaw, T: TangentialLaw, H: HeatMode>(
+pub fn pair_contact<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode>(
     k: &KernelCtx<N>,
     pc: &PairCoeff,
     p: &PairIn,
@@ -100,8 +108,9 @@ pub fn pair_contact<N: NormalLaw, T: TangentialLaw, H: HeatMode>(
         } else {
             0.0
         },
+        wr: p.wi - p.wj,
     };
-    let o = contact::<N, T, H>(k, pc, &g, p.s);
+    let o = contact::<N, T, H, R>(k, pc, &g, p.s, p.roll);
     PairOut {
         f: o.f,
         t: o.t,
@@ -127,6 +136,9 @@ pub fn pair_contact<N: NormalLaw, T: TangentialLaw, H: HeatMode>(
         },
         hc: o.hc,
         stiff: o.stiff,
+        m_r: o.m_r,
+        roll: o.roll,
+        e_roll: o.e_roll,
     }
 }
 
@@ -146,8 +158,9 @@ const WJX: usize = 14;
 const SX: usize = 17;
 const TI: usize = 20;
 const TJ: usize = 21;
-const PC: usize = 22;
-const N_IN: usize = PC + 9;
+const ROLLX: usize = 22;
+const PC: usize = 25;
+const N_IN: usize = PC + 10;
 // output rows
 const FX: usize = 0;
 const TX: usize = 3;
@@ -161,7 +174,10 @@ const ESLIP: usize = 18;
 const DQ: usize = 19;
 const HC: usize = 20;
 const STIFF: usize = 21;
-const N_OUT: usize = 22;
+const MRX: usize = 22;
+const OROLLX: usize = 25;
+const EROLL: usize = 28;
+const N_OUT: usize = 29;
 
 /// A batch of up to [`LANES`] contacts: what each needs, row by row (one row per scalar),
 /// and what each gives.
@@ -220,6 +236,7 @@ impl Lanes {
         put3(r, SX, l, &p.s);
         r[TI][l] = p.ti;
         r[TJ][l] = p.tj;
+        put3(r, ROLLX, l, &p.roll);
         let c = [
             pc.y_star,
             pc.g_star,
@@ -230,6 +247,7 @@ impl Lanes {
             pc.lambda_eff,
             pc.sqrt_2y,
             pc.sqrt_8g,
+            pc.mu_r,
         ];
         for (q, v) in c.into_iter().enumerate() {
             r[PC + q][l] = v;
@@ -258,28 +276,40 @@ impl Lanes {
             dq: o[DQ][l],
             hc: o[HC][l],
             stiff: o[STIFF][l],
+            m_r: get3(o, MRX, l),
+            roll: get3(o, OROLLX, l),
+            e_roll: o[EROLL][l],
         }
     }
 
     /// Evaluate [`pair_contact`] on every filled lane.
-    pub fn eval<N: NormalLaw, T: TangentialLaw, H: HeatMode>(&mut self, k: &KernelCtx<N>) {
+    pub fn eval<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode>(
+        &mut self,
+        k: &KernelCtx<N>,
+    ) {
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the processor has AVX2 (checked just above).
-            unsafe { self.eval_avx2::<N, T, H>(k) };
+            unsafe { self.eval_avx2::<N, T, H, R>(k) };
             return;
         }
-        self.eval_lanes::<N, T, H>(k);
+        self.eval_lanes::<N, T, H, R>(k);
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    fn eval_avx2<N: NormalLaw, T: TangentialLaw, H: HeatMode>(&mut self, k: &KernelCtx<N>) {
-        self.eval_lanes::<N, T, H>(k);
+    fn eval_avx2<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode>(
+        &mut self,
+        k: &KernelCtx<N>,
+    ) {
+        self.eval_lanes::<N, T, H, R>(k);
     }
 
     #[inline(always)]
-    fn eval_lanes<N: NormalLaw, T: TangentialLaw, H: HeatMode>(&mut self, k: &KernelCtx<N>) {
+    fn eval_lanes<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode>(
+        &mut self,
+        k: &KernelCtx<N>,
+    ) {
         let (inp, out) = (&self.inp, &mut self.out);
         for l in 0..self.len.min(LANES) {
             let p = PairIn {
@@ -295,6 +325,7 @@ impl Lanes {
                 s: get3(inp, SX, l),
                 ti: inp[TI][l],
                 tj: inp[TJ][l],
+                roll: get3(inp, ROLLX, l),
             };
             let pc = PairCoeff {
                 y_star: inp[PC][l],
@@ -306,8 +337,9 @@ impl Lanes {
                 lambda_eff: inp[PC + 6][l],
                 sqrt_2y: inp[PC + 7][l],
                 sqrt_8g: inp[PC + 8][l],
+                mu_r: inp[PC + 9][l],
             };
-            let o = pair_contact::<N, T, H>(k, &pc, &p);
+            let o = pair_contact::<N, T, H, R>(k, &pc, &p);
             put3(out, FX, l, &o.f);
             put3(out, TX, l, &o.t);
             out[CI][l] = o.ci;
@@ -326,6 +358,11 @@ impl Lanes {
                 out[HC][l] = o.hc;
             }
             out[STIFF][l] = o.stiff;
+            if R::ON {
+                put3(out, MRX, l, &o.m_r);
+                put3(out, OROLLX, l, &o.roll);
+                out[EROLL][l] = o.e_roll;
+            }
         }
     }
 }
@@ -340,7 +377,9 @@ impl Default for Lanes {
 mod tests {
     use super::*;
     use crate::heat::Heated;
-    use crate::laws::normal::{Hertz, Hooke};
+    use crate::laws::normal::{AnyNormal, Hertz, Hooke};
+    use crate::laws::registry::RollingModel;
+    use crate::laws::rolling::{NoRolling, Rolling};
     use crate::laws::tangential::{History, NoHistory};
 
     /// A reproducible scatter of contacts: overlaps from tiny to 5 %, sticking and slipping
@@ -354,8 +393,14 @@ mod tests {
             (s >> 11) as f64 / (1u64 << 53) as f64
         };
         let pcs = [
-            PairCoeff::mix(1e7, 0.3, 1e7, 0.3, 0.5, 0.5, 0.5, 1.0),
-            PairCoeff::mix(1e7, 0.3, 2e11, 0.29, 0.9, 0.3, 0.1, 4.0),
+            PairCoeff {
+                mu_r: 0.05,
+                ..PairCoeff::mix(1e7, 0.3, 1e7, 0.3, 0.5, 0.5, 0.5, 1.0)
+            },
+            PairCoeff {
+                mu_r: 0.2,
+                ..PairCoeff::mix(1e7, 0.3, 2e11, 0.29, 0.9, 0.3, 0.1, 4.0)
+            },
         ];
         (0..n)
             .map(|k| {
@@ -377,6 +422,7 @@ mod tests {
                     s: v3(2e-5),
                     ti: 300.0 + 50.0 * k as f64 / n as f64,
                     tj: 310.0,
+                    roll: v3(1e-3),
                 };
                 (p, pcs[k % 2])
             })
@@ -386,13 +432,17 @@ mod tests {
     /// Lanes give bit for bit what the scalar kernel gives one contact at a time, on the
     /// dispatched path (AVX2 where the processor has it) and on the baseline one, for a
     /// batch that is full and one that is not.
-    fn lanes_equal_scalar<N: NormalLaw, T: TangentialLaw, H: HeatMode>(law: N) {
+    fn lanes_equal_scalar<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode>(
+        law: N,
+        rolling: RollingModel,
+    ) {
         let k = KernelCtx {
             law,
             dt: 1e-5,
             clip: false,
             stiffness_work: true,
             cap: Default::default(),
+            rolling,
         };
         let all = contacts(LANES + 7);
         let (mut slip, mut stick) = (0, 0);
@@ -403,16 +453,16 @@ mod tests {
                     lanes.push(l, l, p, pc);
                 }
                 if dispatched {
-                    lanes.eval::<N, T, H>(&k);
+                    lanes.eval::<N, T, H, R>(&k);
                 } else {
-                    lanes.eval_lanes::<N, T, H>(&k);
+                    lanes.eval_lanes::<N, T, H, R>(&k);
                 }
                 for (l, (p, pc)) in chunk.iter().enumerate() {
-                    let want = pair_contact::<N, T, H>(&k, pc, p);
+                    let want = pair_contact::<N, T, H, R>(&k, pc, p);
                     let got = lanes.result(l);
                     let bits = |o: &PairOut| {
-                        let mut v = vec![o.ci, o.cj, o.dq, o.hc, o.stiff];
-                        for w in [o.f, o.t, o.s, o.heat.n, o.heat.f_td] {
+                        let mut v = vec![o.ci, o.cj, o.dq, o.hc, o.stiff, o.e_roll];
+                        for w in [o.f, o.t, o.s, o.heat.n, o.heat.f_td, o.m_r, o.roll] {
                             v.extend(w.iter());
                         }
                         v.extend([o.heat.f_nd, o.heat.e_slip]);
@@ -437,10 +487,17 @@ mod tests {
 
     #[test]
     fn lanes_are_bitwise_the_scalar_kernel() {
-        lanes_equal_scalar::<Hertz, History, Heated<true>>(Hertz);
-        lanes_equal_scalar::<Hertz, NoHistory, Heated<false>>(Hertz);
-        lanes_equal_scalar::<Hooke, History, Heated<true>>(Hooke {
-            characteristic_velocity: 1.0,
-        });
+        lanes_equal_scalar::<Hertz, History, Heated<true>, NoRolling>(Hertz, RollingModel::Off);
+        lanes_equal_scalar::<Hertz, NoHistory, Heated<false>, Rolling>(Hertz, RollingModel::Cdt);
+        lanes_equal_scalar::<Hooke, History, Heated<true>, Rolling>(
+            Hooke {
+                characteristic_velocity: 1.0,
+            },
+            RollingModel::Epsd2,
+        );
+        lanes_equal_scalar::<AnyNormal, History, Heated<true>, NoRolling>(
+            AnyNormal::Hertz(Hertz),
+            RollingModel::Off,
+        );
     }
 }

@@ -30,6 +30,8 @@ use super::pair_lanes::{KernelCtx, Lanes, PairIn, LANES};
 use crate::heat::{dissipated, split, HeatMode, ModeEnergies};
 use crate::laws::normal::NormalLaw;
 use crate::laws::pair::PairCoeff;
+use crate::laws::registry::RollingModel;
+use crate::laws::rolling::{rolling_spring_energy, RollingMode};
 use crate::laws::tangential::{TangentialCap, TangentialLaw};
 use crate::laws::V3;
 use crate::neighbor::{NeighborList, NEWTON_BLOCK as BLOCK, NO_SLOT};
@@ -117,8 +119,9 @@ pub trait PairStageDyn: Send + Sync {
     /// then add. With heat transfer, the conduction of the step goes the same way into the
     /// particles' `dq` and `conductance` (temperatures of the start of the step).
     /// Returns the energy the tangential springs' stiffness change put into the contacts
-    /// this step (J; see [`NormalLaw::dkt_ddelta`]).
-    fn forces(&mut self, ctx: &StepCtx, p: &mut Particles, nl: &NeighborList) -> f64;
+    /// this step (J; see [`NormalLaw::dkt_ddelta`]) and the energy the rolling resistance
+    /// dissipated (J).
+    fn forces(&mut self, ctx: &StepCtx, p: &mut Particles, nl: &NeighborList) -> (f64, f64);
     /// The reverse shares written by the last [`PairStageDyn::forces`] with `nl`.
     fn reverse<'a>(&'a self, nl: &'a NeighborList) -> Reverse<'a>;
     /// Surface heating of the step (after the final velocities) into the particles' `dq`
@@ -139,11 +142,17 @@ pub trait PairStageDyn: Send + Sync {
     fn contacts(&self) -> usize;
     fn history(&self) -> &[V3];
     fn set_history(&mut self, h: Vec<V3>);
+    /// The rolling springs, by pair of the list (empty without rolling friction).
+    fn rolling_history(&self) -> &[V3];
+    fn set_rolling_history(&mut self, h: Vec<V3>);
 }
 
-pub struct PairStage<N: NormalLaw, T: TangentialLaw, H: HeatMode> {
+pub struct PairStage<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> {
     pub law: N,
     pub cap: TangentialCap,
+    pub rolling: RollingModel,
+    /// Rolling springs by pair (rolling only).
+    pub roll: Vec<V3>,
     /// 1 where the pair is in contact this step; `rev_out` is valid only there.
     pub touch: Vec<u8>,
     /// Body j's share, by reverse-list slot.
@@ -159,14 +168,16 @@ pub struct PairStage<N: NormalLaw, T: TangentialLaw, H: HeatMode> {
     pub heat: Vec<Vec<(u32, PairHeat)>>,
     /// See [`Reverse::owner`].
     pub owner: Vec<u8>,
-    _m: PhantomData<(T, H)>,
+    _m: PhantomData<(T, H, R)>,
 }
 
-impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStage<N, T, H> {
-    pub fn new(law: N, cap: TangentialCap) -> Self {
+impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> PairStage<N, T, H, R> {
+    pub fn new(law: N, cap: TangentialCap, rolling: RollingModel) -> Self {
         PairStage {
             law,
             cap,
+            rolling,
+            roll: Vec::new(),
             touch: Vec::new(),
             rev_out: Vec::new(),
             rev_cond: Vec::new(),
@@ -210,6 +221,8 @@ struct Block<'a> {
     k0: usize,
     touch: &'a mut [u8],
     spring: &'a mut [V3],
+    /// Rolling springs (rolling only).
+    roll: &'a mut [V3],
     /// The block's heat records (surface heating only).
     heat: Option<&'a mut Vec<(u32, PairHeat)>>,
 }
@@ -225,6 +238,7 @@ fn blocks<'a>(
     mut g: &'a mut [f64],
     mut touch: &'a mut [u8],
     mut spring: &'a mut [V3],
+    mut roll: &'a mut [V3],
     heat: &'a mut [Vec<(u32, PairHeat)>],
 ) -> Vec<Block<'a>> {
     let mut heat = heat.iter_mut();
@@ -238,6 +252,7 @@ fn blocks<'a>(
         let (f, t) = (take_front(&mut force, np), take_front(&mut torque, np));
         let (bdq, bg) = (take_front(&mut dq, np), take_front(&mut g, np));
         let (c, s) = (take_front(&mut touch, nk), take_front(&mut spring, nk));
+        let r = take_front(&mut roll, nk);
         let h = heat.next();
         out.push(Block {
             i0,
@@ -248,6 +263,7 @@ fn blocks<'a>(
             k0,
             touch: c,
             spring: s,
+            roll: r,
             heat: h,
         });
         i0 = i1;
@@ -255,13 +271,18 @@ fn blocks<'a>(
     out
 }
 
-impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, T, H> {
-    fn forces(&mut self, ctx: &StepCtx, p: &mut Particles, nl: &NeighborList) -> f64 {
+impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> PairStageDyn
+    for PairStage<N, T, H, R>
+{
+    fn forces(&mut self, ctx: &StepCtx, p: &mut Particles, nl: &NeighborList) -> (f64, f64) {
         let (np, nr) = (nl.pairs.len(), nl.rev.len());
         self.touch.resize(np, 0);
         self.rev_out.resize(nr, RevOut::default());
         if T::HISTORY {
             self.spring.resize(np, V3::zeros());
+        }
+        if R::ON {
+            self.roll.resize(np, V3::zeros());
         }
         if H::CONDUCTION {
             self.rev_cond.resize(nr, RevConduction::default());
@@ -304,11 +325,12 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
             clip: ctx.clip,
             stiffness_work: ctx.stiffness_work,
             cap: self.cap,
+            rolling: self.rolling,
         };
         // pass 1, per block of particles: the block's pairs in batches (a, b below); the
         // stiffness work summed per block, then over the blocks in order (the same sum for
         // any thread count)
-        let block_work: Vec<(f64, u8)> = blocks(
+        let block_work: Vec<(f64, f64, u8)> = blocks(
             nl,
             force,
             torque,
@@ -316,6 +338,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
             g,
             &mut self.touch,
             &mut self.spring,
+            &mut self.roll,
             &mut self.heat,
         )
         .into_par_iter()
@@ -323,7 +346,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
         .with_max_len(1)
         .map(|b| {
             let (w, wc, wh) = (slots, cond_slots, heat_slots);
-            let mut work = 0.0;
+            let (mut work, mut rolled) = (0.0, 0.0);
             let mut heat_out = b.heat;
             if let Some(hl) = heat_out.as_deref_mut() {
                 hl.clear();
@@ -359,6 +382,9 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
                         // non-contact's reverse slot holds zeros)
                         if T::HISTORY {
                             b.spring[lk] = V3::zeros();
+                        }
+                        if R::ON {
+                            b.roll[lk] = V3::zeros();
                         }
                         let slot = nl.rev_pos[kk];
                         if slot != NO_SLOT {
@@ -403,16 +429,25 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
                             },
                             ti: temps.map_or(0.0, |t| t[i]),
                             tj: temps.map_or(0.0, |t| t[j]),
+                            roll: if R::ON {
+                                b.roll[kk - b.k0]
+                            } else {
+                                V3::zeros()
+                            },
                         };
                         let pc = ctx.pair(material[i], material[j]);
                         lanes.push(kk, i - b.i0, &input, pc);
                     }
-                    lanes.eval::<N, T, H>(&kc);
+                    lanes.eval::<N, T, H, R>(&kc);
                     for l in 0..lanes.len {
                         let (kk, li) = (lanes.k[l] as usize, lanes.li[l] as usize);
                         let o = lanes.result(l);
                         if T::HISTORY {
                             b.spring[kk - b.k0] = o.s;
+                        }
+                        if R::ON {
+                            b.roll[kk - b.k0] = o.roll;
+                            rolled += o.e_roll;
                         }
                         if let Some(hl) = heat_out.as_deref_mut() {
                             hl.push((kk as u32, o.heat));
@@ -420,6 +455,9 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
                         work += o.stiff;
                         b.force[li] += o.f;
                         b.torque[li] += o.t * o.ci;
+                        if R::ON {
+                            b.torque[li] += o.m_r;
+                        }
                         if H::CONDUCTION {
                             q_acc[li] += o.dq;
                             g_acc[li] += o.hc;
@@ -430,6 +468,9 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
                             let lj = nl.pairs[kk][1] as usize - b.i0;
                             b.force[lj] += -o.f;
                             b.torque[lj] += o.t * o.cj;
+                            if R::ON {
+                                b.torque[lj] += -o.m_r;
+                            }
                             if H::CONDUCTION {
                                 b.dq[lj] += -o.dq;
                                 b.g[lj] += o.hc;
@@ -442,7 +483,11 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
                                     slot,
                                     RevOut {
                                         f: -o.f,
-                                        t: o.t * o.cj,
+                                        t: if R::ON {
+                                            o.t * o.cj - o.m_r
+                                        } else {
+                                            o.t * o.cj
+                                        },
                                     },
                                 )
                             };
@@ -460,14 +505,17 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
                     *g += g_acc[li];
                 }
             }
-            (work, rayon::current_thread_index().unwrap_or(0) as u8)
+            (work, rolled, rayon::current_thread_index().unwrap_or(0) as u8)
         })
         .collect();
         self.owner.clear();
         if rayon::current_num_threads() > 1 {
-            self.owner.extend(block_work.iter().map(|w| w.1));
+            self.owner.extend(block_work.iter().map(|w| w.2));
         }
-        block_work.iter().map(|w| w.0).sum()
+        (
+            block_work.iter().map(|w| w.0).sum(),
+            block_work.iter().map(|w| w.1).sum(),
+        )
     }
 
     fn reverse<'a>(&'a self, nl: &'a NeighborList) -> Reverse<'a> {
@@ -604,36 +652,47 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
         }
         // the contact flags and springs follow their pairs (a build after the step's forces,
         // before an output, must leave the step's contact count as it was)
-        let (mut spring, mut touch) = (Vec::new(), Vec::new());
+        let (mut spring, mut roll, mut touch) = (Vec::new(), Vec::new(), Vec::new());
         fill(
             &mut spring,
             if T::HISTORY { new.pairs.len() } else { 0 },
             V3::zeros(),
         );
+        fill(
+            &mut roll,
+            if R::ON { new.pairs.len() } else { 0 },
+            V3::zeros(),
+        );
         fill(&mut touch, new.pairs.len(), 0);
         // in parallel over the old pairs: each new pair is the image of at most one old pair,
         // so every slot is written by one task (no sums: the same for any thread count)
-        let (tw, sw) = (
+        let (tw, sw, rw) = (
             SlotWriter(touch.as_mut_ptr()),
             SlotWriter(spring.as_mut_ptr()),
+            SlotWriter(roll.as_mut_ptr()),
         );
-        let (old_spring, old_touch) = (&self.spring, &self.touch);
+        let (old_spring, old_roll, old_touch) = (&self.spring, &self.roll, &self.touch);
         old.pairs
             .par_iter()
             .enumerate()
             .with_min_len(4096)
             .for_each(|(k, pr)| {
                 let s = old_spring.get(k).copied().unwrap_or_else(V3::zeros);
+                let r = old_roll.get(k).copied().unwrap_or_else(V3::zeros);
                 let live = old_touch.get(k).is_some_and(|&t| t != 0);
-                if !live && s == V3::zeros() {
+                if !live && s == V3::zeros() && r == V3::zeros() {
                     return;
                 }
                 let (a, b) = (new_index[pr[0] as usize], new_index[pr[1] as usize]);
                 if a == NONE || b == NONE {
                     return;
                 }
-                // the spring is oriented for the pair's first body
-                let (first, second, s) = if a < b { (a, b, s) } else { (b, a, -s) };
+                // the springs are oriented for the pair's first body
+                let (first, second, s, r) = if a < b {
+                    (a, b, s, r)
+                } else {
+                    (b, a, -s, -r)
+                };
                 let own = new.own(first as usize);
                 if let Ok(pos) = new.pairs[own.clone()].binary_search_by_key(&second, |p| p[1]) {
                     // SAFETY: see above and `SlotWriter`; own.start + pos < new.pairs.len()
@@ -641,10 +700,14 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
                     if T::HISTORY {
                         unsafe { sw.put(own.start + pos, s) };
                     }
+                    if R::ON {
+                        unsafe { rw.put(own.start + pos, r) };
+                    }
                 }
             });
         self.touch = touch;
         self.spring = spring;
+        self.roll = roll;
         self.heat.clear();
     }
 
@@ -661,9 +724,14 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
             let r_star = p.radius[i] * p.radius[j] / (p.radius[i] + p.radius[j]);
             let m_star = p.mass[i] * p.mass[j] / (p.mass[i] + p.mass[j]);
             e += self.law.stored_energy(pc, delta, r_star, m_star);
-            if T::HISTORY {
-                let kt = self.law.coeffs(pc, delta, r_star, m_star).k_t;
-                e += 0.5 * kt * self.spring[k].norm_squared();
+            if T::HISTORY || self.rolling == RollingModel::Epsd2 {
+                let c = self.law.coeffs(pc, delta, r_star, m_star);
+                if T::HISTORY {
+                    e += 0.5 * c.k_t * self.spring[k].norm_squared();
+                }
+                if R::ON && self.rolling == RollingModel::Epsd2 {
+                    e += rolling_spring_energy(&c, delta, r_star, pc.mu_r, &self.roll[k]);
+                }
             }
         }
         e
@@ -679,6 +747,14 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> PairStageDyn for PairStage<N, 
         if T::HISTORY {
             self.touch = live_contacts(&h);
             self.spring = h;
+        }
+    }
+    fn rolling_history(&self) -> &[V3] {
+        &self.roll
+    }
+    fn set_rolling_history(&mut self, h: Vec<V3>) {
+        if R::ON {
+            self.roll = h;
         }
     }
 }

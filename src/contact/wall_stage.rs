@@ -18,6 +18,8 @@ use crate::heat::{dissipated, split, HeatMode, HeatTally};
 use super::kernel::{contact, Geometry, KernelCtx};
 use crate::laws::conduction::overlap_circle_sq_wall;
 use crate::laws::normal::NormalLaw;
+use crate::laws::registry::RollingModel;
+use crate::laws::rolling::{rolling_spring_energy, RollingMode};
 use crate::laws::tangential::{TangentialCap, TangentialLaw};
 use crate::laws::V3;
 use crate::mesh::wall::WallMesh;
@@ -34,6 +36,8 @@ pub struct WallSpring {
     pub mesh: u16,
     pub patch: u32,
     pub spring: V3,
+    /// Rolling spring (zero without `epsd2` rolling friction).
+    pub roll: V3,
 }
 
 /// What the heat pass needs of one wall contact.
@@ -62,8 +66,9 @@ pub trait WallStageDyn: Send + Sync {
     /// Adds the wall forces and torques to `p.force`, `p.torque` (which hold gravity), and
     /// with heat transfer the conduction of the step with the walls to the particles' `dq`
     /// and `conductance` (temperatures of the start of the step). Returns the tangential
-    /// stiffness work of the step (J; see `NormalLaw::dkt_ddelta`) and the heat conducted
-    /// from the walls into the particles (J).
+    /// stiffness work of the step (J; see `NormalLaw::dkt_ddelta`), the heat conducted
+    /// from the walls into the particles (J) and the energy the rolling resistance
+    /// dissipated (J).
     fn compute(
         &mut self,
         ctx: &StepCtx,
@@ -71,7 +76,7 @@ pub trait WallStageDyn: Send + Sync {
         nl: &NeighborList,
         meshes: &[WallMesh],
         owner: &[u8],
-    ) -> (f64, f64);
+    ) -> (f64, f64, f64);
     /// Surface heating of the wall contacts after the final velocities, particle side: the
     /// particles' shares into their `dq` (and tracked columns), the walls' kept for
     /// [`WallStageDyn::wall_side`]. Nothing without surface heating.
@@ -96,30 +101,35 @@ pub trait WallStageDyn: Send + Sync {
     fn contacts(&self) -> usize;
 }
 
-pub struct WallStage<N: NormalLaw, T: TangentialLaw, H: HeatMode> {
+pub struct WallStage<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> {
     pub law: N,
     pub cap: TangentialCap,
+    pub rolling: RollingModel,
     pub springs: Vec<Springs>,
     /// The step's heat records, by position in `near` (only with heat transfer).
     pub recs: Vec<Recs>,
     /// Contacts found in the last step, per particle (for diagnostics and the energy budget).
     pub hits: Vec<SmallVec<[(u16, f64); 2]>>,
-    /// Per particle of `near`: the step's stiffness work, wall conduction and number of
-    /// contacts (the heat passes skip the particles without one).
-    pub work: Vec<(f64, f64, u32)>,
+    /// Per particle of `near`: the step's stiffness work, wall conduction, rolling
+    /// dissipation and number of contacts (the heat passes skip the particles without one).
+    pub work: Vec<(f64, f64, f64, u32)>,
     /// Particles with wall candidates in the current neighbour list, ascending; the others
     /// have no contact, history or record and are not visited.
     pub near: Vec<u32>,
     /// `builds` of the neighbour list `near` was made for.
     near_build: Option<u64>,
-    _m: PhantomData<(T, H)>,
+    _m: PhantomData<(T, H, R)>,
 }
 
-impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStage<N, T, H> {
-    pub fn new(law: N, cap: TangentialCap) -> Self {
+impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> WallStage<N, T, H, R> {
+    /// Whether a contact keeps state from step to step (a tangential or a rolling spring).
+    const KEEP: bool = T::HISTORY || R::ON;
+
+    pub fn new(law: N, cap: TangentialCap, rolling: RollingModel) -> Self {
         WallStage {
             law,
             cap,
+            rolling,
             springs: Vec::new(),
             recs: Vec::new(),
             hits: Vec::new(),
@@ -131,7 +141,9 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStage<N, T, H> {
     }
 }
 
-impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, T, H> {
+impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> WallStageDyn
+    for WallStage<N, T, H, R>
+{
     fn compute(
         &mut self,
         ctx: &StepCtx,
@@ -139,9 +151,9 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
         nl: &NeighborList,
         meshes: &[WallMesh],
         owner: &[u8],
-    ) -> (f64, f64) {
+    ) -> (f64, f64, f64) {
         let n = p.len();
-        if T::HISTORY {
+        if Self::KEEP {
             self.springs.resize(n, Springs::new());
         }
         self.hits.resize(n, SmallVec::new());
@@ -151,7 +163,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
             self.near.clear();
             for i in 0..n {
                 if nl.walls_of(i).is_empty() {
-                    if T::HISTORY {
+                    if Self::KEEP {
                         self.springs[i].clear();
                     }
                     self.hits[i].clear();
@@ -173,6 +185,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
             clip: ctx.clip,
             stiffness_work: ctx.stiffness_work,
             cap: self.cap,
+            rolling: self.rolling,
         };
         let mut force = std::mem::take(&mut p.force);
         let mut torque = std::mem::take(&mut p.torque);
@@ -197,12 +210,12 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
                     raw: &mut Vec<WallHit>,
                     hits: &mut Vec<WallHit>,
                     cands: &mut Vec<u32>|
-         -> (f64, f64, f64) {
+         -> (f64, f64, f64, f64) {
             // `near` particles only: the others have no contact, history or records
             // (emptied when the list was made), so their memory is not touched
             let list = nl.walls_of(i);
             hit_log.clear();
-            let (mut work, mut q_in, mut g_in) = (0.0, 0.0, 0.0);
+            let (mut work, mut q_in, mut g_in, mut rolled) = (0.0, 0.0, 0.0, 0.0);
             // the step's springs and records are written in place (no moves of the inline
             // arrays); the old springs are read from a copy
             let (mut spr, mut rec) = (spr, rec);
@@ -251,17 +264,17 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
                         } else {
                             0.0
                         },
+                        wr: pp.omega[i] - mesh.pose.omega,
                     };
-                    let s0 = if T::HISTORY {
+                    let (s0, r0) = if Self::KEEP {
                         old.iter()
                             .find(|s| s.mesh == m && s.patch == h.patch)
-                            .map(|s| s.spring)
-                            .unwrap_or_else(V3::zeros)
+                            .map_or((V3::zeros(), V3::zeros()), |s| (s.spring, s.roll))
                     } else {
-                        V3::zeros()
+                        (V3::zeros(), V3::zeros())
                     };
-                    let o = contact::<N, T, H>(&kc, pc, &g, s0);
-                    if T::HISTORY {
+                    let o = contact::<N, T, H, R>(&kc, pc, &g, s0, r0);
+                    if Self::KEEP {
                         work += o.stiff;
                         spr.as_deref_mut()
                             .expect("history allocated")
@@ -269,10 +282,17 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
                                 mesh: m,
                                 patch: h.patch,
                                 spring: o.s,
+                                roll: o.roll,
                             });
+                    }
+                    if R::ON {
+                        rolled += o.e_roll;
                     }
                     *f += o.f;
                     *tq += o.t * lever;
+                    if R::ON {
+                        *tq += o.m_r;
+                    }
                     hit_log.push((m, delta));
                     if H::CONDUCTION {
                         let (q, hc) = match (&mesh.thermal, temps) {
@@ -301,7 +321,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
                     }
                 }
             }
-            (work, q_in, g_in)
+            (work, q_in, g_in, rolled)
         };
         type Scratch = (Vec<WallHit>, Vec<WallHit>, Vec<u32>);
         let init = || -> Scratch { (Vec::new(), Vec::new(), Vec::new()) };
@@ -324,9 +344,9 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
             // the arrays have n entries (springs only with history), the records one per
             // position k in `near` (only with heat transfer), each used only then
             let (f, t, hl) = unsafe { (fw.get(i), tw.get(i), hw.get(i)) };
-            let s = T::HISTORY.then(|| unsafe { sw.get(i) });
+            let s = Self::KEEP.then(|| unsafe { sw.get(i) });
             let r = H::CONDUCTION.then(|| unsafe { rw.get(k) });
-            let (w, q, g) = body(i, f, t, s, r, hl, &mut sc.0, &mut sc.1, &mut sc.2);
+            let (w, q, g, e_roll) = body(i, f, t, s, r, hl, &mut sc.0, &mut sc.1, &mut sc.2);
             if H::CONDUCTION {
                 // SAFETY: as above; the thermal arrays have n entries with heat transfer
                 unsafe {
@@ -334,7 +354,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
                     *gw.get(i) += g;
                 }
             }
-            (w, q, hl.len() as u32)
+            (w, q, e_roll, hl.len() as u32)
         };
         let near = &self.near[..];
         if follow_owners(owner, n) {
@@ -342,7 +362,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
             // the thread that ran those blocks in the last pair pass (and swept them since)
             let span = AFFINE_BLOCKS * NEWTON_BLOCK;
             work.clear();
-            work.resize(near.len(), (0.0, 0.0, 0));
+            work.resize(near.len(), (0.0, 0.0, 0.0, 0));
             let mut chunks = Vec::new();
             let (mut rest, mut k0) = (&mut work[..], 0);
             while k0 < near.len() {
@@ -354,10 +374,10 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
             }
             run_affine(
                 chunks,
-                |c: &(usize, &mut [(f64, f64, u32)])| {
+                |c: &(usize, &mut [(f64, f64, f64, u32)])| {
                     owner[near[c.0] as usize / NEWTON_BLOCK] as usize
                 },
-                |(k0, out): (usize, &mut [(f64, f64, u32)])| {
+                |(k0, out): (usize, &mut [(f64, f64, f64, u32)])| {
                     let mut sc = init();
                     for (j, w) in out.iter_mut().enumerate() {
                         *w = one(&mut sc, k0 + j, near[k0 + j]);
@@ -379,7 +399,9 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
             (t.dq, t.conductance) = (dq, cond);
         }
         // summed in particle order (`near` is ascending): the same for any thread count
-        let total = work.iter().fold((0.0, 0.0), |a, w| (a.0 + w.0, a.1 + w.1));
+        let total = work
+            .iter()
+            .fold((0.0, 0.0, 0.0), |a, w| (a.0 + w.0, a.1 + w.1, a.2 + w.2));
         self.work = work;
         total
     }
@@ -424,7 +446,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
             .zip(self.recs.par_iter_mut())
             .with_min_len(64)
             .map(|((&i, w), recs)| {
-                if w.2 == 0 {
+                if w.3 == 0 {
                     return [0.0; 3];
                 }
                 let i = i as usize;
@@ -464,7 +486,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
         }
         let dt = ctx.dt;
         // the particles in contact with a wall (`work` and `recs` are aligned with `near`)
-        for (_, recs) in self.work.iter().zip(&self.recs).filter(|(w, _)| w.2 > 0) {
+        for (_, recs) in self.work.iter().zip(&self.recs).filter(|(w, _)| w.3 > 0) {
             for r in recs {
                 let Some(wt) = meshes[r.mesh as usize].thermal.as_mut() else {
                     continue;
@@ -502,7 +524,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
                     .collect();
             }
         }
-        if T::HISTORY {
+        if Self::KEEP {
             take(&mut self.springs, order);
         }
         self.recs.clear();
@@ -516,10 +538,15 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
             for (k, &(m, delta)) in hl.iter().enumerate() {
                 let pc = ctx.pair(p.material[i], meshes[m as usize].material);
                 e += self.law.stored_energy(pc, delta, p.radius[i], p.mass[i]);
-                if T::HISTORY {
-                    let kt = self.law.coeffs(pc, delta, p.radius[i], p.mass[i]).k_t;
+                if Self::KEEP {
+                    let c = self.law.coeffs(pc, delta, p.radius[i], p.mass[i]);
                     if let Some(s) = self.springs.get(i).and_then(|s| s.get(k)) {
-                        e += 0.5 * kt * s.spring.norm_squared();
+                        if T::HISTORY {
+                            e += 0.5 * c.k_t * s.spring.norm_squared();
+                        }
+                        if self.rolling == RollingModel::Epsd2 {
+                            e += rolling_spring_energy(&c, delta, p.radius[i], pc.mu_r, &s.roll);
+                        }
                     }
                 }
             }
@@ -531,7 +558,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode> WallStageDyn for WallStage<N, 
         &self.springs
     }
     fn set_springs(&mut self, s: Vec<Springs>) {
-        if T::HISTORY {
+        if Self::KEEP {
             self.springs = s;
         }
         self.near_build = None;

@@ -9,6 +9,7 @@ pub mod normal;
 pub mod pair;
 pub mod partition;
 pub mod registry;
+pub mod rolling;
 pub mod tangential;
 
 pub use nalgebra::Vector3;

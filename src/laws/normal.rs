@@ -106,6 +106,53 @@ impl NormalLaw for Hooke {
     }
 }
 
+/// The normal law of a contact model, chosen at start-up from the registry
+/// ([`super::registry::NormalModel`]). The contact stages are compiled once for this type;
+/// a stage evaluates one variant for all its contacts, so the branch on it is the same for
+/// every contact (the compiler takes it out of the loops or the processor predicts it).
+#[derive(Debug, Clone, Copy)]
+pub enum AnyNormal {
+    Hertz(Hertz),
+    Hooke(Hooke),
+}
+
+impl AnyNormal {
+    /// The law of `model`; `hooke_velocity` is Hooke's characteristic velocity (m/s).
+    pub fn new(model: super::registry::NormalModel, hooke_velocity: f64) -> Self {
+        use super::registry::NormalModel;
+        match model {
+            NormalModel::Hertz => AnyNormal::Hertz(Hertz),
+            NormalModel::Hooke => AnyNormal::Hooke(Hooke {
+                characteristic_velocity: hooke_velocity,
+            }),
+        }
+    }
+}
+
+impl NormalLaw for AnyNormal {
+    const NAME: &'static str = "any";
+    #[inline(always)]
+    fn coeffs(&self, p: &PairCoeff, delta: f64, r_star: f64, m_star: f64) -> NormalCoeffs {
+        match self {
+            AnyNormal::Hertz(l) => l.coeffs(p, delta, r_star, m_star),
+            AnyNormal::Hooke(l) => l.coeffs(p, delta, r_star, m_star),
+        }
+    }
+    fn stored_energy(&self, p: &PairCoeff, delta: f64, r_star: f64, m_star: f64) -> f64 {
+        match self {
+            AnyNormal::Hertz(l) => l.stored_energy(p, delta, r_star, m_star),
+            AnyNormal::Hooke(l) => l.stored_energy(p, delta, r_star, m_star),
+        }
+    }
+    #[inline(always)]
+    fn dkt_ddelta(&self, c: &NormalCoeffs, delta: f64) -> f64 {
+        match self {
+            AnyNormal::Hertz(l) => l.dkt_ddelta(c, delta),
+            AnyNormal::Hooke(l) => l.dkt_ddelta(c, delta),
+        }
+    }
+}
+
 /// Total normal force magnitude along n: `F_n = k_n δ − γ_n v_n` (v_n < 0 approaching),
 /// optionally clipped at zero (`clip`).
 #[inline(always)]

@@ -47,6 +47,8 @@ pub struct PairCoeff {
     pub e: f64,
     /// coefficient of friction μ
     pub mu: f64,
+    /// coefficient of rolling friction μ_r (`coefficientRollingFriction`; 0 when not given)
+    pub mu_r: f64,
     /// Nguyen partition: share of the first body (DESIGN.md §1.5)
     pub beta_i: f64,
     /// Contact conductance factor `4 λ_i λ_j / (λ_i + λ_j)` (W/(m K)); 0 when unknown.
@@ -78,6 +80,7 @@ impl PairCoeff {
             beta_e: beta_e(e),
             e,
             mu,
+            mu_r: 0.0,
             beta_i,
             lambda_eff,
             sqrt_2y: (2.0 * y_star).sqrt(),

@@ -147,6 +147,29 @@ impl Named for TangentialCap {
 }
 named_serde!(TangentialCap);
 
+/// The rolling-resistance models (`rolling_friction = …` of a contact model, LIGGGHTS's
+/// names).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum RollingModel {
+    /// No rolling resistance (the default).
+    #[default]
+    Off,
+    /// Constant directional torque (`cdt`).
+    Cdt,
+    /// Elastic–plastic spring–dashpot without the dashpot (`epsd2`).
+    Epsd2,
+}
+
+impl Named for RollingModel {
+    const WHAT: &'static str = "rolling friction model";
+    const TABLE: &'static [(Self, &'static str, &'static [&'static str])] = &[
+        (RollingModel::Off, "off", &[]),
+        (RollingModel::Cdt, "cdt", &[]),
+        (RollingModel::Epsd2, "epsd2", &[]),
+    ];
+}
+named_serde!(RollingModel);
+
 /// Every heating setting a contact model can take, from the laws above.
 pub fn heating_settings() -> Vec<&'static str> {
     let mut v: Vec<&'static str> = NormalModel::TABLE

@@ -33,8 +33,10 @@ pub struct TangentialStep {
     pub f_damp: V3,
     /// Spring displacement to keep (m).
     pub spring: V3,
-    /// Distance slipped this step, `|s_trial − s_reset|` (m); zero when sticking.
-    pub slip_distance: f64,
+    /// Energy dissipated by slip this step (J): `B |s_trial − s_reset|` in a slip step
+    /// (`B` the friction bound), the spring energy given up when a sticking force is scaled
+    /// back onto the Coulomb circle, zero otherwise.
+    pub e_slip: f64,
 }
 
 /// Rotate the spring `s` into the tangent plane of the unit normal `n`, keeping its length:
@@ -65,11 +67,11 @@ pub fn rotate_into_plane(s: V3, n: V3) -> V3 {
 pub enum TangentialCap {
     /// The whole tangential force, damping included, is bounded by `μ max(F_n, 0)`: no
     /// friction while the damped normal force is tensile (Coulomb's law; the default).
+    #[default]
     Coulomb,
     /// LIGGGHTS's order: the spring alone is checked against `μ |F_n|` and the damping is
     /// added after the check, so the force can exceed Coulomb at contact onset (for
     /// side-by-side runs with LIGGGHTS).
-    #[default]
     Liggghts,
 }
 
@@ -90,12 +92,15 @@ impl TangentialCap {
 /// 2. slip if `|F_el| > B`: `F_t = B F_el/|F_el|`, `s ← −F_t/k_t`, slipped `|s_trial − s|`,
 ///    no damping;
 /// 3. stick: `F_t = F_el + F_d`; with `cap = Coulomb` a force above `B` is scaled back onto
-///    the Coulomb circle (the spring kept), so `|F_t| ≤ μ max(F_n, 0)` at every step.
+///    the Coulomb circle, `F_t = λ (F_el + F_d)` with `λ = B/|F_el + F_d|`, and the spring
+///    with it, `s ← λ s_trial`; so `|F_t| ≤ μ max(F_n, 0)` at every step.
 ///
-/// The returned `f_damp` is the dissipative part `F_t − F_el` of the force (zero in slip):
-/// the damping force, or in a stick step whose force was scaled back, what remains of it
-/// after the scaling, so that the work of `f_damp` and of the slip is exactly the energy
-/// the contact takes out of the motion beyond what the spring stores.
+/// Energy: the returned `f_damp` is the dissipative part `F_t − F_el` of the force (the
+/// damping force; zero in slip) and `e_slip` the energy slipped. In a scaled stick step the
+/// spring gives up `½ k_t (1 − λ²) |s_trial|²` (`e_slip`) and `f_damp = λ F_d − (1 − λ) F_el`,
+/// so that the bodies' work equals the spring's change plus the heat, as in the other
+/// steps. Keeping the trial spring instead would store energy the bodies never gave (a
+/// rotating drum's bed gained mechanical energy that way).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)] // the law's inputs, as the contact kernel has them
 pub fn history_step(
@@ -124,7 +129,7 @@ pub fn history_step(
             f_t,
             f_damp: V3::zeros(),
             spring,
-            slip_distance: (s_trial - spring).norm(),
+            e_slip: bound * (s_trial - spring).norm(),
         }
     } else {
         let f_damp = v_t * (-gamma_t);
@@ -132,12 +137,13 @@ pub fn history_step(
         if cap == TangentialCap::Coulomb {
             let f2 = f_t.norm_squared();
             if f2 > bound * bound {
-                let f_t = f_t * (bound / f2.sqrt());
+                let lambda = bound / f2.sqrt();
+                let f_t = f_t * lambda;
                 return TangentialStep {
                     f_t,
                     f_damp: f_t - f_el,
-                    spring: s_trial,
-                    slip_distance: 0.0,
+                    spring: s_trial * lambda,
+                    e_slip: 0.5 * k_t * (1.0 - lambda * lambda) * s_trial.norm_squared(),
                 };
             }
         }
@@ -145,7 +151,7 @@ pub fn history_step(
             f_t,
             f_damp,
             spring: s_trial,
-            slip_distance: 0.0,
+            e_slip: 0.0,
         }
     }
 }
@@ -190,7 +196,7 @@ mod tests {
         let s0 = V3::new(mu * fnn / k, 0.0, 0.0);
         let st = history_step(s0, n, v, dt, k, 3.0, mu, fnn, TangentialCap::Coulomb);
         assert!((st.f_t.norm() - mu * fnn).abs() < 1e-12);
-        assert!((st.slip_distance - 0.2 * dt).abs() < 1e-15);
+        assert!((st.e_slip - mu * fnn * 0.2 * dt).abs() < 1e-15);
         assert_eq!(st.f_damp, V3::zeros());
     }
 
@@ -201,6 +207,6 @@ mod tests {
         let st = history_step(V3::zeros(), n, v, 1e-4, 1000.0, 2.0, 0.5, 10.0, TangentialCap::Coulomb);
         assert_eq!(st.spring, v * 1e-4);
         assert!((st.f_t - (v * 1e-4 * -1000.0 - v * 2.0)).norm() < 1e-18);
-        assert_eq!(st.slip_distance, 0.0);
+        assert_eq!(st.e_slip, 0.0);
     }
 }

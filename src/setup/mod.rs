@@ -23,6 +23,7 @@ use std::path::PathBuf;
 pub use crate::laws::registry::NormalModel as NormalKind;
 /// Tangential law of a contact model (the registry's enum).
 pub use crate::laws::registry::TangentialModel as TangentialKind;
+use crate::laws::registry::RollingModel;
 use crate::laws::tangential::TangentialCap;
 
 /// A resolved contact model (`particle_contact_model` or `wall_contact_model`).
@@ -32,6 +33,8 @@ pub struct ModelSpec {
     pub tangential: TangentialKind,
     /// `tangential_cap`: how Coulomb bounds the tangential force.
     pub cap: TangentialCap,
+    /// `rolling_friction`.
+    pub rolling: RollingModel,
     /// `heating_normal_hertz` / `heating_normal_hooke` on.
     pub heat_normal: bool,
     /// `heating_tangential_history` on.
@@ -117,6 +120,7 @@ fn model(m: &Option<schema::ContactModel>) -> ModelSpec {
             normal: NormalKind::default(),
             tangential: TangentialKind::default(),
             cap: TangentialCap::default(),
+            rolling: RollingModel::default(),
             heat_normal: false,
             heat_tangential: false,
         };
@@ -127,6 +131,7 @@ fn model(m: &Option<schema::ContactModel>) -> ModelSpec {
         normal,
         tangential,
         cap: m.tangential_cap.unwrap_or_default(),
+        rolling: m.rolling_friction.unwrap_or_default(),
         heat_normal: on(&m.settings, normal.heating_key()),
         heat_tangential: tangential
             .heating_key()
@@ -167,7 +172,7 @@ pub fn build_scene(case: Case) -> Result<Scene> {
         let b = mat_index(&it.materials[1], format!("interaction[{k}].materials"))?;
         for (i, j) in [(a, b), (b, a)] {
             let (mi, mj) = (&materials[i as usize], &materials[j as usize]);
-            pairs[i as usize * nm + j as usize] = Some(PairCoeff::mix(
+            let mixed = PairCoeff::mix(
                 mi.youngs,
                 mi.poisson,
                 mj.youngs,
@@ -181,7 +186,11 @@ pub fn build_scene(case: Case) -> Result<Scene> {
                     mj.conductivity,
                 ),
                 lambda_factor(mi.conductivity, mj.conductivity),
-            ));
+            );
+            pairs[i as usize * nm + j as usize] = Some(PairCoeff {
+                mu_r: it.coefficient_rolling_friction.unwrap_or(0.0),
+                ..mixed
+            });
         }
     }
     let particle_model = model(&f.particle_contact_model);

@@ -11,6 +11,7 @@ mod mesh_contacts;
 mod mesh_doctor;
 mod output_h5;
 mod restart;
+mod rolling;
 mod run_output;
 mod study;
 mod wall_regression;

@@ -1,0 +1,136 @@
+//! Rolling resistance (`rolling_friction = "cdt"` and `"epsd2"`) against the rigid-body
+//! closed forms of a sphere rolling without slip on a plane:
+//! - on a level plane under a constant resisting torque `μ_r R N`, the centre decelerates
+//!   at `a = μ_r g R² m / (I + m R²) = 5/7 μ_r g` (solid sphere, I = 2/5 m R²), and the
+//!   kinetic energy lost is the energy the resistance dissipated;
+//! - on an incline of angle θ the resisting torque can hold the sphere while
+//!   `m g sin θ R ≤ μ_r R m g cos θ`, i.e. below `tan θ = μ_r`; above, the sphere rolls
+//!   down at `a = 5/7 g (sin θ − μ_r cos θ)`.
+//!
+//! The plane is a flat STL plate; the incline is the same plate with the gravity tilted.
+
+use crate::common::*;
+use thermogran::laws::V3;
+use thermogran::sim::Simulation;
+
+const R: f64 = 0.005;
+const RHO: f64 = 2500.0;
+const Y: f64 = 1e8;
+const NU: f64 = 0.3;
+const G: f64 = 9.81;
+
+/// A sphere resting on a plate (at its static Hertz overlap, so that it does not bounce),
+/// moving at `v0` along x and rolling without slip, under gravity `g`.
+fn rolling_sphere(name: &str, model: &str, mu_r: f64, v0: f64, g: V3) -> Simulation {
+    let dir = scratch(&format!("rolling-{name}"));
+    let plate = thermogran::mesh::generate::flat_plate(0.4, 8);
+    thermogran::mesh::import::write_binary_stl(&dir.join("plate.stl"), &plate, "plate").unwrap();
+    let m = RHO * 4.0 / 3.0 * std::f64::consts::PI * R.powi(3);
+    // rigid plate: Y* = Y/(1 − ν²); static overlap m g_n = 4/3 Y* sqrt(R) δ^1.5
+    let y_star = Y / (1.0 - NU * NU);
+    let delta = (m * g.z.abs() / (4.0 / 3.0 * y_star * R.sqrt())).powf(2.0 / 3.0);
+    let mu_r = if model == "off" {
+        String::new()
+    } else {
+        format!("coefficientRollingFriction = {mu_r}\n")
+    };
+    let text = format!(
+        "version = 1\n[simulation]\nend_time = 1.0\ntimestep = \"auto\"\ngravity = [{gx:e}, 0.0, {gz:e}]\ndomain = {{ min = [-0.3, -0.3, -0.1], max = [0.3, 0.3, 0.1] }}\n{m1}{w}\
+         [[interaction]]\nmaterials = [\"m\", \"rigid\"]\ncoefficientRestitution = 0.5\ncoefficientFriction = 0.8\n{mu_r}\
+         [[interaction]]\nmaterials = [\"m\", \"m\"]\ncoefficientRestitution = 0.5\ncoefficientFriction = 0.8\n{mu_r}\
+         [wall_contact_model]\nrolling_friction = \"{model}\"\n\
+         [[mesh]]\nid = \"plate\"\nfile = \"plate.stl\"\nmaterial = \"rigid\"\n\
+         [[particle]]\nposition = [0.0, 0.0, {z:e}]\nvelocity = [{v0}, 0.0, 0.0]\nomega = [0.0, {w0}, 0.0]\nradius = {R}\nmaterial = \"m\"\n\
+         [output]\nstatus = [\"time\", \"kinetic_energy\", \"rolling_dissipation\"]\n",
+        gx = g.x,
+        gz = g.z,
+        m1 = material("m", Y, NU, RHO),
+        w = material("rigid", 1e30, 0.0, RHO),
+        z = R - delta,
+        w0 = v0 / (R - delta),
+    );
+    sim_in(&dir, &text)
+}
+
+fn run_until(sim: &mut Simulation, t: f64) {
+    while sim.time < t {
+        sim.step().unwrap_or_else(|e| panic!("{e}"));
+    }
+}
+
+#[test]
+fn cdt_decelerates_at_five_sevenths_mu_r_g_and_dissipates_the_energy_lost() {
+    let (mu_r, v0) = (0.05, 0.2);
+    let mut sim = rolling_sphere("cdt", "cdt", mu_r, v0, V3::new(0.0, 0.0, -G));
+    let a = 5.0 / 7.0 * mu_r * G;
+    // measure over the first half of the way to rest (the torque turns with ω; at rest
+    // a constant torque has no direction)
+    let (t0, t1) = (0.02, 0.5 * v0 / a);
+    run_until(&mut sim, t0);
+    let (v_a, e_a, d_a) = (
+        sim.particles.v[0].x,
+        sim.kinetic_energy(),
+        sim.quantity("rolling_dissipation").unwrap(),
+    );
+    let ta = sim.time;
+    run_until(&mut sim, t1);
+    let (v_b, e_b, d_b) = (
+        sim.particles.v[0].x,
+        sim.kinetic_energy(),
+        sim.quantity("rolling_dissipation").unwrap(),
+    );
+    let measured = (v_a - v_b) / (sim.time - ta);
+    assert!(
+        (measured - a).abs() < 0.01 * a,
+        "deceleration {measured} m/s², closed form 5/7 μ_r g = {a}"
+    );
+    // the spin follows the rolling: the contact point does not slip
+    let slip = sim.particles.v[0].x - sim.particles.omega[0].y * R;
+    assert!(slip.abs() < 1e-3 * v_b, "contact point slips at {slip} m/s");
+    let lost = e_a - e_b;
+    assert!(lost > 0.0);
+    assert!(
+        ((d_b - d_a) - lost).abs() < 0.01 * lost,
+        "rolling dissipation {} J against kinetic energy lost {lost} J",
+        d_b - d_a
+    );
+}
+
+#[test]
+fn without_rolling_friction_the_sphere_rolls_on() {
+    let v0 = 0.2;
+    let mut sim = rolling_sphere("none", "off", 0.0, v0, V3::new(0.0, 0.0, -G));
+    run_until(&mut sim, 0.1);
+    let v = sim.particles.v[0].x;
+    assert!((v - v0).abs() < 1e-3 * v0, "speed {v} m/s, started at {v0}");
+    assert_eq!(sim.quantity("rolling_dissipation"), Some(0.0));
+}
+
+/// Displacement along x after `t` seconds of a sphere at rest on an incline of angle θ.
+fn incline(name: &str, mu_r: f64, theta: f64, t: f64) -> f64 {
+    let g = V3::new(G * theta.sin(), 0.0, -G * theta.cos());
+    let mut sim = rolling_sphere(name, "epsd2", mu_r, 0.0, g);
+    run_until(&mut sim, t);
+    sim.particles.x[0].x
+}
+
+#[test]
+fn epsd2_holds_a_sphere_below_the_critical_angle_and_lets_it_roll_above() {
+    let mu_r: f64 = 0.1;
+    let critical = mu_r.atan();
+    let t = 0.2;
+    // below: the rolling spring takes the gravity torque; the centre creeps only by the
+    // spring's deflection (far below a millimetre)
+    let held = incline("below", mu_r, 0.5 * critical, t);
+    assert!(held.abs() < 1e-5, "moved {held} m below the critical angle");
+    // above: the torque sits at its bound and the sphere rolls down at
+    // 5/7 g (sin θ − μ_r cos θ)
+    let theta = 2.0 * critical;
+    let rolled = incline("above", mu_r, theta, t);
+    let a = 5.0 / 7.0 * G * (theta.sin() - mu_r * theta.cos());
+    let want = 0.5 * a * t * t;
+    assert!(
+        (rolled - want).abs() < 0.03 * want,
+        "rolled {rolled} m in {t} s, closed form {want} m"
+    );
+}
