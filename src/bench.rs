@@ -1,4 +1,4 @@
-//! The settling benchmark (issue: mechanical core): 10,000 spheres (r = 1 mm, ρ = 2500,
+//! The settling benchmark (`bench/README.md`): 10,000 spheres (r = 1 mm, ρ = 2500,
 //! E = 1e7 Pa, ν = 0.3, e = 0.5, μ = 0.5, hertz + history, dt = 1e-5 s) poured into an
 //! open STL box and settled, then timed. Reports particle-steps per second. The case goes
 //! through the public path (case text → validation → scene), so it measures what users run.
@@ -240,22 +240,21 @@ pub fn settle_benchmark_best_of(
 }
 
 /// Steps per stretch of [`interleaved_benchmark`]. Each change of turn costs the incoming
-/// pool its caches and the wake-up of its workers: in stretches of 100 steps two threads
-/// took 1.34–1.51 s for 2000 steps of the 10,000-sphere pile where they took 1.22–1.32 s on
-/// their own, one thread 2.48–2.55 s against 2.36–2.39 s (speed-up 1.65–1.89× against
-/// 1.81–1.95×); in stretches of 500 steps, 1.80–1.84× (three runs each, same half hour).
+/// pool its caches and the wake-up of its workers, which short stretches make a visible
+/// part of the time (and lower the measured speed-up); stretches of a few hundred steps
+/// make it negligible while still interleaving the thread counts within minutes.
 pub const STRETCH_STEPS: u64 = 500;
 
 /// One settled benchmark timed on several thread counts in turn: `steps` steps for each,
 /// in stretches of `stretch` steps, one stretch per thread count per round (the results
 /// are the same for any thread count, so the run goes on from where the last stretch
 /// left it). Every thread count sees the same minutes of the machine, so the ratio of
-/// their speeds does not depend on how busy the machine was while one of them ran (on
-/// this kind of virtual machine one thread's speed moves by 10–40 % from minute to
-/// minute, more than the difference being measured). The order of the turns is reversed
-/// every other round (1, 2, 2, 1, 1, 2, …): the settled pile still changes (a step of the
-/// 10,000-sphere pile costs a few per cent more 2000 steps later), and in a fixed order
-/// the later turn of each round would always get the dearer steps.
+/// their speeds does not depend on how busy the machine was while one of them ran (on a
+/// shared virtual machine one thread's speed moves from minute to minute by more than the
+/// difference being measured). The order of the turns is reversed every other round
+/// (1, 2, 2, 1, 1, 2, …): the settled pile still changes (its steps get slowly dearer as
+/// it compacts), and in a fixed order the later turn of each round would always get the
+/// dearer steps.
 pub fn interleaved_benchmark(
     n: usize,
     steps: u64,

@@ -1,4 +1,4 @@
-//! Particle state, struct-of-arrays, with stable ids (DESIGN.md §3).
+//! Particle state, struct-of-arrays, with stable ids (`docs/architecture.md#state-ownership`).
 //!
 //! State that an effect needs is allocated only when the effect is on: `thermal` is `None`
 //! without heat transfer, `heating` is `None` unless `track_heating = "yes"`.
@@ -48,7 +48,8 @@ pub struct Particles {
     pub inv_inertia: Vec<f64>,
     pub material: Vec<u16>,
     pub thermal: Option<ParticleThermal>,
-    /// The six accumulated energies of `track_heating` (J), seed order (DESIGN.md §1.5).
+    /// The six accumulated energies of `track_heating` (J), in the order of
+    /// `docs/physics.md#tracking-columns`.
     pub heating: Option<Vec<[f64; 6]>>,
 }
 
@@ -65,9 +66,8 @@ impl Particles {
         // the arrays in parallel, each gathered by one task: a build is a serial stretch of
         // the run otherwise (each gather is a copy, the same for any thread count). One
         // task per array rather than each array split over the threads: one fork-join
-        // instead of one per array (up to 17). With the wall stage's reordering beside it
-        // (see `Simulation::rebuild`), 0.16–0.20 ms per build of the hopper discharge on two
-        // threads, against 0.14 + 0.11 ms for the split arrays and then the wall stage's
+        // instead of one per array (up to 17), and the wall stage's reordering runs beside
+        // it (see `Simulation::rebuild`)
         fn take<'s, T: Copy + Send + Sync + 's>(
             s: &rayon::Scope<'s>,
             v: &'s mut Vec<T>,

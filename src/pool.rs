@@ -1,13 +1,14 @@
-//! Keeping a pool's other workers awake through a run of short parallel passes.
+//! Keeping a pool's other workers awake through a run of short parallel passes, and
+//! running a pass with each chunk first offered to the worker whose cache holds its data
+//! (`docs/architecture.md#parallel-scheduling`).
 //!
-//! A step is a few parallel passes of 0.1–0.5 ms with short serial stretches between them.
-//! An idle rayon worker yields a few dozen times and then sleeps; on this kind of virtual
-//! machine waking it again costs 50–100 µs, a large part of a pass, so that two threads
-//! gained only 1.7× over one on the settled benchmark. [`KeepWarm`] gives every other
-//! worker of the current pool a job that looks for work (`rayon::yield_now`, which runs
-//! stolen jobs) until the guard is dropped: the workers do not sleep between the passes of
-//! a step (OpenMP's "active" wait policy). Results do not depend on it: which thread runs a
-//! task never changes what a task computes.
+//! A step is a few parallel passes of a fraction of a millisecond with short serial
+//! stretches between them. An idle rayon worker yields a few dozen times and then sleeps,
+//! and on a virtual machine waking it again costs a sizeable part of such a pass.
+//! [`KeepWarm`] gives every other worker of the current pool a job that looks for work
+//! (`rayon::yield_now`, which runs stolen jobs) until the guard is dropped: the workers do
+//! not sleep between the passes of a step (OpenMP's "active" wait policy). Results do not
+//! depend on it: which thread runs a task never changes what a task computes.
 //!
 //! The spinning job also gives up after [`IDLE_LIMIT`] without finding work. That bounds
 //! the one case where it could block: a worker that stole a task of a pass before it saw
@@ -17,32 +18,26 @@
 //! wait until the guard is dropped, which needs the pass to end: a deadlock.
 //!
 //! # Task size
-//! The two CPUs of this kind of virtual machine do not run at one speed: for seconds at a
-//! time one of them gets through the same work up to 1.4× slower than the other (the busy
-//! time of the two threads over the same number of blocks of the pair pass, 1.09 s against
-//! 0.75 s per 2000 steps of the settled benchmark). Rayon's adaptive splitting cuts a pass
-//! into about two leaf tasks per thread, each run start to end by the thread that took it;
-//! the fast thread then finds nothing left while the slow one works through its leaf. The
-//! pair pass, the longest, is therefore cut into tasks of one block (`with_max_len(1)`):
-//! the fast thread takes over the slow one's remaining blocks, and the busy times of the
-//! two threads came out equal to 1 %; on two threads the pairs stage of a 15,000-step
-//! discharge went from 8.05 to 7.65 s (mean of 4 interleaved runs). The same for the
-//! sweeps and the neighbour build cost more than it gained there (integration +12 % with
-//! eight sweep tasks per thread, +6 % with two; lists +12 %): the build stays at rayon's
-//! splitting, a sweep at one cost-balanced task per thread until the pair pass has run,
-//! then at the owner-affine chunks below.
+//! The CPUs of a shared virtual machine need not run at one speed: for seconds at a time
+//! one of them may get through the same work markedly slower than the other. Rayon's
+//! adaptive splitting cuts a pass into about two leaf tasks per thread, each run start to
+//! end by the thread that took it, so the fast thread would find nothing left while the
+//! slow one works through its leaf. The pair pass, the longest, is therefore cut into
+//! tasks of one block (`with_max_len(1)`): the fast thread takes over the slow one's
+//! remaining blocks. The sweeps and the neighbour build are short and memory-bound, and
+//! finer tasks there cost more than they gain: the build stays at rayon's splitting, a
+//! sweep at one cost-balanced task per thread until the pair pass has run, then at the
+//! owner-affine chunks below.
 //!
 //! # Where the data is
 //! A sweep reads what the pair pass before it wrote (forces, torques, reverse shares), and
-//! a line written by the other CPU costs a transfer between the caches: on two threads the
-//! sweep took 1.46× the CPU time of one thread (perf, 15,000 discharge steps) while the
-//! compute-bound lane kernel took 1.08×. The pair pass therefore records which thread ran
-//! each block ([`crate::contact::pair_stage::Reverse::owner`]), and the sweep offers each
-//! chunk of two blocks first to that thread (rayon's `broadcast`, each thread taking its
-//! own chunks from the front and what is left of the others' from the back): integration
-//! stage of the 15,000-step discharge on two threads 2.33 → 2.08 s, mean of 6 interleaved
-//! runs. The wall pass, which runs right after the sweep, splits its near-wall particles
-//! the same way (walls 1.73 → 1.60 s, the whole 15,000 steps 10.6 → 10.2 s, 3 runs each).
+//! a cache line written by the other CPU costs a transfer between the caches. The pair
+//! pass therefore records which thread ran each block
+//! ([`crate::contact::pair_stage::Reverse::owner`]), and the sweep offers each chunk of
+//! [`AFFINE_BLOCKS`] blocks first to that thread ([`run_affine`]: rayon's `broadcast`, each
+//! thread taking its own chunks from the front and what is left of the others' from the
+//! back). The wall pass, which runs right after the sweep, splits its near-wall particles
+//! the same way.
 
 use crate::neighbor::NEWTON_BLOCK;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -208,8 +203,9 @@ mod tests {
         assert_eq!(sum, (0..100_000u64).map(|k| k * k % 7).sum::<u64>());
         // many guards back to back around passes with nested joins (the tasks a worker
         // steals wait for their own subtasks): never blocked for good (without the idle
-        // limit, 3000 rounds hung in 2 of 5 runs), the same sums. Run on a thread of its
-        // own so that a hang fails the test instead of stalling the suite.
+        // limit a few thousand rounds can deadlock, see the module comment), the same
+        // sums. Run on a thread of its own so that a hang fails the test instead of
+        // stalling the suite.
         let rounds = |round: u64, par: bool| -> u64 {
             let inner = |a: u64| -> u64 {
                 if par {
