@@ -312,8 +312,8 @@ fn impact(
 
 /// Largest |KE + PE + elastic + heat − stiffness work − initial| over the run (sampled
 /// every 0.2 ms), relative to the initial KE plus the potential energy released. The
-/// stiffness work is the energy the Hertz–Mindlin spring F = −k_t(δ) s puts in (DESIGN.md
-/// §1.5), which the engine reports.
+/// stiffness work is the energy the Hertz–Mindlin spring F = −k_t(δ) s puts in
+/// (`docs/physics.md#stiffness-work`), which the engine reports.
 fn budget(sim: &mut Simulation, label: &str, cost: &mut Cost) -> Result<Vec<Measure>> {
     sim.ctx.stiffness_work = true;
     let total = |s: &Simulation| {

@@ -1,9 +1,10 @@
-//! `thermogran study`: what the numerical settings cost and what they buy (issue 5).
+//! `thermogran study`: what the numerical settings cost and what they buy.
 //!
 //! * [`accuracy`] sweeps the time step (fractions 0.02–0.4 of the Rayleigh time, and
 //!   `auto`), the normal model (hertz, hooke) and the neighbour skin over scenes with
-//!   independent references (see [`scenes`]) and writes `accuracy.md` (every point) and
-//!   `accuracy.png` (error against cost, log–log).
+//!   independent references (see [`scenes`]) and writes `accuracy.md` (the findings and
+//!   the tables per family), `accuracy_runs.csv` (every run) and `accuracy.png` (error
+//!   against cost, log–log).
 //! * [`effects`] times the 10,000-sphere settling scene of `thermogran bench` with each
 //!   thermal effect switched on in turn (1 thread) and writes `effects.md`.
 //!
@@ -32,12 +33,13 @@ pub struct StudyArgs {
 
 #[derive(Debug, clap::Subcommand)]
 pub enum StudyCommand {
-    /// Error against cost of the time step, normal model and skin: DIR/accuracy.md + .png.
+    /// Error against cost of the time step, normal model and skin: DIR/accuracy.md, .png and
+    /// DIR/accuracy_runs.csv.
     Accuracy {
         /// A much smaller subset (under a minute), e.g. for a test.
         #[arg(long)]
         quick: bool,
-        /// Directory for accuracy.md and accuracy.png.
+        /// Directory for accuracy.md, accuracy_runs.csv and accuracy.png.
         #[arg(short = 'o', long = "output", default_value = "docs")]
         output: PathBuf,
     },
@@ -63,8 +65,9 @@ pub fn run(args: &StudyArgs) -> Result<Vec<String>> {
                 progress: true,
             })?;
             Ok(vec![format!(
-                "wrote {} and {} ({} runs in {:.1} s)",
+                "wrote {}, {} and {} ({} runs in {:.1} s)",
                 r.markdown.display(),
+                r.runs.display(),
                 r.plot.display(),
                 r.records.len(),
                 r.seconds
@@ -97,6 +100,8 @@ pub struct AccuracyReport {
     /// Wall time of the whole study (s).
     pub seconds: f64,
     pub markdown: PathBuf,
+    /// Every run, one row per run and quantity ([`report::runs_csv`]).
+    pub runs: PathBuf,
     pub plot: PathBuf,
 }
 
@@ -198,20 +203,24 @@ pub fn accuracy(opts: &AccuracyOptions) -> Result<AccuracyReport> {
     let plot = opts.output.join("accuracy.png");
     plot::render(&series, &floors, &series::skin_costs(&records), &plot)?;
     let markdown = opts.output.join("accuracy.md");
+    let runs = opts.output.join("accuracy_runs.csv");
     let seconds = start.elapsed().as_secs_f64();
     let ctx = report::Context {
         quick: opts.quick,
         seconds,
         load: (load_start, load_average()),
         plot_file: file_name(&plot),
+        runs_file: file_name(&runs),
     };
     let text = report::markdown(&records, &series, &floors, &ctx);
     std::fs::write(&markdown, text).map_err(|e| Error::io(&markdown, e))?;
+    std::fs::write(&runs, report::runs_csv(&records)).map_err(|e| Error::io(&runs, e))?;
     Ok(AccuracyReport {
         records,
         series,
         seconds,
         markdown,
+        runs,
         plot,
     })
 }

@@ -1,4 +1,4 @@
-//! The `--quick` accuracy study (issue 5): it writes the report and the plot, and its
+//! The `--quick` accuracy study: it writes the report, the run table and the plot, and its
 //! errors behave as the physics demands.
 
 use crate::common::scratch;
@@ -56,10 +56,16 @@ fn quick_accuracy_study_errors_behave_as_physics_demands() {
         "![error against cost](accuracy.png)",
         "## The defaults, and why",
         "## Every run",
-        "| T1 glass | hertz | 0.02 t_R |",
+        "[accuracy_runs.csv](accuracy_runs.csv)",
     ] {
         assert!(md.contains(needle), "accuracy.md lacks {needle:?}");
     }
+    // every run in the CSV beside it: one row per run and quantity (one for a failed run)
+    let runs = std::fs::read_to_string(dir.join("accuracy_runs.csv")).unwrap();
+    assert!(runs.starts_with(thermogran::study::report::RUNS_HEADER));
+    assert!(runs.contains("\nChung & Ooi tests 1-2,T1 glass,hertz,0.02 t_R,0.5,1,"));
+    let rows: usize = r.records.iter().map(|x| x.measures.len().max(1)).sum();
+    assert_eq!(runs.lines().count(), rows + 1);
     let png = image::open(dir.join("accuracy.png")).unwrap();
     assert_eq!((png.width(), png.height()), (1800, 1160));
     assert!(
