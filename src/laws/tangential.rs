@@ -33,9 +33,8 @@ pub struct TangentialStep {
     pub f_damp: V3,
     /// Spring displacement to keep (m).
     pub spring: V3,
-    /// Energy dissipated by slip this step (J): `B |s_trial − s_reset|` in a slip step
-    /// (`B` the friction bound), the spring energy given up when a sticking force is scaled
-    /// back onto the Coulomb circle, zero otherwise.
+    /// Energy dissipated by slip this step (J), see [`history_step`]; zero in a stick step
+    /// within the bound.
     pub e_slip: f64,
 }
 
@@ -88,19 +87,23 @@ impl TangentialCap {
 
 /// One step of the history law (Mindlin spring with Coulomb friction), with `f_n` the
 /// total normal force along n (N) and `B` the friction bound of `cap`:
-/// 1. `s ← rot(s) + v_t dt`; elastic trial force `F_el = −k_t s`, damping `F_d = −γ_t v_t`;
-/// 2. slip if `|F_el| > B`: `F_t = B F_el/|F_el|`, `s ← −F_t/k_t`, slipped `|s_trial − s|`,
-///    no damping;
+/// 1. `s' = rot(s)` (the old spring in the current tangent plane), `s_trial = s' + v_t dt`;
+///    elastic trial force `F_el = −k_t s_trial`, damping `F_d = −γ_t v_t`;
+/// 2. slip if `|F_el| > B`: `F_t = B F_el/|F_el|`, `s ← −F_t/k_t`, no damping;
 /// 3. stick: `F_t = F_el + F_d`; with `cap = Coulomb` a force above `B` is scaled back onto
 ///    the Coulomb circle, `F_t = λ (F_el + F_d)` with `λ = B/|F_el + F_d|`, and the spring
 ///    with it, `s ← λ s_trial`; so `|F_t| ≤ μ max(F_n, 0)` at every step.
 ///
-/// Energy: the returned `f_damp` is the dissipative part `F_t − F_el` of the force (the
-/// damping force; zero in slip) and `e_slip` the energy slipped. In a scaled stick step the
-/// spring gives up `½ k_t (1 − λ²) |s_trial|²` (`e_slip`) and `f_damp = λ F_d − (1 − λ) F_el`,
-/// so that the bodies' work equals the spring's change plus the heat, as in the other
-/// steps. Keeping the trial spring instead would store energy the bodies never gave (a
-/// rotating drum's bed gained mechanical energy that way).
+/// Energy (`f_damp`, the damping part of the force, is evaluated by the heating pass with
+/// the end-of-step velocity; `e_slip` here): the energy the step takes out of the motion
+/// beyond what the spring keeps is `W − ΔE_s`, the bodies' work `W = −F_t·v_t dt` less the
+/// change of the spring's energy `½ k_t |s|²` from `s'` to the new spring.
+/// - With `cap = Coulomb` that is exactly what is counted: in a slip step
+///   `e_slip = ½ k_t |s' − s|² + k_t s·(s_trial − s)` (≥ 0; `B |v_t| dt` in steady sliding,
+///   and the whole spring energy when the bound is zero at the end of a contact), in a
+///   scaled stick step `f_damp = λ F_d` and
+///   `e_slip = ½ k_t (|λ s_trial − s'|² + 2 λ (1 − λ) |s_trial|²)` (≥ 0).
+/// - With `cap = Liggghts`, `e_slip = B |s_trial − s|` (LIGGGHTS's slipped distance).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)] // the law's inputs, as the contact kernel has them
 pub fn history_step(
@@ -114,7 +117,8 @@ pub fn history_step(
     f_n: f64,
     cap: TangentialCap,
 ) -> TangentialStep {
-    let s_trial = rotate_into_plane(s_old, n) + v_t * dt;
+    let s_rot = rotate_into_plane(s_old, n);
+    let s_trial = s_rot + v_t * dt;
     let f_el = s_trial * (-k_t);
     let bound = cap.bound(mu, f_n);
     let f_el2 = f_el.norm_squared();
@@ -125,11 +129,18 @@ pub fn history_step(
             V3::zeros()
         };
         let spring = f_t * (-1.0 / k_t);
+        let e_slip = match cap {
+            TangentialCap::Liggghts => bound * (s_trial - spring).norm(),
+            TangentialCap::Coulomb => {
+                0.5 * k_t * (s_rot - spring).norm_squared()
+                    + k_t * spring.dot(&(s_trial - spring))
+            }
+        };
         TangentialStep {
             f_t,
             f_damp: V3::zeros(),
             spring,
-            e_slip: bound * (s_trial - spring).norm(),
+            e_slip,
         }
     } else {
         let f_damp = v_t * (-gamma_t);
@@ -138,12 +149,15 @@ pub fn history_step(
             let f2 = f_t.norm_squared();
             if f2 > bound * bound {
                 let lambda = bound / f2.sqrt();
-                let f_t = f_t * lambda;
+                let spring = s_trial * lambda;
                 return TangentialStep {
-                    f_t,
-                    f_damp: f_t - f_el,
-                    spring: s_trial * lambda,
-                    e_slip: 0.5 * k_t * (1.0 - lambda * lambda) * s_trial.norm_squared(),
+                    f_t: f_t * lambda,
+                    f_damp: f_damp * lambda,
+                    spring,
+                    e_slip: 0.5
+                        * k_t
+                        * ((spring - s_rot).norm_squared()
+                            + 2.0 * lambda * (1.0 - lambda) * s_trial.norm_squared()),
                 };
             }
         }
