@@ -1,11 +1,13 @@
 //! The one test binary: each module is a behaviour area.
 mod case_errors;
 mod chung_ooi;
+mod chung_ooi_oblique;
 mod common;
 mod determinism;
 mod domain_exit;
 mod hard_cases;
 mod heating;
+mod kernel_props;
 mod map_png;
 mod mesh_contacts;
 mod mesh_doctor;
