@@ -7,6 +7,7 @@ mod determinism;
 mod domain_exit;
 mod hard_cases;
 mod heating;
+mod history_ids;
 mod kernel_props;
 mod map_png;
 mod mesh_contacts;
