@@ -1,7 +1,9 @@
-//! Chung & Ooi (2011, Granular Matter 13:643–656) tests 5–8: oblique impacts with friction,
+//! Chung & Ooi (2011, Granular Matter 13:643–656) tests 4–8: oblique impacts with friction,
 //! from the paper's definitions, with the Coulomb-exact tangential law
 //! (`tangential_cap = "coulomb"`).
 //!
+//! * Test 4: an Al-oxide sphere (R = 2.5 mm) on a rigid plane at 3.9 m/s from incident
+//!   angles θ (from the normal), μ = 0.092, e = 0.98.
 //! * Test 5: a steel sphere (R = 10 µm) on a rigid plane at v_n = 5 m/s with a tangential
 //!   velocity v_t, μ = 0.3, e = 1.
 //! * Test 6: an Al-alloy sphere (R = 0.1 m) spinning on a rigid plane, centre without
@@ -16,10 +18,11 @@
 //! `2.5 μ (1 + e) v_n / R`. Outside gross sliding the rebound depends on the tangential
 //! compliance of the contact (Mindlin); there the published reference values are the
 //! curves of the paper's figures, as digitised in Kratos Multiphysics' DEM benchmarks
-//! (`applications/DEMApplication/test_examples/basic_benchmarks/paper_data`). The
-//! Hertz–Mindlin history law does not follow those curves within the benchmark's 3 %
-//! (its tangential rebound at small angles has the other sign): those checks are written
-//! out and ignored until the law meets them (`cargo test -- --ignored chung_ooi_oblique`).
+//! (`applications/DEMApplication/test_examples/basic_benchmarks/paper_data`). Test 4
+//! follows them within the benchmark's 3 % from 15° to 35°; its spin at 5° and 10°, and
+//! tests 5, 6 and 8 outside gross sliding, do not (test 5's tangential rebound at small
+//! angles has the other sign): those checks are written out and ignored until the law
+//! meets them (`cargo test -- --ignored chung_ooi_oblique`).
 
 use crate::common::*;
 use thermogran::laws::V3;
@@ -32,6 +35,7 @@ const STEEL: Solid = Solid(208e9, 0.30, 7850.0);
 const AL_ALLOY: Solid = Solid(70e9, 0.33, 2700.0);
 const NYLON: Solid = Solid(2.5e9, 0.40, 1000.0);
 const COPPER: Solid = Solid(1.2e11, 0.35, 8900.0);
+const AL_OXIDE: Solid = Solid(380e9, 0.23, 4000.0);
 
 /// A rigid plane: an extreme modulus, as in tests 1–3.
 const RIGID: Solid = Solid(1e30, 0.0, 2700.0);
@@ -275,6 +279,101 @@ fn compressive_impulse_of_the_damped_hertz_law() {
     let r = compressive_impulse_ratio(0.5);
     eprintln!("J+/J_n at e = 0.5: {r:.5}");
     assert!(r > 1.0 && r < 1.1, "J+/J_n = {r}");
+}
+
+// ---------------------------------------------------------------------------------------
+// Test 4: constant speed V = 3.9 m/s at incident angle θ from the normal, no spin. The
+// paper's quantities: the tangential restitution e_t = v_t'/v_t of the centre and the
+// rebound spin ω'. The contact slips throughout for tan θ ≥ 3.5 μ (1 + e); then
+// e_t = 1 − μ (1 + e) r⁺ / tan θ and |ω'| R = 2.5 μ (1 + e) r⁺ V cos θ.
+// ---------------------------------------------------------------------------------------
+
+const T4_R: f64 = 0.0025;
+const T4_V: f64 = 3.9;
+const T4_MU: f64 = 0.092;
+const T4_E: f64 = 0.98;
+
+/// (e_t, |ω'|) at the incident angle θ (degrees).
+fn test4_point(deg: f64) -> (f64, f64) {
+    let th = deg.to_radians();
+    let (v_n, v_t) = (T4_V * th.cos(), T4_V * th.sin());
+    let a = on_plane(AL_OXIDE, T4_R, v_n, v_t, 0.0, T4_MU, T4_E);
+    (a.v.x / v_t, a.w.y.abs())
+}
+
+#[test]
+fn test4_oblique_impact_at_constant_speed_in_gross_sliding() {
+    let r_plus = compressive_impulse_ratio(T4_E);
+    // the reference curves (Al oxide) at 50°: e_t = 0.845, ω' = −457.0 rad/s
+    for deg in [40.0f64, 50.0, 60.0, 70.0, 80.0] {
+        let (e_t, w) = test4_point(deg);
+        let th = deg.to_radians();
+        eprintln!("test 4 θ = {deg}°: e_t = {e_t:.4}, |ω'| = {w:.2} rad/s");
+        let j = T4_MU * (1.0 + T4_E) * T4_V * th.cos();
+        close_to_model(
+            &format!("test 4 e_t at {deg}°"),
+            e_t,
+            1.0 - j * r_plus / (T4_V * th.sin()),
+        );
+        close_to_model(&format!("test 4 ω' at {deg}°"), w, 2.5 * j * r_plus / T4_R);
+        within(
+            &format!("test 4 e_t at {deg}° (paper)"),
+            e_t,
+            1.0 - j / (T4_V * th.sin()),
+        );
+        within(&format!("test 4 ω' at {deg}° (paper)"), w, 2.5 * j / T4_R);
+    }
+}
+
+/// Chung & Ooi Fig. (test 4), Al oxide, digitised in Kratos' benchmark4_graph1/2.dat:
+/// (θ in degrees, e_t) and (θ, |ω'| in rad/s).
+const T4_E_T: [(f64, f64); 7] = [
+    (5.1683168, 0.9481054),
+    (10.1584158, 0.6869852),
+    (14.9900990, 0.6243822),
+    (20.0594059, 0.6161450),
+    (25.0495050, 0.6342669),
+    (30.1188119, 0.6836903),
+    (35.0297030, 0.7372323),
+];
+const T4_OMEGA: [(f64, f64); 7] = [
+    (4.9506903, 19.2660550),
+    (10.0788955, 212.9969419),
+    (14.9704142, 377.8287462),
+    (19.9408284, 510.5504587),
+    (24.9112426, 599.3883792),
+    (29.9605523, 616.5137615),
+    (34.9309665, 582.2629969),
+];
+
+/// The points of test 4 below gross sliding (the contact sticks, then slips) whose
+/// measured rebound misses the published curves.
+fn test4_misses(points: std::ops::Range<usize>) -> Vec<String> {
+    let mut failed = misses("test 4 e_t", &T4_E_T[points.clone()], |d| test4_point(d).0);
+    failed.extend(misses("test 4 |ω'|", &T4_OMEGA[points], |d| {
+        test4_point(d).1
+    }));
+    failed
+}
+
+#[test]
+fn test4_oblique_impact_from_15_to_35_degrees_follows_the_published_curves() {
+    // measured: e_t within 1.1 %, |ω'| within 2.0 % of the curves
+    let failed = test4_misses(2..7);
+    assert!(
+        failed.is_empty(),
+        "test 4 off the published curves: {failed:?}"
+    );
+}
+
+#[test]
+#[ignore = "not met: |omega'| = 16.2 rad/s at 5 degrees against 19.3, 206.2 at 10 degrees against 213.0"]
+fn test4_oblique_impact_at_5_and_10_degrees_follows_the_published_curves() {
+    let failed = test4_misses(0..2);
+    assert!(
+        failed.is_empty(),
+        "test 4 off the published curves: {failed:?}"
+    );
 }
 
 // ---------------------------------------------------------------------------------------
