@@ -71,9 +71,13 @@ fn y_star(a: Solid, b: Solid) -> f64 {
     1.0 / ((1.0 - a.1 * a.1) / a.0 + (1.0 - b.1 * b.1) / b.0)
 }
 
-/// The contact models of both kinds, Hertz + history with Coulomb's cap.
-const MODELS: &str = "[particle_contact_model]\nnormal = \"hertz\"\ntangential = \"history\"\ntangential_cap = \"coulomb\"\n\
-     [wall_contact_model]\nnormal = \"hertz\"\ntangential = \"history\"\ntangential_cap = \"coulomb\"\n";
+/// The contact models of both kinds, Hertz + history with the tangential cap `cap`.
+fn models(cap: &str) -> String {
+    format!(
+        "[particle_contact_model]\nnormal = \"hertz\"\ntangential = \"history\"\ntangential_cap = \"{cap}\"\n\
+         [wall_contact_model]\nnormal = \"hertz\"\ntangential = \"history\"\ntangential_cap = \"{cap}\"\n"
+    )
+}
 
 fn particle(id: u64, b: &Ball) -> String {
     format!(
@@ -125,10 +129,25 @@ fn interactions(a: &str, b: &str, e: f64, mu: f64) -> String {
 /// A sphere on the rigid plane z = 0 (a flat mesh of 72 triangles), approaching at v_n
 /// with centre velocity `v_x` along x and spin `w_y` about y. Returns the state after.
 fn on_plane(s: Solid, r: f64, v_n: f64, v_x: f64, w_y: f64, mu: f64, e: f64) -> After {
+    on_plane_capped("coulomb", s, r, v_n, v_x, w_y, mu, e)
+}
+
+/// [`on_plane`] with the tangential cap `cap`.
+#[allow(clippy::too_many_arguments)] // the cap, the material and the impact of one test
+fn on_plane_capped(
+    cap: &str,
+    s: Solid,
+    r: f64,
+    v_n: f64,
+    v_x: f64,
+    w_y: f64,
+    mu: f64,
+    e: f64,
+) -> After {
     let m = sphere_mass(s, r);
     let t_c = hertz_time(y_star(s, RIGID), r, m, v_n);
     let dt = t_c / 200.0;
-    let dir = scratch(&format!("co-plane-{r}-{v_n}-{v_x}-{w_y}-{}", s.0));
+    let dir = scratch(&format!("co-plane-{cap}-{r}-{v_n}-{v_x}-{w_y}-{}", s.0));
     let plate = thermogran::mesh::generate::flat_plate(4.0 * r, 6);
     thermogran::mesh::import::write_binary_stl(&dir.join("plate.stl"), &plate, "plate").unwrap();
     let ball = Ball {
@@ -142,7 +161,7 @@ fn on_plane(s: Solid, r: f64, v_n: f64, v_x: f64, w_y: f64, mu: f64, e: f64) -> 
         + &material("m1", ball.solid.0, ball.solid.1, ball.solid.2)
         + &material("rigid", RIGID.0, RIGID.1, RIGID.2)
         + &interactions("m1", "rigid", e, mu)
-        + MODELS
+        + &models(cap)
         + "[[mesh]]\nid = \"plate\"\nfile = \"plate.stl\"\nmaterial = \"rigid\"\n"
         + &particle(1, &ball);
     run_impact(&text, &dir, &[1])[0]
@@ -172,7 +191,7 @@ fn two_spheres(a: Ball, b: Ball, mu: f64, e: f64, name: &str) -> (After, After) 
         + &material("m1", a.solid.0, a.solid.1, a.solid.2)
         + &material("m2", b.solid.0, b.solid.1, b.solid.2)
         + &interactions("m1", "m2", e, mu)
-        + MODELS
+        + &models("coulomb")
         + &particle(1, &a)
         + &particle(2, &b);
     let got = run_impact(&text, &scratch(name), &[1, 2]);
@@ -505,6 +524,29 @@ fn test6_spinning_sphere_in_gross_sliding_is_the_rigid_body_rebound() {
             );
             check_sliding("test 6", chi, (beta, recoil), r_plus);
         }
+    }
+}
+
+#[test]
+fn test6_liggghts_order_takes_more_friction_than_coulomb_allows() {
+    // The friction impulse of gross sliding over μ J⁺ (J⁺ the compressive normal
+    // impulse): 1 with Coulomb's bound; LIGGGHTS's order adds the damping after the cap
+    // check and bounds by μ |F_n|, so it takes more.
+    let r_plus = compressive_impulse_ratio(T6_E);
+    for chi in [0.176, 0.5] {
+        let vc0 = 3.5 * T6_MU * (1.0 + T6_E) * T6_VN / chi;
+        let ratio = |cap: &str| {
+            let a = on_plane_capped(cap, AL_ALLOY, T6_R, T6_VN, 0.0, -vc0 / T6_R, T6_MU, T6_E);
+            // ΔV_c = 3.5 J_t / m: J_t / (μ J⁺) = ΔV_c / (3.5 μ (1 + e) V_n r⁺)
+            (vc0 - plane_contact_velocity(&a, T6_R)) / (3.5 * T6_MU * (1.0 + T6_E) * T6_VN * r_plus)
+        };
+        let (coulomb, liggghts) = (ratio("coulomb"), ratio("liggghts"));
+        eprintln!("test 6 χ = {chi}: friction impulse / μ J⁺ = {coulomb:.4} (coulomb), {liggghts:.4} (liggghts)");
+        close_to_model("coulomb friction impulse / μ J⁺", coulomb, 1.0);
+        assert!(
+            liggghts > 1.02,
+            "liggghts order: friction impulse / μ J⁺ = {liggghts}"
+        );
     }
 }
 
