@@ -26,6 +26,7 @@
 
 use crate::common::*;
 use thermogran::laws::V3;
+use thermogran::sim::Simulation;
 
 /// Young's modulus (Pa), Poisson's ratio, density (kg/m³), as in Chung & Ooi's tables.
 #[derive(Clone, Copy)]
@@ -56,6 +57,13 @@ struct After {
     x: V3,
     v: V3,
     w: V3,
+}
+
+/// A number of its own for each run of this file's tests, for its scratch directory
+/// (tests run in parallel and may repeat an impact).
+fn next_run() -> usize {
+    static RUNS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    RUNS.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
 }
 
 fn sphere_mass(s: Solid, r: f64) -> f64 {
@@ -89,19 +97,8 @@ fn particle(id: u64, b: &Ball) -> String {
 /// Runs the scene until every contact has ended (after it began); the particles' states
 /// after it, in the order of `ids`.
 fn run_impact(text: &str, dir: &std::path::Path, ids: &[u64]) -> Vec<After> {
-    let name = dir.display();
     let mut sim = sim_in(dir, text);
-    let mut touched = false;
-    while sim.time < sim.end_time {
-        sim.step().unwrap();
-        let in_contact = sim.particles.force.iter().any(|f| f.norm() > 0.0);
-        touched |= in_contact;
-        if touched && !in_contact {
-            break;
-        }
-    }
-    assert!(touched, "{name}: no contact happened");
-    assert!(sim.time < sim.end_time, "{name}: the contact did not end");
+    impact(&mut sim, &dir.display().to_string());
     ids.iter()
         .map(|&id| {
             let i = sim.index_of(id).unwrap();
@@ -115,6 +112,21 @@ fn run_impact(text: &str, dir: &std::path::Path, ids: &[u64]) -> Vec<After> {
         .collect()
 }
 
+/// Steps `sim` until every contact has ended (after it began).
+fn impact(sim: &mut Simulation, name: &str) {
+    let mut touched = false;
+    while sim.time < sim.end_time {
+        sim.step().unwrap();
+        let in_contact = sim.particles.force.iter().any(|f| f.norm() > 0.0);
+        touched |= in_contact;
+        if touched && !in_contact {
+            break;
+        }
+    }
+    assert!(touched, "{name}: no contact happened");
+    assert!(sim.time < sim.end_time, "{name}: the contact did not end");
+}
+
 fn header(end: f64, dt: f64, half: f64) -> String {
     format!(
         "version = 1\n[simulation]\nend_time = {end:e}\ntimestep = {dt:e}\nallow_unsafe_timestep = true\ngravity = [0.0, 0.0, 0.0]\ndomain = {{ min = [{lo:e}, {lo:e}, {lo:e}], max = [{half:e}, {half:e}, {half:e}] }}\n",
@@ -126,16 +138,10 @@ fn interactions(a: &str, b: &str, e: f64, mu: f64) -> String {
     interaction(a, a, e, mu) + &interaction(a, b, e, mu) + &interaction(b, b, e, mu)
 }
 
-/// A sphere on the rigid plane z = 0 (a flat mesh of 72 triangles), approaching at v_n
-/// with centre velocity `v_x` along x and spin `w_y` about y. Returns the state after.
-fn on_plane(s: Solid, r: f64, v_n: f64, v_x: f64, w_y: f64, mu: f64, e: f64) -> After {
-    on_plane_capped("coulomb", s, r, v_n, v_x, w_y, mu, e)
-}
-
-/// [`on_plane`] with the tangential cap `cap`.
-#[allow(clippy::too_many_arguments)] // the cap, the material and the impact of one test
-fn on_plane_capped(
-    cap: &str,
+/// A sphere of `s` and radius `r` falling onto the rigid plane z = 0 at `v_n`, with centre
+/// velocity `v_x` along x and spin `w_y` about y; friction μ and restitution e.
+#[derive(Clone, Copy)]
+struct PlaneImpact {
     s: Solid,
     r: f64,
     v_n: f64,
@@ -143,11 +149,44 @@ fn on_plane_capped(
     w_y: f64,
     mu: f64,
     e: f64,
-) -> After {
+}
+
+/// The state after a [`PlaneImpact`] on a flat mesh of 72 triangles, Coulomb's cap.
+fn on_plane(s: Solid, r: f64, v_n: f64, v_x: f64, w_y: f64, mu: f64, e: f64) -> After {
+    let i = PlaneImpact {
+        s,
+        r,
+        v_n,
+        v_x,
+        w_y,
+        mu,
+        e,
+    };
+    on_plane_capped("coulomb", &i)
+}
+
+/// [`on_plane`] with the tangential cap `cap`.
+fn on_plane_capped(cap: &str, i: &PlaneImpact) -> After {
+    let (dir, text) = plane_case(&models(cap), i);
+    run_impact(&text, &dir, &[1])[0]
+}
+
+/// The case of [`on_plane`] with the contact-model sections `models` (and whatever else
+/// they bring), in its scratch directory with the plate's STL.
+fn plane_case(models: &str, i: &PlaneImpact) -> (std::path::PathBuf, String) {
+    let PlaneImpact {
+        s,
+        r,
+        v_n,
+        v_x,
+        w_y,
+        mu,
+        e,
+    } = *i;
     let m = sphere_mass(s, r);
     let t_c = hertz_time(y_star(s, RIGID), r, m, v_n);
     let dt = t_c / 200.0;
-    let dir = scratch(&format!("co-plane-{cap}-{r}-{v_n}-{v_x}-{w_y}-{}", s.0));
+    let dir = scratch(&format!("co-plane-{}", next_run()));
     let plate = thermogran::mesh::generate::flat_plate(4.0 * r, 6);
     thermogran::mesh::import::write_binary_stl(&dir.join("plate.stl"), &plate, "plate").unwrap();
     let ball = Ball {
@@ -161,10 +200,10 @@ fn on_plane_capped(
         + &material("m1", ball.solid.0, ball.solid.1, ball.solid.2)
         + &material("rigid", RIGID.0, RIGID.1, RIGID.2)
         + &interactions("m1", "rigid", e, mu)
-        + &models(cap)
+        + models
         + "[[mesh]]\nid = \"plate\"\nfile = \"plate.stl\"\nmaterial = \"rigid\"\n"
         + &particle(1, &ball);
-    run_impact(&text, &dir, &[1])[0]
+    (dir, text)
 }
 
 /// Tangential velocity of the contact point of a sphere on the plane z = 0:
@@ -194,7 +233,7 @@ fn two_spheres(a: Ball, b: Ball, mu: f64, e: f64, name: &str) -> (After, After) 
         + &models("coulomb")
         + &particle(1, &a)
         + &particle(2, &b);
-    let got = run_impact(&text, &scratch(name), &[1, 2]);
+    let got = run_impact(&text, &scratch(&format!("{name}-{}", next_run())), &[1, 2]);
     (got[0], got[1])
 }
 
@@ -536,7 +575,16 @@ fn test6_liggghts_order_takes_more_friction_than_coulomb_allows() {
     for chi in [0.176, 0.5] {
         let vc0 = 3.5 * T6_MU * (1.0 + T6_E) * T6_VN / chi;
         let ratio = |cap: &str| {
-            let a = on_plane_capped(cap, AL_ALLOY, T6_R, T6_VN, 0.0, -vc0 / T6_R, T6_MU, T6_E);
+            let i = PlaneImpact {
+                s: AL_ALLOY,
+                r: T6_R,
+                v_n: T6_VN,
+                v_x: 0.0,
+                w_y: -vc0 / T6_R,
+                mu: T6_MU,
+                e: T6_E,
+            };
+            let a = on_plane_capped(cap, &i);
             // ΔV_c = 3.5 J_t / m: J_t / (μ J⁺) = ΔV_c / (3.5 μ (1 + e) V_n r⁺)
             (vc0 - plane_contact_velocity(&a, T6_R)) / (3.5 * T6_MU * (1.0 + T6_E) * T6_VN * r_plus)
         };
@@ -685,4 +733,112 @@ fn test8_spinning_sphere_beyond_gross_sliding_follows_the_published_curve() {
         failed.is_empty(),
         "test 8 off the published curve: {failed:?}"
     );
+}
+
+// ---------------------------------------------------------------------------------------
+// The heat of these impacts: with Coulomb's cap (slip steps, and stick steps whose force
+// was scaled back onto the circle) the surface-heating powers add up to the mechanical
+// energy the impact took out of the motion, less the work of the spring's stiffness
+// change (the Hertz–Mindlin spring is not conservative; the run reports that term).
+// ---------------------------------------------------------------------------------------
+
+/// Heat transfer, tracked surface heating, every heating mode on, Coulomb's cap.
+fn heated_models() -> String {
+    let settings =
+        "settings = { heating_normal_hertz = \"on\", heating_tangential_history = \"on\" }\n";
+    let m = models("coulomb").replace(
+        "tangential_cap = \"coulomb\"\n",
+        &format!("tangential_cap = \"coulomb\"\n{settings}"),
+    );
+    "[enable_heat_transfer]\ninitial_temperature = 293.15\n\
+     [enable_surface_heating]\nid = \"surfaceHeating\"\ntrack_heating = \"yes\"\n"
+        .to_string()
+        + &m
+}
+
+#[test]
+fn oblique_impacts_heat_what_the_motion_loses() {
+    let spin = |chi: f64| -3.5 * T6_MU * (1.0 + T6_E) * T6_VN / chi / T6_R;
+    let t4 = 20f64.to_radians();
+    // (what, solid, R, v_n, v_x, ω_y, μ, e)
+    let cases = [
+        (
+            "test 6, χ = 0.5 (gross sliding)",
+            AL_ALLOY,
+            T6_R,
+            T6_VN,
+            0.0,
+            spin(0.5),
+            T6_MU,
+            T6_E,
+        ),
+        (
+            "test 6, χ = 1.45 (stick, slip)",
+            AL_ALLOY,
+            T6_R,
+            T6_VN,
+            0.0,
+            spin(1.45),
+            T6_MU,
+            T6_E,
+        ),
+        (
+            "test 6, χ = 7.8 (stick)",
+            AL_ALLOY,
+            T6_R,
+            T6_VN,
+            0.0,
+            spin(7.8),
+            T6_MU,
+            T6_E,
+        ),
+        (
+            "test 4, 20°",
+            AL_OXIDE,
+            T4_R,
+            T4_V * t4.cos(),
+            T4_V * t4.sin(),
+            0.0,
+            T4_MU,
+            T4_E,
+        ),
+        (
+            "test 5, x = 2",
+            STEEL,
+            T5_R,
+            T5_VN,
+            2.0 * T5_MU * T5_VN,
+            0.0,
+            T5_MU,
+            T5_E,
+        ),
+    ];
+    for (what, s, r, v_n, v_x, w_y, mu, e) in cases {
+        let i = PlaneImpact {
+            s,
+            r,
+            v_n,
+            v_x,
+            w_y,
+            mu,
+            e,
+        };
+        let (dir, text) = plane_case(&heated_models(), &i);
+        let mut sim = sim_in(&dir, &text);
+        sim.ctx.stiffness_work = true;
+        let ke0 = sim.kinetic_energy();
+        impact(&mut sim, what);
+        let lost = ke0 - sim.kinetic_energy();
+        let heat = sim.tally.generated();
+        let stiff = sim.stiffness_work;
+        eprintln!(
+            "{what}: KE0 {ke0:.4e} J, lost {lost:.4e}, heat {heat:.4e}, stiffness work {stiff:.3e}, heat − (lost + stiffness work) = {:.2e} of KE0",
+            (heat - lost - stiff) / ke0
+        );
+        assert!(
+            (heat - lost - stiff).abs() <= 5e-3 * ke0,
+            "{what}: heat {heat:e} against lost {lost:e} + stiffness work {stiff:e} (KE0 {ke0:e})"
+        );
+        assert!(heat > 0.1 * lost, "{what}: heat {heat:e} of {lost:e} lost");
+    }
 }
