@@ -2,7 +2,8 @@
 //! whole tangential force, `|F_t| ≤ μ max(F_n, 0)`, at every step of loading, unloading,
 //! turning normals and contact onset at tiny overlaps, with `tangential_cap = "coulomb"`;
 //! LIGGGHTS's order (`"liggghts"`) is shown to break that bound at onset, so the check
-//! discriminates.
+//! discriminates. With rolling friction (`cdt`, `epsd2`) the rolling torque stays within
+//! `μ_r R* max(F_n, 0)` at every step too.
 
 use rand::Rng;
 use rand_pcg::Pcg64;
@@ -10,6 +11,8 @@ use thermogran::contact::kernel::{contact, Geometry, KernelCtx};
 use thermogran::heat::Heated;
 use thermogran::laws::normal::Hertz;
 use thermogran::laws::pair::PairCoeff;
+use thermogran::laws::registry::RollingModel;
+use thermogran::laws::rolling::{NoRolling, Rolling, RollingMode};
 use thermogran::laws::tangential::{History, NoHistory, TangentialCap, TangentialLaw};
 use thermogran::laws::V3;
 
@@ -45,6 +48,9 @@ struct Sweep {
     worst: f64,
     /// Steps that slipped or were scaled back onto the Coulomb circle.
     on_circle: usize,
+    /// Steps whose rolling torque exceeded `μ_r R* max(F_n, 0)`, and those at that bound.
+    rolling_above: usize,
+    rolling_on_bound: usize,
 }
 
 /// `contacts` random contacts of `steps` steps each: materials, sizes, time steps, e and μ
@@ -52,7 +58,13 @@ struct Sweep {
 /// random rates (v_n consistent with the overlap's change, plus noise), the normal turns a
 /// little every step and sometimes a lot, the tangential velocity is random in the
 /// tangent plane.
-fn sweep<T: TangentialLaw>(cap: TangentialCap, seed: u64, contacts: usize, steps: usize) -> Sweep {
+fn sweep<T: TangentialLaw, R: RollingMode>(
+    cap: TangentialCap,
+    rolling: RollingModel,
+    seed: u64,
+    contacts: usize,
+    steps: usize,
+) -> Sweep {
     let mut rng = Pcg64::new(seed as u128, 0x0a02_bdbf_7bb3_c0a7u128);
     let mut out = Sweep::default();
     for _ in 0..contacts {
@@ -70,7 +82,10 @@ fn sweep<T: TangentialLaw>(cap: TangentialCap, seed: u64, contacts: usize, steps
         };
         let wall = rng.gen_bool(0.5);
         let (y_j, nu_j) = if wall { (1e30, 0.0) } else { (y, nu) };
-        let pc = PairCoeff::mix(y, nu, y_j, nu_j, e, mu, 0.5, 1.0);
+        let pc = PairCoeff {
+            mu_r: rng.gen_range(0.0..0.3),
+            ..PairCoeff::mix(y, nu, y_j, nu_j, e, mu, 0.5, 1.0)
+        };
         let r = log_uniform(&mut rng, -5.0, -1.0);
         let rho = rng.gen_range(500.0..9000.0);
         let m = rho * 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
@@ -85,12 +100,14 @@ fn sweep<T: TangentialLaw>(cap: TangentialCap, seed: u64, contacts: usize, steps
             clip: rng.gen_bool(0.3),
             stiffness_work: true,
             cap,
+            rolling,
         };
         let mut n = unit(&mut rng);
         let mut delta = r_star * log_uniform(&mut rng, -14.0, -8.0);
         let delta_max =
             (15.0 * m_star * v_scale * v_scale / (16.0 * pc.y_star * r_star.sqrt())).powf(0.4);
-        let mut s = V3::zeros();
+        let (mut s, mut roll) = (V3::zeros(), V3::zeros());
+        let w_scale = v_scale / r * log_uniform(&mut rng, -2.0, 0.5);
         let mut rate = v_scale * rng.gen_range(0.0..1.0);
         for k in 0..steps {
             // a new phase now and then: load, hold, unload
@@ -111,15 +128,27 @@ fn sweep<T: TangentialLaw>(cap: TangentialCap, seed: u64, contacts: usize, steps
                 vn,
                 vt,
                 a2: r_star * delta,
+                wr: unit(&mut rng) * (w_scale * rng.gen_range(0.0..1.0)),
             };
-            let o = contact::<Hertz, T, Heated<true>>(&ctx, &pc, &g, s);
+            let o = contact::<Hertz, T, Heated<true>, R>(&ctx, &pc, &g, s, roll);
             s = o.s;
+            roll = o.roll;
             let f_n = o.f.dot(&n);
             // the tangential force as the bodies receive it, less the rounding of taking the
             // normal part out of the total force (a few ulps of |F|)
             let f_t = ((o.f - n * f_n).norm() - 1e-14 * o.f.norm()).max(0.0);
             let bound = mu * f_n.max(0.0);
             out.steps += 1;
+            if R::ON {
+                let r_bound = pc.mu_r * r_star * f_n.max(0.0);
+                let m = o.m_r.norm();
+                if m > r_bound * (1.0 + 1e-12) {
+                    out.rolling_above += 1;
+                }
+                if r_bound > 0.0 && m > r_bound * (1.0 - 1e-12) {
+                    out.rolling_on_bound += 1;
+                }
+            }
             if f_n <= 0.0 {
                 if f_t > 0.0 {
                     out.tensile_friction += 1;
@@ -148,7 +177,7 @@ fn sweep<T: TangentialLaw>(cap: TangentialCap, seed: u64, contacts: usize, steps
 #[test]
 fn coulomb_bounds_the_whole_tangential_force_at_every_step() {
     for seed in [1, 2, 3] {
-        let w = sweep::<History>(TangentialCap::Coulomb, seed, 400, 200);
+        let w = sweep::<History, NoRolling>(TangentialCap::Coulomb, RollingModel::Off, seed, 400, 200);
         eprintln!("history, coulomb, seed {seed}: {w:?}");
         assert_eq!(
             w.above, 0,
@@ -166,7 +195,7 @@ fn coulomb_bounds_the_whole_tangential_force_at_every_step() {
             w.on_circle,
             w.steps
         );
-        let v = sweep::<NoHistory>(TangentialCap::Coulomb, seed, 200, 100);
+        let v = sweep::<NoHistory, NoRolling>(TangentialCap::Coulomb, RollingModel::Off, seed, 200, 100);
         eprintln!("no_history, coulomb, seed {seed}: {v:?}");
         assert_eq!(
             v.above + v.tensile_friction,
@@ -178,11 +207,25 @@ fn coulomb_bounds_the_whole_tangential_force_at_every_step() {
 
 #[test]
 fn liggghts_order_exceeds_coulomb_at_onset_so_the_bound_is_a_real_check() {
-    let w = sweep::<History>(TangentialCap::Liggghts, 1, 400, 200);
+    let w = sweep::<History, NoRolling>(TangentialCap::Liggghts, RollingModel::Off, 1, 400, 200);
     eprintln!("history, liggghts: {w:?}");
     assert!(
         w.above + w.tensile_friction > 0,
         "LIGGGHTS's order never exceeded μ F_n: the sweep does not reach contact onset"
     );
     assert!(w.worst > 1.01, "worst ratio {}", w.worst);
+}
+
+#[test]
+fn rolling_torque_stays_within_its_bound_and_reaches_it() {
+    for model in [RollingModel::Cdt, RollingModel::Epsd2] {
+        let w = sweep::<History, Rolling>(TangentialCap::Coulomb, model, 7, 300, 200);
+        eprintln!("history + rolling {model:?}: {w:?}");
+        assert_eq!(w.rolling_above, 0, "{model:?}: {w:?}");
+        assert_eq!(w.above + w.tensile_friction, 0, "{model:?}: {w:?}");
+        assert!(
+            w.rolling_on_bound > w.steps / 50,
+            "{model:?}: the sweep rarely reaches the rolling bound: {w:?}"
+        );
+    }
 }
