@@ -122,7 +122,7 @@ impl Rows {
         }
         self.last_step = Some(sim.step);
         let row = status_row(sim, &self.names);
-        self.status.line(&fmt_row(&row))?;
+        self.status.line(&fmt_row(&self.names, &row))?;
         self.rows.push(row.clone());
         if let Some(pr) = self.probes.as_mut() {
             for r in probe_rows(sim, &self.probe_ids) {
@@ -130,9 +130,19 @@ impl Rows {
             }
         }
         for r in &sim.removed[self.written_removed..] {
+            let n = crate::output::csv::fmt_number;
+            let (x, v) = (r.x, r.v);
             self.removed.line(&format!(
-                "{:.10e},{},{},{:.10e},{:.10e},{:.10e},{:.10e},{:.10e},{:.10e}",
-                r.time, r.step, r.id, r.x.x, r.x.y, r.x.z, r.v.x, r.v.y, r.v.z
+                "{},{},{},{},{},{},{},{},{}",
+                n(r.time),
+                r.step,
+                r.id,
+                n(x.x),
+                n(x.y),
+                n(x.z),
+                n(v.x),
+                n(v.y),
+                n(v.z)
             ))?;
         }
         self.written_removed = sim.removed.len();
@@ -266,7 +276,7 @@ pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<Ru
                 .names
                 .iter()
                 .zip(&row)
-                .map(|(n, v)| format!("{n}={v:.6e}"))
+                .map(|(n, v)| format!("{n}={}", crate::output::csv::fmt_terminal(n, *v)))
                 .collect::<Vec<_>>()
                 .join(" ");
             eprintln!("{line}");

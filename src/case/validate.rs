@@ -973,10 +973,10 @@ impl Checker<'_> {
                 (!tracked).then_some(
                     "needs tracked surface heating: add `[enable_surface_heating]` with track_heating = \"yes\"",
                 )
-            } else if q.starts_with("heat_") || q == "wall_heat" {
+            } else if q.starts_with("heat_") {
                 surf.is_none()
                     .then_some("needs surface heating: add an `[enable_surface_heating]` section")
-            } else if q == "mean_temperature" || q == "max_temperature" {
+            } else if q == "mean_temperature" || q == "max_temperature" || q == "wall_heat" {
                 (!heat).then_some("needs heat transfer: add an `[enable_heat_transfer]` section")
             } else {
                 None

@@ -7,13 +7,47 @@ use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
+/// The status quantities that count things (written as integers).
+pub const COUNTS: &[&str] = &["step", "particles", "removed", "contacts", "wall_contacts"];
+
 /// Units of the status quantities, for headers and HDF5 attributes.
 pub fn unit_of(q: &str) -> &'static str {
     match q {
         "time" => "s",
-        "step" | "particles" | "removed" | "contacts" | "wall_contacts" => "1",
+        q if COUNTS.contains(&q) => "1",
         "mean_temperature" | "max_temperature" => "K",
         _ => "J",
+    }
+}
+
+/// A number for a CSV file, with all its digits: the shortest text that reads back as the
+/// same f64 (Rust's `{}` and `{:e}` formatting are both shortest round-trip); positional
+/// between 1e-5 and 1e16, with an exponent outside (so that 1e-30 or 1e300 stay short).
+pub fn fmt_number(x: f64) -> String {
+    let a = x.abs();
+    if a == 0.0 || !a.is_finite() || (1e-5..1e16).contains(&a) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
+/// A status value for a CSV file: a count as an integer, anything else by [`fmt_number`].
+pub fn fmt_value(name: &str, x: f64) -> String {
+    if COUNTS.contains(&name) && x.is_finite() && x.fract() == 0.0 {
+        format!("{}", x as i64)
+    } else {
+        fmt_number(x)
+    }
+}
+
+/// A status value for a terminal line: a count as an integer, anything else with seven
+/// significant digits.
+pub fn fmt_terminal(name: &str, x: f64) -> String {
+    if COUNTS.contains(&name) && x.is_finite() && x.fract() == 0.0 {
+        format!("{}", x as i64)
+    } else {
+        format!("{x:.6e}")
     }
 }
 
@@ -87,9 +121,12 @@ pub fn status_row(sim: &Simulation, names: &[String]) -> Vec<f64> {
         .collect()
 }
 
-pub fn fmt_row(v: &[f64]) -> String {
-    v.iter()
-        .map(|x| format!("{x:.10e}"))
+/// One `status.csv` row of the values `v` of the quantities `names`.
+pub fn fmt_row(names: &[String], v: &[f64]) -> String {
+    names
+        .iter()
+        .zip(v)
+        .map(|(n, x)| fmt_value(n, *x))
         .collect::<Vec<_>>()
         .join(",")
 }
@@ -134,11 +171,46 @@ pub fn probe_rows(sim: &Simulation, ids: &[u64]) -> Vec<String> {
         if let Some(h) = &p.heating {
             v.extend_from_slice(&h[k]);
         }
-        let mut s = format!("{:.10e},{}", v[0], id);
+        let mut s = format!("{},{id}", fmt_number(v[0]));
         for x in &v[2..] {
-            s.push_str(&format!(",{x:.10e}"));
+            s.push(',');
+            s.push_str(&fmt_number(*x));
         }
         rows.push(s);
     }
     rows
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_read_back_exactly_and_counts_are_integers() {
+        // a rise of 1e-5 K on 300 K keeps every digit
+        for x in [
+            300.00001_f64,
+            300.0 + 1e-13,
+            1.0 / 3.0,
+            -2.5e-7,
+            6.02214076e23,
+            1e-300,
+            f64::MAX,
+            0.0,
+        ] {
+            let s = fmt_number(x);
+            assert_eq!(s.parse::<f64>().unwrap(), x, "{s}");
+            assert!(s.len() <= 24, "{s}");
+        }
+        assert_eq!(fmt_number(1e-30), "1e-30");
+        assert_eq!(fmt_number(0.25), "0.25");
+        assert_eq!(fmt_value("particles", 598.0), "598");
+        assert_eq!(fmt_value("step", 1e10), "10000000000");
+        assert_eq!(fmt_value("time", 598.0), "598");
+        assert_eq!(fmt_value("kinetic_energy", 0.5), "0.5");
+        assert_eq!(fmt_terminal("removed", 3.0), "3");
+        assert_eq!(fmt_terminal("time", 0.5), "5.000000e-1");
+        let names = vec!["time".to_string(), "particles".to_string()];
+        assert_eq!(fmt_row(&names, &[1e-3, 12.0]), "0.001,12");
+    }
 }
