@@ -247,6 +247,9 @@ pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<Ru
             },
             dir.display()
         );
+        if let Some(t) = &scene.timestep.thermal {
+            eprintln!("{t}\n  {}", crate::setup::timestep::thermal_plan(t, dt));
+        }
     }
     let bar = if terminal {
         let b = ProgressBar::with_draw_target(Some(total_steps), ProgressDrawTarget::stderr());

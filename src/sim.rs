@@ -5,6 +5,8 @@
 use crate::contact::pair_stage::{PairStage, PairStageDyn, StepCtx};
 use crate::contact::wall_stage::{WallStage, WallStageDyn};
 use crate::error::{Error, Result};
+use crate::heat::limits::{link_substeps, MAX_SUBSTEPS};
+use crate::heat::network::{Body, Fault, Network};
 use crate::heat::particles::STABLE_RATIO;
 use crate::heat::{particles as heat_particles, Cold, Conduct, HeatMode, HeatTally, Heated};
 use crate::integrate::{sweep, DriftFrame, Parts, SweepReport, MAX_TRAVEL_FRACTION};
@@ -122,6 +124,10 @@ pub struct Simulation {
     pub times: StageTimes,
     pub pp: Box<dyn PairStageDyn>,
     pub wall: Box<dyn WallStageDyn>,
+    /// Sub-steps of the coupled thermal update per step, at least (1: not sub-stepped;
+    /// predicted before step 1, see [`crate::heat::limits`]).
+    pub thermal_substeps: u32,
+    network: Network,
 }
 
 fn with_heat<S, FC, FD, FH, FT>(
@@ -210,16 +216,20 @@ pub fn compose(
     (pp, wall)
 }
 
-/// The walls' side of the step's heat, then the walls' temperature update.
+/// The walls' side of the step's heat, then (unless the thermal update is sub-stepped,
+/// `update` false) the walls' temperature update.
 fn wall_side(
     wall: &dyn WallStageDyn,
     ctx: &StepCtx,
     meshes: &mut [WallMesh],
     tally: &mut HeatTally,
+    update: bool,
 ) {
     wall.wall_side(ctx, meshes, tally);
-    for m in meshes.iter_mut() {
-        m.update_temperature(ctx.dt);
+    if update {
+        for m in meshes.iter_mut() {
+            m.update_temperature(ctx.dt);
+        }
     }
 }
 
@@ -270,10 +280,16 @@ impl Simulation {
             times: StageTimes::default(),
             pp,
             wall,
+            thermal_substeps: scene
+                .timestep
+                .thermal
+                .as_ref()
+                .map_or(1, |t| t.substeps(scene.dt)),
+            network: Network::default(),
         };
         for m in &mut sim.meshes {
             if let Some(tr) = m.thermal.as_mut().and_then(|t| t.tracked.as_mut()) {
-                tr.substeps = crate::setup::wall_substeps(tr, scene.dt);
+                tr.substeps = link_substeps(tr, scene.dt).0;
             }
         }
         sim.update_meshes();
@@ -577,11 +593,11 @@ impl Simulation {
             let dt = self.ctx.dt;
             let Some((k, ratio)) = heat_particles::check_stability(&self.particles, dt) else {
                 // refused without a finite ratio: a non-finite conductance
-                return Err(self.non_finite(k, "temperature"));
+                return Err(self.non_finite_temperature(k));
             };
             let th = self.particles.thermal.as_ref().expect("thermal");
             return Err(self.stopped(format!(
-                "the explicit temperature update of particle {} is unstable: dt Σh_c / (m c) = {ratio:.3} ≥ {STABLE_RATIO} (m c = {:.3e} J/K, Σh_c = {:.3e} W/K); use a timestep below {:.3e} s or less conductive materials",
+                "the explicit temperature update of particle {} is unstable: dt Σh_c / (m c) = {ratio:.3} ≥ {STABLE_RATIO} (m c = {:.3e} J/K, Σh_c = {:.3e} W/K), beyond the thermal limit predicted before step 1 (`thermogran check`); use a timestep below {:.3e} s or less conductive materials",
                 self.particles.id[k],
                 th.capacity[k],
                 th.conductance[k],
@@ -589,7 +605,7 @@ impl Simulation {
             )));
         }
         if let Some(k) = rep.bad_temperature {
-            return Err(self.non_finite(k, "temperature"));
+            return Err(self.non_finite_temperature(k));
         }
         Ok(())
     }
@@ -652,8 +668,9 @@ impl Simulation {
             let (ctx, nl, pp, p) = (&self.ctx, &self.nl, &mut self.pp, &mut self.particles);
             if beside {
                 let (wall, meshes, tally) = (&self.wall, &mut self.meshes, &mut self.tally);
+                let update = self.thermal_substeps == 1;
                 rayon::join(
-                    || wall_side(wall.as_ref(), ctx, meshes, tally),
+                    || wall_side(wall.as_ref(), ctx, meshes, tally, update),
                     || pp.forces(ctx, p, nl),
                 )
                 .1
@@ -677,7 +694,9 @@ impl Simulation {
             temperature: thermal,
             start: false,
         };
-        if !self.heating() {
+        let sub_stepped = self.thermal_substeps > 1;
+        if !self.heating() && !sub_stepped {
+            self.check_walls()?;
             return Ok(pending);
         }
         let t3 = Instant::now();
@@ -690,6 +709,9 @@ impl Simulation {
         self.check_end(&rep)?;
         pending.gather = false;
         pending.end_kick = false;
+        if !self.heating() {
+            return self.sub_stepped_temperatures(pending);
+        }
         let t4 = Instant::now();
         let (hn, ht) = (self.wall_model.heat_normal, self.wall_model.heat_tangential);
         self.wall.heat_particles(
@@ -707,7 +729,7 @@ impl Simulation {
         let (ctx, nl, pp, p) = (&self.ctx, &self.nl, &mut self.pp, &mut self.particles);
         let (wall, meshes, tally) = (&self.wall, &mut self.meshes, &mut self.tally);
         let cols = rayon::join(
-            || wall_side(wall.as_ref(), ctx, meshes, tally),
+            || wall_side(wall.as_ref(), ctx, meshes, tally, !sub_stepped),
             || pp.heat(ctx, p, nl, hn, ht),
         )
         .1;
@@ -715,7 +737,90 @@ impl Simulation {
             *t += c;
         }
         self.times.heat += t4.elapsed();
+        if sub_stepped {
+            return self.sub_stepped_temperatures(pending);
+        }
+        self.check_walls()?;
         Ok(pending)
+    }
+
+    /// The temperatures of the step advanced in sub-steps ([`Network`]), after the step's
+    /// heat is complete; the next sweep then has no temperature update to do.
+    fn sub_stepped_temperatures(&mut self, mut pending: Parts) -> Result<Parts> {
+        let t0 = Instant::now();
+        let done = self.network.advance(
+            &mut self.particles,
+            &mut self.meshes,
+            &self.nl,
+            &self.ctx,
+            self.thermal_substeps,
+            &mut self.tally,
+        );
+        self.times.heat += t0.elapsed();
+        done.map_err(|f| self.thermal_fault(&f))?;
+        pending.temperature = false;
+        Ok(pending)
+    }
+
+    /// A non-finite triangle temperature after the walls' own update stops the run.
+    fn check_walls(&self) -> Result<()> {
+        for (m, mesh) in self.meshes.iter().enumerate() {
+            let Some(wt) = &mesh.thermal else { continue };
+            if let (Some(t), Some(tr)) = (wt.non_finite, &wt.tracked) {
+                let fault = Fault {
+                    body: Body::Triangle(m, t),
+                    capacity: tr.capacity[t as usize],
+                    conductance: f64::NAN,
+                    substeps: 1.0,
+                    non_finite: true,
+                };
+                return Err(self.thermal_fault(&fault));
+            }
+        }
+        Ok(())
+    }
+
+    /// The run stopped by the thermal update: which body, why, and what to do.
+    fn thermal_fault(&self, f: &Fault) -> Error {
+        let body = match f.body {
+            Body::Particle(k) => format!("particle {}", self.particles.id[k]),
+            Body::Triangle(m, t) => format!("triangle {t} of mesh \"{}\"", self.meshes[m].id),
+        };
+        let why = if f.non_finite {
+            let known = if f.conductance.is_nan() {
+                format!("heat capacity {:.3e} J/K", f.capacity)
+            } else {
+                format!(
+                    "heat capacity {:.3e} J/K, conductance {:.3e} W/K this step, {} sub-steps",
+                    f.capacity, f.conductance, f.substeps
+                )
+            };
+            format!(
+                "the temperature of {body} is not finite: the thermal update diverged ({known})"
+            )
+        } else {
+            format!(
+                "the thermal update of {body} would need {:.3e} sub-steps of this time step (limit {MAX_SUBSTEPS}): its conductance this step Σh = {:.3e} W/K against a heat capacity of {:.3e} J/K (thermal limit ½ C / Σh = {:.3e} s)",
+                f.substeps,
+                f.conductance,
+                f.capacity,
+                STABLE_RATIO * f.capacity / f.conductance
+            )
+        };
+        self.stopped(format!(
+            "{why}; the thermal limits predicted before step 1 (`thermogran check`) did not allow for this: check thermalConductivity, thermalCapacity and heat_transfer.thickness, or use a smaller timestep"
+        ))
+    }
+
+    fn non_finite_temperature(&self, k: usize) -> Error {
+        let th = self.particles.thermal.as_ref().expect("thermal");
+        self.thermal_fault(&Fault {
+            body: Body::Particle(k),
+            capacity: th.capacity[k],
+            conductance: th.conductance[k],
+            substeps: 1.0,
+            non_finite: true,
+        })
     }
 
     fn non_finite(&self, k: usize, what: &str) -> Error {

@@ -4,6 +4,8 @@
 //! without tracking). The dissipated energies of a contact ([`dissipated`]) are split by
 //! the Nguyen partition ([`split`]).
 
+pub mod limits;
+pub mod network;
 pub mod particles;
 
 use crate::laws::V3;

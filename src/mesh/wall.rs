@@ -36,6 +36,8 @@ pub struct WallThermal {
     /// Energy received since the last output frame (J), for the heat-flux density.
     pub since_frame: Vec<f64>,
     pub tracked: Option<TrackedWall>,
+    /// The first triangle whose temperature came out non-finite in the last update.
+    pub non_finite: Option<u32>,
 }
 
 #[derive(Debug, Clone)]
@@ -170,6 +172,11 @@ impl WallMesh {
                     }
                 }
             }
+            th.non_finite = th
+                .temperature
+                .iter()
+                .position(|t| !t.is_finite())
+                .map(|k| k as u32);
         }
         th.step_in.iter_mut().for_each(|q| *q = 0.0);
     }

@@ -304,6 +304,7 @@ pub fn build_scene(case: Case) -> Result<Scene> {
                 step_in: vec![0.0; nt],
                 since_frame: vec![0.0; nt],
                 tracked,
+                non_finite: None,
             });
         }
         meshes.push(wall);
@@ -597,29 +598,4 @@ fn tracked_wall(
         t_out: h.t_out.unwrap_or(temp),
         substeps: 1,
     })
-}
-
-/// Sub-steps for the explicit wall update so that each sub-step is below half the
-/// smallest `C / ΣG` of the wall's triangles.
-pub fn wall_substeps(tr: &TrackedWall, dt: f64) -> u32 {
-    let mut g = vec![0.0; tr.capacity.len()];
-    for &(a, b, c) in &tr.links {
-        g[a as usize] += c;
-        g[b as usize] += c;
-    }
-    for (k, o) in tr.outside.iter().enumerate() {
-        g[k] += o;
-    }
-    let tmin = tr
-        .capacity
-        .iter()
-        .zip(&g)
-        .filter(|(_, &g)| g > 0.0)
-        .map(|(c, g)| c / g)
-        .fold(f64::INFINITY, f64::min);
-    if tmin.is_finite() {
-        ((dt / (0.5 * tmin)).ceil() as u32).max(1)
-    } else {
-        1
-    }
 }

@@ -22,6 +22,9 @@ use super::MaterialProps;
 use crate::case::schema::{CaseFile, Timestep};
 use crate::case::CaseError;
 use crate::error::{Error, Result};
+use crate::heat::limits::{
+    link_substeps, predict, substeps_for, Inputs, ThermalLimits, MAX_SUBSTEPS,
+};
 use crate::integrate::MAX_TRAVEL_FRACTION;
 use crate::laws::normal::Hooke;
 use crate::laws::pair::PairCoeff;
@@ -53,6 +56,8 @@ pub struct TimestepReport {
     pub steps: f64,
     pub end_time: f64,
     pub warnings: Vec<String>,
+    /// The thermal limits (with heat transfer).
+    pub thermal: Option<ThermalLimits>,
 }
 
 /// More steps than this to `end_time` gets a warning: a step costs about a microsecond even
@@ -92,6 +97,27 @@ impl std::fmt::Display for TimestepReport {
             f,
             "  {:.0} steps to simulation.end_time = {} s",
             self.steps, self.end_time
+        )?;
+        if let Some(t) = &self.thermal {
+            write!(f, "\n{t}\n  {}", thermal_plan(t, self.dt))?;
+        }
+        Ok(())
+    }
+}
+
+/// How the thermal update runs at the step `dt`, one line.
+pub fn thermal_plan(t: &ThermalLimits, dt: f64) -> String {
+    let k = t.substeps(dt);
+    if k > 1 {
+        format!(
+            "thermal update: {k} sub-steps of {:.4e} s per time step (the step is above the thermal limit {:.4e} s of the particle contacts; the step's heat sources held, the temperatures advanced in sub-steps)",
+            dt / k as f64,
+            t.coupling_limit()
+        )
+    } else {
+        format!(
+            "thermal update: once per time step (dt = {:.3} of the smallest thermal limit of the particle contacts)",
+            dt / t.coupling_limit()
         )
     }
 }
@@ -352,7 +378,30 @@ pub fn analyse(
             s.end_time
         ));
     }
+    let thermal = match p.thermal {
+        Some(_) => {
+            let names: Vec<String> = materials.iter().map(|m| m.name.clone()).collect();
+            let density: Vec<f64> = materials.iter().map(|m| m.density).collect();
+            let capacity: Vec<f64> = materials.iter().map(|m| m.capacity).collect();
+            let overlap = |pp: bool, pc: &PairCoeff, m: f64, r: f64| {
+                laws.overlap(if pp { laws.particle } else { laws.wall }, pc, m, r, v_max)
+            };
+            let t = predict(&Inputs {
+                names: &names,
+                density: &density,
+                capacity: &capacity,
+                pairs,
+                particles: p,
+                meshes,
+                overlap: &overlap,
+            });
+            check_substeps(file, &t, meshes, dt)?;
+            Some(t)
+        }
+        None => None,
+    };
     Ok(TimestepReport {
+        thermal,
         dt,
         rayleigh: t_r,
         hertz: t_h,
@@ -364,6 +413,81 @@ pub fn analyse(
         end_time: s.end_time,
         warnings,
     })
+}
+
+/// More than [`MAX_SUBSTEPS`] thermal sub-steps per step is refused before step 1, naming
+/// the body and the fix: the coupled update when the particle contacts need sub-steps,
+/// else each tracked wall's own in-plane and outside exchange.
+fn check_substeps(file: &Path, t: &ThermalLimits, meshes: &[WallMesh], dt: f64) -> Result<()> {
+    let refuse = |key: String, rule: String| Err(Error::Case(CaseError::invalid(file, key, rule)));
+    let fix_mesh = "remesh the wall without slivers (`thermogran mesh-info` lists them) or coarser, make heat_transfer.thickness larger, or use a smaller timestep";
+    let coupled = t.substeps(dt) > 1;
+    if coupled {
+        let p_lim = t.particle.as_ref().map_or(f64::INFINITY, |p| p.limit());
+        let worst_tri = t
+            .triangles
+            .iter()
+            .min_by(|a, b| a.limit().total_cmp(&b.limit()));
+        let tri_lim = worst_tri.map_or(f64::INFINITY, |w| w.limit());
+        let k = substeps_for(dt, p_lim.min(tri_lim));
+        if k > MAX_SUBSTEPS as f64 {
+            if let (Some(w), true) = (worst_tri, tri_lim <= p_lim) {
+                return refuse(
+                    format!("mesh[{}].heat_transfer", w.mesh_index),
+                    format!(
+                        "triangle {} of mesh \"{}\" (area {:.3e} m², shortest edge {:.3e} m, C = {:.3e} J/K) has the thermal limit ½ C / Σh = {:.3e} s (particles that can touch it {:.3e} W/K, in-plane {:.3e} W/K, outside {:.3e} W/K): at the time step {dt:.4e} s its update would need {k:.3e} sub-steps per step (limit {MAX_SUBSTEPS}); {fix_mesh}",
+                        w.triangle, w.mesh, w.area, w.shortest_edge, w.capacity, w.limit(), w.particles, w.in_plane, w.outside
+                    ),
+                );
+            }
+            let p = t.particle.as_ref().expect("the particles set the limit");
+            return refuse(
+                format!("material \"{}\".thermalConductivity", p.material),
+                format!(
+                    "particles of \"{}\" with R = {:.3e} m (m c = {:.3e} J/K) can reach Σh_c = {:.3e} W/K ({} contacts at an overlap of {:.3e} m, and 3 walls): their thermal limit ½ m c / Σh_c = {:.3e} s would need {k:.3e} thermal sub-steps per time step of {dt:.4e} s (limit {MAX_SUBSTEPS}); use a smaller timestep, a smaller thermalConductivity, or, if youngsModulus is softened, youngsModulusOriginal (the contacts for heat are then those of the real modulus)",
+                    p.material, p.radius, p.capacity, p.conductance, p.coordination, p.overlap, p.limit()
+                ),
+            );
+        }
+        return Ok(());
+    }
+    for (k, m) in meshes.iter().enumerate() {
+        let Some(tr) = m.thermal.as_ref().and_then(|t| t.tracked.as_ref()) else {
+            continue;
+        };
+        let (n, Some(tri)) = link_substeps(tr, dt) else {
+            continue;
+        };
+        if n > MAX_SUBSTEPS {
+            let t = tri as usize;
+            let v = m.triangles[t].map(|i| m.ref_vertices[i as usize]);
+            let edge = [
+                (v[1] - v[0]).norm(),
+                (v[2] - v[1]).norm(),
+                (v[0] - v[2]).norm(),
+            ]
+            .into_iter()
+            .fold(f64::INFINITY, f64::min);
+            let g: f64 = tr
+                .links
+                .iter()
+                .filter(|l| l.0 == tri || l.1 == tri)
+                .map(|l| l.2)
+                .sum::<f64>()
+                + tr.outside.get(t).copied().unwrap_or(0.0);
+            return refuse(
+                format!("mesh[{k}].heat_transfer"),
+                format!(
+                    "triangle {tri} of mesh \"{}\" (area {:.3e} m², shortest edge {edge:.3e} m, C = {:.3e} J/K) exchanges {g:.3e} W/K with its neighbours and the outside: thermal limit ½ C / ΣG = {:.3e} s, so at the time step {dt:.4e} s the wall's update would need more than {MAX_SUBSTEPS} sub-steps per step; {fix_mesh}",
+                    m.id,
+                    m.topo.area[t],
+                    tr.capacity[t],
+                    0.5 * tr.capacity[t] / g
+                ),
+            );
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]

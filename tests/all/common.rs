@@ -31,3 +31,12 @@ pub fn material(name: &str, e: f64, nu: f64, rho: f64) -> String {
 pub fn interaction(a: &str, b: &str, e: f64, mu: f64) -> String {
     format!("[[interaction]]\nmaterials = [\"{a}\", \"{b}\"]\ncoefficientRestitution = {e}\ncoefficientFriction = {mu}\n")
 }
+
+/// Heat transfer at `t0` without surface heating, hertz/history in both contact models.
+pub fn conduction_only(t0: f64) -> String {
+    format!(
+        "[enable_heat_transfer]\ninitial_temperature = {t0}\n\
+         [particle_contact_model]\nnormal = \"hertz\"\ntangential = \"history\"\n\
+         [wall_contact_model]\nnormal = \"hertz\"\ntangential = \"history\"\n"
+    )
+}

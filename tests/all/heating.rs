@@ -363,14 +363,6 @@ fn impact_heat_converges_with_dt() {
 // Soft, very conductive, low-capacity spheres: the relaxation takes milliseconds.
 const SOFT: (f64, f64, f64) = (1e7, 0.3, 2800.0);
 
-fn conduction_only(t0: f64) -> String {
-    format!(
-        "[enable_heat_transfer]\ninitial_temperature = {t0}\n\
-         [particle_contact_model]\nnormal = \"hertz\"\ntangential = \"history\"\n\
-         [wall_contact_model]\nnormal = \"hertz\"\ntangential = \"history\"\n"
-    )
-}
-
 #[test]
 fn resting_sphere_relaxes_to_wall_temperature() {
     let (e, nu, rho) = SOFT;

@@ -13,4 +13,5 @@ mod output_h5;
 mod restart;
 mod run_output;
 mod study;
+mod thermal_limits;
 mod wall_regression;

@@ -1,0 +1,385 @@
+//! Thermal stability limits, predicted before step 1.
+//!
+//! The explicit temperature update of a body with heat capacity `C` and contact, in-plane
+//! and outside conductances summing to `Σh` is stable when `dt Σh / C <` [`STABLE_RATIO`]
+//! (every mode of the conduction matrix then decays without changing sign: Gershgorin's
+//! bound). `Σh` is not known before a run: it grows with the overlaps and the number of
+//! contacts. Here it is bounded from the scene:
+//!
+//! * a particle of radius `R` touches at most `N = ⌊2 / (1 − cos θ)⌋` neighbours of radius
+//!   `r`, `sin θ = r / (R + r)` (each neighbour covers a cap of half-angle θ of the
+//!   particle's sphere of directions, and the caps do not overlap), plus three walls (a
+//!   corner); each contact at the largest overlap of the scene, the elastic impact overlap
+//!   at `v_max` (as for the mechanical limits), at most half the smaller radius;
+//! * a triangle of area `A` and perimeter `P` is touched by at most
+//!   `2 (A + P s + π s²) / (π s²)` particles, `s = 0.75 r`, on its two sides (the contact
+//!   points of particles of radius `r` whose overlaps with each other stay below half
+//!   their radius are at least `2s` apart, so discs of radius `s` around them are disjoint
+//!   and lie within the triangle grown by `s`), and by no more particles than the scene
+//!   has; plus its in-plane links and `h_out A`.
+//!
+//! Where the mechanical step is above a limit, the thermal update is sub-stepped (see
+//! [`crate::heat::network`]); more than [`MAX_SUBSTEPS`] sub-steps is refused before
+//! step 1.
+
+use super::particles::STABLE_RATIO;
+use crate::laws::conduction::{conductance, overlap_circle_sq_spheres, overlap_circle_sq_wall};
+use crate::laws::pair::PairCoeff;
+use crate::mesh::wall::{TrackedWall, WallMesh};
+use crate::particles::Particles;
+
+/// Most thermal sub-steps per mechanical step a scene may need. Beyond it the case is
+/// refused: the thermal update would cost more than a thousand contact passes per step,
+/// always the sign of a sliver triangle, a foil far thinner than the particles or
+/// conductivities far off.
+pub const MAX_SUBSTEPS: u32 = 1000;
+
+/// Share of a radius within which the contact points of touching particles may approach
+/// each other (see the module's triangle bound).
+const CONTACT_SPACING: f64 = 0.75;
+
+/// Walls a particle can touch at once (a corner of three faces).
+const WALL_CONTACTS: f64 = 3.0;
+
+/// The largest `Σh` of the particles, for their most conductive size.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ParticleLimit {
+    pub material: String,
+    pub radius: f64,
+    /// m c (J/K)
+    pub capacity: f64,
+    /// Σh_c at the largest overlap and coordination (W/K)
+    pub conductance: f64,
+    /// Contacts with other particles in that bound.
+    pub coordination: u32,
+    /// The overlap of those contacts (m).
+    pub overlap: f64,
+}
+
+impl ParticleLimit {
+    /// `½ m c / Σh_c` (s): the largest stable step.
+    pub fn limit(&self) -> f64 {
+        STABLE_RATIO * self.capacity / self.conductance
+    }
+}
+
+/// The triangle of a tracked mesh with the smallest limit.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TriangleLimit {
+    pub mesh: String,
+    /// Index of the mesh in the case's `[[mesh]]` list.
+    pub mesh_index: usize,
+    pub triangle: u32,
+    pub area: f64,
+    pub shortest_edge: f64,
+    /// C = ρ c t A (J/K)
+    pub capacity: f64,
+    /// Bound on the conductance to the particles that can touch it (W/K).
+    pub particles: f64,
+    /// Its in-plane links (W/K).
+    pub in_plane: f64,
+    /// h_out A (W/K).
+    pub outside: f64,
+}
+
+impl TriangleLimit {
+    /// `½ C / Σh` (s), all links.
+    pub fn limit(&self) -> f64 {
+        STABLE_RATIO * self.capacity / (self.particles + self.in_plane + self.outside)
+    }
+    /// `½ C / Σh_particles` (s): the particle coupling alone.
+    pub fn particle_limit(&self) -> f64 {
+        STABLE_RATIO * self.capacity / self.particles
+    }
+}
+
+/// The thermal limits of a scene with heat transfer.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ThermalLimits {
+    /// None without conducting contacts (λ = 0 everywhere).
+    pub particle: Option<ParticleLimit>,
+    /// The worst triangle of each tracked mesh (by its limit with all links).
+    pub triangles: Vec<TriangleLimit>,
+    /// The worst triangle of each tracked mesh by its particle coupling alone.
+    pub triangles_by_particles: Vec<TriangleLimit>,
+}
+
+/// Sub-steps that make `dt / k` stable for a limit (`k > dt / limit`), as f64 so that
+/// absurd counts do not saturate.
+pub fn substeps_for(dt: f64, limit: f64) -> f64 {
+    if limit.is_finite() && limit > 0.0 {
+        (dt / limit).floor() + 1.0
+    } else if limit.is_infinite() {
+        1.0
+    } else {
+        f64::INFINITY
+    }
+}
+
+impl ThermalLimits {
+    /// The smallest limit of the particle coupling: particles, and triangles by the
+    /// conduction from particles alone (s). Above it the coupled update must be
+    /// sub-stepped.
+    pub fn coupling_limit(&self) -> f64 {
+        let p = self.particle.as_ref().map_or(f64::INFINITY, |p| p.limit());
+        self.triangles_by_particles
+            .iter()
+            .map(|t| t.particle_limit())
+            .fold(p, f64::min)
+    }
+    /// The smallest limit of all bodies with all their links (s).
+    pub fn limit(&self) -> f64 {
+        let p = self.particle.as_ref().map_or(f64::INFINITY, |p| p.limit());
+        self.triangles.iter().map(|t| t.limit()).fold(p, f64::min)
+    }
+    /// Sub-steps of the coupled (particles and walls) thermal update per step of `dt`:
+    /// 1 when the particle coupling is stable in one step (the walls' in-plane links then
+    /// sub-step on their own, [`link_substeps`]).
+    pub fn substeps(&self, dt: f64) -> u32 {
+        if dt < self.coupling_limit() {
+            1
+        } else {
+            substeps_for(dt, self.limit()).min(u32::MAX as f64) as u32
+        }
+    }
+}
+
+/// Sub-steps of a tracked wall's in-plane and outside exchange alone, so that each is
+/// below half the smallest `C / ΣG` of its triangles; with the worst triangle (None
+/// without links). Saturates at `u32::MAX` (a count above [`MAX_SUBSTEPS`] is refused at
+/// set-up).
+pub fn link_substeps(tr: &TrackedWall, dt: f64) -> (u32, Option<u32>) {
+    let g = link_sums(tr);
+    let worst = (0..tr.capacity.len())
+        .filter(|&k| g[k] > 0.0)
+        .min_by(|&a, &b| (tr.capacity[a] / g[a]).total_cmp(&(tr.capacity[b] / g[b])));
+    match worst {
+        Some(k) => {
+            let limit = STABLE_RATIO * tr.capacity[k] / g[k];
+            let n = substeps_for(dt, limit).min(u32::MAX as f64) as u32;
+            (n.max(1), Some(k as u32))
+        }
+        None => (1, None),
+    }
+}
+
+/// Per triangle the sum of its in-plane and outside conductances (W/K).
+fn link_sums(tr: &TrackedWall) -> Vec<f64> {
+    let mut g = vec![0.0; tr.capacity.len()];
+    for &(a, b, c) in &tr.links {
+        g[a as usize] += c;
+        g[b as usize] += c;
+    }
+    for (k, o) in tr.outside.iter().enumerate() {
+        g[k] += o;
+    }
+    g
+}
+
+/// What the prediction needs of the scene.
+pub struct Inputs<'a> {
+    pub names: &'a [String],
+    pub density: &'a [f64],
+    /// c of each material (J/(kg K)).
+    pub capacity: &'a [f64],
+    pub pairs: &'a [Option<PairCoeff>],
+    pub particles: &'a Particles,
+    pub meshes: &'a [WallMesh],
+    /// The largest overlap of an impact (particle–particle if the flag is true, else
+    /// particle–wall) of the pair at (m*, R*) (m).
+    pub overlap: &'a dyn Fn(bool, &PairCoeff, f64, f64) -> f64,
+}
+
+/// The thermal limits of a scene (see the module comment).
+pub fn predict(s: &Inputs) -> ThermalLimits {
+    let nm = s.names.len();
+    let p = s.particles;
+    let mut rmin = vec![f64::INFINITY; nm];
+    let mut rmax = vec![0.0f64; nm];
+    let mut count = vec![0usize; nm];
+    for k in 0..p.len() {
+        let m = p.material[k] as usize;
+        rmin[m] = rmin[m].min(p.radius[k]);
+        rmax[m] = rmax[m].max(p.radius[k]);
+        count[m] += 1;
+    }
+    let radii = |m: usize| [rmin[m], rmax[m]];
+    let mass = |m: usize, r: f64| s.density[m] * 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
+    // conductance of a wall contact of a particle (material a, radius r) with material w
+    let wall_h = |a: usize, r: f64, w: usize| -> f64 {
+        let Some(pc) = &s.pairs[a * nm + w] else {
+            return 0.0;
+        };
+        let d = (s.overlap)(false, pc, mass(a, r), r).min(0.5 * r);
+        conductance(pc.lambda_eff, overlap_circle_sq_wall(r, d))
+    };
+    let thermal_walls: Vec<&WallMesh> = s.meshes.iter().filter(|m| m.thermal.is_some()).collect();
+    let mut particle: Option<ParticleLimit> = None;
+    for a in (0..nm).filter(|&a| count[a] > 0) {
+        for r in radii(a) {
+            let mut best = (0.0, 0u32, 0.0);
+            for b in (0..nm).filter(|&b| count[b] > usize::from(a == b)) {
+                let Some(pc) = &s.pairs[a * nm + b] else {
+                    continue;
+                };
+                for rb in radii(b) {
+                    let sin = rb / (r + rb);
+                    let cos = (1.0 - sin * sin).sqrt();
+                    let others = (count[b] - usize::from(a == b)) as f64;
+                    let n = (2.0 / (1.0 - cos)).floor().min(others);
+                    let (ma, mb) = (mass(a, r), mass(b, rb));
+                    let (m_star, r_star) = (ma * mb / (ma + mb), r * rb / (r + rb));
+                    let d = (s.overlap)(true, pc, m_star, r_star).min(0.5 * r.min(rb));
+                    let h =
+                        conductance(pc.lambda_eff, overlap_circle_sq_spheres(r, rb, r + rb - d));
+                    if n * h > best.0 {
+                        best = (n * h, n as u32, d);
+                    }
+                }
+            }
+            let hw = thermal_walls
+                .iter()
+                .map(|m| wall_h(a, r, m.material as usize))
+                .fold(0.0, f64::max);
+            let g = best.0 + WALL_CONTACTS * hw;
+            let c = mass(a, r) * s.capacity[a];
+            let cand = ParticleLimit {
+                material: s.names[a].clone(),
+                radius: r,
+                capacity: c,
+                conductance: g,
+                coordination: best.1,
+                overlap: best.2,
+            };
+            if g > 0.0 && particle.as_ref().is_none_or(|q| cand.limit() < q.limit()) {
+                particle = Some(cand);
+            }
+        }
+    }
+    let mut triangles = Vec::new();
+    let mut triangles_by_particles = Vec::new();
+    for (mi, m) in s.meshes.iter().enumerate() {
+        let Some(tr) = m.thermal.as_ref().and_then(|t| t.tracked.as_ref()) else {
+            continue;
+        };
+        let w = m.material as usize;
+        // the contact classes that can touch this mesh: (conductance, spacing radius, count)
+        let classes: Vec<(f64, f64, f64)> = (0..nm)
+            .filter(|&a| count[a] > 0)
+            .flat_map(|a| radii(a).map(|r| (wall_h(a, r, w), CONTACT_SPACING * r, count[a] as f64)))
+            .filter(|c| c.0 > 0.0)
+            .collect();
+        let links = link_sums(tr);
+        let mut worst: Option<TriangleLimit> = None;
+        let mut worst_p: Option<TriangleLimit> = None;
+        for (t, tri) in m.triangles.iter().enumerate() {
+            let v = tri.map(|k| m.ref_vertices[k as usize]);
+            let edges = [
+                (v[1] - v[0]).norm(),
+                (v[2] - v[1]).norm(),
+                (v[0] - v[2]).norm(),
+            ];
+            let (area, perimeter) = (m.topo.area[t], edges.iter().sum::<f64>());
+            let g_part = classes
+                .iter()
+                .map(|&(h, sp, n)| {
+                    let disc = std::f64::consts::PI * sp * sp;
+                    let fit = (2.0 * ((area + perimeter * sp + disc) / disc).floor()).min(n);
+                    fit * h
+                })
+                .fold(0.0, f64::max);
+            let outside = tr.outside.get(t).copied().unwrap_or(0.0);
+            let cand = TriangleLimit {
+                mesh: m.id.clone(),
+                mesh_index: mi,
+                triangle: t as u32,
+                area,
+                shortest_edge: edges.iter().cloned().fold(f64::INFINITY, f64::min),
+                capacity: tr.capacity[t],
+                particles: g_part,
+                in_plane: links[t] - outside,
+                outside,
+            };
+            if worst.as_ref().is_none_or(|w| cand.limit() < w.limit()) {
+                worst = Some(cand.clone());
+            }
+            if g_part > 0.0
+                && worst_p
+                    .as_ref()
+                    .is_none_or(|w| cand.particle_limit() < w.particle_limit())
+            {
+                worst_p = Some(cand);
+            }
+        }
+        triangles.extend(worst.filter(|w| w.limit().is_finite()));
+        triangles_by_particles.extend(worst_p);
+    }
+    ThermalLimits {
+        particle,
+        triangles,
+        triangles_by_particles,
+    }
+}
+
+impl std::fmt::Display for ThermalLimits {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match &self.particle {
+            Some(p) => write!(
+                f,
+                "  thermal limit of the particles ½ m c / Σh_c = {:.4e} s (\"{}\", R = {:.4e} m: m c = {:.4e} J/K, {} and 3 walls, Σh_c = {:.4e} W/K)",
+                p.limit(),
+                p.material,
+                p.radius,
+                p.capacity,
+                if p.coordination > 0 {
+                    format!("up to {} particle contacts at δ = {:.3e} m", p.coordination, p.overlap)
+                } else {
+                    "no particle contact".to_string()
+                },
+                p.conductance
+            )?,
+            None => write!(f, "  thermal limit of the particles: none (no conducting contact)")?,
+        }
+        for t in &self.triangles {
+            write!(
+                f,
+                "\n  thermal limit of mesh \"{}\" ½ C / Σh = {:.4e} s (triangle {}, area {:.4e} m²: C = {:.4e} J/K; particles {:.4e}, in-plane {:.4e}, outside {:.4e} W/K)",
+                t.mesh, t.limit(), t.triangle, t.area, t.capacity, t.particles, t.in_plane, t.outside
+            )?;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sub_step_count_is_the_first_stable_one() {
+        // k sub-steps of dt/k are stable when dt/k < limit
+        assert_eq!(substeps_for(1.0, 2.0), 1.0);
+        assert_eq!(substeps_for(1.0, 1.0), 2.0);
+        assert_eq!(substeps_for(1.0, 0.3), 4.0);
+        assert_eq!(substeps_for(1.0, f64::INFINITY), 1.0);
+        // a sliver's absurd count stays a number (no saturation to a small one)
+        assert!(substeps_for(1.0, 1e-30) > 1e29);
+        assert_eq!(substeps_for(1.0, 0.0), f64::INFINITY);
+    }
+
+    #[test]
+    fn link_substeps_of_two_triangles() {
+        // C = 1 J/K each, one link of 10 W/K: ½ C / ΣG = 0.05 s
+        let tr = TrackedWall {
+            capacity: vec![1.0, 1.0],
+            links: vec![(0, 1, 10.0)],
+            outside: vec![],
+            t_out: 300.0,
+            substeps: 1,
+        };
+        assert_eq!(link_substeps(&tr, 0.01), (1, Some(0)));
+        assert_eq!(link_substeps(&tr, 0.05), (2, Some(0)));
+        assert_eq!(link_substeps(&tr, 0.26), (6, Some(0)));
+        assert_eq!(link_substeps(&tr, 1e30).0, u32::MAX);
+    }
+}
