@@ -71,7 +71,8 @@ pub struct TriangleLimit {
     pub mesh_index: usize,
     pub triangle: u32,
     pub area: f64,
-    pub shortest_edge: f64,
+    /// Its smallest height, 2 A / longest edge (m): tiny for a sliver.
+    pub height: f64,
     /// C = ρ c t A (J/K)
     pub capacity: f64,
     /// Bound on the conductance to the particles that can touch it (W/K).
@@ -294,7 +295,7 @@ pub fn predict(s: &Inputs) -> ThermalLimits {
                 mesh_index: mi,
                 triangle: t as u32,
                 area,
-                shortest_edge: edges.iter().cloned().fold(f64::INFINITY, f64::min),
+                height: 2.0 * area / edges.iter().cloned().fold(0.0, f64::max),
                 capacity: tr.capacity[t],
                 particles: g_part,
                 in_plane: links[t] - outside,

@@ -420,7 +420,7 @@ pub fn analyse(
 /// else each tracked wall's own in-plane and outside exchange.
 fn check_substeps(file: &Path, t: &ThermalLimits, meshes: &[WallMesh], dt: f64) -> Result<()> {
     let refuse = |key: String, rule: String| Err(Error::Case(CaseError::invalid(file, key, rule)));
-    let fix_mesh = "remesh the wall without slivers (`thermogran mesh-info` lists them) or coarser, make heat_transfer.thickness larger, or use a smaller timestep";
+    let fix_mesh = "remesh the wall without slivers (triangles of tiny height: the in-plane link across a short height is very strong) or coarser, make heat_transfer.thickness larger, or use a smaller timestep";
     let coupled = t.substeps(dt) > 1;
     if coupled {
         let p_lim = t.particle.as_ref().map_or(f64::INFINITY, |p| p.limit());
@@ -435,8 +435,8 @@ fn check_substeps(file: &Path, t: &ThermalLimits, meshes: &[WallMesh], dt: f64) 
                 return refuse(
                     format!("mesh[{}].heat_transfer", w.mesh_index),
                     format!(
-                        "triangle {} of mesh \"{}\" (area {:.3e} m², shortest edge {:.3e} m, C = {:.3e} J/K) has the thermal limit ½ C / Σh = {:.3e} s (particles that can touch it {:.3e} W/K, in-plane {:.3e} W/K, outside {:.3e} W/K): at the time step {dt:.4e} s its update would need {k:.3e} sub-steps per step (limit {MAX_SUBSTEPS}); {fix_mesh}",
-                        w.triangle, w.mesh, w.area, w.shortest_edge, w.capacity, w.limit(), w.particles, w.in_plane, w.outside
+                        "triangle {} of mesh \"{}\" (area {:.3e} m², smallest height {:.3e} m, C = {:.3e} J/K) has the thermal limit ½ C / Σh = {:.3e} s (particles that can touch it {:.3e} W/K, in-plane {:.3e} W/K, outside {:.3e} W/K): at the time step {dt:.4e} s its update would need {k:.3e} sub-steps per step (limit {MAX_SUBSTEPS}); {fix_mesh}",
+                        w.triangle, w.mesh, w.area, w.height, w.capacity, w.limit(), w.particles, w.in_plane, w.outside
                     ),
                 );
             }
@@ -461,13 +461,14 @@ fn check_substeps(file: &Path, t: &ThermalLimits, meshes: &[WallMesh], dt: f64) 
         if n > MAX_SUBSTEPS {
             let t = tri as usize;
             let v = m.triangles[t].map(|i| m.ref_vertices[i as usize]);
-            let edge = [
+            let longest = [
                 (v[1] - v[0]).norm(),
                 (v[2] - v[1]).norm(),
                 (v[0] - v[2]).norm(),
             ]
             .into_iter()
-            .fold(f64::INFINITY, f64::min);
+            .fold(0.0, f64::max);
+            let height = 2.0 * m.topo.area[t] / longest;
             let g: f64 = tr
                 .links
                 .iter()
@@ -478,7 +479,7 @@ fn check_substeps(file: &Path, t: &ThermalLimits, meshes: &[WallMesh], dt: f64) 
             return refuse(
                 format!("mesh[{k}].heat_transfer"),
                 format!(
-                    "triangle {tri} of mesh \"{}\" (area {:.3e} m², shortest edge {edge:.3e} m, C = {:.3e} J/K) exchanges {g:.3e} W/K with its neighbours and the outside: thermal limit ½ C / ΣG = {:.3e} s, so at the time step {dt:.4e} s the wall's update would need more than {MAX_SUBSTEPS} sub-steps per step; {fix_mesh}",
+                    "triangle {tri} of mesh \"{}\" (area {:.3e} m², smallest height {height:.3e} m, C = {:.3e} J/K) exchanges {g:.3e} W/K with its neighbours and the outside: thermal limit ½ C / ΣG = {:.3e} s, so at the time step {dt:.4e} s the wall's update would need more than {MAX_SUBSTEPS} sub-steps per step; {fix_mesh}",
                     m.id,
                     m.topo.area[t],
                     tr.capacity[t],

@@ -231,3 +231,64 @@ fn tiny_conductive_particles_are_sub_stepped_and_conserve_energy() {
         assert!(spread < 150.0);
     }
 }
+
+/// A 1 mm square plate of tracked triangles with a 10 nm wide sliver across its middle,
+/// tracked with in-plane conduction: the sliver's links need far more than the bound of
+/// sub-steps, and the case is refused before step 1 with the mesh, the triangle, its size
+/// and the fix.
+#[test]
+fn sliver_triangle_is_refused_before_step_1() {
+    let dir = scratch("thermal-sliver");
+    let (l, w, eps) = (1e-3, 1e-3, 1e-8);
+    let (a, b, c) = (
+        [0.0, 0.5 * w, 0.0],
+        [l, 0.5 * w, 0.0],
+        [0.5 * l, 0.5 * w - eps, 0.0],
+    );
+    let mesh = thermogran::mesh::import::RawMesh {
+        vertices: vec![
+            [0.0, 0.0, 0.0],
+            [l, 0.0, 0.0],
+            b,
+            a,
+            c,
+            [l, w, 0.0],
+            [0.0, w, 0.0],
+        ],
+        // three triangles below the sliver, the sliver a–c–b (triangle 3), two above
+        triangles: vec![
+            [0, 1, 4],
+            [1, 2, 4],
+            [0, 4, 3],
+            [3, 4, 2],
+            [3, 2, 5],
+            [3, 5, 6],
+        ],
+    };
+    thermogran::mesh::import::write_binary_stl(&dir.join("strip.stl"), &mesh, "strip").unwrap();
+    let text = format!(
+        "{h}{m}\
+         [[mesh]]\nid = \"strip\"\nfile = \"strip.stl\"\nmaterial = \"w\"\ntemperature = 300.0\n\
+         heat_transfer = {{ thickness = 1e-3, in_plane_conduction = true }}\n\
+         [[particle]]\nid = 1\nposition = [0.0005, 0.0005, 0.002]\nradius = 0.0005\nmaterial = \"p\"\n",
+        h = header("1.0e-5", 0.005),
+        m = materials(1e7, 2800.0, 100.0),
+    );
+    let path = dir.join("case.toml");
+    std::fs::write(&path, &text).unwrap();
+    let case = thermogran::case::parse_case(&text, &path).unwrap();
+    let err = thermogran::setup::build_scene(case)
+        .expect_err("a sliver needing > 1000 sub-steps must be refused")
+        .to_string();
+    eprintln!("{err}");
+    for want in [
+        "mesh[0].heat_transfer",
+        "mesh \"strip\"",
+        "triangle 3",
+        "smallest height 1.00",
+        "remesh the wall without slivers",
+        "1000",
+    ] {
+        assert!(err.contains(want), "lacks {want:?}: {err}");
+    }
+}
