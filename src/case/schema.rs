@@ -83,6 +83,10 @@ pub struct Material {
     pub name: String,
     #[serde(rename = "youngsModulus")]
     pub youngs_modulus: f64,
+    /// The real Young's modulus when `youngsModulus` is softened (Pa): the contact radius
+    /// for heat conduction is then that of the real modulus.
+    #[serde(rename = "youngsModulusOriginal")]
+    pub youngs_modulus_original: Option<f64>,
     #[serde(rename = "poissonsRatio")]
     pub poissons_ratio: f64,
     pub density: f64,

@@ -360,6 +360,11 @@ impl Checker<'_> {
                 ));
             }
             self.positive(&k("youngsModulus"), m.youngs_modulus)?;
+            self.opt(
+                &k("youngsModulusOriginal"),
+                m.youngs_modulus_original,
+                Self::positive,
+            )?;
             let nu = m.poissons_ratio;
             self.finite(&k("poissonsRatio"), nu)?;
             if nu >= 0.5 {

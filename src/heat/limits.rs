@@ -103,6 +103,8 @@ pub struct ThermalLimits {
     pub triangles: Vec<TriangleLimit>,
     /// The worst triangle of each tracked mesh by its particle coupling alone.
     pub triangles_by_particles: Vec<TriangleLimit>,
+    /// A note on the conduction, stated once with the limits (softened moduli).
+    pub note: Option<String>,
 }
 
 /// Sub-steps that make `dt / k` stable for a limit (`k > dt / limit`), as f64 so that
@@ -319,6 +321,7 @@ pub fn predict(s: &Inputs) -> ThermalLimits {
         particle,
         triangles,
         triangles_by_particles,
+        note: None,
     }
 }
 
@@ -347,6 +350,9 @@ impl std::fmt::Display for ThermalLimits {
                 "\n  thermal limit of mesh \"{}\" ½ C / Σh = {:.4e} s (triangle {}, area {:.4e} m²: C = {:.4e} J/K; particles {:.4e}, in-plane {:.4e}, outside {:.4e} W/K)",
                 t.mesh, t.limit(), t.triangle, t.area, t.capacity, t.particles, t.in_plane, t.outside
             )?;
+        }
+        if let Some(n) = &self.note {
+            write!(f, "\n  note: {n}")?;
         }
         Ok(())
     }

@@ -49,6 +49,9 @@ pub struct ModelSpec {
 pub struct MaterialProps {
     pub name: String,
     pub youngs: f64,
+    /// `youngsModulusOriginal`, the real modulus when `youngs` is softened (Pa); `youngs`
+    /// when the material gives none.
+    pub youngs_original: f64,
     pub poisson: f64,
     pub density: f64,
     pub conductivity: f64,
@@ -178,6 +181,7 @@ pub fn build_scene(case: Case) -> Result<Scene> {
         .map(|m| MaterialProps {
             name: m.name.clone(),
             youngs: m.youngs_modulus,
+            youngs_original: m.youngs_modulus_original.unwrap_or(m.youngs_modulus),
             poisson: m.poissons_ratio,
             density: m.density,
             conductivity: m.thermal_conductivity.unwrap_or(0.0),
@@ -212,7 +216,7 @@ pub fn build_scene(case: Case) -> Result<Scene> {
                     mj.resistivity,
                     mj.conductivity,
                 ),
-                lambda_factor(mi.conductivity, mj.conductivity),
+                lambda_factor(mi.conductivity, mj.conductivity) * area_correction(mi, mj),
             ));
         }
     }
@@ -423,6 +427,14 @@ pub fn build_scene(case: Case) -> Result<Scene> {
         probes: out.map(|o| o.probes.clone()).unwrap_or_default(),
         checkpoint_every: out.and_then(|o| o.checkpoint_every),
     };
+    let mut ts = ts;
+    if let Some(t) = ts.thermal.as_mut() {
+        let mut used = pmats.clone();
+        used.extend(meshes.iter().map(|m| m.material));
+        used.sort_unstable();
+        used.dedup();
+        t.note = softened_conduction_note(f, &materials, &used);
+    }
     let mut warnings = ts.warnings.clone();
     // an interval below the time step is met every step: say so, with what it writes
     let steps = ts.steps;
@@ -473,6 +485,54 @@ pub fn build_scene(case: Case) -> Result<Scene> {
         output,
         warnings,
         case,
+    })
+}
+
+/// Below this Young's modulus (Pa) a material counts as softened for the conduction
+/// note: real solids that take part in heat transfer are stiffer (polymers 1–4 GPa, glass
+/// and metals 50–400 GPa); DEM models soften them 100–1000× to 1e6–1e8 Pa. A material
+/// that is really this soft (rubber, foam) says so with youngsModulusOriginal equal to
+/// youngsModulus.
+pub const SOFT_MODULUS: f64 = 1e8;
+
+/// Conductance factor of a pair for softened moduli (LIGGGHTS's `area_correction`): the
+/// contact conductance grows with the contact radius, and the Hertz radius at a given
+/// normal force is `a ∝ (F R / Y*)^(1/3)`; with each material's youngsModulusOriginal
+/// (or its youngsModulus when it gives none) the radius for heat is that of the real
+/// moduli, `a_real = a (Y* / Y*_orig)^(1/3)`. Exactly 1 when neither material gives one.
+pub fn area_correction(mi: &MaterialProps, mj: &MaterialProps) -> f64 {
+    if mi.youngs_original == mi.youngs && mj.youngs_original == mj.youngs {
+        return 1.0;
+    }
+    let y = crate::laws::pair::effective_youngs(mi.youngs, mi.poisson, mj.youngs, mj.poisson);
+    let y_orig = crate::laws::pair::effective_youngs(
+        mi.youngs_original,
+        mi.poisson,
+        mj.youngs_original,
+        mj.poisson,
+    );
+    (y / y_orig).cbrt()
+}
+
+/// The once-per-run note on conduction with softened moduli: the conducting materials in
+/// use (particles and meshes) below [`SOFT_MODULUS`] without youngsModulusOriginal.
+fn softened_conduction_note(
+    f: &CaseFile,
+    materials: &[MaterialProps],
+    used: &[u16],
+) -> Option<String> {
+    let soft: Vec<String> = used
+        .iter()
+        .filter(|&&m| f.material[m as usize].youngs_modulus_original.is_none())
+        .map(|&m| &materials[m as usize])
+        .filter(|m| m.youngs < SOFT_MODULUS && m.conductivity > 0.0)
+        .map(|m| format!("\"{}\" ({:e} Pa)", m.name, m.youngs))
+        .collect();
+    (!soft.is_empty()).then(|| {
+        format!(
+            "conduction uses the softened youngsModulus of {}: the contact radius grows as Y^(-1/3), so a modulus softened 1000x conducts 10x too much; give the real modulus as youngsModulusOriginal (or youngsModulusOriginal = youngsModulus if the material really is that soft)",
+            soft.join(", ")
+        )
     })
 }
 

@@ -121,6 +121,7 @@ fn material(name: &str) -> Material {
     Material {
         name: name.into(),
         youngs,
+        youngs_original: youngs,
         poisson,
         density,
         conductivity,

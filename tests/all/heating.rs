@@ -812,3 +812,81 @@ fn heated_run_is_bitwise_identical_on_1_and_2_threads() {
         a.len()
     );
 }
+
+/// A sphere resting on an untracked plate, both materials softened 1000× with
+/// youngsModulusOriginal: the contact conductance is that of the real moduli at the same
+/// force, `h_c = 4 λ_p λ_w / (λ_p + λ_w) √(π a²)` with `a² = 2Rδ − δ²` and δ the real
+/// Hertz overlap under the weight, `δ = (3 m g / (4 Y*_real √R))^(2/3)`. Measured from one
+/// explicit step: `ΔT_p = h_c (T_w − T_p) dt / (m c)`.
+#[test]
+fn softened_modulus_with_original_conducts_as_the_real_one() {
+    let (nu, rho) = (0.3, 2800.0);
+    let (y_soft, y_real) = (1e7, 1e10);
+    let (r, lp, lw, c, g) = (0.002, 100.0, 400.0, 840.0, 9.81);
+    let t_w = 300.0;
+    let dt = 1e-5;
+    let run = |original: Option<f64>, tag: &str| -> (f64, Option<String>) {
+        let dir = scratch(&format!("heat-soft-{tag}"));
+        let plate = thermogran::mesh::generate::flat_plate(4.0 * r, 6);
+        thermogran::mesh::import::write_binary_stl(&dir.join("plate.stl"), &plate, "plate")
+            .unwrap();
+        let orig = original
+            .map(|y| format!("youngsModulusOriginal = {y:e}\n"))
+            .unwrap_or_default();
+        let text = format!(
+            "{h}{mp}{orig}{mw}{orig}{i}{heat}\
+             [[mesh]]\nid = \"plate\"\nfile = \"plate.stl\"\nmaterial = \"w\"\ntemperature = {t_w}\n\
+             [[particle]]\nid = 1\nposition = [0.0006, 0.0002, {r}]\nradius = {r}\nmaterial = \"p\"\ntemperature = {t_w}\n",
+            h = header(1.0, dt, -g, -1.0, 1.0),
+            mp = mat("p", y_soft, nu, rho, lp, c, 1.0),
+            mw = mat("w", y_soft, nu, rho, lw, c, 1.0),
+            i = interaction("p", "w", 0.1, 0.0) + &interaction("p", "p", 0.1, 0.0),
+            heat = conduction_only(t_w),
+        );
+        let scene = scene_in(&dir, &text);
+        let note = scene.timestep.thermal.as_ref().unwrap().note.clone();
+        let mut sim = Simulation::new(&scene);
+        sim.run_steps(5000).unwrap(); // 50 ms: settled
+        let v = sim.particles.v[0].norm();
+        assert!(v < 1e-6, "not settled: |v| = {v:e}");
+        let t0 = t_w + 100.0;
+        sim.particles.thermal.as_mut().unwrap().temperature[0] = t0;
+        sim.step().unwrap();
+        let th = sim.particles.thermal.as_ref().unwrap();
+        let h_c = th.capacity[0] * (th.temperature[0] - t0) / ((t_w - t0) * dt);
+        (h_c, note)
+    };
+    let closed = |y: f64| {
+        let y_star = 1.0 / (2.0 * (1.0 - nu * nu) / y);
+        let f = sphere_mass(rho, r) * g;
+        let delta = (3.0 * f / (4.0 * y_star * r.sqrt())).powf(2.0 / 3.0);
+        let a2 = 2.0 * r * delta - delta * delta;
+        4.0 * lp * lw / (lp + lw) * (PI * a2).sqrt()
+    };
+    let (h_corr, w_corr) = run(Some(y_real), "original");
+    let (h_soft, w_soft) = run(None, "softened");
+    eprintln!(
+        "h_c: corrected {h_corr:.6e} W/K (closed form real {:.6e}), softened {h_soft:.6e} (closed form {:.6e})",
+        closed(y_real),
+        closed(y_soft)
+    );
+    close(
+        "h_c with youngsModulusOriginal",
+        h_corr,
+        closed(y_real),
+        1e-3,
+    );
+    close(
+        "h_c with the softened modulus",
+        h_soft,
+        closed(y_soft),
+        1e-3,
+    );
+    // the note (stated once with the thermal limits), only without youngsModulusOriginal
+    let n = w_soft.expect("a note on the softened modulus");
+    assert!(
+        n.contains("softened youngsModulus") && n.contains("\"p\" (1e7 Pa)"),
+        "{n}"
+    );
+    assert_eq!(w_corr, None);
+}
