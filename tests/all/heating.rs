@@ -591,8 +591,8 @@ fn particle_and_triangle_shares_sum_to_generated() {
     );
 }
 
-/// Largest |KE + PE + elastic + heat − initial| over the run, and the reference energy
-/// (initial KE + the potential energy released).
+/// Largest |KE + PE + elastic + heat − initial| over the run, and the initial kinetic
+/// energy (the budget must close to 0.5 % of it).
 fn budget(dt: f64, tag: &str, mu: f64, normal: &str) -> (f64, f64) {
     let mut sim = pile_mu(
         tag, 300, 0.08, dt, true, 45.0, 470.0, 293.15, mu, 0.6, normal, 1.7e-7,
@@ -610,9 +610,9 @@ fn budget(dt: f64, tag: &str, mu: f64, normal: &str) -> (f64, f64) {
         sim.run_steps(every).unwrap();
         worst = worst.max((total(&sim) - e0).abs());
     }
-    let reference = ke0 + (pe0 - sim.potential_energy());
+    let reference = ke0;
     eprintln!(
-        "budget {normal} μ = {mu} dt = {dt:e}: KE0 {ke0:.4e}, PE released {:.4e}, heat {:.4e}, stiffness work {:.4e}, KE end {:.3e}, elastic end {:.3e}, worst |ΔE| {worst:.4e} = {:.3e} of reference",
+        "budget {normal} μ = {mu} dt = {dt:e}: KE0 {ke0:.4e}, PE released {:.4e}, heat {:.4e}, stiffness work {:.4e}, KE end {:.3e}, elastic end {:.3e}, worst |ΔE| {worst:.4e} = {:.3e} of KE0",
         pe0 - sim.potential_energy(),
         sim.tally.generated(),
         sim.stiffness_work,
@@ -626,14 +626,16 @@ fn budget(dt: f64, tag: &str, mu: f64, normal: &str) -> (f64, f64) {
 fn budget_closes_and_converges(mu: f64, normal: &str, converge: bool) {
     let (w1, r1) = budget(PILE_DT, &format!("budget1-{normal}-{mu}"), mu, normal);
     let (w2, r2) = budget(PILE_DT / 2.0, &format!("budget2-{normal}-{mu}"), mu, normal);
+    // 0.5 % of the initial kinetic energy at the finer step; the coarser one must meet it
+    // too unless the error is shown to shrink with dt
     assert!(
-        w1 <= 0.01 * r1,
-        "energy budget error {:.3e} of the reference at dt = {PILE_DT:e}",
+        converge || w1 <= 0.005 * r1,
+        "energy budget error {:.3e} of the initial kinetic energy at dt = {PILE_DT:e}",
         w1 / r1
     );
     assert!(
-        w2 <= 0.01 * r2,
-        "energy budget error {:.3e} of the reference at dt/2",
+        w2 <= 0.005 * r2,
+        "energy budget error {:.3e} of the initial kinetic energy at dt/2",
         w2 / r2
     );
     if converge {
@@ -659,7 +661,7 @@ fn energy_budget_frictionless_closes_and_converges() {
 }
 
 /// Friction with a constant tangential stiffness (Hooke): the heating accounts for the
-/// loss within 1 %. (Measured 0.09 % at dt, 0.12 % at dt/2: a stick–slip residual that
+/// loss within 0.5 % of the initial kinetic energy. (Measured 0.09 % at dt, 0.12 % at dt/2: a stick–slip residual that
 /// does not shrink, so convergence is not asserted here.)
 #[test]
 fn energy_budget_with_friction_hooke_closes() {

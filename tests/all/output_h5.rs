@@ -297,6 +297,12 @@ fn python_with_h5py() -> Option<PathBuf> {
 
 fn run_check_h5(dir: &Path, probes: bool) {
     let Some(py) = python_with_h5py() else {
+        // in CI (`.ci/run` sets CI) the independent reader must run: a missing
+        // environment is a failure there, not a silent pass
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "CI is set but no Python with h5py and numpy was found (.venv/bin/python or python3): run .ci/setup_python.sh"
+        );
         eprintln!("note: h5py not available (run .ci/setup_python.sh); skipping tests/check_h5.py");
         return;
     };
