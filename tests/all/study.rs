@@ -98,12 +98,16 @@ fn quick_accuracy_study_errors_behave_as_physics_demands() {
         .error;
     assert!(b <= 0.01, "frictionless budget {b}");
 
-    // hopper and drum are referred to their finest time step (0.1 t_R in --quick)
+    // hopper and drum are referred to their finest time step (0.1 t_R in --quick), whose
+    // own error is zero by construction and says nothing: the two coarser steps must
+    // differ from it, and the nearer one (0.2 t_R) by less than the farther (0.4 t_R)
     for q in ["discharge rate", "ΔT particles", "ΔT wall"] {
         let s = series(&r, q, Normal::Hertz);
-        assert_eq!(s.at(Dt::Rayleigh(0.1)).unwrap().error, 0.0, "{q}");
+        let mid = s.at(Dt::Rayleigh(0.2)).unwrap().error;
         let coarse = s.at(Dt::Rayleigh(0.4)).unwrap().error;
-        assert!(coarse.is_finite() && coarse > 0.0, "{q}: {coarse}");
+        eprintln!("{q}: error against 0.1 t_R {mid:.4e} at 0.2 t_R, {coarse:.4e} at 0.4 t_R");
+        assert!(mid.is_finite() && mid > 0.0, "{q}: {mid}");
+        assert!(mid < coarse, "{q}: {mid} at 0.2 t_R, {coarse} at 0.4 t_R");
     }
 
     // explicit steps above min(0.25 t_R, t_H/8) ran with allow_unsafe_timestep, auto never
