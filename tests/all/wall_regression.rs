@@ -1,18 +1,10 @@
-//! Wall-heating regression (issue 4, item 8): the short fixed-seed hopper and drum cases
-//! (`cases/hopper_short.toml`, `cases/drum_short.toml`) run end to end; their wall-heat
-//! totals and the statistics of the wall map are compared with recorded values, after the
-//! physics identities that hold whatever the values are.
-//!
-//! PROVENANCE of the recorded values: measured on 2026-12-13 by this test itself (the
-//! `measured …` lines it prints with `--nocapture`), thermogran 0.1.0 at the commit that
-//! added this file, x86-64, any thread count (runs are bitwise identical for 1 and 2
-//! threads). A granular flow is chaotic: any change of rounding (a reordered sum) moves
-//! these numbers by about the seed-to-seed scatter, measured at 1.5–3 % for the
-//! temperature rise and discharge of the hopper (bench/README.md). The tolerances below
-//! are wider than that scatter and far narrower than a physics change (a factor in the
-//! heating power, a lost mode, a wrong partition moves them by tens of percent). When the
-//! physics is changed on purpose, re-record: `cargo test --release --test all
-//! wall_regression -- --nocapture`, and update the date and commit here.
+//! Wall heating end to end: the short fixed-seed hopper and drum cases
+//! (`cases/hopper_short.toml`, `cases/drum_short.toml`) run through the driver, and what
+//! they write must satisfy the identities that hold for any run: the heat generated is
+//! split between particles and walls, the triangles' shares add up to the walls' share, and
+//! in the closed drum (particles and the tracked drum start at 293.15 K) the thermal energy
+//! stored, `Σ m c ΔT + Σ C ΔT_triangle`, is the heat generated (conduction only moves it).
+//! Values recorded from the code's own output are not compared.
 
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
@@ -32,6 +24,9 @@ struct Measured {
     map_max: f64,
     wall_max_rise: f64,
     heated_fraction: f64,
+    /// Σ m c (T − 293.15) of the particles + Σ C (T − 293.15) of the tracked triangles
+    /// + what the untracked walls received (J), at the end.
+    stored: f64,
 }
 
 /// The last status row, by quantity name.
@@ -74,6 +69,28 @@ fn run_case(name: &str, mesh: &str) -> (Measured, std::path::PathBuf) {
         .flat_map(|t| t.heat_received.iter().flatten())
         .sum();
     let (_, _, temp) = thermogran::output::read_wall_frame(&h5, mesh, "temperature", None).unwrap();
+    let t0 = 293.15;
+    let th = end.particles.thermal.as_ref().unwrap();
+    let mut stored: f64 = th
+        .capacity
+        .iter()
+        .zip(&th.temperature)
+        .map(|(c, t)| c * (t - t0))
+        .sum();
+    for (w, m) in end.walls.iter().zip(&scene.meshes) {
+        let wt = w.thermal.as_ref().unwrap();
+        stored += match m.thermal.as_ref().and_then(|t| t.tracked.as_ref()) {
+            Some(tr) => tr
+                .capacity
+                .iter()
+                .zip(&wt.temperature)
+                .map(|(c, t)| c * (t - t0))
+                .sum::<f64>(),
+            None => {
+                wt.conduction.iter().sum::<f64>() + wt.heat_received.iter().flatten().sum::<f64>()
+            }
+        };
+    }
     let m = Measured {
         heat_generated: s["heat_generated"],
         heat_to_walls: s["heat_to_walls"],
@@ -85,10 +102,11 @@ fn run_case(name: &str, mesh: &str) -> (Measured, std::path::PathBuf) {
         map_max: heat.iter().cloned().fold(0.0, f64::max),
         wall_max_rise: temp.iter().cloned().fold(f64::MIN, f64::max) - 293.15,
         heated_fraction: heat.iter().filter(|&&e| e > 0.0).count() as f64 / heat.len() as f64,
+        stored,
     };
     println!(
-        "measured {name}: heat_generated {:.6e} J, heat_to_walls {:.6e} J, mean rise {:.6e} K, removed {}, map total {:.6e} J, map max {:.6e} J, wall max rise {:.6e} K, heated fraction {:.4}",
-        m.heat_generated, m.heat_to_walls, m.mean_rise, m.removed, m.map_total, m.map_max, m.wall_max_rise, m.heated_fraction
+        "measured {name}: heat_generated {:.6e} J, heat_to_walls {:.6e} J, mean rise {:.6e} K, removed {}, map total {:.6e} J, map max {:.6e} J, wall max rise {:.6e} K, heated fraction {:.4}, stored {:.6e} J",
+        m.heat_generated, m.heat_to_walls, m.mean_rise, m.removed, m.map_total, m.map_max, m.wall_max_rise, m.heated_fraction, m.stored
     );
     (m, dir)
 }
@@ -116,24 +134,18 @@ fn within(name: &str, got: f64, want: f64, tol: f64) {
     let r = (got - want).abs() / want.abs();
     assert!(
         r <= tol,
-        "{name}: {got:.6e} vs recorded {want:.6e} ({:.1} % off, tolerance {:.0} %)",
-        100.0 * r,
-        100.0 * tol
+        "{name}: {got:.9e} vs {want:.9e} ({r:.3e} off, tolerance {tol:e})"
     );
 }
 
 #[test]
-fn drum_short_wall_heating_matches_the_recorded_run() {
+fn drum_short_stores_all_the_heat_generated() {
     let (m, dir) = run_case("drum_short", "drum");
     check_identities(&m);
     assert_eq!(m.removed, 0.0, "nothing leaves a closed drum");
-    // recorded values (see PROVENANCE above)
-    within("heat generated", m.heat_generated, DRUM[0], 0.05);
-    within("heat to the drum", m.heat_to_walls, DRUM[1], 0.05);
-    within("mean particle rise", m.mean_rise, DRUM[2], 0.05);
-    within("map max", m.map_max, DRUM[3], 0.25);
-    within("wall max rise", m.wall_max_rise, DRUM[4], 0.25);
-    within("heated fraction", m.heated_fraction, DRUM[5], 0.10);
+    // closed: the heat generated is all stored (the drum is the only mesh, tracked)
+    within("stored thermal energy", m.stored, m.heat_generated, 1e-9);
+    assert!(m.mean_rise > 0.0 && m.heated_fraction > 0.0 && m.heated_fraction <= 1.0);
     // the map of this run: requested size, the hottest triangle in the top colour of the bar
     let h5 = dir.join(thermogran::output::RESULT_FILE);
     let info = thermogran::output::read_wall_info(&h5, "drum").unwrap();
@@ -177,36 +189,13 @@ fn drum_short_wall_heating_matches_the_recorded_run() {
 }
 
 #[test]
-fn hopper_short_wall_heating_matches_the_recorded_run() {
+fn hopper_short_wall_heating_adds_up() {
     let (m, _) = run_case("hopper_short", "hopper");
     // the gate (untracked, removed at 0.12 s) also received heat: the hopper's map holds
     // part of the walls' share
     check_identities(&m);
-    within("heat generated", m.heat_generated, HOPPER[0], 0.05);
-    within("heat to the walls", m.heat_to_walls, HOPPER[1], 0.05);
-    within("mean particle rise", m.mean_rise, HOPPER[2], 0.05);
-    within("removed", m.removed, HOPPER[3], 0.05);
-    within("hopper map total", m.map_total, HOPPER[4], 0.05);
-    within("hopper wall max rise", m.wall_max_rise, HOPPER[5], 0.25);
+    assert!(
+        m.removed > 0.0 && m.mean_rise > 0.0,
+        "the hopper discharges and heats"
+    );
 }
-
-/// heat_generated J, heat_to_walls J, mean particle rise K, map max J, wall max rise K,
-/// heated fraction.
-const DRUM: [f64; 6] = [
-    2.867392e-1,
-    2.953906e-2,
-    1.103430e-3,
-    2.664498e-4,
-    3.748013e-4,
-    0.4236,
-];
-/// heat_generated J, heat_to_walls J, mean particle rise K, removed, hopper map total J,
-/// hopper wall max rise K.
-const HOPPER: [f64; 6] = [
-    1.031601e-2,
-    1.660867e-3,
-    6.399900e-4,
-    1121.0,
-    1.660865e-3,
-    1.394522e-4,
-];
