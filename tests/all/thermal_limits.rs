@@ -292,3 +292,55 @@ fn sliver_triangle_is_refused_before_step_1() {
         assert!(err.contains(want), "lacks {want:?}: {err}");
     }
 }
+
+/// The sub-stepped foil at dt = 1e-5 s against the same scene at a 10× smaller mechanical
+/// step: the heat that left the particle after 10 ms agrees within 1 %.
+#[test]
+fn sub_stepped_foil_agrees_with_a_ten_times_smaller_step() {
+    let heat_out = |ts: &str, steps: u64| {
+        let scene = hard_scene("foil-converge", ts, ts, foil_case);
+        let mut sim = Simulation::new(&scene);
+        sim.run_steps(steps).unwrap();
+        let th = sim.particles.thermal.as_ref().unwrap();
+        (
+            th.capacity[0] * (400.0 - th.temperature[0]),
+            sim.thermal_substeps,
+        )
+    };
+    let (coarse, k1) = heat_out("1.0e-5", 1000);
+    let (fine, k2) = heat_out("1.0e-6", 10000);
+    let r = (coarse - fine).abs() / fine;
+    eprintln!("heat out of the particle in 10 ms: {coarse:.6e} J ({k1} sub-steps) vs {fine:.6e} J ({k2} sub-steps) at dt/10: {r:.3e}");
+    assert!(fine > 0.0 && r < 0.01, "{coarse} vs {fine}");
+}
+
+/// A tracked plate cooling through h_out alone (no contact, no in-plane gradient):
+/// `T − T_out = (T0 − T_out) exp(−h_out t / (ρ c thickness))`, within 1e-3 relative.
+#[test]
+fn plate_cools_through_h_out_exponentially() {
+    let dir = scratch("thermal-h-out");
+    let plate = thermogran::mesh::generate::flat_plate(4e-3, 8);
+    thermogran::mesh::import::write_binary_stl(&dir.join("plate.stl"), &plate, "plate").unwrap();
+    let (h, th, t0, t_out) = (1e5, 1e-3, 400.0, 300.0);
+    let text = format!(
+        "{hd}{m}\
+         [[mesh]]\nid = \"plate\"\nfile = \"plate.stl\"\nmaterial = \"w\"\ntemperature = {t0}\n\
+         heat_transfer = {{ thickness = {th:e}, in_plane_conduction = true, h_out = {h:e}, t_out = {t_out} }}\n\
+         [[particle]]\nid = 1\nposition = [0.0, 0.0, 0.003]\nradius = 0.001\nmaterial = \"p\"\n",
+        hd = header("\"auto\"", 0.005).replace("-9.81", "0.0"),
+        m = materials(1e7, 2800.0, 100.0),
+    );
+    let mut sim = sim_in(&dir, &text);
+    let tau = 2800.0 * 840.0 * th / h;
+    let mut worst: f64 = 0.0;
+    while sim.time < tau {
+        sim.run_steps(100).unwrap();
+        let want = (-sim.time / tau).exp();
+        for t in &sim.meshes[0].thermal.as_ref().unwrap().temperature {
+            let got = (t - t_out) / (t0 - t_out);
+            worst = worst.max((got - want).abs() / want);
+        }
+    }
+    eprintln!("h_out cooling over τ = {tau:.4e} s in {} steps of {:.4e} s: worst relative error {worst:.3e}", sim.step, sim.dt());
+    assert!(worst < 1e-3, "{worst}");
+}
