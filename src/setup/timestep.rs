@@ -116,7 +116,7 @@ pub fn thermal_plan(t: &ThermalLimits, dt: f64) -> String {
         )
     } else {
         format!(
-            "thermal update: once per time step (dt = {:.3} of the smallest thermal limit of the particle contacts)",
+            "thermal update: once per time step (dt = {:.3e} of the smallest thermal limit of the particle contacts)",
             dt / t.coupling_limit()
         )
     }

@@ -940,8 +940,11 @@ fn centre_on_a_triangle_plane() {
 
 /// Tiny (R = 0.1 mm), very conductive (2000 W/(m K)), low-capacity spheres at 300 K and
 /// 400 K closing at 4 cm/s: the conductance of the growing contact soon exceeds m c / dt.
-/// Runs until the run stops; `each` sees the temperatures (ids 1, 2) after every step.
-fn conductive_pair(mut each: impl FnMut(u64, f64, f64)) -> String {
+/// The limit is predicted before step 1 and the thermal update sub-stepped; with
+/// `plain` the sub-stepping is switched off and the run-time guard must stop the run.
+/// Runs 3000 steps or until the run stops (the message); `each` sees the temperatures
+/// (ids 1, 2) after every step.
+fn conductive_pair(plain: bool, mut each: impl FnMut(u64, f64, f64)) -> Option<String> {
     let r = 1e-4;
     let dir = scratch("hard-thermal");
     let text = format!(
@@ -953,11 +956,14 @@ fn conductive_pair(mut each: impl FnMut(u64, f64, f64)) -> String {
         b = particle(2, [r, 0.0, 0.0], [-0.02, 0.0, 0.0], r, "m"),
     );
     let mut sim = sim_in(&dir, &text);
-    loop {
+    assert!(sim.thermal_substeps > 1, "the limit is predicted");
+    if plain {
+        sim.thermal_substeps = 1;
+    }
+    while sim.step < 3000 {
         if let Err(e) = sim.step() {
-            return e.to_string();
+            return Some(e.to_string());
         }
-        assert!(sim.step < 10_000, "the run never stopped");
         let t = &sim.particles.thermal.as_ref().unwrap().temperature;
         each(
             sim.step,
@@ -965,15 +971,20 @@ fn conductive_pair(mut each: impl FnMut(u64, f64, f64)) -> String {
             t[sim.index_of(2).unwrap()],
         );
     }
+    None
 }
 
 #[test]
 fn unstable_thermal_update_stops_the_run_before_temperatures_leave_their_bounds() {
-    let err = conductive_pair(|step, t1, t2| {
+    let bounds = |step, t1, t2| {
         for t in [t1, t2] {
             assert!((300.0..=400.0).contains(&t), "T = {t} at step {step}");
         }
-    });
+    };
+    // sub-stepped: the run goes on, within the bounds
+    assert_eq!(conductive_pair(false, bounds), None);
+    // without the sub-steps the run-time guard stops it, naming the cause
+    let err = conductive_pair(true, bounds).expect("the guard stops the plain update");
     assert_names(
         &err,
         &[
@@ -987,12 +998,14 @@ fn unstable_thermal_update_stops_the_run_before_temperatures_leave_their_bounds(
 
 #[test]
 fn unstable_thermal_update_never_reverses_a_temperature_difference() {
-    conductive_pair(|step, t1, t2| {
-        assert!(
-            t1 <= t2,
-            "the colder particle became the hotter one at step {step}: {t1} > {t2}"
-        );
-    });
+    for plain in [false, true] {
+        conductive_pair(plain, |step, t1, t2| {
+            assert!(
+                t1 <= t2,
+                "the colder particle became the hotter one at step {step}: {t1} > {t2}"
+            );
+        });
+    }
 }
 
 // ---------------------------------------------------------------------------------------
