@@ -352,6 +352,11 @@ impl Checker<'_> {
                 ));
             }
             self.positive(&k("youngsModulus"), m.youngs_modulus)?;
+            self.opt(
+                &k("youngsModulusOriginal"),
+                m.youngs_modulus_original,
+                Self::positive,
+            )?;
             let nu = m.poissons_ratio;
             self.finite(&k("poissonsRatio"), nu)?;
             if nu >= 0.5 {
@@ -1000,10 +1005,10 @@ impl Checker<'_> {
                 (!tracked).then_some(
                     "needs tracked surface heating: add `[enable_surface_heating]` with track_heating = \"yes\"",
                 )
-            } else if q.starts_with("heat_") || q == "wall_heat" {
+            } else if q.starts_with("heat_") {
                 surf.is_none()
                     .then_some("needs surface heating: add an `[enable_surface_heating]` section")
-            } else if q == "mean_temperature" || q == "max_temperature" {
+            } else if q == "mean_temperature" || q == "max_temperature" || q == "wall_heat" {
                 (!heat).then_some("needs heat transfer: add an `[enable_heat_transfer]` section")
             } else {
                 None

@@ -122,6 +122,7 @@ fn material(name: &str) -> Material {
     Material {
         name: name.into(),
         youngs,
+        youngs_original: youngs,
         poisson,
         density,
         conductivity,

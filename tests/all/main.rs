@@ -17,4 +17,5 @@ mod restart;
 mod rolling;
 mod run_output;
 mod study;
+mod thermal_limits;
 mod wall_regression;
