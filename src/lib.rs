@@ -1,10 +1,19 @@
 //! thermogran: DEM of spheres against STL triangle-mesh walls with contact thermomechanics.
 //!
-//! The folders are the stages of the data flow (DESIGN.md §3):
+//! The folders are the stages of the data flow (docs/architecture.md#stages):
 //! case file → [`case`] → [`setup`] (Scene) → every step: [`neighbor`] → [`contact`] →
 //! [`laws`] → [`heat`] → [`integrate`] → [`output`]; [`post`] renders results; [`pool`] keeps
 //! the worker threads of a multi-threaded run awake between the passes of a step and holds
 //! what the passes share to schedule and write in parallel.
+//!
+//! In time, one step ([`sim::Simulation::advance`], docs/architecture.md#one-step) is: the
+//! first half-kick and drift ([`integrate`]), the mesh poses at the new time ([`mesh`]),
+//! particles that left the domain made inert, a neighbour rebuild ([`neighbor`]) only when
+//! something moved more than the skin allows; the wall then the pair contact forces
+//! ([`contact`], evaluating [`laws`]); the second half-kick and, with heat transfer, the
+//! temperature update ([`heat`], [`integrate`]). With surface heating the heat pass runs
+//! after the second half-kick, since it needs the final velocities. Outputs are written
+//! between calls of `advance` ([`output`], [`driver`]).
 
 // `!(x > 0.0)` is how this crate refuses NaN together with the values out of range (a NaN
 // compares false either way): deliberate, not a comparison to be turned around

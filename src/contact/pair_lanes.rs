@@ -7,13 +7,13 @@
 //! lane runs the same operations in the same order, rustc never contracts `a * b + c` into
 //! a fused multiply–add, and IEEE division and square root are correctly rounded in every
 //! instruction set. On x86-64 the loop is compiled a second time with AVX2 and chosen at run
-//! time when the processor has it (an AVX-512 build of it was slower on this machine).
+//! time when the processor has it; there is no AVX-512 build: it does not make this loop
+//! faster.
 //!
-//! Measured (10k settled spheres, 1 thread, best of 3 interleaved): the pair stage 1.67 →
-//! 1.44 s per 2000 steps against the scalar kernel over the same batch of touching pairs.
-//! Tried once before with the overlap test's branch inside the batch filling, the lanes
-//! gained nothing: the mispredicted branch per listed pair, not the arithmetic, was the
-//! cost; the pair stage now tests a batch of listed pairs without that branch first.
+//! The lanes pay only because the pair stage fills them without a branch per listed pair:
+//! it first tests a batch of listed pairs for overlap without branching on the outcome,
+//! then packs the touching ones into the lanes. With the overlap test's branch inside the
+//! filling, its misprediction per listed pair, not the arithmetic, would be the cost.
 
 use super::kernel::{contact, Geometry};
 pub use super::kernel::KernelCtx;

@@ -1,7 +1,8 @@
 //! Particle–particle contacts of one step: the laws applied to every listed pair, composed
-//! as types `PairStage<Normal, Tangential, HeatMode>` (DESIGN.md §3). A disabled effect is
-//! not compiled into the loop and allocates no state: the spring history exists only for
-//! `History`, the thermal buffers only with heat transfer.
+//! as `PairStage<Normal, Tangential, Heat, Rolling>` (docs/architecture.md#composition). A
+//! disabled effect is not compiled into the loop and allocates no state: the spring history
+//! exists only for `History`, the rolling spring only for `Rolling`, the thermal buffers
+//! only with heat transfer.
 //!
 //! Per step, in two passes, parallel and deterministic:
 //! 1. [`PairStageDyn::forces`], per block of `BLOCK` (= [`crate::neighbor::NEWTON_BLOCK`])

@@ -1,5 +1,5 @@
 //! Sphere–mesh contact detection with feature ownership and one contact per flat patch
-//! (DESIGN.md §2).
+//! (docs/physics.md#mesh-contacts).
 //!
 //! Rules, applied to the raw closest points of the candidate triangles within the radius:
 //! 1. a Face contact always counts; an Edge or Vertex contact only where the triangle owns
@@ -35,7 +35,7 @@ pub struct WallHit {
 }
 
 /// No triangle owns this Edge/Vertex feature of triangle `t`: every triangle around it is
-/// coplanar with its neighbours (DESIGN.md §2 ownership).
+/// coplanar with its neighbours (the ownership rules of docs/physics.md#mesh-contacts).
 fn unowned(mesh: &WallMesh, t: u32, feature: Feature) -> bool {
     let topo = &mesh.topo;
     let tri = &mesh.triangles[t as usize];

@@ -1,4 +1,5 @@
-//! Particle–wall contacts of one step, composed as `WallStage<Normal, Tangential, HeatMode>`.
+//! Particle–wall contacts of one step, composed as
+//! `WallStage<Normal, Tangential, Heat, Rolling>` (docs/architecture.md#composition).
 //!
 //! The force sums arrive holding gravity (the integrator's first half-kick starts them);
 //! in parallel over the particles that have wall candidates in the neighbour list (`near`;
@@ -175,8 +176,8 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> WallStageDyn
         }
         if H::CONDUCTION {
             // by position in `near`: the step's records of a particle lie next to those of
-            // the particle before it (indexed by particle, reading them was a cache miss
-            // per near particle, a fifth of the wall pass)
+            // the particle before it (indexed by particle, reading them would be a cache
+            // miss per near particle)
             self.recs.resize(self.near.len(), Recs::new());
         }
         let kc = KernelCtx {
@@ -510,7 +511,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> WallStageDyn
         // build after the step's forces, before an output, must leave the step's contact
         // count as it was). The heat records are the step's scratch, read only within the
         // step (by the heat passes, before any build) and rewritten by the next wall pass:
-        // they are dropped (copying them was 16 % of a build in the hopper discharge)
+        // they are dropped (copying them would be a large part of a build)
         fn take<T: Default>(v: &mut Vec<T>, order: &[u32]) {
             if !v.is_empty() {
                 let mut old = std::mem::take(v);

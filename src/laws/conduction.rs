@@ -1,4 +1,5 @@
-//! Contact conduction (DESIGN.md §1.6, LIGGGHTS-compatible after Chaudhuri et al. 2006).
+//! Contact conduction, LIGGGHTS-compatible after Chaudhuri et al. 2006
+//! (docs/physics.md#contact-conduction).
 
 /// Squared radius of the circle where two spheres of radii `r_i`, `r_j` at centre distance
 /// `d` intersect: `a² = R_i² − ((d² + R_i² − R_j²) / (2d))²` (m²), clamped at 0.
@@ -37,7 +38,8 @@ mod tests {
 
     #[test]
     fn validation_c_glass_pair() {
-        // validation.md §C: R = 0.01 m, λ = 1, δ = 0.2 mm → A = 6.25177e-6, a = 1.41067e-3, h_c = 5.00071e-3
+        // docs/validation.md#conduction: R = 0.01 m, λ = 1, δ = 0.2 mm →
+        // A = 6.25177e-6, a = 1.41067e-3, h_c = 5.00071e-3
         let a2 = overlap_circle_sq_spheres(0.01, 0.01, 0.02 - 0.2e-3);
         assert!((a2.sqrt() - 1.41067e-3).abs() < 1e-8);
         assert!((std::f64::consts::PI * a2 - 6.25177e-6).abs() < 1e-11);

@@ -1,4 +1,5 @@
-//! Stage 3: contact laws as pure kernels (DESIGN.md §1.2–1.6).
+//! Contact laws as pure kernels (docs/architecture.md#stages); their equations are in
+//! docs/physics.md, from #effective-parameters to #contact-conduction.
 //!
 //! Every function here is a stateless function of explicit arguments with its equation in
 //! the doc comment; composition into a contact model happens in [`crate::sim`] through the

@@ -1,4 +1,5 @@
-//! Normal contact laws (DESIGN.md §1.3). Composed as types: [`Hertz`] or [`Hooke`].
+//! Normal contact laws (docs/physics.md#normal-laws). Composed as types: [`Hertz`] or
+//! [`Hooke`].
 
 use super::pair::PairCoeff;
 
@@ -24,7 +25,8 @@ pub trait NormalLaw: Copy + Send + Sync + 'static {
     fn stored_energy(&self, p: &PairCoeff, delta: f64, r_star: f64, m_star: f64) -> f64;
     /// `dk_t/dδ` at overlap δ (N/m²), given the coefficients there: the tangential spring
     /// `F = −k_t(δ) s` is not conservative when k_t depends on δ; the energy it puts into a
-    /// contact per step is `½ |s|² dk_t/dδ · Δδ` (DESIGN.md §1.5), reported in the budget.
+    /// contact per step is `½ |s|² dk_t/dδ · Δδ`, reported in the budget
+    /// (docs/physics.md#stiffness-work).
     fn dkt_ddelta(&self, c: &NormalCoeffs, delta: f64) -> f64;
 }
 

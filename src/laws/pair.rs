@@ -1,4 +1,5 @@
-//! Effective material parameters of a pair (LIGGGHTS conventions, DESIGN.md §1.2).
+//! Effective material parameters of a pair, LIGGGHTS conventions
+//! (docs/physics.md#effective-parameters).
 
 /// Effective Young's modulus `1/Y* = (1−ν_i²)/Y_i + (1−ν_j²)/Y_j` (Pa).
 pub fn effective_youngs(y_i: f64, nu_i: f64, y_j: f64, nu_j: f64) -> f64 {
@@ -49,7 +50,7 @@ pub struct PairCoeff {
     pub mu: f64,
     /// coefficient of rolling friction μ_r (`coefficientRollingFriction`; 0 when not given)
     pub mu_r: f64,
-    /// Nguyen partition: share of the first body (DESIGN.md §1.5)
+    /// Nguyen partition: share of the first body (docs/physics.md#nguyen-partition)
     pub beta_i: f64,
     /// Contact conductance factor `4 λ_i λ_j / (λ_i + λ_j)` (W/(m K)); 0 when unknown.
     pub lambda_eff: f64,

@@ -1,4 +1,5 @@
-//! Tangential contact laws (DESIGN.md §1.4). Composed as types: [`History`] or [`NoHistory`].
+//! Tangential contact laws (docs/physics.md#tangential-history). Composed as types:
+//! [`History`] or [`NoHistory`].
 
 use super::V3;
 

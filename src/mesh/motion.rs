@@ -1,6 +1,7 @@
-//! Prescribed rigid motion of a mesh (DESIGN.md §2): a rotation about an axis through an
-//! origin at a constant angular velocity and/or a translation at a constant velocity, each
-//! from its start time. Poses are computed from the reference geometry (no drift).
+//! Prescribed rigid motion of a mesh (docs/physics.md#mesh-motion): a rotation about an
+//! axis through an origin at a constant angular velocity and/or a translation at a
+//! constant velocity, each from its start time. Poses are computed from the reference
+//! geometry (no drift).
 
 use crate::laws::V3;
 use nalgebra::{Rotation3, Unit};

@@ -1,4 +1,4 @@
-//! Mesh topology for "one contact per smooth patch" (DESIGN.md §2).
+//! Mesh topology for "one contact per smooth patch" (docs/physics.md#mesh-contacts).
 //!
 //! Per triangle: which of its edges and vertices are *active* (owned). A shared edge whose
 //! two triangles are coplanar is active in none; a shared non-coplanar edge in exactly one

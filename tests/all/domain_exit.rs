@@ -1,6 +1,7 @@
-//! Particles leaving the domain (DESIGN.md §4 `domain`): removed and reported with their
-//! ids at the step they leave, inert from then on, dropped from the arrays at the next
-//! neighbour build or before any output, and never the cause of a build themselves.
+//! Particles leaving the domain (the `domain` key, cases/README.md#simulation-required):
+//! removed and reported with their ids at the step they leave, inert from then on, dropped
+//! from the arrays at the next neighbour build or before any output, and never the cause
+//! of a build themselves.
 
 use crate::common::{interaction, material, scratch, sim_in};
 

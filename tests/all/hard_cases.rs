@@ -1,7 +1,7 @@
-//! Hard cases (issue 5, item 3): impacts that could tunnel through a thin wall, extreme
-//! stiffnesses, a 10:1 mixture in a drum, a long settling pile, contacts at vertices,
-//! edges and grazing angles, degenerate geometry, an unstable thermal update and bad
-//! placements. Every expectation is independent of the code under test: a closed form,
+//! Hard cases (docs/validation.md#hard_cases): impacts that could tunnel through a thin
+//! wall, extreme stiffnesses, a 10:1 mixture in a drum, a long settling pile, contacts at
+//! vertices, edges and grazing angles, degenerate geometry, an unstable thermal update and
+//! bad placements. Every expectation is independent of the code under test: a closed form,
 //! a conservation law or an analytic surface, never a recorded value.
 
 use crate::common::*;
@@ -80,7 +80,7 @@ fn sphere_mass(rho: f64, r: f64) -> f64 {
     rho * 4.0 / 3.0 * PI * r * r * r
 }
 
-/// `1/Y* = (1−ν_i²)/Y_i + (1−ν_j²)/Y_j` (DESIGN.md §1.2).
+/// `1/Y* = (1−ν_i²)/Y_i + (1−ν_j²)/Y_j` (docs/physics.md#effective-parameters).
 fn y_star(e_i: f64, nu_i: f64, e_j: f64, nu_j: f64) -> f64 {
     1.0 / ((1.0 - nu_i * nu_i) / e_i + (1.0 - nu_j * nu_j) / e_j)
 }
@@ -90,7 +90,7 @@ fn hertz_depth(y: f64, r_star: f64, m_star: f64, v: f64) -> f64 {
     (15.0 * m_star * v * v / (16.0 * y * r_star.sqrt())).powf(0.4)
 }
 
-/// The Hertz normal force of DESIGN.md §1.3, written out:
+/// The Hertz normal force of docs/physics.md#hertz, written out:
 /// `F = 4/3 Y* √(R* δ) δ − γ_n v_n`, `γ_n = −2 √(5/6) β √(2 Y* √(R* δ) m*)`,
 /// `β = ln e / √(ln² e + π²)`.
 fn hertz_force(y: f64, r_star: f64, m_star: f64, e: f64, delta: f64, v_n: f64) -> f64 {
@@ -110,8 +110,9 @@ fn run_until(sim: &mut Simulation, mut done: impl FnMut(&Simulation) -> bool, ma
     panic!("not done after {max} steps");
 }
 
-/// Closest point of a triangle mesh to `c`, by parry's triangle projection (the reference
-/// DESIGN.md §2 names for the hand-written test).
+/// Closest point of a triangle mesh to `c`, by parry's triangle projection: the independent
+/// reference the hand-written closest point is checked against
+/// (docs/physics.md#mesh-contacts).
 fn closest_on(raw: &RawMesh, c: &V3) -> V3 {
     let p = |i: u32| Point::from(raw.vertices[i as usize]);
     raw.triangles
@@ -145,7 +146,7 @@ fn impact_case(dir: &Path, e: f64, rho: f64) -> String {
 
 /// A wall speed far beyond any contact law (a plate spinning at 1e300 rad/s): refused
 /// before the run, and the message says that v_max comes from that mesh, in a readable
-/// number (it used to print v_max with 300 digits and not say where it came from).
+/// number (not v_max with 300 digits).
 #[test]
 fn an_absurd_wall_speed_is_refused_naming_the_mesh() {
     let dir = scratch("hard-wall-speed");
@@ -305,7 +306,7 @@ fn restitution_of_steel_and_of_a_very_soft_material_within_one_percent() {
 }
 
 #[test]
-#[ignore = "ENGINE: at timestep = \"auto\" (20 steps per Hertz time at v_max) e = 0.5 rebounds up to 2.3 % off (1.25 % here, steel pair, gap 0.01 R): first order in dt, the contact ends between steps while the damping force is large; an end-of-step velocity estimate in the damping (tried in session 7: 2.3 -> 1.6 %, but dense flows worse, reverted) does not fix it; more steps per contact for low e in setup/timestep.rs would cost dense flows 2-3x (cases/README.md, docs/accuracy.md)"]
+#[ignore = "ENGINE: at timestep = \"auto\" (20 steps per Hertz time at v_max) e = 0.5 rebounds up to 2.3 % off (1.25 % here, steel pair, gap 0.01 R): first order in dt, the contact ends between steps while the damping force is large; an end-of-step velocity estimate in the damping does not fix it without making dense flows worse; more steps per contact for low e in setup/timestep.rs would cost dense flows 2-3x (docs/physics.md#mechanical-limits, cases/README.md#time-step, docs/accuracy.md)"]
 fn restitution_half_at_auto_timestep_within_one_percent() {
     restitution_within_one_percent(0.5, "");
 }
@@ -1034,7 +1035,7 @@ fn large_initial_overlap_is_an_error_naming_the_particles() {
 /// is refused before any attempt, with both volumes; a count below that bound but above
 /// what random insertion can place (about a third of the volume: the jamming of random
 /// sequential addition) is refused once the region stops taking spheres; a count well
-/// below fits. All in well under a second (a mistyped count used to try for hours).
+/// below fits. All in well under a second (a mistyped count must not try for hours).
 #[test]
 fn an_insertion_that_cannot_fit_is_refused_naming_the_count() {
     let dir = scratch("hard-insertion");

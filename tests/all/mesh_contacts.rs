@@ -1,6 +1,6 @@
-//! One contact per smooth patch (DESIGN.md §2): a fine flat mesh behaves exactly like a
-//! plane of two triangles; convex edges and corners give one contact, a concave valley one
-//! per face.
+//! One contact per smooth patch (docs/physics.md#mesh-contacts): a fine flat mesh behaves
+//! exactly like a plane of two triangles; convex edges and corners give one contact, a
+//! concave valley one per face.
 
 use crate::common::*;
 use thermogran::contact::wall::sphere_mesh_contacts;

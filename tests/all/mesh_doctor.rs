@@ -1,5 +1,5 @@
-//! STL import and the mesh doctor (DESIGN.md §2), and the mesh generators: every
-//! repair is checked against its documented count, every bad input gives an error
+//! STL import and the mesh doctor (docs/physics.md#stl-import), and the mesh generators:
+//! every repair is checked against its documented count, every bad input gives an error
 //! (never a panic), generated vertices lie on the analytic surfaces.
 
 use std::f64::consts::PI;

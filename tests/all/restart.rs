@@ -1,7 +1,8 @@
-//! Restart (issue 4): N steps, checkpoint, restart, N steps is bit-identical to 2N steps,
-//! with everything that carries state: a discharging hopper (particles removed at the
-//! outlet, a gate removed mid-run, contact histories, a tracked wall temperature field,
-//! tracked surface heating) and a rotating drum (mesh pose, tracked lining).
+//! Restart (docs/architecture.md#checkpoint): N steps, checkpoint, restart, N steps is
+//! bit-identical to 2N steps, with everything that carries state: a discharging hopper
+//! (particles removed at the outlet, a gate removed mid-run, contact histories, a tracked
+//! wall temperature field, tracked surface heating) and a rotating drum (mesh pose,
+//! tracked lining).
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;

@@ -89,8 +89,9 @@ fn quick_accuracy_study_errors_behave_as_physics_demands() {
         );
         converges(series(&r, "budget μ=0", n));
     }
-    // Hertz at 0.02 t_R: the heat is the restitution loss within 0.5 % (DESIGN.md §1.5),
-    // and the frictionless pile's budget closes within 1 % at 0.1 t_R.
+    // Hertz at 0.02 t_R: the heat is the restitution loss within 0.5 %
+    // (docs/physics.md#energy-consistency), and the frictionless pile's budget closes
+    // within 1 % at 0.1 t_R.
     for q in ["heat, two spheres", "heat, sphere on wall"] {
         let e = series(&r, q, Normal::Hertz)
             .at(Dt::Rayleigh(0.02))
