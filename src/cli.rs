@@ -22,8 +22,8 @@ pub enum Command {
         /// Output directory (default: the case's [output] directory).
         #[arg(long)]
         output: Option<PathBuf>,
-        /// Worker threads (default: all cores). Results are identical for any count.
-        #[arg(long)]
+        /// Worker threads, at least 1 (default: all cores). Results are identical for any count.
+        #[arg(long, value_parser = thread_count)]
         threads: Option<usize>,
         /// Replace the output of an earlier run in the same directory.
         #[arg(long)]
@@ -84,4 +84,14 @@ pub enum Command {
     },
     /// Accuracy against cost of the numerical settings; cost of the thermal effects.
     Study(crate::study::StudyArgs),
+}
+
+/// `--threads`: a whole number of at least 1 (0 would mean "all cores" to the thread pool,
+/// which is what leaving the option out already says).
+fn thread_count(s: &str) -> Result<usize, String> {
+    match s.trim().parse::<usize>() {
+        Ok(0) => Err("must be at least 1 (worker threads; leave --threads out to use all cores)".into()),
+        Ok(n) => Ok(n),
+        Err(_) => Err(format!("must be a whole number of worker threads, at least 1 (found \"{s}\")")),
+    }
 }

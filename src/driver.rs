@@ -178,12 +178,44 @@ fn save(
     checkpoint::write(dir, &ck).map_err(|e| Error::Output(e.to_string()))
 }
 
+/// The scene's warnings, each naming the case file; with `doctor`, also the mesh doctor's
+/// warnings about each mesh (e.g. a mesh in millimetres), naming its `mesh[i].file` key.
+pub fn warnings(scene: &Scene, doctor: bool) -> Vec<String> {
+    let case = scene.case.path.display();
+    let mut all: Vec<String> = scene.warnings.iter().map(|w| format!("{case}: {w}")).collect();
+    if doctor {
+        for (k, r) in scene.mesh_reports.iter().enumerate() {
+            for w in &r.warnings {
+                all.push(format!("{case}: `mesh[{k}].file` ({}): {w}", r.file.display()));
+            }
+        }
+    }
+    all
+}
+
+/// Estimated time to the end from the mean speed of this invocation so far (steps done
+/// since `first` over the time elapsed): steady from the start, unlike a recent-rate
+/// estimate that the first, cheap steps throw off. `None` until there is a measure.
+fn eta_seconds(first: u64, pos: u64, len: u64, elapsed: f64) -> Option<f64> {
+    let done = pos.saturating_sub(first);
+    if done == 0 || elapsed < 0.5 {
+        return None;
+    }
+    Some(elapsed * len.saturating_sub(pos) as f64 / done as f64)
+}
+
 /// Run a scene to its end time, writing the outputs into the output directory.
 pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<RunSummary> {
     let dir = opts
         .output
         .clone()
         .unwrap_or_else(|| scene.output.directory.clone());
+    if dir.exists() && !dir.is_dir() {
+        return Err(Error::io(
+            &dir,
+            "is a file, not a directory: the output directory ([output] directory or --output) must be a directory or not exist yet",
+        ));
+    }
     let (mut sim, mut frames, mut out) = if opts.restart {
         resume(scene, &dir)?
     } else {
@@ -240,12 +272,32 @@ pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<Ru
     }
     let bar = if terminal {
         let b = ProgressBar::with_draw_target(Some(total_steps), ProgressDrawTarget::stderr());
+        let first = sim.step;
         b.set_style(
             ProgressStyle::with_template(
-                "{bar:40} {pos}/{len} steps  {elapsed_precise} ETA {eta_precise}  {msg}",
+                "{bar:40} {pos}/{len} steps  {elapsed_precise} ETA {mean_eta}  {msg}",
             )
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .with_key(
+                "mean_eta",
+                move |s: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+                    let eta = eta_seconds(
+                        first,
+                        s.pos(),
+                        s.len().unwrap_or(0),
+                        s.elapsed().as_secs_f64(),
+                    );
+                    let _ = match eta {
+                        Some(t) => {
+                            let t = t.round() as u64;
+                            write!(w, "{:02}:{:02}:{:02}", t / 3600, t / 60 % 60, t % 60)
+                        }
+                        None => write!(w, "--:--:--"),
+                    };
+                },
+            ),
         );
+        b.set_position(first);
         b
     } else {
         ProgressBar::hidden()
@@ -259,7 +311,6 @@ pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<Ru
             return Ok(());
         };
         if terminal {
-            bar.set_position(sim.step);
             bar.set_message(format!("{} particles", sim.particles.len()));
         } else if !opts.quiet {
             let line = out
@@ -299,12 +350,18 @@ pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<Ru
             failure = Some(e);
             break;
         }
+        bar.set_position(sim.step);
         let t_out = Instant::now();
         interrupted = stop.load(Ordering::Relaxed);
+        // the end of the run, or a stop, between output times gets a frame and a status
+        // row of its own, written after the checkpoint: a run continued from it drops
+        // them (as a run that never stopped has none there) and the checkpoint holds the
+        // state before the frame resets the walls' heat-flux tallies
+        let closing = sim.step == total_steps || interrupted;
         let (frame, status, checkpoint) = (
             sim.step % frame_every == 0,
-            sim.step % status_every == 0 || sim.step == total_steps || interrupted,
-            sim.step % checkpoint_every == 0,
+            sim.step % status_every == 0,
+            sim.step % checkpoint_every == 0 || closing,
         );
         if frame || status || checkpoint {
             // what is written holds only the particles in the domain
@@ -319,6 +376,12 @@ pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<Ru
         if checkpoint {
             save(&dir, scene, &sim, &mut frames, &mut out)?;
             saved_at = Some(sim.step);
+        }
+        if closing && !frame {
+            frames.write(&mut sim)?;
+        }
+        if closing && !status {
+            write_status(&sim, &mut out)?;
         }
         output_time += t_out.elapsed();
         if interrupted {

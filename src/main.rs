@@ -7,6 +7,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use thermogran::cli::{Cli, Command};
 
+/// Exit status of a run stopped with Ctrl-C.
+const EXIT_INTERRUPTED: i32 = 130;
+
 fn main() {
     let cli = Cli::parse();
     if let Err(e) = real_main(cli) {
@@ -26,7 +29,7 @@ fn real_main(cli: Cli) -> Result<()> {
             restart,
         } => {
             let scene = thermogran::setup::build_scene(thermogran::case::load_case(&case)?)?;
-            for w in &scene.warnings {
+            for w in thermogran::driver::warnings(&scene, true) {
                 eprintln!("warning: {w}");
             }
             let stop = Arc::new(AtomicBool::new(false));
@@ -54,7 +57,7 @@ fn real_main(cli: Cli) -> Result<()> {
                 sum.time,
                 sum.wall_seconds,
                 sum.particles,
-                                sum.removed,
+                sum.removed,
                 sum.directory.display()
             );
             let t = &sum.stage_times;
@@ -68,6 +71,10 @@ fn real_main(cli: Cli) -> Result<()> {
                 t.heat.as_secs_f64(),
                 sum.output_seconds
             );
+            if sum.interrupted {
+                // the shell's convention for a program stopped by SIGINT (128 + 2)
+                std::process::exit(EXIT_INTERRUPTED);
+            }
             Ok(())
         }
         Command::Check { case } => {
@@ -79,7 +86,7 @@ fn real_main(cli: Cli) -> Result<()> {
                 scene.meshes.len()
             ));
             say(format!("{}", scene.timestep));
-            for w in &scene.warnings {
+            for w in thermogran::driver::warnings(&scene, false) {
                 say(format!("warning: {w}"));
             }
             for r in &scene.mesh_reports {

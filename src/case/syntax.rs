@@ -186,6 +186,36 @@ fn backticked(s: &str) -> Vec<&str> {
     s.split('`').skip(1).step_by(2).collect()
 }
 
+/// serde's "invalid value: integer `-5`, expected usize" (or "invalid type: floating
+/// point `600.5`, …") in words: a count or an id is a whole number of 0 or more.
+fn whole_number_message(raw: &str) -> Option<String> {
+    let unsigned = ["expected usize", "expected u64", "expected u32", "expected u16"];
+    if !unsigned.iter().any(|u| raw.ends_with(u)) {
+        return None;
+    }
+    let found = match backticked(raw).first() {
+        Some(v) => v.to_string(),
+        // "invalid type: string \"x\", expected usize"
+        None => raw
+            .split_once(": ")
+            .and_then(|(_, r)| r.rsplit_once(", expected"))
+            .map_or("the value", |(f, _)| f)
+            .to_string(),
+    };
+    let why = if raw.contains("floating point") {
+        "a fraction"
+    } else if found.starts_with('-') {
+        "negative"
+    } else if raw.contains("integer") {
+        "too large"
+    } else {
+        "not a number"
+    };
+    Some(format!(
+        "must be a whole number of 0 or more (a count or an id), but {found} is {why}"
+    ))
+}
+
 /// Build the message of a [`super::CaseError::Syntax`] from a toml error.
 pub(crate) fn message(text: &str, err: &toml::de::Error) -> String {
     let raw = err.message().trim();
@@ -260,6 +290,8 @@ pub(crate) fn message(text: &str, err: &toml::de::Error) -> String {
     } else {
         let msg = if raw.starts_with("data did not match any variant of untagged enum Timestep") {
             "expected \"auto\" or a positive time step in seconds (a number)".to_string()
+        } else if let Some(m) = whole_number_message(raw) {
+            m
         } else {
             raw_one_line
         };

@@ -37,6 +37,53 @@ pub fn validate(file: &CaseFile, path: &Path) -> Result<(), CaseError> {
     Ok(())
 }
 
+/// Below this (K) a temperature is more likely in °C than in kelvin (a cryogenic process
+/// is possible, so it is a warning, not an error).
+pub const CELSIUS_SUSPECT_KELVIN: f64 = 150.0;
+
+/// Every temperature the case gives, with its key.
+pub fn temperatures(file: &CaseFile) -> Vec<(String, f64)> {
+    let mut t = Vec::new();
+    if let Some(v) = file.enable_heat_transfer.as_ref().and_then(|h| h.initial_temperature) {
+        t.push(("enable_heat_transfer.initial_temperature".to_string(), v));
+    }
+    for (i, m) in file.mesh.iter().enumerate() {
+        if let Some(v) = m.temperature {
+            t.push((format!("mesh[{i}].temperature"), v));
+        }
+        if let Some(v) = m.heat_transfer.as_ref().and_then(|h| h.t_out) {
+            t.push((format!("mesh[{i}].heat_transfer.t_out"), v));
+        }
+    }
+    for (i, ins) in file.insertion.iter().enumerate() {
+        if let Some(v) = ins.temperature {
+            t.push((format!("insertion[{i}].temperature"), v));
+        }
+    }
+    for (i, p) in file.particle.iter().enumerate() {
+        if let Some(v) = p.temperature {
+            t.push((format!("particle[{i}].temperature"), v));
+        }
+    }
+    t
+}
+
+/// A warning for every temperature below [`CELSIUS_SUSPECT_KELVIN`], naming its key.
+pub fn temperature_warnings(file: &CaseFile) -> Vec<String> {
+    temperatures(file)
+        .into_iter()
+        .filter(|(_, v)| *v < CELSIUS_SUSPECT_KELVIN)
+        .map(|(key, v)| {
+            format!(
+                "`{key}`: {} K is below {CELSIUS_SUSPECT_KELVIN} K: is it in °C? Temperatures are in kelvin ({} °C is {} K)",
+                num(v),
+                num(v),
+                num(v + 273.15)
+            )
+        })
+        .collect()
+}
+
 /// The candidate closest to `word` by edit distance (case-insensitive), if close enough to
 /// be a plausible typo: at most 1 + (longer length) / 4 edits. Ties go to the first candidate.
 pub fn nearest<'a>(word: &str, candidates: &[&'a str]) -> Option<&'a str> {
@@ -194,6 +241,22 @@ impl Checker<'_> {
         }
     }
 
+    /// An absolute temperature: finite and above 0 K.
+    fn kelvin(&self, key: &str, v: f64) -> R {
+        self.finite(key, v)?;
+        if v > 0.0 {
+            Ok(())
+        } else {
+            Err(self.err(
+                key,
+                format!(
+                    "must be an absolute temperature above 0 K (found {} K); temperatures are in kelvin: 20 °C is 293.15 K",
+                    num(v)
+                ),
+            ))
+        }
+    }
+
     fn non_negative(&self, key: &str, v: f64) -> R {
         self.finite(key, v)?;
         if v >= 0.0 {
@@ -230,6 +293,54 @@ impl Checker<'_> {
                         AXES[i],
                         num(min[i]),
                         num(max[i])
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// An insertion region must lie inside the domain: particles outside it are removed
+    /// at the first step. Called after the region's own rules.
+    fn region_in_domain(
+        &self,
+        key: &str,
+        region: &crate::case::schema::Region,
+        sim: &Simulation,
+    ) -> R {
+        let (lo, hi, what) = match (&region.box_, &region.cylinder) {
+            (Some(b), _) => (b.min, b.max, "box"),
+            (None, Some(c)) => {
+                let a = AXES.iter().position(|x| *x == c.axis).unwrap_or(2);
+                let others: Vec<usize> = (0..3).filter(|&i| i != a).collect();
+                let (mut lo, mut hi) = ([0.0; 3], [0.0; 3]);
+                (lo[a], hi[a]) = (c.zmin, c.zmax);
+                for (j, &i) in others.iter().enumerate() {
+                    lo[i] = c.center[j] - c.radius;
+                    hi[i] = c.center[j] + c.radius;
+                }
+                (lo, hi, "cylinder")
+            }
+            (None, None) => return Ok(()),
+        };
+        let (dmin, dmax) = (&sim.domain.min, &sim.domain.max);
+        for i in 0..3 {
+            let out = if lo[i] < dmin[i] {
+                Some(("min", lo[i], "below", dmin[i]))
+            } else if hi[i] > dmax[i] {
+                Some(("max", hi[i], "above", dmax[i]))
+            } else {
+                None
+            };
+            if let Some((end, v, side, d)) = out {
+                return Err(self.err(
+                    key,
+                    format!(
+                        "must lie inside simulation.domain (particles outside it are removed at once), but the {what} reaches {} = {} {side} the domain's {end} {} = {}",
+                        AXES[i],
+                        num(v),
+                        AXES[i],
+                        num(d)
                     ),
                 ));
             }
@@ -574,7 +685,7 @@ impl Checker<'_> {
             self.opt(
                 "enable_heat_transfer.initial_temperature",
                 h.initial_temperature,
-                Self::positive,
+                Self::kelvin,
             )?;
         }
         if let Some(s) = &file.enable_surface_heating {
@@ -640,7 +751,7 @@ impl Checker<'_> {
                 self.finite3(&k("translate"), t)?;
             }
             self.opt(&k("weld_tolerance"), m.weld_tolerance, Self::non_negative)?;
-            self.opt(&k("temperature"), m.temperature, Self::positive)?;
+            self.opt(&k("temperature"), m.temperature, Self::kelvin)?;
             if let Some(h) = &m.heat_transfer {
                 if file.enable_heat_transfer.is_none() {
                     return Err(self.err(
@@ -650,7 +761,7 @@ impl Checker<'_> {
                 }
                 self.positive(&k("heat_transfer.thickness"), h.thickness)?;
                 self.opt(&k("heat_transfer.h_out"), h.h_out, Self::non_negative)?;
-                self.opt(&k("heat_transfer.t_out"), h.t_out, Self::positive)?;
+                self.opt(&k("heat_transfer.t_out"), h.t_out, Self::kelvin)?;
             }
             if let Some(mo) = &m.motion {
                 if let Some(r) = &mo.rotation {
@@ -717,6 +828,7 @@ impl Checker<'_> {
                     }
                 }
             }
+            self.region_in_domain(&k("region"), &ins.region, &file.simulation)?;
             if ins.count < 1 {
                 return Err(self.err(k("count"), "must be at least 1 (found 0)"));
             }
@@ -771,7 +883,7 @@ impl Checker<'_> {
             if let Some(v) = &ins.velocity {
                 self.finite3(&k("velocity"), v)?;
             }
-            self.opt(&k("temperature"), ins.temperature, Self::positive)?;
+            self.opt(&k("temperature"), ins.temperature, Self::kelvin)?;
         }
         Ok(())
     }
@@ -790,7 +902,7 @@ impl Checker<'_> {
             }
             self.positive(&k("radius"), p.radius)?;
             self.material_exists(&k("material"), &p.material, file)?;
-            self.opt(&k("temperature"), p.temperature, Self::positive)?;
+            self.opt(&k("temperature"), p.temperature, Self::kelvin)?;
             if p.id == Some(0) {
                 return Err(self.err(k("id"), "must be at least 1 (found 0)"));
             }

@@ -254,7 +254,9 @@ pub fn build_scene(case: Case) -> Result<Scene> {
             translate: m.translate.unwrap_or([0.0; 3]),
             weld_tolerance: m.weld_tolerance,
         };
-        let (raw, report) = load_stl(&path, &opts)?;
+        // a missing or corrupt file is named with the case file and the key that points to it
+        let (raw, report) =
+            load_stl(&path, &opts).map_err(|e| inv(format!("mesh[{k}].file"), e.to_string()))?;
         let mut motion = Motion::default();
         if let Some(mo) = &m.motion {
             if let Some(r) = &mo.rotation {
@@ -423,6 +425,7 @@ pub fn build_scene(case: Case) -> Result<Scene> {
         checkpoint_every: out.and_then(|o| o.checkpoint_every),
     };
     let mut warnings = ts.warnings.clone();
+    warnings.extend(crate::case::validate::temperature_warnings(f));
     // an interval below the time step is met every step: say so, with what it writes
     let steps = ts.steps;
     for (key, every, what) in [

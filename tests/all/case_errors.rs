@@ -293,3 +293,53 @@ fn an_unreadable_file_is_named_with_its_reason_once() {
         assert_eq!(msg.matches("(os error 2)").count(), 1, "{msg}");
     }
 }
+
+/// Cases that parse but fail or warn once their meshes are loaded and the scene is built:
+/// `tests/golden/scene_cases/NAME.toml` with `NAME.expected`, whose first line is `error`
+/// or `warning` and whose other lines must all be in the error message, or in one of the
+/// warnings `run` prints (each of which must name the case file).
+#[test]
+fn scene_cases_fail_or_warn_with_the_expected_message() {
+    let dir = golden().join("scene_cases");
+    let mut names: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .expect("scene_cases directory")
+        .map(|e| e.expect("entry").path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    names.sort();
+    assert!(names.len() >= 4, "only {} scene cases", names.len());
+    let mut failures = Vec::new();
+    for case in &names {
+        let expected = std::fs::read_to_string(case.with_extension("expected")).expect("expected");
+        let mut lines = expected.lines().map(str::trim).filter(|l| !l.is_empty());
+        let kind = lines.next().expect("first line: error or warning");
+        let built = thermogran::case::load_case(case)
+            .map_err(thermogran::error::Error::from)
+            .and_then(thermogran::setup::build_scene);
+        let texts: Vec<String> = match (kind, built) {
+            ("error", Err(e)) => vec![format!("{:#}", anyhow::Error::new(e))],
+            ("warning", Ok(scene)) => thermogran::driver::warnings(&scene, true),
+            (k, Ok(_)) => {
+                failures.push(format!("{}: built, expected {k}", case.display()));
+                continue;
+            }
+            (k, Err(e)) => {
+                failures.push(format!("{}: expected {k}, failed: {e}", case.display()));
+                continue;
+            }
+        };
+        let name = case.file_name().unwrap().to_string_lossy().to_string();
+        let wanted: Vec<&str> = lines.collect();
+        let hit = texts
+            .iter()
+            .any(|t| t.contains(&name) && wanted.iter().all(|l| t.contains(l)));
+        if !hit {
+            failures.push(format!(
+                "{}: no {kind} naming the file with all of {wanted:?}; got:\n{}",
+                case.display(),
+                texts.join("\n")
+            ));
+        }
+    }
+    assert!(failures.is_empty(), "\n{}", failures.join("\n\n"));
+}

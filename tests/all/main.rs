@@ -11,6 +11,7 @@ mod mesh_contacts;
 mod mesh_doctor;
 mod output_h5;
 mod restart;
+mod run_cli;
 mod run_output;
 mod study;
 mod wall_regression;
