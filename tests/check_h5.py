@@ -33,11 +33,13 @@ PARTICLE_SETS = {
     "radius": ((), "m", True),
     "index": ((), "1", True),
     "temperature": ((), "K", False),
-    "surfaceHeating": ((6,), "J", False),
+    **{f"surfaceHeating_{c}": ((), "J", False) for c in range(1, 7)},
 }
 WALL_SETS = {
     "temperature": ((), "K"),
-    "heat_received": ((3,), "J"),
+    "heat_received_normal": ((), "J"),
+    "heat_received_tangential": ((), "J"),
+    "heat_received_slip": ((), "J"),
     "conduction": ((), "J"),
     "heat_flux": ((), "W/m^2"),
 }

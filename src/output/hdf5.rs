@@ -18,7 +18,14 @@ use hdf5_pure::{
     StagedGroup, SyncPolicy,
 };
 
-use super::xdmf::{FrameRecord, MeshMeta, WallRecord, XdmfCache};
+use super::xdmf::{
+    FrameRecord, MeshMeta, WallRecord, XdmfCache, HEAT_RECEIVED_NAMES, SURFACE_HEATING_NAMES,
+};
+
+/// Column `col` of a table of rows.
+fn column<const C: usize>(rows: &[[f64; C]], col: usize) -> Vec<f64> {
+    rows.iter().map(|r| r[col]).collect()
+}
 
 /// Name of the HDF5 file inside the output directory.
 pub const RESULT_FILE: &str = "result.h5";
@@ -27,7 +34,9 @@ pub const PARTICLES_XDMF: &str = "particles.xdmf";
 /// Name of the wall XDMF file inside the output directory.
 pub const WALLS_XDMF: &str = "walls.xdmf";
 /// Value of the root attribute `format_version`; bump it on any layout change.
-pub const FORMAT_VERSION: i64 = 1;
+/// (2: the six energies and the three heat_received modes are 1-D datasets of their own,
+/// so that every XDMF array is a plain data item.)
+pub const FORMAT_VERSION: i64 = 2;
 
 /// Rows per chunk when compression is on (any chunk dimension must stay ≤ 65,535).
 const CHUNK_ROWS: usize = 16_384;
@@ -139,6 +148,7 @@ enum Payload<'a> {
     F64(&'a [f64]),
     U64(&'a [u64]),
     OwnedU64(Vec<u64>),
+    OwnedF64(Vec<f64>),
 }
 
 impl Payload<'_> {
@@ -147,6 +157,7 @@ impl Payload<'_> {
             Payload::F64(d) => b.with_f64_data(d),
             Payload::U64(d) => b.with_u64_data(d),
             Payload::OwnedU64(d) => b.with_u64_data(d),
+            Payload::OwnedF64(d) => b.with_f64_data(d),
         };
     }
 }
@@ -458,12 +469,9 @@ impl ResultWriter {
             items.push(item("temperature", Payload::F64(t), &[n], "K"));
         }
         if let Some(h) = particles.surface_heating {
-            items.push(item(
-                "surfaceHeating",
-                Payload::F64(h.as_flattened()),
-                &[n, 6],
-                "J",
-            ));
+            for (col, name) in SURFACE_HEATING_NAMES.iter().enumerate() {
+                items.push(item(name, Payload::OwnedF64(column(h, col)), &[n], "J"));
+            }
         }
 
         let file = self.file();
@@ -479,7 +487,7 @@ impl ResultWriter {
         let mut wall_records = Vec::with_capacity(walls.len());
         for w in walls {
             let (nv, nt) = (w.vertices.len(), w.temperature.len());
-            let items = [
+            let mut items = vec![
                 item(
                     "vertices",
                     Payload::F64(w.vertices.as_flattened()),
@@ -487,15 +495,17 @@ impl ResultWriter {
                     "m",
                 ),
                 item("temperature", Payload::F64(w.temperature), &[nt], "K"),
-                item(
-                    "heat_received",
-                    Payload::F64(w.heat_received.as_flattened()),
-                    &[nt, 3],
-                    "J",
-                ),
                 item("conduction", Payload::F64(w.conduction), &[nt], "J"),
                 item("heat_flux", Payload::F64(w.heat_flux), &[nt], "W/m^2"),
             ];
+            for (col, name) in HEAT_RECEIVED_NAMES.iter().enumerate() {
+                items.push(item(
+                    name,
+                    Payload::OwnedF64(column(w.heat_received, col)),
+                    &[nt],
+                    "J",
+                ));
+            }
             root.create_group_with(&format!("walls/{}/frames/{name}", w.id), |g| {
                 g.set_attr("time", AttrValue::F64(time));
                 g.set_attr("step", AttrValue::U64(step));
@@ -795,7 +805,7 @@ fn scan_file(path: &Path) -> Result<Scan, OutputError> {
             time,
             particles,
             temperature: sets.iter().any(|s| s == "temperature"),
-            surface_heating: sets.iter().any(|s| s == "surfaceHeating"),
+            surface_heating: sets.iter().any(|s| s == SURFACE_HEATING_NAMES[0]),
             walls,
         });
     }
@@ -944,12 +954,22 @@ pub fn read_wall_frame(
     let (vshape, vdata) = read_f64(&file, &vds, path)?;
     let vertices = to_rows3(path, &vds, &vshape, &vdata)?;
     let values = if quantity == "heat_received_total" {
-        let ds = format!("{g}/heat_received");
-        let (shape, data) = read_f64(&file, &ds, path)?;
-        to_rows3(path, &ds, &shape, &data)?
-            .iter()
-            .map(|r| r[0] + r[1] + r[2])
-            .collect()
+        let mut total = Vec::new();
+        for name in HEAT_RECEIVED_NAMES {
+            let ds = format!("{g}/{name}");
+            let (_, data) = read_f64(&file, &ds, path)?;
+            if total.is_empty() {
+                total = data;
+            } else if data.len() != total.len() {
+                return Err(OutputError::invalid(
+                    path,
+                    format!("{ds}: {} values, {} in the other modes", data.len(), total.len()),
+                ));
+            } else {
+                total.iter_mut().zip(&data).for_each(|(t, d)| *t += d);
+            }
+        }
+        total
     } else {
         read_f64(&file, &format!("{g}/{quantity}"), path)?.1
     };

@@ -6,8 +6,10 @@
 //! `Polyvertex` topology whose connectivity is the frame's `index` dataset, with
 //! `XYZ` geometry from `position`. Walls: one Temporal collection per mesh, each
 //! frame a `Triangle` topology (the static `geometry/triangles`) over that frame's
-//! `vertices`, with per-triangle (`Center="Cell"`) attributes. Columns of the N×6
-//! and T×3 datasets are exposed as scalars through `HyperSlab` data items.
+//! `vertices`, with per-triangle (`Center="Cell"`) attributes. Every array is a plain
+//! `DataItem` naming a dataset of its own (ParaView 5.11's default reader, Xdmf3ReaderS,
+//! skips `HyperSlab` items), and the walls' temperature is `wall_temperature`, so that
+//! ParaView gives particles and walls separate colour maps.
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -39,7 +41,7 @@ pub(crate) struct FrameRecord {
     pub walls: Vec<WallRecord>,
 }
 
-/// Names of the per-column scalars of `surfaceHeating` (N×6).
+/// Datasets (and XDMF arrays) of the six tracked energies per particle (N each).
 pub const SURFACE_HEATING_NAMES: [&str; 6] = [
     "surfaceHeating_1",
     "surfaceHeating_2",
@@ -48,12 +50,15 @@ pub const SURFACE_HEATING_NAMES: [&str; 6] = [
     "surfaceHeating_5",
     "surfaceHeating_6",
 ];
-/// Names of the per-column scalars of a wall's `heat_received` (T×3).
+/// Datasets (and XDMF arrays) of a wall's cumulative heat received per mode (T each).
 pub const HEAT_RECEIVED_NAMES: [&str; 3] = [
     "heat_received_normal",
     "heat_received_tangential",
     "heat_received_slip",
 ];
+
+/// The XDMF name of a wall's per-triangle temperature (the dataset is `temperature`).
+pub const WALL_TEMPERATURE: &str = "wall_temperature";
 
 pub(crate) fn escape(s: &str) -> String {
     let mut o = String::with_capacity(s.len());
@@ -107,28 +112,6 @@ fn hdf_item(o: &mut String, ind: &str, h5: &str, path: &str, d: &[usize], num: N
         escape(h5),
         escape(path)
     );
-}
-
-/// Column `col` of a rows×cols HDF dataset, as a rows×1 hyperslab.
-fn column_item(
-    o: &mut String,
-    ind: &str,
-    h5: &str,
-    path: &str,
-    rows: usize,
-    cols: usize,
-    col: usize,
-) {
-    let _ = writeln!(
-        o,
-        "{ind}<DataItem ItemType=\"HyperSlab\" Dimensions=\"{rows} 1\" Type=\"HyperSlab\">"
-    );
-    let _ = writeln!(
-        o,
-        "{ind}  <DataItem Dimensions=\"3 2\" Format=\"XML\">0 {col} 1 1 {rows} 1</DataItem>"
-    );
-    hdf_item(o, &format!("{ind}  "), h5, path, &[rows, cols], Num::F64);
-    let _ = writeln!(o, "{ind}</DataItem>");
 }
 
 fn attribute(o: &mut String, name: &str, kind: &str, center: &str, body: impl FnOnce(&mut String)) {
@@ -199,9 +182,9 @@ pub(crate) fn particle_grid(h5: &str, f: &FrameRecord) -> String {
             });
         }
         if f.surface_heating {
-            for (col, label) in SURFACE_HEATING_NAMES.iter().enumerate() {
-                attribute(&mut o, label, "Scalar", "Node", |o| {
-                    column_item(o, IND, h5, &format!("{base}/surfaceHeating"), n, 6, col)
+            for ds in SURFACE_HEATING_NAMES {
+                attribute(&mut o, ds, "Scalar", "Node", |o| {
+                    hdf_item(o, IND, h5, &format!("{base}/{ds}"), &[n], Num::F64)
                 });
             }
         }
@@ -246,14 +229,16 @@ pub(crate) fn wall_grid(h5: &str, m: &MeshMeta, f: &FrameRecord) -> String {
         Num::F64,
     );
     o.push_str("        </Geometry>\n");
-    for ds in ["temperature", "heat_flux", "conduction"] {
-        attribute(&mut o, ds, "Scalar", "Cell", |o| {
-            hdf_item(o, IND, h5, &format!("{base}/{ds}"), &[nt], Num::F64)
-        });
-    }
-    for (col, label) in HEAT_RECEIVED_NAMES.iter().enumerate() {
+    let arrays = [
+        (WALL_TEMPERATURE, "temperature"),
+        ("heat_flux", "heat_flux"),
+        ("conduction", "conduction"),
+    ]
+    .into_iter()
+    .chain(HEAT_RECEIVED_NAMES.map(|n| (n, n)));
+    for (label, ds) in arrays {
         attribute(&mut o, label, "Scalar", "Cell", |o| {
-            column_item(o, IND, h5, &format!("{base}/heat_received"), nt, 3, col)
+            hdf_item(o, IND, h5, &format!("{base}/{ds}"), &[nt], Num::F64)
         });
     }
     o.push_str("      </Grid>\n");
@@ -375,7 +360,10 @@ mod tests {
         assert!(x.contains("NumberOfElements=\"4\""));
         assert!(x.contains("<Time Value=\"0.5\"/>"));
         assert!(!x.contains("/particles/frames/000001/position"));
-        assert_eq!(x.matches("surfaceHeating_").count(), 6);
+        // each energy an array of its own dataset (named twice: attribute and path)
+        assert_eq!(x.matches("surfaceHeating_").count(), 12);
+        assert!(x.contains("result.h5:/particles/frames/000000/surfaceHeating_6"));
+        assert!(!x.contains("HyperSlab"));
         assert_eq!(x.matches("<Grid").count(), x.matches("</Grid>").count());
     }
 
@@ -389,6 +377,8 @@ mod tests {
         let x = walls_xml("result.h5", &[m], &[frame(0, 1)]);
         assert!(x.contains("Name=\"a&amp;b\""));
         assert!(x.contains("Center=\"Cell\""));
-        assert!(x.contains("heat_received_slip"));
+        assert!(x.contains("result.h5:/walls/a&amp;b/frames/000000/heat_received_slip"));
+        assert!(x.contains("Name=\"wall_temperature\""));
+        assert!(!x.contains("HyperSlab"));
     }
 }

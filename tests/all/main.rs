@@ -10,6 +10,7 @@ mod map_png;
 mod mesh_contacts;
 mod mesh_doctor;
 mod output_h5;
+mod paraview;
 mod restart;
 mod run_cli;
 mod run_output;

@@ -328,7 +328,7 @@ fn output_h5_sample_round_trip() {
     let file = File::open(&h5).unwrap();
     let root = file.root().attrs().unwrap();
     assert_eq!(root["case"], AttrValue::VarLenString(CASE.into()));
-    assert_eq!(root["format_version"], AttrValue::I64(1));
+    assert_eq!(root["format_version"], AttrValue::I64(2));
     assert!(matches!(&root["thermogran_version"], AttrValue::VarLenString(v) if !v.is_empty()));
 
     // particle frames, values checked by id
@@ -341,7 +341,9 @@ fn output_h5_sample_round_trip() {
         let n = want.len() as u64;
         let ds = |name: &str| file.dataset(&format!("{g}/{name}")).unwrap();
         assert_eq!(ds("position").shape().unwrap(), vec![n, 3]);
-        assert_eq!(ds("surfaceHeating").shape().unwrap(), vec![n, 6]);
+        for c in 1..=6 {
+            assert_eq!(ds(&format!("surfaceHeating_{c}")).shape().unwrap(), vec![n]);
+        }
         assert_eq!(ds("temperature").shape().unwrap(), vec![n]);
         assert!(
             matches!(&ds("omega").attrs().unwrap()["units"], AttrValue::VarLenString(u) if u == "rad/s")
