@@ -65,10 +65,38 @@ struct Rows {
     written_removed: usize,
     /// Step of the last row written.
     last_step: Option<u64>,
+    /// Steps between status rows.
+    status_every: u64,
+}
+
+/// An output interval in steps (at least one).
+fn steps_of(interval: f64, dt: f64) -> u64 {
+    ((interval / dt).round() as u64).max(1)
+}
+
+/// The mass that left the domain since the previous status row over the time since it
+/// (kg/s; 0 at the first row). Status rows fall every `every` steps, and at the end or a
+/// stop between them (a row a restart drops): the previous row is the last step of the
+/// grid before this one.
+fn mass_flow_rate(sim: &Simulation, every: u64) -> f64 {
+    let s = sim.step;
+    if s == 0 {
+        return 0.0;
+    }
+    let prev = if s % every == 0 { s - every } else { s / every * every };
+    // removals are recorded in step order
+    let mass: f64 = sim
+        .removed
+        .iter()
+        .rev()
+        .take_while(|r| r.step > prev)
+        .map(|r| r.mass)
+        .sum();
+    mass / ((s - prev) as f64 * sim.dt())
 }
 
 impl Rows {
-    const REMOVED_HEADER: &'static str = "time,step,id,x,y,z,vx,vy,vz";
+    const REMOVED_HEADER: &'static str = "time,step,id,x,y,z,vx,vy,vz,mass";
 
     fn create(dir: &std::path::Path, scene: &Scene, sim: &Simulation) -> Result<Rows> {
         let names = scene.output.status.clone();
@@ -92,6 +120,7 @@ impl Rows {
             rows: Vec::new(),
             written_removed: 0,
             last_step: None,
+            status_every: steps_of(scene.output.status_every, sim.dt()),
         })
     }
 
@@ -111,6 +140,7 @@ impl Rows {
             rows: ck.rows.clone(),
             written_removed: ck.written_removed,
             last_step: Some(ck.sim.step),
+            status_every: steps_of(scene.output.status_every, scene.dt),
         })
     }
 
@@ -121,7 +151,10 @@ impl Rows {
             return Ok(None);
         }
         self.last_step = Some(sim.step);
-        let row = status_row(sim, &self.names);
+        let mut row = status_row(sim, &self.names);
+        if let Some(i) = self.names.iter().position(|n| n == "mass_flow_rate") {
+            row[i] = mass_flow_rate(sim, self.status_every);
+        }
         self.status.line(&fmt_row(&row))?;
         self.rows.push(row.clone());
         if let Some(pr) = self.probes.as_mut() {
@@ -131,8 +164,8 @@ impl Rows {
         }
         for r in &sim.removed[self.written_removed..] {
             self.removed.line(&format!(
-                "{:.10e},{},{},{:.10e},{:.10e},{:.10e},{:.10e},{:.10e},{:.10e}",
-                r.time, r.step, r.id, r.x.x, r.x.y, r.x.z, r.v.x, r.v.y, r.v.z
+                "{:.10e},{},{},{:.10e},{:.10e},{:.10e},{:.10e},{:.10e},{:.10e},{:.10e}",
+                r.time, r.step, r.id, r.x.x, r.x.y, r.x.z, r.v.x, r.v.y, r.v.z, r.mass
             ))?;
         }
         self.written_removed = sim.removed.len();
@@ -235,11 +268,11 @@ pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<Ru
         (sim, frames, out)
     };
     let dt = sim.dt();
-    let frame_every = ((scene.output.every / dt).round() as u64).max(1);
+    let frame_every = steps_of(scene.output.every, dt);
     let checkpoint_every = scene
         .output
         .checkpoint_every
-        .map(|c| ((c / dt).round() as u64).max(1))
+        .map(|c| steps_of(c, dt))
         .unwrap_or(frame_every);
     let total_steps = (scene.end_time / dt).round() as u64;
     if opts.restart && sim.step >= total_steps {
@@ -251,7 +284,7 @@ pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<Ru
             scene.end_time
         )));
     }
-    let status_every = ((scene.output.status_every / dt).round() as u64).max(1);
+    let status_every = steps_of(scene.output.status_every, dt);
     let terminal = std::io::stderr().is_terminal() && !opts.quiet;
     if !opts.quiet {
         // the plan first: a run whose step count is far off shows it at once

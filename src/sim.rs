@@ -27,6 +27,8 @@ pub struct Removed {
     pub step: u64,
     pub x: V3,
     pub v: V3,
+    /// kg
+    pub mass: f64,
 }
 
 /// The dynamic state of one mesh wall (its geometry and pose follow from the case and the
@@ -444,6 +446,7 @@ impl Simulation {
                     step: self.step,
                     x: p.x[k],
                     v: p.v[k],
+                    mass: p.mass[k],
                 });
                 p.radius[k] = 0.0;
                 self.retired += 1;
@@ -799,6 +802,22 @@ impl Simulation {
                 .cloned()
                 .fold(f64::NEG_INFINITY, f64::max),
             "removed" => self.removed.len() as f64,
+            "removed_mass" => self.removed.iter().map(|r| r.mass).sum(),
+            s if s.starts_with("mesh:") => {
+                // mesh:<id>:heat, the heat the mesh received (J)
+                let (id, what) = s["mesh:".len()..].rsplit_once(':')?;
+                let t = self.meshes.iter().find(|m| m.id == id)?.thermal.as_ref()?;
+                match what {
+                    "heat" => {
+                        t.heat_received
+                            .iter()
+                            .map(|h| h[0] + h[1] + h[2])
+                            .sum::<f64>()
+                            + t.conduction.iter().sum::<f64>()
+                    }
+                    _ => return None,
+                }
+            }
             "contacts" => self.pp.contacts() as f64,
             "wall_contacts" => self.wall.contacts() as f64,
             s if s.starts_with("surfaceHeating_") => {

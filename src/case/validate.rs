@@ -168,11 +168,16 @@ pub const STATUS_QUANTITIES: &[&str] = &[
     "mean_temperature",
     "max_temperature",
     "removed",
+    "removed_mass",
+    "mass_flow_rate",
     "wall_heat",
     "elastic_energy",
     "contacts",
     "wall_contacts",
 ];
+
+/// Per-mesh status quantities, `mesh:<id>:<quantity>`.
+pub const MESH_QUANTITIES: &[&str] = &["heat"];
 
 /// Keys of a contact model's `settings`.
 pub const HEATING_SETTINGS: &[&str] = &[
@@ -1068,12 +1073,52 @@ impl Checker<'_> {
         let mut seen = BTreeSet::new();
         for (i, q) in o.status.iter().flatten().enumerate() {
             let key = format!("output.status[{i}]");
+            if let Some(rest) = q.strip_prefix("mesh:") {
+                let Some((id, what)) = rest.rsplit_once(':') else {
+                    return Err(self.err(
+                        key,
+                        format!("\"{q}\": a mesh quantity is `mesh:<id>:<quantity>`, e.g. \"mesh:hopper:heat\""),
+                    ));
+                };
+                if !file.mesh.iter().any(|m| m.id == id) {
+                    let ids: Vec<&str> = file.mesh.iter().map(|m| m.id.as_str()).collect();
+                    return Err(self.err(
+                        key,
+                        format!(
+                            "\"{q}\": no [[mesh]] has the id \"{id}\" (the ids are {}){}",
+                            quoted_list(&ids),
+                            did_you_mean(id, &ids)
+                        ),
+                    ));
+                }
+                if !MESH_QUANTITIES.contains(&what) {
+                    return Err(self.err(
+                        key,
+                        format!(
+                            "\"{q}\": unknown mesh quantity \"{what}\" (known: {}){}",
+                            MESH_QUANTITIES.join(", "),
+                            did_you_mean(what, MESH_QUANTITIES)
+                        ),
+                    ));
+                }
+                if what == "heat" && !heat {
+                    return Err(self.err(
+                        key,
+                        format!("\"{q}\" needs heat transfer: add an `[enable_heat_transfer]` section"),
+                    ));
+                }
+                if !seen.insert(q.as_str()) {
+                    return Err(self.err(key, format!("\"{q}\" is listed twice")));
+                }
+                continue;
+            }
             if !STATUS_QUANTITIES.contains(&q.as_str()) {
                 return Err(self.err(
                     key,
                     format!(
-                        "unknown status quantity \"{q}\"; the quantities are {}{}",
+                        "unknown status quantity \"{q}\"; the quantities are {} and per mesh mesh:<id>:{}{}",
                         STATUS_QUANTITIES.join(", "),
+                        MESH_QUANTITIES.join("|"),
                         did_you_mean(q, STATUS_QUANTITIES)
                     ),
                 ));

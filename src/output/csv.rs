@@ -13,6 +13,8 @@ pub fn unit_of(q: &str) -> &'static str {
         "time" => "s",
         "step" | "particles" | "removed" | "contacts" | "wall_contacts" => "1",
         "mean_temperature" | "max_temperature" => "K",
+        "removed_mass" => "kg",
+        "mass_flow_rate" => "kg/s",
         _ => "J",
     }
 }

@@ -7,6 +7,7 @@ mod domain_exit;
 mod hard_cases;
 mod heating;
 mod map_png;
+mod mass_flow;
 mod mesh_contacts;
 mod mesh_doctor;
 mod output_h5;
