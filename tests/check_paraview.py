@@ -92,9 +92,16 @@ def compare(directory, dumped):
         b = np.asarray(b, dtype=np.float64).ravel()
         return a.shape == b.shape and bool(np.all((a == b) | (np.isnan(a) & np.isnan(b))))
 
-    def at_time(frames, t):
-        hits = [f for f in frames if math.isclose(f["time"], t, rel_tol=0, abs_tol=1e-12)]
-        return hits[0] if hits else None
+    def frames_of(group, pv_frames, what):
+        """(name, h5 group, ParaView frame at its time) of every frame of the group."""
+        for name in sorted(group):
+            g = group[name]
+            t = float(g.attrs["time"])
+            hits = [f for f in pv_frames if math.isclose(f["time"], t, rel_tol=0, abs_tol=1e-12)]
+            if hits:
+                yield name, g, hits[0]
+            else:
+                errors.append(f"{what} frame {name} (t = {t}): no such time step in ParaView")
 
     def check_frame(where, block, group, names, points):
         if block is None:
@@ -114,13 +121,7 @@ def compare(directory, dumped):
                 errors.append(f"{where}: array {name!r} differs from dataset {ds}")
 
     particles = h5["particles/frames"]
-    for name in sorted(particles):
-        g = particles[name]
-        t = float(g.attrs["time"])
-        f = at_time(pv["particles"], t)
-        if f is None:
-            errors.append(f"particle frame {name} (t = {t}): no such time step in ParaView")
-            continue
+    for name, g, f in frames_of(particles, pv["particles"], "particle"):
         block = next(iter(f["blocks"].values()), None)
         if int(g.attrs["count"]) == 0:
             if block is not None and block["points"]:
@@ -135,14 +136,7 @@ def compare(directory, dumped):
     if sorted(order) != meshes:
         errors.append(f"walls.xdmf lists the meshes {order}, result.h5 has {meshes}")
     for mesh in meshes:
-        frames = h5[f"walls/{mesh}/frames"]
-        for name in sorted(frames):
-            g = frames[name]
-            t = float(g.attrs["time"])
-            f = at_time(pv["walls"], t)
-            if f is None:
-                errors.append(f"wall {mesh} frame {name} (t = {t}): no such time step in ParaView")
-                continue
+        for name, g, f in frames_of(h5[f"walls/{mesh}/frames"], pv["walls"], f"wall {mesh}"):
             blocks = f["blocks"]
             # one mesh: the reader delivers the grid itself, not a block of a multiblock
             if len(order) > 1:

@@ -10,6 +10,18 @@ fn golden() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden")
 }
 
+/// The `.toml` files of `tests/golden/<sub>`, sorted; at least `min` of them.
+fn golden_cases(sub: &str, min: usize) -> Vec<PathBuf> {
+    let mut names: Vec<PathBuf> = std::fs::read_dir(golden().join(sub))
+        .unwrap_or_else(|e| panic!("tests/golden/{sub}: {e}"))
+        .map(|e| e.expect("entry").path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    names.sort();
+    assert!(names.len() >= min, "only {} cases in {sub}", names.len());
+    names
+}
+
 fn good_text() -> String {
     std::fs::read_to_string(golden().join("good_case.toml")).expect("good_case.toml")
 }
@@ -23,14 +35,7 @@ fn good_case_passes() {
 
 #[test]
 fn bad_cases_fail_with_the_expected_message() {
-    let dir = golden().join("bad_cases");
-    let mut names: Vec<PathBuf> = std::fs::read_dir(&dir)
-        .expect("bad_cases directory")
-        .map(|e| e.expect("entry").path())
-        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
-        .collect();
-    names.sort();
-    assert!(names.len() >= 20, "only {} bad cases", names.len());
+    let names = golden_cases("bad_cases", 20);
     let mut failures = Vec::new();
     for case in &names {
         let text = std::fs::read_to_string(case).expect("bad case");
@@ -300,14 +305,7 @@ fn an_unreadable_file_is_named_with_its_reason_once() {
 /// warnings `run` prints (each of which must name the case file).
 #[test]
 fn scene_cases_fail_or_warn_with_the_expected_message() {
-    let dir = golden().join("scene_cases");
-    let mut names: Vec<PathBuf> = std::fs::read_dir(&dir)
-        .expect("scene_cases directory")
-        .map(|e| e.expect("entry").path())
-        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
-        .collect();
-    names.sort();
-    assert!(names.len() >= 4, "only {} scene cases", names.len());
+    let names = golden_cases("scene_cases", 4);
     let mut failures = Vec::new();
     for case in &names {
         let expected = std::fs::read_to_string(case.with_extension("expected")).expect("expected");

@@ -31,3 +31,42 @@ pub fn material(name: &str, e: f64, nu: f64, rho: f64) -> String {
 pub fn interaction(a: &str, b: &str, e: f64, mu: f64) -> String {
     format!("[[interaction]]\nmaterials = [\"{a}\", \"{b}\"]\ncoefficientRestitution = {e}\ncoefficientFriction = {mu}\n")
 }
+
+/// `cases/<name>.toml` with the lines that start with an edit's key replaced by its line,
+/// and the meshes referred to by absolute path (so the text runs from any directory).
+pub fn edited_case(name: &str, edits: &[(&str, &str)]) -> String {
+    let meshes = std::fs::canonicalize("meshes").unwrap();
+    let text = std::fs::read_to_string(format!("cases/{name}.toml")).unwrap();
+    let mut out = String::new();
+    for line in text.lines() {
+        match edits.iter().find(|(key, _)| line.starts_with(key)) {
+            Some((_, new)) => out.push_str(new),
+            None => out.push_str(&line.replace("../meshes/", &format!("{}/", meshes.display()))),
+        }
+        out.push('\n');
+    }
+    out
+}
+
+/// Run a case text written to `dir/case.toml` through the run driver into `dir/out`
+/// (quiet; overwriting unless it is a restart); the scene and the summary.
+pub fn run_text(
+    dir: &std::path::Path,
+    text: &str,
+    restart: bool,
+    stop: bool,
+) -> (Scene, thermogran::driver::RunSummary) {
+    let path = dir.join("case.toml");
+    std::fs::write(&path, text).unwrap();
+    let case = thermogran::case::parse_case(text, &path).unwrap_or_else(|e| panic!("{e}"));
+    let scene = build_scene(case).unwrap_or_else(|e| panic!("{e}"));
+    let opts = thermogran::driver::RunOptions {
+        output: Some(dir.join("out")),
+        overwrite: !restart,
+        quiet: true,
+        restart,
+    };
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(stop));
+    let sum = thermogran::driver::run(&scene, &opts, stop).unwrap_or_else(|e| panic!("{e}"));
+    (scene, sum)
+}

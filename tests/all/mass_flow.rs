@@ -1,22 +1,9 @@
 //! Status quantities of what leaves and what the walls receive: `removed_mass`,
 //! `mass_flow_rate` (over the last status interval) and `mesh:<id>:heat`.
 
-use std::sync::atomic::AtomicBool;
-use std::sync::Arc;
-
 fn run_case(name: &str, text: &str) -> (std::path::PathBuf, thermogran::setup::Scene) {
     let dir = crate::common::scratch(name);
-    let path = dir.join("case.toml");
-    std::fs::write(&path, text).unwrap();
-    let scene = thermogran::setup::build_scene(thermogran::case::parse_case(text, &path).unwrap())
-        .unwrap();
-    let opts = thermogran::driver::RunOptions {
-        output: Some(dir.join("out")),
-        overwrite: true,
-        quiet: true,
-        restart: false,
-    };
-    thermogran::driver::run(&scene, &opts, Arc::new(AtomicBool::new(false))).unwrap();
+    let (scene, _) = crate::common::run_text(&dir, text, false, false);
     (dir.join("out"), scene)
 }
 
@@ -119,25 +106,15 @@ fn removed_mass_is_the_sum_of_the_removed_masses_and_the_rate_integrates_to_it()
 /// once it is removed.
 #[test]
 fn mesh_heat_splits_the_wall_heat_per_mesh() {
-    let meshes = std::fs::canonicalize("meshes").unwrap();
-    let text: String = std::fs::read_to_string("cases/hopper_short.toml")
-        .unwrap()
-        .lines()
-        .map(|l| {
-            let l = if l.starts_with("end_time") {
-                "end_time = 0.2".to_string()
-            } else if l.starts_with("count") {
-                "count = 200".to_string()
-            } else if l.starts_with("remove_at") {
-                "remove_at = 0.16".to_string()
-            } else if l.starts_with("probes") {
-                "probes = [1]".to_string()
-            } else {
-                l.replace("../meshes/", &format!("{}/", meshes.display()))
-            };
-            l + "\n"
-        })
-        .collect();
+    let text = crate::common::edited_case(
+        "hopper_short",
+        &[
+            ("end_time", "end_time = 0.2"),
+            ("count", "count = 200"),
+            ("remove_at", "remove_at = 0.16"),
+            ("probes", "probes = [1]"),
+        ],
+    );
     let text = text.replace(
         "status = [\n",
         "status = [\"mesh:hopper:heat\", \"mesh:gate:heat\",\n",

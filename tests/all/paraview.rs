@@ -5,8 +5,6 @@
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
-use std::sync::atomic::AtomicBool;
-use std::sync::Arc;
 
 fn found(program: &str) -> bool {
     Command::new(program)
@@ -28,27 +26,16 @@ fn python_with_h5py() -> Option<PathBuf> {
 /// The short hopper made tiny: 100 spheres for 0.03 s, the gate removed at 0.02 s (so
 /// one mesh's frames stop early), surface heating tracked, the hopper's wall field on.
 fn tiny_hopper() -> String {
-    let meshes = std::fs::canonicalize("meshes").unwrap();
-    std::fs::read_to_string("cases/hopper_short.toml")
-        .unwrap()
-        .lines()
-        .map(|l| {
-            if l.starts_with("end_time") {
-                "end_time = 0.03".to_string()
-            } else if l.starts_with("count") {
-                "count = 100".to_string()
-            } else if l.starts_with("remove_at") {
-                "remove_at = 0.02".to_string()
-            } else if l.starts_with("every") {
-                "every = 0.005".to_string()
-            } else if l.starts_with("probes") {
-                "probes = [1]".to_string()
-            } else {
-                l.replace("../meshes/", &format!("{}/", meshes.display()))
-            }
-        })
-        .collect::<Vec<_>>()
-        .join("\n")
+    crate::common::edited_case(
+        "hopper_short",
+        &[
+            ("end_time", "end_time = 0.03"),
+            ("count", "count = 100"),
+            ("remove_at", "remove_at = 0.02"),
+            ("every", "every = 0.005"),
+            ("probes", "probes = [1]"),
+        ],
+    )
 }
 
 #[test]
@@ -72,20 +59,8 @@ fn paraview_default_reader_reads_every_array_of_every_frame() {
         return;
     };
     let dir = crate::common::scratch("paraview");
-    let text = tiny_hopper();
-    let path = dir.join("case.toml");
-    std::fs::write(&path, &text).unwrap();
-    let scene =
-        thermogran::setup::build_scene(thermogran::case::parse_case(&text, &path).unwrap())
-            .unwrap();
+    crate::common::run_text(&dir, &tiny_hopper(), false, false);
     let out = dir.join("out");
-    let opts = thermogran::driver::RunOptions {
-        output: Some(out.clone()),
-        overwrite: true,
-        quiet: true,
-        restart: false,
-    };
-    thermogran::driver::run(&scene, &opts, Arc::new(AtomicBool::new(false))).unwrap();
     let json = dir.join("paraview.json");
     let dump = Command::new("pvpython")
         .arg("tests/check_paraview.py")

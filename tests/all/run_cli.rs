@@ -4,9 +4,6 @@
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
-use std::sync::atomic::AtomicBool;
-use std::sync::Arc;
-use thermogran::driver::{run, RunOptions};
 
 fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_thermogran"))
@@ -119,17 +116,7 @@ fn ctrl_c_exits_130() {
 }
 
 fn run_case(dir: &Path, text: &str, restart: bool, stop: bool) -> thermogran::driver::RunSummary {
-    let path = dir.join("case.toml");
-    std::fs::write(&path, text).unwrap();
-    let scene = thermogran::setup::build_scene(thermogran::case::parse_case(text, &path).unwrap())
-        .unwrap();
-    let opts = RunOptions {
-        output: Some(dir.join("out")),
-        overwrite: !restart,
-        quiet: true,
-        restart,
-    };
-    run(&scene, &opts, Arc::new(AtomicBool::new(stop))).unwrap()
+    crate::common::run_text(dir, text, restart, stop).1
 }
 
 /// A run stopped between status times writes a row for the moment it stopped; a restart
