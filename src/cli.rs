@@ -1,4 +1,5 @@
-//! The command line (DESIGN.md §4): `run`, `check`, `mesh-info`, `make-meshes`, `bench`.
+//! The command line: `run`, `check`, `mesh-info`, `map`, `plot`, `make-meshes`, `bench`,
+//! `study`.
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -58,6 +59,20 @@ pub enum Command {
         #[arg(long, default_value_t = 1200)]
         width: u32,
         #[arg(long, default_value_t = 800)]
+        height: u32,
+    },
+    /// Plot status quantities of a run against time (PNG); default: temperatures, heat to
+    /// particles and walls, removed mass, kinetic energy.
+    Plot {
+        /// The run's output directory (or its result.h5).
+        result: PathBuf,
+        /// Status quantities, one panel each (default: the standard panels).
+        quantities: Vec<String>,
+        #[arg(short = 'o', long = "output")]
+        output: PathBuf,
+        #[arg(long, default_value_t = 1400)]
+        width: u32,
+        #[arg(long, default_value_t = 1000)]
         height: u32,
     },
     /// Write the project meshes (hopper, gate, drum) into DIR.

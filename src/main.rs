@@ -107,11 +107,7 @@ fn real_main(cli: Cli) -> Result<()> {
             width,
             height,
         } => {
-            let file = if result.is_dir() {
-                result.join(thermogran::output::RESULT_FILE)
-            } else {
-                result
-            };
+            let file = result_file(result);
             let frame = match frame.as_str() {
                 "last" => None,
                 n => Some(n.parse::<usize>().with_context(|| {
@@ -142,6 +138,38 @@ fn real_main(cli: Cli) -> Result<()> {
                 quantity,
                 m.min,
                 m.max
+            ));
+            Ok(())
+        }
+        Command::Plot {
+            result,
+            quantities,
+            output,
+            width,
+            height,
+        } => {
+            let file = result_file(result);
+            let series = thermogran::output::read_status(&file)?;
+            let title = format!("{}: status against time", file.display());
+            let info = thermogran::post::plot::render_plot(
+                &series,
+                &quantities,
+                &title,
+                (width, height),
+                &output,
+            )?;
+            for m in &info.missing {
+                eprintln!("note: no panel for {m}: not in the run's [output] status");
+            }
+            say(format!(
+                "wrote {} ({} panels: {})",
+                output.display(),
+                info.panels.len(),
+                info.panels
+                    .iter()
+                    .map(|p| p.title.as_str())
+                    .collect::<Vec<_>>()
+                    .join("; ")
             ));
             Ok(())
         }
@@ -192,6 +220,15 @@ fn real_main(cli: Cli) -> Result<()> {
             }
             Ok(())
         }
+    }
+}
+
+/// A run's output directory stands for its result.h5.
+fn result_file(result: std::path::PathBuf) -> std::path::PathBuf {
+    if result.is_dir() {
+        result.join(thermogran::output::RESULT_FILE)
+    } else {
+        result
     }
 }
 

@@ -822,6 +822,35 @@ fn scan_file(path: &Path) -> Result<Scan, OutputError> {
     })
 }
 
+/// One status quantity's time series, as written by [`ResultWriter::write_status`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct StatusSeries {
+    pub name: String,
+    pub units: String,
+    pub values: Vec<f64>,
+}
+
+/// The status time series of a result file (`/status/<name>`), in name order.
+pub fn read_status(path: &Path) -> Result<Vec<StatusSeries>, OutputError> {
+    let file = open_read(path)?;
+    let e = h5err(path);
+    let mut out = Vec::new();
+    for name in file.group("status").and_then(|g| g.datasets()).map_err(&e)? {
+        let p = format!("status/{name}");
+        let (_, values) = read_f64(&file, &p, path)?;
+        let units = match file.dataset(&p).and_then(|d| d.attrs()).map_err(&e)?.get("units") {
+            Some(AttrValue::VarLenString(u)) | Some(AttrValue::String(u)) => u.clone(),
+            _ => String::new(),
+        };
+        out.push(StatusSeries {
+            name,
+            units,
+            values,
+        });
+    }
+    Ok(out)
+}
+
 /// Reader for post-processing (the map command): the per-frame wall data of one mesh.
 #[derive(Debug, Clone, PartialEq)]
 pub struct WallSeries {

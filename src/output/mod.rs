@@ -12,7 +12,7 @@ mod xdmf;
 
 pub use self::xdmf::{HEAT_RECEIVED_NAMES, SURFACE_HEATING_NAMES, WALL_TEMPERATURE};
 pub use self::hdf5::{
-    list_meshes, read_wall_frame, read_wall_info, OutputError, ParticleFrame, ResultWriter,
+    list_meshes, read_status, read_wall_frame, read_wall_info, OutputError, StatusSeries, ParticleFrame, ResultWriter,
     WallFrame, WallGeometry, WallSeries, FORMAT_VERSION, PARTICLES_XDMF, RESULT_FILE, WALLS_XDMF,
 };
 pub mod checkpoint;

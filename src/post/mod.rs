@@ -1,3 +1,4 @@
 //! stage: post — rendering results.
 
 pub mod map;
+pub mod plot;

@@ -12,6 +12,7 @@ mod mesh_contacts;
 mod mesh_doctor;
 mod output_h5;
 mod paraview;
+mod plot_png;
 mod restart;
 mod run_cli;
 mod run_output;
