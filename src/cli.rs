@@ -54,6 +54,16 @@ pub enum Command {
         /// Frame index of this mesh, or "last".
         #[arg(long, default_value = "last")]
         frame: String,
+        /// With --quantity temperature: the rise above each triangle's temperature in
+        /// the first frame (the initial temperature), in K.
+        #[arg(long)]
+        rise: bool,
+        /// auto (unrolled for a drum or cone, else a projection) | top | front | side
+        /// (projections seen from +z, -y, +x; nearer triangles hide farther ones) |
+        /// unrolled-x | unrolled-y | unrolled-z (about that axis through the mesh's
+        /// bounding-box centre; the axial position is the world coordinate)
+        #[arg(long, default_value = "auto")]
+        view: String,
         #[arg(short = 'o', long = "output")]
         output: PathBuf,
         #[arg(long, default_value_t = 1200)]

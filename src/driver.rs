@@ -83,7 +83,7 @@ fn mass_flow_rate(sim: &Simulation, every: u64) -> f64 {
     if s == 0 {
         return 0.0;
     }
-    let prev = if s % every == 0 { s - every } else { s / every * every };
+    let prev = if s.is_multiple_of(every) { s - every } else { s / every * every };
     // removals are recorded in step order
     let mass: f64 = sim
         .removed

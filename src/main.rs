@@ -103,6 +103,8 @@ fn real_main(cli: Cli) -> Result<()> {
             mesh,
             quantity,
             frame,
+            rise,
+            view,
             output,
             width,
             height,
@@ -115,17 +117,34 @@ fn real_main(cli: Cli) -> Result<()> {
                 })?),
             };
             let info = thermogran::output::read_wall_info(&file, &mesh)?;
-            let (time, vertices, values) =
+            let (time, vertices, mut values) =
                 thermogran::output::read_wall_frame(&file, &mesh, &quantity, frame)?;
+            let mut label = quantity.clone();
+            if rise {
+                if quantity != "temperature" {
+                    anyhow::bail!("--rise: only with --quantity temperature (found {quantity})");
+                }
+                let (_, _, initial) =
+                    thermogran::output::read_wall_frame(&file, &mesh, &quantity, Some(0))?;
+                values.iter_mut().zip(&initial).for_each(|(v, t0)| *v -= t0);
+                label = "temperature rise".into();
+            }
+            if values.iter().any(|v| v.is_nan()) {
+                anyhow::bail!(
+                    "{}: mesh `{mesh}` has no {quantity} field (NaN): its temperature is tracked only with `heat_transfer` in its [[mesh]]",
+                    file.display()
+                );
+            }
+            let view = map_view(&view, &vertices)?;
             let req = thermogran::post::map::MapRequest {
                 vertices: &vertices,
                 triangles: &info.triangles,
                 values: &values,
-                quantity: &quantity,
+                quantity: &label,
                 units: thermogran::output::wall_quantity_unit(&quantity),
                 mesh_id: &mesh,
                 time,
-                view: thermogran::post::map::View::Auto,
+                view,
                 width,
                 height,
                 range: None,
@@ -135,10 +154,16 @@ fn real_main(cli: Cli) -> Result<()> {
                 "wrote {} ({}; {} {:.6e} .. {:.6e})",
                 output.display(),
                 m.view_used,
-                quantity,
+                label,
                 m.min,
                 m.max
             ));
+            if m.edge_on_triangles > 0 {
+                eprintln!(
+                    "note: {} triangles are seen edge-on in this view (not visible): try another --view",
+                    m.edge_on_triangles
+                );
+            }
             Ok(())
         }
         Command::Plot {
@@ -221,6 +246,41 @@ fn real_main(cli: Cli) -> Result<()> {
             Ok(())
         }
     }
+}
+
+/// The `map --view` choice as a view of the mesh with these vertices.
+fn map_view(view: &str, vertices: &[[f64; 3]]) -> Result<thermogran::post::map::View> {
+    use thermogran::post::map::View;
+    let ortho = |normal: [f64; 3]| View::Orthographic { normal };
+    let centre = || {
+        let mut lo = [f64::INFINITY; 3];
+        let mut hi = [f64::NEG_INFINITY; 3];
+        for v in vertices {
+            for k in 0..3 {
+                lo[k] = lo[k].min(v[k]);
+                hi[k] = hi[k].max(v[k]);
+            }
+        }
+        [0, 1, 2].map(|k| 0.5 * (lo[k] + hi[k]))
+    };
+    Ok(match view {
+        "auto" => View::Auto,
+        "top" => ortho([0.0, 0.0, 1.0]),
+        "front" => ortho([0.0, 1.0, 0.0]),
+        "side" => ortho([1.0, 0.0, 0.0]),
+        "unrolled-x" | "unrolled-y" | "unrolled-z" => {
+            let k = (view.as_bytes()[9] - b'x') as usize;
+            let mut axis = [0.0; 3];
+            axis[k] = 1.0;
+            // through the box centre; the axial position is the world coordinate
+            let mut origin = centre();
+            origin[k] = 0.0;
+            View::Unrolled { axis, origin }
+        }
+        other => anyhow::bail!(
+            "--view: \"{other}\" is not a view; choose auto, top, front, side, unrolled-x, unrolled-y or unrolled-z"
+        ),
+    })
 }
 
 /// A run's output directory stands for its result.h5.

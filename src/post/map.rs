@@ -122,6 +122,9 @@ pub struct MapInfo {
     pub bar_area: PixelRect,
     /// Triangles not drawn (end caps in the unrolled view).
     pub hidden_triangles: usize,
+    /// Triangles seen (nearly) edge-on in an orthographic view (|n·view| below
+    /// [`EDGE_ON_COS`]): drawn, but as slivers, so their values cannot be seen.
+    pub edge_on_triangles: usize,
     // plotters' pixel limits of the axes: x (left, right), y (bottom, top)
     px_x: (i32, i32),
     px_y: (i32, i32),
@@ -200,6 +203,9 @@ const MIN_H: u32 = 150;
 const MAX_SIDE: u32 = 16384;
 /// |n·axis| at and above which a triangle is an end cap (not part of the mantle).
 const CAP_COS: f64 = 0.9;
+/// |n·view direction| below which a triangle is seen edge-on in an orthographic view
+/// (within about 6° of parallel to the line of sight).
+pub const EDGE_ON_COS: f64 = 0.1;
 
 /// Viridis, t in 0..1 (clamped; NaN → 0) → sRGB, linear interpolation between control
 /// points.
@@ -286,6 +292,7 @@ pub fn render_map(req: &MapRequest, out: &Path) -> Result<MapInfo, MapError> {
     // Polygons in map coordinates, with the triangle index, in drawing order.
     let mut polys: Vec<(usize, Vec<(f64, f64)>)> = Vec::with_capacity(req.triangles.len());
     let mut hidden = 0usize;
+    let mut edge_on = 0usize;
     match &proj {
         Projection::Unrolled { a, .. } => {
             for t in 0..req.triangles.len() {
@@ -305,7 +312,8 @@ pub fn render_map(req: &MapRequest, out: &Path) -> Result<MapInfo, MapError> {
                 polys.push((t, clip_x(&pts, -180.0, 180.0)));
             }
         }
-        Projection::Ortho { toward, .. } => {
+        Projection::Ortho { toward, n, .. } => {
+            edge_on = geom.normals.iter().filter(|m| m.dot(n).abs() < EDGE_ON_COS).count();
             let mut order: Vec<usize> = (0..req.triangles.len()).collect();
             let depth: Vec<f64> = geom.centroids.iter().map(|c| c.dot(toward)).collect();
             order.sort_by(|&i, &j| depth[i].total_cmp(&depth[j]));
@@ -359,6 +367,7 @@ pub fn render_map(req: &MapRequest, out: &Path) -> Result<MapInfo, MapError> {
         xr,
         yr,
         hidden,
+        edge_on,
     };
     let drawn = ctx.draw(out).map_err(|message| MapError::Render {
         path: path(),
@@ -377,6 +386,7 @@ pub fn render_map(req: &MapRequest, out: &Path) -> Result<MapInfo, MapError> {
         plot_area: drawn.plot_area,
         bar_area: drawn.bar_area,
         hidden_triangles: hidden,
+        edge_on_triangles: edge_on,
         px_x: drawn.px_x,
         px_y: drawn.px_y,
         proj,
@@ -626,9 +636,14 @@ impl Projection {
 
     fn labels(&self) -> (String, String) {
         match self {
-            Projection::Unrolled { .. } => (
-                "angle about axis [deg]".to_string(),
-                "axial position [m]".to_string(),
+            Projection::Unrolled { a, e1, e2, .. } => (
+                format!(
+                    "angle about {} [deg]: 0 along {}, +90 along {}",
+                    fmt_vec(a),
+                    fmt_vec(e1),
+                    fmt_vec(e2)
+                ),
+                format!("axial position along {} [m]", fmt_vec(a)),
             ),
             Projection::Ortho { labels, .. } => labels.clone(),
         }
@@ -860,6 +875,7 @@ struct DrawCtx<'a> {
     xr: (f64, f64),
     yr: (f64, f64),
     hidden: usize,
+    edge_on: usize,
 }
 
 struct Drawn {
@@ -1115,12 +1131,23 @@ impl DrawCtx<'_> {
             .draw(&Rectangle::new([(0, 0), (sw - 1, sh - 1)], frame))
             .map_err(|x| e(&x))?;
 
-        if self.hidden > 0 {
-            let note = format!(
+        let plural = |n: usize| if n == 1 { "" } else { "s" };
+        let note = if self.hidden > 0 {
+            Some(format!(
                 "{} end-cap triangle{} (normal along the axis) not shown",
                 self.hidden,
-                if self.hidden == 1 { "" } else { "s" }
-            );
+                plural(self.hidden)
+            ))
+        } else if self.edge_on > 0 {
+            Some(format!(
+                "{} triangle{} seen edge-on (walls parallel to the view) not visible: see them with another --view",
+                self.edge_on,
+                plural(self.edge_on)
+            ))
+        } else {
+            None
+        };
+        if let Some(note) = note {
             root.draw_text(
                 &note,
                 &font(12.0).color(&RGBColor(90, 90, 90)),

@@ -457,3 +457,45 @@ fn auto_finds_a_tilted_cone_and_rejects_a_cube() {
         info.view_used
     );
 }
+
+/// An open box (floor and four side walls, two triangles each) seen from the top: the
+/// side walls are edge-on, counted and noted; seen from the front, the floor and the two
+/// walls along x are edge-on instead. The unrolled label says where the angle starts
+/// and which way it grows.
+#[test]
+fn edge_on_walls_are_counted_and_noted() {
+    let c = |x: f64, y: f64, z: f64| [x, y, z];
+    let v = vec![
+        c(0.0, 0.0, 0.0),
+        c(1.0, 0.0, 0.0),
+        c(1.0, 1.0, 0.0),
+        c(0.0, 1.0, 0.0),
+        c(0.0, 0.0, 1.0),
+        c(1.0, 0.0, 1.0),
+        c(1.0, 1.0, 1.0),
+        c(0.0, 1.0, 1.0),
+    ];
+    let t: Vec<[u32; 3]> = vec![
+        [0, 1, 2], [0, 2, 3], // floor z = 0
+        [0, 1, 5], [0, 5, 4], // y = 0
+        [3, 2, 6], [3, 6, 7], // y = 1
+        [0, 3, 7], [0, 7, 4], // x = 0
+        [1, 2, 6], [1, 6, 5], // x = 1
+    ];
+    let values: Vec<f64> = (0..t.len()).map(|k| k as f64).collect();
+    let mut req = request(&v, &t, &values, View::Orthographic { normal: [0.0, 0.0, 1.0] });
+    let png = out("open_box_top.png");
+    let top = render_map(&req, &png).unwrap();
+    assert_eq!(top.edge_on_triangles, 8, "the four side walls");
+    // the note is drawn in the bottom strip: dark-grey text pixels there
+    let img = image::open(&png).unwrap().to_rgb8();
+    let (w, h) = img.dimensions();
+    let grey = (0..w)
+        .flat_map(|x| (h - 30..h).map(move |y| (x, y)))
+        .filter(|&(x, y)| close(img.get_pixel(x, y).0, [90, 90, 90], 40))
+        .count();
+    assert!(grey > 50, "no note below the map ({grey} pixels)");
+    req.view = View::Orthographic { normal: [0.0, 1.0, 0.0] };
+    let front = render_map(&req, &out("open_box_front.png")).unwrap();
+    assert_eq!(front.edge_on_triangles, 6, "the floor and the walls x = 0, x = 1");
+}

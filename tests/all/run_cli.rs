@@ -169,3 +169,52 @@ fn the_last_frame_is_at_end_time() {
     assert!((times[2] - 2.0 * times[1]).abs() <= 1e-12, "{times:?}");
     assert!(times[3] - times[2] < times[1], "{times:?}");
 }
+
+/// `map --rise`: the temperature above the first frame's. At frame 0 it is 0 on every
+/// triangle; at the end of a short hopper run (heating only: no outside cooling, no
+/// conduction in the wall) it is never negative and somewhere positive. `--view` takes
+/// the named views and refuses others, listing them.
+#[test]
+fn map_rise_and_view_choices() {
+    let dir = scratch("map-rise");
+    let text = crate::common::edited_case(
+        "hopper_short",
+        &[
+            ("end_time", "end_time = 0.1"),
+            ("count", "count = 300"),
+            ("probes", "probes = [1]"),
+        ],
+    );
+    crate::common::run_text(&dir, &text, false, false);
+    let map = |extra: &[&str]| {
+        let o = bin()
+            .args(["map"])
+            .arg(dir.join("out"))
+            .args(["--mesh", "hopper", "-o"])
+            .arg(dir.join("m.png"))
+            .args(extra)
+            .output()
+            .unwrap();
+        (o.status.code(), String::from_utf8_lossy(&o.stdout).into_owned(), stderr(&o))
+    };
+    // "wrote … (view; temperature rise MIN .. MAX)"
+    let range = |s: &str| -> (f64, f64) {
+        let r = s.rsplit("temperature rise ").next().unwrap().trim().trim_end_matches(')');
+        let (a, b) = r.split_once(" .. ").unwrap();
+        (a.parse().unwrap(), b.parse().unwrap())
+    };
+    let (code, first, e) = map(&["--rise", "--frame", "0"]);
+    assert_eq!(code, Some(0), "{e}");
+    assert_eq!(range(&first), (0.0, 0.0), "{first}");
+    let (code, last, e) = map(&["--rise", "--view", "side"]);
+    assert_eq!(code, Some(0), "{e}");
+    assert!(last.contains("orthographic along (1, 0, 0)"), "{last}");
+    let (lo, hi) = range(&last);
+    assert!(lo >= 0.0 && hi > 0.0, "{last}");
+    let (code, _, e) = map(&["--view", "isometric"]);
+    assert_eq!(code, Some(1));
+    assert!(e.contains("\"isometric\" is not a view") && e.contains("unrolled-z"), "{e}");
+    let (code, _, e) = map(&["--rise", "--quantity", "heat_flux"]);
+    assert_eq!(code, Some(1));
+    assert!(e.contains("--rise: only with --quantity temperature"), "{e}");
+}
