@@ -13,6 +13,7 @@ mod mesh_doctor;
 mod output_h5;
 mod paraview;
 mod plot_png;
+mod readme_numbers;
 mod restart;
 mod run_cli;
 mod run_output;
