@@ -16,6 +16,7 @@ pub mod cli;
 pub mod contact;
 pub mod driver;
 pub mod error;
+pub mod fuzz_entry;
 pub mod heat;
 pub mod integrate;
 pub mod laws;

@@ -4,6 +4,7 @@ mod chung_ooi;
 mod common;
 mod determinism;
 mod domain_exit;
+mod fuzz_corpus;
 mod hard_cases;
 mod heating;
 mod map_png;
