@@ -1,4 +1,5 @@
-//! The command line (DESIGN.md §4): `run`, `check`, `mesh-info`, `make-meshes`, `bench`.
+//! The command line: `run`, `check`, `mesh-info`, `map`, `plot`, `make-meshes`, `bench`,
+//! `study`.
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -22,8 +23,8 @@ pub enum Command {
         /// Output directory (default: the case's [output] directory).
         #[arg(long)]
         output: Option<PathBuf>,
-        /// Worker threads (default: all cores). Results are identical for any count.
-        #[arg(long)]
+        /// Worker threads, at least 1 (default: all cores). Results are identical for any count.
+        #[arg(long, value_parser = thread_count)]
         threads: Option<usize>,
         /// Replace the output of an earlier run in the same directory.
         #[arg(long)]
@@ -53,11 +54,35 @@ pub enum Command {
         /// Frame index of this mesh, or "last".
         #[arg(long, default_value = "last")]
         frame: String,
+        /// With --quantity temperature: the rise above each triangle's temperature in
+        /// the first frame (the initial temperature), in K.
+        #[arg(long)]
+        rise: bool,
+        /// auto (unrolled for a drum or cone, else a projection) | top | front | side
+        /// (projections seen from +z, -y, +x; nearer triangles hide farther ones) |
+        /// unrolled-x | unrolled-y | unrolled-z (about that axis through the mesh's
+        /// bounding-box centre; the axial position is the world coordinate)
+        #[arg(long, default_value = "auto")]
+        view: String,
         #[arg(short = 'o', long = "output")]
         output: PathBuf,
         #[arg(long, default_value_t = 1200)]
         width: u32,
         #[arg(long, default_value_t = 800)]
+        height: u32,
+    },
+    /// Plot status quantities of a run against time (PNG); default: temperatures, heat to
+    /// particles and walls, removed mass, kinetic energy.
+    Plot {
+        /// The run's output directory (or its result.h5).
+        result: PathBuf,
+        /// Status quantities, one panel each (default: the standard panels).
+        quantities: Vec<String>,
+        #[arg(short = 'o', long = "output")]
+        output: PathBuf,
+        #[arg(long, default_value_t = 1400)]
+        width: u32,
+        #[arg(long, default_value_t = 1000)]
         height: u32,
     },
     /// Write the project meshes (hopper, gate, drum) into DIR.
@@ -84,4 +109,14 @@ pub enum Command {
     },
     /// Accuracy against cost of the numerical settings; cost of the thermal effects.
     Study(crate::study::StudyArgs),
+}
+
+/// `--threads`: a whole number of at least 1 (0 would mean "all cores" to the thread pool,
+/// which is what leaving the option out already says).
+fn thread_count(s: &str) -> Result<usize, String> {
+    match s.trim().parse::<usize>() {
+        Ok(0) => Err("must be at least 1 (worker threads; leave --threads out to use all cores)".into()),
+        Ok(n) => Ok(n),
+        Err(_) => Err(format!("must be a whole number of worker threads, at least 1 (found \"{s}\")")),
+    }
 }

@@ -65,10 +65,38 @@ struct Rows {
     written_removed: usize,
     /// Step of the last row written.
     last_step: Option<u64>,
+    /// Steps between status rows.
+    status_every: u64,
+}
+
+/// An output interval in steps (at least one).
+fn steps_of(interval: f64, dt: f64) -> u64 {
+    ((interval / dt).round() as u64).max(1)
+}
+
+/// The mass that left the domain since the previous status row over the time since it
+/// (kg/s; 0 at the first row). Status rows fall every `every` steps, and at the end or a
+/// stop between them (a row a restart drops): the previous row is the last step of the
+/// grid before this one.
+fn mass_flow_rate(sim: &Simulation, every: u64) -> f64 {
+    let s = sim.step;
+    if s == 0 {
+        return 0.0;
+    }
+    let prev = if s.is_multiple_of(every) { s - every } else { s / every * every };
+    // removals are recorded in step order
+    let mass: f64 = sim
+        .removed
+        .iter()
+        .rev()
+        .take_while(|r| r.step > prev)
+        .map(|r| r.mass)
+        .sum();
+    mass / ((s - prev) as f64 * sim.dt())
 }
 
 impl Rows {
-    const REMOVED_HEADER: &'static str = "time,step,id,x,y,z,vx,vy,vz";
+    const REMOVED_HEADER: &'static str = "time,step,id,x,y,z,vx,vy,vz,mass";
 
     fn create(dir: &std::path::Path, scene: &Scene, sim: &Simulation) -> Result<Rows> {
         let names = scene.output.status.clone();
@@ -92,6 +120,7 @@ impl Rows {
             rows: Vec::new(),
             written_removed: 0,
             last_step: None,
+            status_every: steps_of(scene.output.status_every, sim.dt()),
         })
     }
 
@@ -111,6 +140,7 @@ impl Rows {
             rows: ck.rows.clone(),
             written_removed: ck.written_removed,
             last_step: Some(ck.sim.step),
+            status_every: steps_of(scene.output.status_every, scene.dt),
         })
     }
 
@@ -121,7 +151,10 @@ impl Rows {
             return Ok(None);
         }
         self.last_step = Some(sim.step);
-        let row = status_row(sim, &self.names);
+        let mut row = status_row(sim, &self.names);
+        if let Some(i) = self.names.iter().position(|n| n == "mass_flow_rate") {
+            row[i] = mass_flow_rate(sim, self.status_every);
+        }
         self.status.line(&fmt_row(&self.names, &row))?;
         self.rows.push(row.clone());
         if let Some(pr) = self.probes.as_mut() {
@@ -133,7 +166,7 @@ impl Rows {
             let n = crate::output::csv::fmt_number;
             let (x, v) = (r.x, r.v);
             self.removed.line(&format!(
-                "{},{},{},{},{},{},{},{},{}",
+                "{},{},{},{},{},{},{},{},{},{}",
                 n(r.time),
                 r.step,
                 r.id,
@@ -142,7 +175,8 @@ impl Rows {
                 n(x.z),
                 n(v.x),
                 n(v.y),
-                n(v.z)
+                n(v.z),
+                n(r.mass)
             ))?;
         }
         self.written_removed = sim.removed.len();
@@ -188,12 +222,44 @@ fn save(
     checkpoint::write(dir, &ck).map_err(|e| Error::Output(e.to_string()))
 }
 
+/// The scene's warnings, each naming the case file; with `doctor`, also the mesh doctor's
+/// warnings about each mesh (e.g. a mesh in millimetres), naming its `mesh[i].file` key.
+pub fn warnings(scene: &Scene, doctor: bool) -> Vec<String> {
+    let case = scene.case.path.display();
+    let mut all: Vec<String> = scene.warnings.iter().map(|w| format!("{case}: {w}")).collect();
+    if doctor {
+        for (k, r) in scene.mesh_reports.iter().enumerate() {
+            for w in &r.warnings {
+                all.push(format!("{case}: `mesh[{k}].file` ({}): {w}", r.file.display()));
+            }
+        }
+    }
+    all
+}
+
+/// Estimated time to the end from the mean speed of this invocation so far (steps done
+/// since `first` over the time elapsed): steady from the start, unlike a recent-rate
+/// estimate that the first, cheap steps throw off. `None` until there is a measure.
+fn eta_seconds(first: u64, pos: u64, len: u64, elapsed: f64) -> Option<f64> {
+    let done = pos.saturating_sub(first);
+    if done == 0 || elapsed < 0.5 {
+        return None;
+    }
+    Some(elapsed * len.saturating_sub(pos) as f64 / done as f64)
+}
+
 /// Run a scene to its end time, writing the outputs into the output directory.
 pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<RunSummary> {
     let dir = opts
         .output
         .clone()
         .unwrap_or_else(|| scene.output.directory.clone());
+    if dir.exists() && !dir.is_dir() {
+        return Err(Error::io(
+            &dir,
+            "is a file, not a directory: the output directory ([output] directory or --output) must be a directory or not exist yet",
+        ));
+    }
     let (mut sim, mut frames, mut out) = if opts.restart {
         resume(scene, &dir)?
     } else {
@@ -213,11 +279,11 @@ pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<Ru
         (sim, frames, out)
     };
     let dt = sim.dt();
-    let frame_every = ((scene.output.every / dt).round() as u64).max(1);
+    let frame_every = steps_of(scene.output.every, dt);
     let checkpoint_every = scene
         .output
         .checkpoint_every
-        .map(|c| ((c / dt).round() as u64).max(1))
+        .map(|c| steps_of(c, dt))
         .unwrap_or(frame_every);
     let total_steps = (scene.end_time / dt).round() as u64;
     if opts.restart && sim.step >= total_steps {
@@ -229,7 +295,7 @@ pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<Ru
             scene.end_time
         )));
     }
-    let status_every = ((scene.output.status_every / dt).round() as u64).max(1);
+    let status_every = steps_of(scene.output.status_every, dt);
     let terminal = std::io::stderr().is_terminal() && !opts.quiet;
     if !opts.quiet {
         // the plan first: a run whose step count is far off shows it at once
@@ -253,12 +319,32 @@ pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<Ru
     }
     let bar = if terminal {
         let b = ProgressBar::with_draw_target(Some(total_steps), ProgressDrawTarget::stderr());
+        let first = sim.step;
         b.set_style(
             ProgressStyle::with_template(
-                "{bar:40} {pos}/{len} steps  {elapsed_precise} ETA {eta_precise}  {msg}",
+                "{bar:40} {pos}/{len} steps  {elapsed_precise} ETA {mean_eta}  {msg}",
             )
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .with_key(
+                "mean_eta",
+                move |s: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+                    let eta = eta_seconds(
+                        first,
+                        s.pos(),
+                        s.len().unwrap_or(0),
+                        s.elapsed().as_secs_f64(),
+                    );
+                    let _ = match eta {
+                        Some(t) => {
+                            let t = t.round() as u64;
+                            write!(w, "{:02}:{:02}:{:02}", t / 3600, t / 60 % 60, t % 60)
+                        }
+                        None => write!(w, "--:--:--"),
+                    };
+                },
+            ),
         );
+        b.set_position(first);
         b
     } else {
         ProgressBar::hidden()
@@ -272,7 +358,6 @@ pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<Ru
             return Ok(());
         };
         if terminal {
-            bar.set_position(sim.step);
             bar.set_message(format!("{} particles", sim.particles.len()));
         } else if !opts.quiet {
             let line = out
@@ -312,12 +397,18 @@ pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<Ru
             failure = Some(e);
             break;
         }
+        bar.set_position(sim.step);
         let t_out = Instant::now();
         interrupted = stop.load(Ordering::Relaxed);
+        // the end of the run, or a stop, between output times gets a frame and a status
+        // row of its own, written after the checkpoint: a run continued from it drops
+        // them (as a run that never stopped has none there) and the checkpoint holds the
+        // state before the frame resets the walls' heat-flux tallies
+        let closing = sim.step == total_steps || interrupted;
         let (frame, status, checkpoint) = (
             sim.step % frame_every == 0,
-            sim.step % status_every == 0 || sim.step == total_steps || interrupted,
-            sim.step % checkpoint_every == 0,
+            sim.step % status_every == 0,
+            sim.step % checkpoint_every == 0 || closing,
         );
         if frame || status || checkpoint {
             // what is written holds only the particles in the domain
@@ -332,6 +423,12 @@ pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<Ru
         if checkpoint {
             save(&dir, scene, &sim, &mut frames, &mut out)?;
             saved_at = Some(sim.step);
+        }
+        if closing && !frame {
+            frames.write(&mut sim)?;
+        }
+        if closing && !status {
+            write_status(&sim, &mut out)?;
         }
         output_time += t_out.elapsed();
         if interrupted {

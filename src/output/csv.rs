@@ -16,6 +16,8 @@ pub fn unit_of(q: &str) -> &'static str {
         "time" => "s",
         q if COUNTS.contains(&q) => "1",
         "mean_temperature" | "max_temperature" => "K",
+        "removed_mass" => "kg",
+        "mass_flow_rate" => "kg/s",
         _ => "J",
     }
 }
