@@ -1,5 +1,5 @@
 //! Stage 5: time integration (velocity Verlet for translation and rotation) and the checks
-//! that stop a run before it goes wrong (DESIGN.md §1.8).
+//! that stop a run before it goes wrong (docs/physics.md#time-step).
 //!
 //! One step is `v += ½ dt F/m; ω += ½ dt τ/I; x += dt v` (first half-kick and drift), the
 //! forces (the pair stage leaves each particle's shares of the pairs it is the second body

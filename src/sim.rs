@@ -1,4 +1,4 @@
-//! `Simulation::step`: the stages of DESIGN.md §3 in order. The contact model is composed
+//! `Simulation::step`: the stages of docs/architecture.md#one-step in order. The contact model is composed
 //! once here from the case (one exhaustive `match` into the generic stages), so the
 //! per-contact loops contain only the effects the scene asks for.
 
@@ -118,7 +118,7 @@ pub struct Simulation {
     pub wall_model: ModelSpec,
     pub tally: HeatTally,
     /// Energy put into the contacts by the overlap dependence of the tangential stiffness
-    /// (J, cumulative; DESIGN.md §1.5): KE + PE + elastic + heat − this is conserved.
+    /// (J, cumulative; docs/physics.md#stiffness-work): KE + PE + elastic + heat − this is conserved.
     /// Summed only when `ctx.stiffness_work` is set (the case asks for it in its status
     /// quantities); zero otherwise.
     pub stiffness_work: f64,
@@ -886,7 +886,7 @@ impl Simulation {
         self.particles.id.iter().position(|&i| i == id)
     }
 
-    /// A status quantity by name (DESIGN.md §4, cases/README.md).
+    /// A status quantity by name (cases/README.md, docs/output.md).
     pub fn quantity(&self, name: &str) -> Option<f64> {
         let p = &self.particles;
         let th = p.thermal.as_ref();

@@ -1,4 +1,4 @@
-//! The raw case file: exactly what the user wrote (DESIGN.md §4).
+//! The raw case file: exactly what the user wrote (every key in cases/README.md).
 //!
 //! Every struct rejects unknown keys (`deny_unknown_fields`). Defaults are written in the
 //! doc comments here and in `cases/README.md`. Values are checked in [`super::validate`];

@@ -49,7 +49,7 @@ impl<const T: bool> HeatMode for Heated<T> {
 pub type ModeEnergies = [f64; 3];
 
 /// Energies one contact dissipated over the step, with the contact velocity `v_c` of the
-/// end of the step (velocity-Verlet work of the damping forces, DESIGN.md §1.5):
+/// end of the step (velocity-Verlet work of the damping forces, docs/physics.md#energy-consistency):
 /// normal damping `−F_nd (v_c · n) dt`, tangential damping `−F_td · v_c dt`, slip
 /// `μ|F_n| · slipped distance` (`e_slip`, from the force pass). A mode that is off
 /// (`heat_n`, `heat_t`: the seed's `heating_*` settings) is zero.

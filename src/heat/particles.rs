@@ -1,5 +1,5 @@
 //! Particle temperature update: `m c dT/dt = Σ Q_cond + Σ heating shares`, explicit, once per
-//! mechanical step, with the stability check `dt Σ h_c / (m c) < ½` (DESIGN.md §1.6, §1.8).
+//! mechanical step, with the stability check `dt Σ h_c / (m c) < ½` (docs/physics.md#particle-temperature, docs/physics.md#thermal-limits).
 
 use crate::particles::Particles;
 

@@ -1,4 +1,4 @@
-//! STL import (ASCII and binary) and the mesh doctor (DESIGN.md §2).
+//! STL import (ASCII and binary) and the mesh doctor (docs/physics.md#stl-import).
 //!
 //! INTERFACE (used by `setup`): keep these names and signatures.
 //!
@@ -7,7 +7,7 @@
 //! zero-area and duplicate triangles, edge statistics, bounding box, warnings).
 //! [`load_stl`] does all three.
 //!
-//! Format detection (DESIGN.md §6): a file is binary when its size is exactly
+//! Format detection (docs/physics.md#stl-import): a file is binary when its size is exactly
 //! `84 + 50 n`, with `n` the little-endian `u32` at byte 80, whatever its header says
 //! (binary headers that start with `solid` are common). Anything else must be ASCII
 //! STL: keywords are case-insensitive, `solid` and `endsolid` may carry a name or not,

@@ -1,5 +1,5 @@
 //! Mesh walls: STL import and doctor, topology (owned edges and vertices, flat patches),
-//! rigid motion, and the per-triangle wall thermal field (DESIGN.md §1.7, §2).
+//! rigid motion, and the per-triangle wall thermal field (docs/physics.md#wall-temperature-field, docs/physics.md#mesh-walls).
 pub mod generate;
 pub mod import;
 pub mod motion;

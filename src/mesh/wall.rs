@@ -1,5 +1,5 @@
 //! A mesh wall in the simulation: reference geometry, topology, BVH, motion, material and
-//! the per-triangle thermal field (DESIGN.md §1.7).
+//! the per-triangle thermal field (docs/physics.md#wall-temperature-field).
 
 use super::import::RawMesh;
 use super::motion::{Motion, Pose};

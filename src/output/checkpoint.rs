@@ -1,4 +1,4 @@
-//! Restart checkpoints (DESIGN.md §5): `checkpoint.bin` in the run's output directory holds
+//! Restart checkpoints (docs/architecture.md#checkpoint): `checkpoint.bin` in the run's output directory holds
 //! the simulation's dynamic state ([`SimState`]) and where each output file stood, so that
 //! a continued run is bit-identical to one that never stopped.
 //!

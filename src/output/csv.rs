@@ -1,4 +1,4 @@
-//! `status.csv`, `probes.csv` and `removed.csv` (DESIGN.md §4). Each row is flushed as it is
+//! `status.csv`, `probes.csv` and `removed.csv` (docs/output.md#csv-files-and-their-units). Each row is flushed as it is
 //! written, so a killed run keeps every finished row.
 
 use crate::error::{Error, Result};

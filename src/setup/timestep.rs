@@ -1,4 +1,4 @@
-//! Time-step analysis (DESIGN.md §1.8).
+//! Time-step analysis (docs/physics.md#time-step).
 //!
 //! * Rayleigh time `t_R = π R sqrt(ρ/G) / (0.1631 ν + 0.8766)`, `G = Y / (2(1+ν))`,
 //!   minimum over the particle materials with their smallest radius.
@@ -497,7 +497,7 @@ mod tests {
 
     #[test]
     fn rayleigh_glass_one_centimetre() {
-        // validation.md §D: glass R = 1 cm (48 GPa, 0.2, 2800): 12.93 µs
+        // docs/validation.md#time-step-criteria: glass R = 1 cm (48 GPa, 0.2, 2800): 12.93 µs
         let t = rayleigh_time(0.01, 48e9, 0.2, 2800.0);
         assert!((t - 12.93e-6).abs() < 0.01e-6, "{t}");
     }

@@ -1,5 +1,5 @@
-//! Surface heating and conduction against independent expectations (validation.md §B–C,
-//! DESIGN.md §1.5–1.7): impact heat = ½ m* v² (1 − e²), the Nguyen partition, the
+//! Surface heating and conduction against independent expectations (docs/validation.md#impact-heat,
+//! #heat-partition, #conduction; docs/physics.md#surface-heating): impact heat = ½ m* v² (1 − e²), the Nguyen partition, the
 //! exponential relaxation of a resting sphere, the bookkeeping identity, the energy budget,
 //! tracked vs untracked walls and determinism across thread counts.
 
@@ -69,7 +69,7 @@ struct Run {
 
 const GLASS: (f64, f64, f64, f64) = (48e9, 0.2, 2800.0, 840.0); // E, ν, ρ, c
 
-/// Two glass spheres R = 0.01 at ±v head on (validation.md §B).
+/// Two glass spheres R = 0.01 at ±v head on (docs/validation.md#impact-heat).
 fn pp_impact(rest: f64, spc: f64, v: f64, tag: &str) -> Run {
     let (e, nu, rho, c) = GLASS;
     let r = 0.01;
@@ -107,7 +107,7 @@ fn pp_impact(rest: f64, spc: f64, v: f64, tag: &str) -> Run {
     }
 }
 
-// Steel particle on a copper wall (validation.md §B worked partition).
+// Steel particle on a copper wall (docs/validation.md#heat-partition).
 const STEEL: (f64, f64, f64, f64, f64, f64) = (200e9, 0.3, 7800.0, 50.0, 470.0, 1.0e-7); // E ν ρ λ c ρ_e
 const COPPER: (f64, f64, f64, f64, f64, f64) = (120e9, 0.34, 8960.0, 400.0, 385.0, 1.7e-8);
 
@@ -180,15 +180,15 @@ fn normal_impact_two_spheres_heat_is_restitution_loss_split_in_halves() {
         "pp e=0.5: heat {q:.7e} J, expected {:.7e}, KE loss {:.7e}, KE0 {:.4e}",
         run.expected, run.ke_loss, run.ke0
     );
-    // validation.md §B: 0.8796459 J, 4.464286e-2 K each
+    // docs/validation.md#impact-heat: 0.8796459 J, 4.464286e-2 K each
     close(
-        "closed form vs validation.md",
+        "closed form vs the published value",
         run.expected,
         0.8796459,
         1e-6,
     );
     close("heat generated", q, run.expected, 0.005);
-    close("heat generated vs validation.md", q, 0.8796459, 0.005);
+    close("heat generated vs the published value", q, 0.8796459, 0.005);
     close("KE loss vs heat", run.ke_loss, q, 0.005);
     let cols = sim.tally.particle_columns;
     assert_eq!(sim.tally.to_walls(), 0.0, "no wall in the case");
@@ -221,7 +221,7 @@ fn normal_impact_two_spheres_heat_is_restitution_loss_split_in_halves() {
             "particle {}: ΔT = {dt_k:.7e} K (share {:.7e} J)",
             sim.particles.id[k], h[k][0]
         );
-        close("ΔT vs validation.md", dt_k, 4.464286e-2, 0.005);
+        close("ΔT vs the published value", dt_k, 4.464286e-2, 0.005);
         close("ΔT = share / (m c)", dt_k, h[k][0] / (run.m * run.c), 1e-9);
     }
 }
@@ -319,7 +319,7 @@ fn elastic_impacts_generate_no_heat() {
     }
 }
 
-/// The heat error is the energy-consistency error of DESIGN.md §1.5, |heat − mechanical
+/// The heat error is the energy-consistency error of docs/physics.md#energy-consistency, |heat − mechanical
 /// loss| / loss; it must converge as dt → 0. The error against ½ m* v² (1 − e²) is also
 /// kept below 0.5 %, but it does not go to zero: the Hertz damping coefficient from ln e
 /// realises e only to ~2e-4 (a property of the model, not of the heating).
@@ -344,7 +344,7 @@ fn impact_heat_converges_with_dt() {
         );
         assert!(
             mp < 0.005 && mw < 0.005,
-            "DESIGN §1.5: heat vs loss within 0.5 % at {spc} steps per contact"
+            "energy consistency: heat vs loss within 0.5 % at {spc} steps per contact"
         );
         errs.push((mp, mw));
     }
@@ -597,7 +597,7 @@ fn budget(dt: f64, tag: &str, mu: f64, normal: &str) -> (f64, f64) {
     let mut sim = pile_mu(
         tag, 300, 0.08, dt, true, 45.0, 470.0, 293.15, mu, 0.6, normal, 1.7e-7,
     );
-    // the energy the tangential stiffness change put in is reported, not hidden (DESIGN §1.5)
+    // the energy the tangential stiffness change put in is reported, not hidden (docs/physics.md#stiffness-work)
     sim.ctx.stiffness_work = true;
     let total = |s: &Simulation| {
         s.kinetic_energy() + s.potential_energy() + s.elastic_energy() + s.tally.generated()
@@ -661,11 +661,12 @@ fn energy_budget_frictionless_closes_and_converges() {
 }
 
 /// Friction with a constant tangential stiffness (Hooke): the heating accounts for the
-/// loss within 0.5 % of the initial kinetic energy. (Measured 0.09 % at dt, 0.12 % at dt/2: a stick–slip residual that
-/// does not shrink, so convergence is not asserted here.)
+/// loss within 0.5 % of the initial kinetic energy at dt/2, and the error shrinks with dt
+/// (with the Coulomb order's slip energies, evaluated with the force pass's velocities, the
+/// coarse step's residual is first order in dt).
 #[test]
 fn energy_budget_with_friction_hooke_closes() {
-    budget_closes_and_converges(0.5, "hooke", false);
+    budget_closes_and_converges(0.5, "hooke", true);
 }
 
 #[test]

@@ -107,14 +107,22 @@ fn quick_accuracy_study_errors_behave_as_physics_demands() {
 
     // hopper and drum are referred to their finest time step (0.1 t_R in --quick), whose
     // own error is zero by construction and says nothing: the two coarser steps must
-    // differ from it, and the nearer one (0.2 t_R) by less than the farther (0.4 t_R)
+    // differ from it. The heat is a sum over many contacts and converges with the step:
+    // the nearer step (0.2 t_R) is closer than the farther (0.4 t_R). The discharge rate
+    // of a short discharge is a count of particles in a chaotic flow: its difference
+    // between steps is the flow's scatter, not a discretisation error that shrinks with
+    // the step, so it is only bounded (a dense flow's rate does not depend on the step)
     for q in ["discharge rate", "ΔT particles", "ΔT wall"] {
         let s = series(&r, q, Normal::Hertz);
         let mid = s.at(Dt::Rayleigh(0.2)).unwrap().error;
         let coarse = s.at(Dt::Rayleigh(0.4)).unwrap().error;
         eprintln!("{q}: error against 0.1 t_R {mid:.4e} at 0.2 t_R, {coarse:.4e} at 0.4 t_R");
         assert!(mid.is_finite() && mid > 0.0, "{q}: {mid}");
-        assert!(mid < coarse, "{q}: {mid} at 0.2 t_R, {coarse} at 0.4 t_R");
+        if q == "discharge rate" {
+            assert!(mid < 0.1 && coarse < 0.1, "{q}: {mid} at 0.2 t_R, {coarse} at 0.4 t_R");
+        } else {
+            assert!(mid < coarse, "{q}: {mid} at 0.2 t_R, {coarse} at 0.4 t_R");
+        }
     }
 
     // explicit steps above min(0.25 t_R, t_H/8) ran with allow_unsafe_timestep, auto never
