@@ -59,10 +59,10 @@ pub struct ContactOut {
     pub s: V3,
     /// Damping part of the normal force along n (N).
     pub f_nd: f64,
-    /// Dissipative part of the tangential force (N): the force minus the spring's
-    /// elastic force (zero in a slip step).
+    /// Damping part of the tangential force (N; zero in a slip step, scaled with the force
+    /// in a stick step brought back onto the Coulomb circle).
     pub f_td: V3,
-    /// Energy slipped this step, `μ F_n⁺ · slipped distance` (J).
+    /// Energy dissipated by slip this step (J; see `laws::tangential::history_step`).
     pub e_slip: f64,
     /// Conductance of the contact (W/K), conduction only.
     pub hc: f64,
