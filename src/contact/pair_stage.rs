@@ -755,6 +755,10 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> PairStageDyn
     }
     fn set_rolling_history(&mut self, h: Vec<V3>) {
         if R::ON {
+            if !T::HISTORY {
+                // without a tangential spring the rolling springs mark the live contacts
+                self.touch = live_contacts(&h);
+            }
             self.roll = h;
         }
     }
