@@ -10,9 +10,9 @@ use crate::heat::network::{Body, Fault, Network};
 use crate::heat::particles::STABLE_RATIO;
 use crate::heat::{particles as heat_particles, Cold, Conduct, HeatMode, HeatTally, Heated};
 use crate::integrate::{sweep, DriftFrame, Parts, SweepReport, MAX_TRAVEL_FRACTION};
-use crate::laws::normal::AnyNormal;
+use crate::laws::normal::{AnyNormal, Hertz, NormalLaw};
 use crate::laws::pair::PairCoeff;
-use crate::laws::registry::RollingModel;
+use crate::laws::registry::{NormalModel, RollingModel};
 use crate::laws::rolling::{NoRolling, Rolling, RollingMode};
 use crate::laws::tangential::{History, NoHistory, TangentialLaw};
 use crate::laws::V3;
@@ -161,24 +161,24 @@ where
     }
 }
 
-fn pair_stage<T: TangentialLaw, R: RollingMode>(
+fn pair_stage<N: NormalLaw, T: TangentialLaw, R: RollingMode>(
     m: ModelSpec,
-    law: AnyNormal,
+    law: N,
     heat: Option<HeatSpec>,
 ) -> Box<dyn PairStageDyn> {
-    let mk = |h: fn(AnyNormal, ModelSpec) -> Box<dyn PairStageDyn>| h(law, m);
-    fn stage<T: TangentialLaw, R: RollingMode, H: HeatMode>(
-        law: AnyNormal,
+    let mk = |h: fn(N, ModelSpec) -> Box<dyn PairStageDyn>| h(law, m);
+    fn stage<N: NormalLaw, T: TangentialLaw, R: RollingMode, H: HeatMode>(
+        law: N,
         m: ModelSpec,
     ) -> Box<dyn PairStageDyn> {
-        Box::new(PairStage::<AnyNormal, T, H, R>::new(law, m.cap, m.rolling))
+        Box::new(PairStage::<N, T, H, R>::new(law, m.cap, m.rolling))
     }
     with_heat(
         heat,
-        || mk(stage::<T, R, Cold>),
-        || mk(stage::<T, R, Conduct>),
-        || mk(stage::<T, R, Heated<false>>),
-        || mk(stage::<T, R, Heated<true>>),
+        || mk(stage::<N, T, R, Cold>),
+        || mk(stage::<N, T, R, Conduct>),
+        || mk(stage::<N, T, R, Heated<false>>),
+        || mk(stage::<N, T, R, Heated<true>>),
     )
 }
 
@@ -216,11 +216,17 @@ pub fn compose(
 ) -> (Box<dyn PairStageDyn>, Box<dyn WallStageDyn>) {
     let (pl, wl) = (AnyNormal::new(pm.normal, hooke_v), AnyNormal::new(wm.normal, hooke_v));
     let roll = |m: &ModelSpec| m.rolling != RollingModel::Off;
-    let pp = match (pm.tangential.has_history(), roll(&pm)) {
-        (true, false) => pair_stage::<History, NoRolling>(pm, pl, heat),
-        (true, true) => pair_stage::<History, Rolling>(pm, pl, heat),
-        (false, false) => pair_stage::<NoHistory, NoRolling>(pm, pl, heat),
-        (false, true) => pair_stage::<NoHistory, Rolling>(pm, pl, heat),
+    // the commonest pair law, hertz + history without rolling, is compiled for `Hertz` itself:
+    // the pair stage evaluates its contacts in lanes, which the compiler vectorises only
+    // when the law is known at compile time
+    let pp = match (pm.normal, pm.tangential.has_history(), roll(&pm)) {
+        (NormalModel::Hertz, true, false) => {
+            pair_stage::<Hertz, History, NoRolling>(pm, Hertz, heat)
+        }
+        (_, true, false) => pair_stage::<AnyNormal, History, NoRolling>(pm, pl, heat),
+        (_, true, true) => pair_stage::<AnyNormal, History, Rolling>(pm, pl, heat),
+        (_, false, false) => pair_stage::<AnyNormal, NoHistory, NoRolling>(pm, pl, heat),
+        (_, false, true) => pair_stage::<AnyNormal, NoHistory, Rolling>(pm, pl, heat),
     };
     let wall = match (wm.tangential.has_history(), roll(&wm)) {
         (true, false) => wall_stage::<History, NoRolling>(wm, wl, heat),
