@@ -115,8 +115,12 @@ pub enum Command {
 /// which is what leaving the option out already says).
 fn thread_count(s: &str) -> Result<usize, String> {
     match s.trim().parse::<usize>() {
-        Ok(0) => Err("must be at least 1 (worker threads; leave --threads out to use all cores)".into()),
+        Ok(0) => {
+            Err("must be at least 1 (worker threads; leave --threads out to use all cores)".into())
+        }
         Ok(n) => Ok(n),
-        Err(_) => Err(format!("must be a whole number of worker threads, at least 1 (found \"{s}\")")),
+        Err(_) => Err(format!(
+            "must be a whole number of worker threads, at least 1 (found \"{s}\")"
+        )),
     }
 }

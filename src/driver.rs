@@ -83,7 +83,11 @@ fn mass_flow_rate(sim: &Simulation, every: u64) -> f64 {
     if s == 0 {
         return 0.0;
     }
-    let prev = if s.is_multiple_of(every) { s - every } else { s / every * every };
+    let prev = if s.is_multiple_of(every) {
+        s - every
+    } else {
+        s / every * every
+    };
     // removals are recorded in step order
     let mass: f64 = sim
         .removed
@@ -226,11 +230,18 @@ fn save(
 /// warnings about each mesh (e.g. a mesh in millimetres), naming its `mesh[i].file` key.
 pub fn warnings(scene: &Scene, doctor: bool) -> Vec<String> {
     let case = scene.case.path.display();
-    let mut all: Vec<String> = scene.warnings.iter().map(|w| format!("{case}: {w}")).collect();
+    let mut all: Vec<String> = scene
+        .warnings
+        .iter()
+        .map(|w| format!("{case}: {w}"))
+        .collect();
     if doctor {
         for (k, r) in scene.mesh_reports.iter().enumerate() {
             for w in &r.warnings {
-                all.push(format!("{case}: `mesh[{k}].file` ({}): {w}", r.file.display()));
+                all.push(format!(
+                    "{case}: `mesh[{k}].file` ({}): {w}",
+                    r.file.display()
+                ));
             }
         }
     }

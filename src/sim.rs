@@ -214,7 +214,10 @@ pub fn compose(
     heat: Option<HeatSpec>,
     hooke_v: f64,
 ) -> (Box<dyn PairStageDyn>, Box<dyn WallStageDyn>) {
-    let (pl, wl) = (AnyNormal::new(pm.normal, hooke_v), AnyNormal::new(wm.normal, hooke_v));
+    let (pl, wl) = (
+        AnyNormal::new(pm.normal, hooke_v),
+        AnyNormal::new(wm.normal, hooke_v),
+    );
     let roll = |m: &ModelSpec| m.rolling != RollingModel::Off;
     // the commonest pair law, hertz + history without rolling, is compiled for `Hertz` itself:
     // the pair stage evaluates its contacts in lanes, which the compiler vectorises only

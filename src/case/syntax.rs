@@ -189,7 +189,12 @@ fn backticked(s: &str) -> Vec<&str> {
 /// serde's "invalid value: integer `-5`, expected usize" (or "invalid type: floating
 /// point `600.5`, …") in words: a count or an id is a whole number of 0 or more.
 fn whole_number_message(raw: &str) -> Option<String> {
-    let unsigned = ["expected usize", "expected u64", "expected u32", "expected u16"];
+    let unsigned = [
+        "expected usize",
+        "expected u64",
+        "expected u32",
+        "expected u16",
+    ];
     if !unsigned.iter().any(|u| raw.ends_with(u)) {
         return None;
     }

@@ -45,7 +45,11 @@ pub const CELSIUS_SUSPECT_KELVIN: f64 = 150.0;
 /// Every temperature the case gives, with its key.
 pub fn temperatures(file: &CaseFile) -> Vec<(String, f64)> {
     let mut t = Vec::new();
-    if let Some(v) = file.enable_heat_transfer.as_ref().and_then(|h| h.initial_temperature) {
+    if let Some(v) = file
+        .enable_heat_transfer
+        .as_ref()
+        .and_then(|h| h.initial_temperature)
+    {
         t.push(("enable_heat_transfer.initial_temperature".to_string(), v));
     }
     for (i, m) in file.mesh.iter().enumerate() {
@@ -1136,7 +1140,9 @@ impl Checker<'_> {
                 if what == "heat" && !heat {
                     return Err(self.err(
                         key,
-                        format!("\"{q}\" needs heat transfer: add an `[enable_heat_transfer]` section"),
+                        format!(
+                            "\"{q}\" needs heat transfer: add an `[enable_heat_transfer]` section"
+                        ),
                     ));
                 }
                 if !seen.insert(q.as_str()) {

@@ -115,7 +115,9 @@ pub fn contact<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode>(
     if R::ON {
         // k_n from the elastic force k_n δ of the normal law
         let k_n = c.f_elastic / g.delta;
-        let st = rolling_step(k.rolling, r_old, g.n, g.wr, k.dt, k_n, f_n, g.r_star, pc.mu_r);
+        let st = rolling_step(
+            k.rolling, r_old, g.n, g.wr, k.dt, k_n, f_n, g.r_star, pc.mu_r,
+        );
         out.m_r = st.torque;
         out.roll = st.spring;
         out.e_roll = st.dissipated;

@@ -15,8 +15,8 @@
 //! then packs the touching ones into the lanes. With the overlap test's branch inside the
 //! filling, its misprediction per listed pair, not the arithmetic, would be the cost.
 
-use super::kernel::{contact, Geometry};
 pub use super::kernel::KernelCtx;
+use super::kernel::{contact, Geometry};
 use crate::heat::HeatMode;
 use crate::laws::conduction::overlap_circle_sq_spheres;
 use crate::laws::normal::NormalLaw;

@@ -506,7 +506,11 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> PairStageDyn
                     *g += g_acc[li];
                 }
             }
-            (work, rolled, rayon::current_thread_index().unwrap_or(0) as u8)
+            (
+                work,
+                rolled,
+                rayon::current_thread_index().unwrap_or(0) as u8,
+            )
         })
         .collect();
         self.owner.clear();
@@ -689,11 +693,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> PairStageDyn
                     return;
                 }
                 // the springs are oriented for the pair's first body
-                let (first, second, s, r) = if a < b {
-                    (a, b, s, r)
-                } else {
-                    (b, a, -s, -r)
-                };
+                let (first, second, s, r) = if a < b { (a, b, s, r) } else { (b, a, -s, -r) };
                 let own = new.own(first as usize);
                 if let Ok(pos) = new.pairs[own.clone()].binary_search_by_key(&second, |p| p[1]) {
                     // SAFETY: see above and `SlotWriter`; own.start + pos < new.pairs.len()

@@ -13,10 +13,10 @@
 //! passes). The history of a contact is keyed by (mesh, patch): it follows the contact
 //! across coplanar neighbours and restarts only when the contact really ends.
 
+use super::kernel::{contact, Geometry, KernelCtx};
 use super::pair_stage::StepCtx;
 use super::wall::{sphere_mesh_contacts, WallHit};
 use crate::heat::{dissipated, split, HeatMode, HeatTally};
-use super::kernel::{contact, Geometry, KernelCtx};
 use crate::laws::conduction::overlap_circle_sq_wall;
 use crate::laws::normal::NormalLaw;
 use crate::laws::registry::RollingModel;

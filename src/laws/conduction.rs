@@ -38,7 +38,7 @@ mod tests {
 
     #[test]
     fn validation_c_glass_pair() {
-        // docs/validation.md#conduction: R = 0.01 m, λ = 1, δ = 0.2 mm →
+        // docs/verification.md#conduction: R = 0.01 m, λ = 1, δ = 0.2 mm →
         // A = 6.25177e-6, a = 1.41067e-3, h_c = 5.00071e-3
         let a2 = overlap_circle_sq_spheres(0.01, 0.01, 0.02 - 0.2e-3);
         assert!((a2.sqrt() - 1.41067e-3).abs() < 1e-8);

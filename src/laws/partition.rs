@@ -14,7 +14,7 @@ mod tests {
 
     #[test]
     fn steel_on_copper_worked_example() {
-        // docs/validation.md#heat-partition: β_p = 0.482906, β_w = 0.517094
+        // docs/verification.md#heat-partition: β_p = 0.482906, β_w = 0.517094
         let b = beta(1.0e-7, 50.0, 1.7e-8, 400.0);
         assert!((b - 0.482906).abs() < 5e-7, "{b}");
         assert!((1.0 - b - 0.517094).abs() < 5e-7);

@@ -32,10 +32,7 @@ pub trait Named: Copy + PartialEq + Sized + 'static {
 
     /// The variant a case-file name means, or the message that says what the names are.
     fn parse(s: &str) -> Result<Self, String> {
-        if let Some(e) = Self::TABLE
-            .iter()
-            .find(|e| e.1 == s || e.2.contains(&s))
-        {
+        if let Some(e) = Self::TABLE.iter().find(|e| e.1 == s || e.2.contains(&s)) {
             return Ok(e.0);
         }
         let names = Self::names();
@@ -175,7 +172,11 @@ pub fn heating_settings() -> Vec<&'static str> {
     let mut v: Vec<&'static str> = NormalModel::TABLE
         .iter()
         .map(|e| e.0.heating_key())
-        .chain(TangentialModel::TABLE.iter().filter_map(|e| e.0.heating_key()))
+        .chain(
+            TangentialModel::TABLE
+                .iter()
+                .filter_map(|e| e.0.heating_key()),
+        )
         .collect();
     v.dedup();
     v
@@ -190,7 +191,10 @@ mod tests {
         for e in NormalModel::TABLE {
             assert_eq!(NormalModel::parse(e.1), Ok(e.0));
         }
-        assert_eq!(TangentialModel::parse("no history"), Ok(TangentialModel::NoHistory));
+        assert_eq!(
+            TangentialModel::parse("no history"),
+            Ok(TangentialModel::NoHistory)
+        );
         let m = NormalModel::parse("hertzian").unwrap_err();
         assert!(m.contains("unknown normal model \"hertzian\""), "{m}");
         assert!(m.contains("did you mean \"hertz\"?"), "{m}");

@@ -160,12 +160,32 @@ mod tests {
     fn cdt_opposes_rolling_at_the_bound_and_ignores_twist() {
         let n = V3::new(0.0, 0.0, 1.0);
         // rolling about x plus a twist about the normal
-        let st = rolling_step(RollingModel::Cdt, V3::zeros(), n, V3::new(3.0, 0.0, 7.0), 1e-3, 1e5, 2.0, 0.01, 0.1);
+        let st = rolling_step(
+            RollingModel::Cdt,
+            V3::zeros(),
+            n,
+            V3::new(3.0, 0.0, 7.0),
+            1e-3,
+            1e5,
+            2.0,
+            0.01,
+            0.1,
+        );
         let bound = 0.1 * 0.01 * 2.0;
         assert!((st.torque - V3::new(-bound, 0.0, 0.0)).norm() < 1e-18);
         assert!((st.dissipated - bound * 3.0 * 1e-3).abs() < 1e-18);
         // a tensile normal force: no resistance
-        let st = rolling_step(RollingModel::Cdt, V3::zeros(), n, V3::new(3.0, 0.0, 0.0), 1e-3, 1e5, -2.0, 0.01, 0.1);
+        let st = rolling_step(
+            RollingModel::Cdt,
+            V3::zeros(),
+            n,
+            V3::new(3.0, 0.0, 0.0),
+            1e-3,
+            1e5,
+            -2.0,
+            0.01,
+            0.1,
+        );
         assert_eq!(st.torque, V3::zeros());
     }
 
@@ -177,7 +197,17 @@ mod tests {
         let bound = mu_r * r * f_n;
         // small rotation: elastic, no dissipation
         let w = V3::new(0.0, 1.0, 0.0);
-        let st = rolling_step(RollingModel::Epsd2, V3::zeros(), n, w, dt, k_n, f_n, r, mu_r);
+        let st = rolling_step(
+            RollingModel::Epsd2,
+            V3::zeros(),
+            n,
+            w,
+            dt,
+            k_n,
+            f_n,
+            r,
+            mu_r,
+        );
         assert!((st.torque - w * (-k_r * dt)).norm() < 1e-18);
         assert_eq!(st.dissipated, 0.0);
         // from the bound, turning on: the torque stays at the bound, the extra turn is

@@ -133,8 +133,7 @@ pub fn history_step(
         let e_slip = match cap {
             TangentialCap::Liggghts => bound * (s_trial - spring).norm(),
             TangentialCap::Coulomb => {
-                0.5 * k_t * (s_rot - spring).norm_squared()
-                    + k_t * spring.dot(&(s_trial - spring))
+                0.5 * k_t * (s_rot - spring).norm_squared() + k_t * spring.dot(&(s_trial - spring))
             }
         };
         TangentialStep {
@@ -219,7 +218,17 @@ mod tests {
     fn stick_is_spring_plus_damping() {
         let n = V3::new(0.0, 0.0, 1.0);
         let v = V3::new(1e-3, 0.0, 0.0);
-        let st = history_step(V3::zeros(), n, v, 1e-4, 1000.0, 2.0, 0.5, 10.0, TangentialCap::Coulomb);
+        let st = history_step(
+            V3::zeros(),
+            n,
+            v,
+            1e-4,
+            1000.0,
+            2.0,
+            0.5,
+            10.0,
+            TangentialCap::Coulomb,
+        );
         assert_eq!(st.spring, v * 1e-4);
         assert!((st.f_t - (v * 1e-4 * -1000.0 - v * 2.0)).norm() < 1e-18);
         assert_eq!(st.e_slip, 0.0);

@@ -835,10 +835,19 @@ pub fn read_status(path: &Path) -> Result<Vec<StatusSeries>, OutputError> {
     let file = open_read(path)?;
     let e = h5err(path);
     let mut out = Vec::new();
-    for name in file.group("status").and_then(|g| g.datasets()).map_err(&e)? {
+    for name in file
+        .group("status")
+        .and_then(|g| g.datasets())
+        .map_err(&e)?
+    {
         let p = format!("status/{name}");
         let (_, values) = read_f64(&file, &p, path)?;
-        let units = match file.dataset(&p).and_then(|d| d.attrs()).map_err(&e)?.get("units") {
+        let units = match file
+            .dataset(&p)
+            .and_then(|d| d.attrs())
+            .map_err(&e)?
+            .get("units")
+        {
             Some(AttrValue::VarLenString(u)) | Some(AttrValue::String(u)) => u.clone(),
             _ => String::new(),
         };
@@ -992,7 +1001,11 @@ pub fn read_wall_frame(
             } else if data.len() != total.len() {
                 return Err(OutputError::invalid(
                     path,
-                    format!("{ds}: {} values, {} in the other modes", data.len(), total.len()),
+                    format!(
+                        "{ds}: {} values, {} in the other modes",
+                        data.len(),
+                        total.len()
+                    ),
                 ));
             } else {
                 total.iter_mut().zip(&data).for_each(|(t, d)| *t += d);

@@ -10,11 +10,12 @@
 mod hdf5;
 mod xdmf;
 
-pub use self::xdmf::{HEAT_RECEIVED_NAMES, SURFACE_HEATING_NAMES, WALL_TEMPERATURE};
 pub use self::hdf5::{
-    list_meshes, read_status, read_wall_frame, read_wall_info, OutputError, StatusSeries, ParticleFrame, ResultWriter,
-    WallFrame, WallGeometry, WallSeries, FORMAT_VERSION, PARTICLES_XDMF, RESULT_FILE, WALLS_XDMF,
+    list_meshes, read_status, read_wall_frame, read_wall_info, OutputError, ParticleFrame,
+    ResultWriter, StatusSeries, WallFrame, WallGeometry, WallSeries, FORMAT_VERSION,
+    PARTICLES_XDMF, RESULT_FILE, WALLS_XDMF,
 };
+pub use self::xdmf::{HEAT_RECEIVED_NAMES, SURFACE_HEATING_NAMES, WALL_TEMPERATURE};
 pub mod checkpoint;
 
 /// Unit of a per-triangle wall quantity (`thermogran map --quantity`, the HDF5 `units`).

@@ -313,7 +313,11 @@ pub fn render_map(req: &MapRequest, out: &Path) -> Result<MapInfo, MapError> {
             }
         }
         Projection::Ortho { toward, n, .. } => {
-            edge_on = geom.normals.iter().filter(|m| m.dot(n).abs() < EDGE_ON_COS).count();
+            edge_on = geom
+                .normals
+                .iter()
+                .filter(|m| m.dot(n).abs() < EDGE_ON_COS)
+                .count();
             let mut order: Vec<usize> = (0..req.triangles.len()).collect();
             let depth: Vec<f64> = geom.centroids.iter().map(|c| c.dot(toward)).collect();
             order.sort_by(|&i, &j| depth[i].total_cmp(&depth[j]));

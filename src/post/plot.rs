@@ -18,7 +18,10 @@ use crate::output::StatusSeries;
 
 /// Default panels: title and the quantities drawn in it.
 pub const DEFAULT_PANELS: &[(&str, &[&str])] = &[
-    ("particle temperature", &["mean_temperature", "max_temperature"]),
+    (
+        "particle temperature",
+        &["mean_temperature", "max_temperature"],
+    ),
     ("heat received", &["heat_to_particles", "heat_to_walls"]),
     ("removed mass", &["removed_mass"]),
     ("kinetic energy", &["kinetic_energy"]),
@@ -26,7 +29,8 @@ pub const DEFAULT_PANELS: &[(&str, &[&str])] = &[
 
 /// Line colours, in the order of a panel's quantities (Okabe & Ito's colour-blind safe
 /// palette, 2008).
-pub const LINE_COLOURS: [[u8; 3]; 4] = [[0, 114, 178], [213, 94, 0], [0, 158, 115], [204, 121, 167]];
+pub const LINE_COLOURS: [[u8; 3]; 4] =
+    [[0, 114, 178], [213, 94, 0], [0, 158, 115], [204, 121, 167]];
 
 /// One panel as drawn.
 #[derive(Debug, Clone)]
@@ -105,10 +109,7 @@ pub fn render_plot(
     } else {
         for q in quantities {
             let s = find(q).ok_or_else(|| {
-                invalid(format!(
-                    "the run's status has no `{q}`; it has {}",
-                    names()
-                ))
+                invalid(format!("the run's status has no `{q}`; it has {}", names()))
             })?;
             panels.push((q.clone(), vec![s]));
         }
@@ -184,12 +185,18 @@ fn draw_panel(
     // every panel spans the whole run in time
     let finite = |v: &mut dyn Iterator<Item = f64>| {
         v.filter(|x| x.is_finite())
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| (lo.min(x), hi.max(x)))
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
+                (lo.min(x), hi.max(x))
+            })
     };
     let (mut x0, mut x1) = finite(&mut time.iter().copied());
     let (mut y0, mut y1) = finite(&mut lines.iter().flatten().flatten().map(|p| p.1));
     if !(x0 < x1) {
-        (x0, x1) = if x0.is_finite() { (x0, x0 + 1.0) } else { (0.0, 1.0) };
+        (x0, x1) = if x0.is_finite() {
+            (x0, x0 + 1.0)
+        } else {
+            (0.0, 1.0)
+        };
     }
     // a constant series (up to rounding: a mean of equal temperatures) is drawn mid-panel
     if !(y1 - y0 > 1e-9 * y0.abs().max(y1.abs())) {
@@ -215,7 +222,11 @@ fn draw_panel(
         .y_label_area_size(92)
         .build_cartesian_2d(x0..x1, y0..y1)?;
     let (xs, ys) = (x1 - x0, y1 - y0);
-    let y_desc = if units.is_empty() || units == "1" { "count".to_string() } else { units.clone() };
+    let y_desc = if units.is_empty() || units == "1" {
+        "count".to_string()
+    } else {
+        units.clone()
+    };
     chart
         .configure_mesh()
         .x_desc("time (s)")
@@ -235,9 +246,9 @@ fn draw_panel(
                 colour.stroke_width(2),
             )))?;
             if j == 0 && list.len() > 1 {
-                drawn
-                    .label(s.name.as_str())
-                    .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], colour.stroke_width(2)));
+                drawn.label(s.name.as_str()).legend(move |(x, y)| {
+                    PathElement::new([(x, y), (x + 20, y)], colour.stroke_width(2))
+                });
             }
         }
     }
@@ -274,7 +285,10 @@ mod tests {
     fn runs_break_at_non_finite_values() {
         let t = [0.0, 1.0, 2.0, 3.0, 4.0];
         let v = [1.0, f64::NAN, 2.0, 3.0, f64::INFINITY];
-        assert_eq!(runs(&t, &v), vec![vec![(0.0, 1.0)], vec![(2.0, 2.0), (3.0, 3.0)]]);
+        assert_eq!(
+            runs(&t, &v),
+            vec![vec![(0.0, 1.0)], vec![(2.0, 2.0), (3.0, 3.0)]]
+        );
     }
 
     #[test]

@@ -21,9 +21,9 @@ use std::path::PathBuf;
 
 /// Normal law of a contact model (the registry's enum).
 pub use crate::laws::registry::NormalModel as NormalKind;
+use crate::laws::registry::RollingModel;
 /// Tangential law of a contact model (the registry's enum).
 pub use crate::laws::registry::TangentialModel as TangentialKind;
-use crate::laws::registry::RollingModel;
 use crate::laws::tangential::TangentialCap;
 
 /// A resolved contact model (`particle_contact_model` or `wall_contact_model`).
@@ -136,9 +136,7 @@ fn model(m: &Option<schema::ContactModel>) -> ModelSpec {
         cap: m.tangential_cap.unwrap_or_default(),
         rolling: m.rolling_friction.unwrap_or_default(),
         heat_normal: on(&m.settings, normal.heating_key()),
-        heat_tangential: tangential
-            .heating_key()
-            .is_some_and(|k| on(&m.settings, k)),
+        heat_tangential: tangential.heating_key().is_some_and(|k| on(&m.settings, k)),
     }
 }
 

@@ -497,7 +497,7 @@ mod tests {
 
     #[test]
     fn rayleigh_glass_one_centimetre() {
-        // docs/validation.md#time-step-criteria: glass R = 1 cm (48 GPa, 0.2, 2800): 12.93 µs
+        // docs/verification.md#time-step-criteria: glass R = 1 cm (48 GPa, 0.2, 2800): 12.93 µs
         let t = rayleigh_time(0.01, 48e9, 0.2, 2800.0);
         assert!((t - 12.93e-6).abs() < 0.01e-6, "{t}");
     }

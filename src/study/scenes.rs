@@ -1,12 +1,12 @@
-//! The study's scenes, each with its independent reference (`docs/validation.md`):
+//! The study's scenes, each with its independent reference (`docs/verification.md`):
 //!
 //! * Chung & Ooi tests 1–3: elastic head-on impacts of two spheres (T1), a sphere on a
 //!   rigid mesh plane (T2) and the rebound restitution with damping (T3), against the
-//!   closed forms of the model: Hertz (`docs/validation.md#chung-and-ooi-tests-1-to-3`) or,
+//!   closed forms of the model: Hertz (`docs/verification.md#chung-and-ooi-tests-1-to-3`) or,
 //!   for `hooke` with its characteristic velocity set to the impact speed, the linear
 //!   oscillator (`ω = sqrt(k/m*)`, `δmax = v/ω`, `Fmax = k δmax`, `t_c = π/ω`, rebound `e`).
 //! * Impact heat: a head-on impact with surface heating must generate `½ m* v² (1 − e²)`
-//!   (`docs/validation.md#impact-heat`), two glass spheres and a steel sphere on a copper
+//!   (`docs/verification.md#impact-heat`), two glass spheres and a steel sphere on a copper
 //!   plate.
 //! * Energy budget: spheres thrown into an open box and settled; `KE + PE + elastic +
 //!   heat` must stay at its initial value (the error is its largest drift, relative to
@@ -97,7 +97,7 @@ fn contact_models(heating: bool) -> String {
     )
 }
 
-/// Chung & Ooi and heating materials (`docs/validation.md`): name, E (Pa), ν, ρ (kg/m³),
+/// Chung & Ooi and heating materials (`docs/verification.md`): name, E (Pa), ν, ρ (kg/m³),
 /// λ (W/(m K)), c (J/(kg K)), ρ_e (Ω m). The thermal values matter only for the heat
 /// impacts; "rigid" is a plane with the E* of the sphere alone.
 const MATERIALS: [(&str, [f64; 6]); 9] = [
@@ -607,7 +607,7 @@ mod tests {
 
     #[test]
     fn hertz_closed_forms_match_validation_tables() {
-        // Chung & Ooi (2011), docs/validation.md: T1 glass 274.11 µm, 10.697 kN, 40.34 µs;
+        // Chung & Ooi (2011), docs/verification.md: T1 glass 274.11 µm, 10.697 kN, 40.34 µs;
         // T2 Al 49.31 µm, 11.468 kN, 725.6 µs; T3 cast iron 17.189 µm, 506.8 N, 12.971 µs
         let plan = Plan { quick: false };
         let all = impacts(&plan);
@@ -629,7 +629,7 @@ mod tests {
             assert!((h.f_max - 0.8 * r.f_max).abs() < 1e-9 * f);
             assert!((h.t_c - PI * h.delta_max / imp.v_rel()).abs() < 1e-12 * t);
         }
-        // docs/validation.md#impact-heat: two glass spheres at ±10 m/s, e = 0.5: 0.8796459 J
+        // docs/verification.md#impact-heat: two glass spheres at ±10 m/s, e = 0.5: 0.8796459 J
         let heat = find("glass pair ±10 m/s").reference(Normal::Hertz).heat;
         assert!((heat - 0.8796459).abs() < 1e-6);
     }

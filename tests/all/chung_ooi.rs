@@ -1,5 +1,5 @@
 //! Chung & Ooi (2011) tests 1–3 against the Hertz closed forms
-//! (docs/validation.md#chung-and-ooi-tests-1-to-3), for particle–particle contacts and for
+//! (docs/verification.md#chung-and-ooi-tests-1-to-3), for particle–particle contacts and for
 //! a sphere on a mesh wall.
 
 use crate::common::*;
@@ -130,7 +130,7 @@ fn close(what: &str, got: f64, want: f64, tol: f64) {
 
 #[test]
 fn test1_two_spheres_glass_and_limestone() {
-    // docs/validation.md#chung-and-ooi-tests-1-to-3: glass 274.11 µm, 10.697 kN, 40.34 µs;
+    // docs/verification.md#chung-and-ooi-tests-1-to-3: glass 274.11 µm, 10.697 kN, 40.34 µs;
     // limestone 368.30 µm, 7.108 kN, 54.20 µs
     for (e, nu, rho, dm, fm, tc) in [
         (48e9, 0.20, 2800.0, 274.11e-6, 10.697e3, 40.34e-6),
@@ -152,7 +152,7 @@ fn test1_two_spheres_glass_and_limestone() {
 
 #[test]
 fn test2_sphere_on_rigid_mesh_wall() {
-    // docs/validation.md#chung-and-ooi-tests-1-to-3: Al 49.31 µm, 11.468 kN, 725.6 µs;
+    // docs/verification.md#chung-and-ooi-tests-1-to-3: Al 49.31 µm, 11.468 kN, 725.6 µs;
     // Mg 52.12 µm, 7.233 kN, 767.0 µs
     for (e, nu, rho, dm, fm, tc) in [
         (70e9, 0.33, 2700.0, 49.31e-6, 11.468e3, 725.6e-6),
@@ -173,7 +173,7 @@ fn test2_sphere_on_rigid_mesh_wall() {
 
 #[test]
 fn test3_restitution_pp_and_wall() {
-    // docs/validation.md#chung-and-ooi-tests-1-to-3, test 3: Al oxide and cast iron at
+    // docs/verification.md#chung-and-ooi-tests-1-to-3, test 3: Al oxide and cast iron at
     // 3.9 m/s, μ = 0: rebound e = input e
     for (e, nu, rho) in [(380e9, 0.23, 4000.0), (100e9, 0.25, 7000.0)] {
         let r = 0.0025;

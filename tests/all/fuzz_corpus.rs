@@ -5,13 +5,20 @@
 use std::path::Path;
 
 fn replay(target: &str, run: fn(&[u8])) {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz/corpus").join(target);
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("fuzz/corpus")
+        .join(target);
     let mut files: Vec<_> = std::fs::read_dir(&dir)
         .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
         .map(|e| e.unwrap().path())
         .collect();
     files.sort();
-    assert!(files.len() >= 3, "{}: only {} inputs", dir.display(), files.len());
+    assert!(
+        files.len() >= 3,
+        "{}: only {} inputs",
+        dir.display(),
+        files.len()
+    );
     for f in &files {
         let data = std::fs::read(f).unwrap();
         let caught = std::panic::catch_unwind(|| run(&data));

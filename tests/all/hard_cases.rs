@@ -1,4 +1,4 @@
-//! Hard cases (docs/validation.md#hard_cases): impacts that could tunnel through a thin
+//! Hard cases (docs/verification.md#hard_cases): impacts that could tunnel through a thin
 //! wall, extreme stiffnesses, a 10:1 mixture in a drum, a long settling pile, contacts at
 //! vertices, edges and grazing angles, degenerate geometry, an unstable thermal update and
 //! bad placements. Every expectation is independent of the code under test: a closed form,

@@ -1,4 +1,4 @@
-//! Surface heating and conduction against independent expectations (docs/validation.md#impact-heat,
+//! Surface heating and conduction against independent expectations (docs/verification.md#impact-heat,
 //! #heat-partition, #conduction; docs/physics.md#surface-heating): impact heat = ½ m* v² (1 − e²), the Nguyen partition, the
 //! exponential relaxation of a resting sphere, the bookkeeping identity, the energy budget,
 //! tracked vs untracked walls and determinism across thread counts.
@@ -69,7 +69,7 @@ struct Run {
 
 const GLASS: (f64, f64, f64, f64) = (48e9, 0.2, 2800.0, 840.0); // E, ν, ρ, c
 
-/// Two glass spheres R = 0.01 at ±v head on (docs/validation.md#impact-heat).
+/// Two glass spheres R = 0.01 at ±v head on (docs/verification.md#impact-heat).
 fn pp_impact(rest: f64, spc: f64, v: f64, tag: &str) -> Run {
     let (e, nu, rho, c) = GLASS;
     let r = 0.01;
@@ -107,7 +107,7 @@ fn pp_impact(rest: f64, spc: f64, v: f64, tag: &str) -> Run {
     }
 }
 
-// Steel particle on a copper wall (docs/validation.md#heat-partition).
+// Steel particle on a copper wall (docs/verification.md#heat-partition).
 const STEEL: (f64, f64, f64, f64, f64, f64) = (200e9, 0.3, 7800.0, 50.0, 470.0, 1.0e-7); // E ν ρ λ c ρ_e
 const COPPER: (f64, f64, f64, f64, f64, f64) = (120e9, 0.34, 8960.0, 400.0, 385.0, 1.7e-8);
 
@@ -180,7 +180,7 @@ fn normal_impact_two_spheres_heat_is_restitution_loss_split_in_halves() {
         "pp e=0.5: heat {q:.7e} J, expected {:.7e}, KE loss {:.7e}, KE0 {:.4e}",
         run.expected, run.ke_loss, run.ke0
     );
-    // docs/validation.md#impact-heat: 0.8796459 J, 4.464286e-2 K each
+    // docs/verification.md#impact-heat: 0.8796459 J, 4.464286e-2 K each
     close(
         "closed form vs the published value",
         run.expected,

@@ -177,7 +177,8 @@ fn sweep<T: TangentialLaw, R: RollingMode>(
 #[test]
 fn coulomb_bounds_the_whole_tangential_force_at_every_step() {
     for seed in [1, 2, 3] {
-        let w = sweep::<History, NoRolling>(TangentialCap::Coulomb, RollingModel::Off, seed, 400, 200);
+        let w =
+            sweep::<History, NoRolling>(TangentialCap::Coulomb, RollingModel::Off, seed, 400, 200);
         eprintln!("history, coulomb, seed {seed}: {w:?}");
         assert_eq!(
             w.above, 0,
@@ -195,7 +196,13 @@ fn coulomb_bounds_the_whole_tangential_force_at_every_step() {
             w.on_circle,
             w.steps
         );
-        let v = sweep::<NoHistory, NoRolling>(TangentialCap::Coulomb, RollingModel::Off, seed, 200, 100);
+        let v = sweep::<NoHistory, NoRolling>(
+            TangentialCap::Coulomb,
+            RollingModel::Off,
+            seed,
+            200,
+            100,
+        );
         eprintln!("no_history, coulomb, seed {seed}: {v:?}");
         assert_eq!(
             v.above + v.tensile_friction,

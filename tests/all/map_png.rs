@@ -476,14 +476,26 @@ fn edge_on_walls_are_counted_and_noted() {
         c(0.0, 1.0, 1.0),
     ];
     let t: Vec<[u32; 3]> = vec![
-        [0, 1, 2], [0, 2, 3], // floor z = 0
-        [0, 1, 5], [0, 5, 4], // y = 0
-        [3, 2, 6], [3, 6, 7], // y = 1
-        [0, 3, 7], [0, 7, 4], // x = 0
-        [1, 2, 6], [1, 6, 5], // x = 1
+        [0, 1, 2],
+        [0, 2, 3], // floor z = 0
+        [0, 1, 5],
+        [0, 5, 4], // y = 0
+        [3, 2, 6],
+        [3, 6, 7], // y = 1
+        [0, 3, 7],
+        [0, 7, 4], // x = 0
+        [1, 2, 6],
+        [1, 6, 5], // x = 1
     ];
     let values: Vec<f64> = (0..t.len()).map(|k| k as f64).collect();
-    let mut req = request(&v, &t, &values, View::Orthographic { normal: [0.0, 0.0, 1.0] });
+    let mut req = request(
+        &v,
+        &t,
+        &values,
+        View::Orthographic {
+            normal: [0.0, 0.0, 1.0],
+        },
+    );
     let png = out("open_box_top.png");
     let top = render_map(&req, &png).unwrap();
     assert_eq!(top.edge_on_triangles, 8, "the four side walls");
@@ -495,7 +507,12 @@ fn edge_on_walls_are_counted_and_noted() {
         .filter(|&(x, y)| close(img.get_pixel(x, y).0, [90, 90, 90], 40))
         .count();
     assert!(grey > 50, "no note below the map ({grey} pixels)");
-    req.view = View::Orthographic { normal: [0.0, 1.0, 0.0] };
+    req.view = View::Orthographic {
+        normal: [0.0, 1.0, 0.0],
+    };
     let front = render_map(&req, &out("open_box_front.png")).unwrap();
-    assert_eq!(front.edge_on_triangles, 6, "the floor and the walls x = 0, x = 1");
+    assert_eq!(
+        front.edge_on_triangles, 6,
+        "the floor and the walls x = 0, x = 1"
+    );
 }

@@ -71,10 +71,17 @@ fn removed_mass_is_the_sum_of_the_removed_masses_and_the_rate_integrates_to_it()
         );
         let m = DENSITY * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
         // (the CSV files hold 11 significant digits)
-        assert!((removed["mass"][i] - m).abs() <= 1e-10 * m, "removed.csv mass of {id}");
+        assert!(
+            (removed["mass"][i] - m).abs() <= 1e-10 * m,
+            "removed.csv mass of {id}"
+        );
         expected_mass += m;
     }
-    let (time, mass, rate) = (&status["time"], &status["removed_mass"], &status["mass_flow_rate"]);
+    let (time, mass, rate) = (
+        &status["time"],
+        &status["removed_mass"],
+        &status["mass_flow_rate"],
+    );
     let last = *mass.last().unwrap();
     assert!(
         (last - expected_mass).abs() <= 1e-10 * expected_mass,
@@ -121,7 +128,12 @@ fn mesh_heat_splits_the_wall_heat_per_mesh() {
     );
     let (out, _) = run_case("mesh-heat", &text);
     let s = columns(&out.join("status.csv"));
-    let (h, g, w, t) = (&s["mesh:hopper:heat"], &s["mesh:gate:heat"], &s["wall_heat"], &s["time"]);
+    let (h, g, w, t) = (
+        &s["mesh:hopper:heat"],
+        &s["mesh:gate:heat"],
+        &s["wall_heat"],
+        &s["time"],
+    );
     for i in 0..t.len() {
         assert!(
             (h[i] + g[i] - w[i]).abs() <= 1e-10 * w[i].abs().max(1e-30),
@@ -133,7 +145,16 @@ fn mesh_heat_splits_the_wall_heat_per_mesh() {
         );
     }
     let n = t.len() - 1;
-    assert!(h[n] > 0.0 && g[n] > 0.0, "hopper {} J, gate {} J", h[n], g[n]);
+    assert!(
+        h[n] > 0.0 && g[n] > 0.0,
+        "hopper {} J, gate {} J",
+        h[n],
+        g[n]
+    );
     let removed = t.iter().position(|&x| x > 0.1601).unwrap();
-    assert!(g[removed..].iter().all(|&x| x == g[removed]), "{:?}", &g[removed..]);
+    assert!(
+        g[removed..].iter().all(|&x| x == g[removed]),
+        "{:?}",
+        &g[removed..]
+    );
 }

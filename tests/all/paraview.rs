@@ -46,7 +46,9 @@ fn paraview_default_reader_reads_every_array_of_every_frame() {
             !in_ci,
             "CI is set but pvpython is missing: install python3-paraview (see .ci/run)"
         );
-        eprintln!("note: pvpython not found (apt-get install python3-paraview): ParaView check skipped");
+        eprintln!(
+            "note: pvpython not found (apt-get install python3-paraview): ParaView check skipped"
+        );
         return;
     }
     let py = python_with_h5py();
@@ -87,5 +89,8 @@ fn paraview_default_reader_reads_every_array_of_every_frame() {
     );
     assert!(cmp.status.success(), "{said}");
     // every frame of result.h5 was found (the script fails otherwise), both meshes too
-    assert!(said.contains("particle frames, 2 meshes compared"), "{said}");
+    assert!(
+        said.contains("particle frames, 2 meshes compared"),
+        "{said}"
+    );
 }

@@ -45,7 +45,9 @@ fn px(p: &PanelInfo, t: f64, v: f64) -> (i32, i32) {
 }
 
 fn is(c: &image::Rgb<u8>, want: [u8; 3]) -> bool {
-    c.0.iter().zip(want).all(|(&a, b)| (a as i32 - b as i32).abs() <= 40)
+    c.0.iter()
+        .zip(want)
+        .all(|(&a, b)| (a as i32 - b as i32).abs() <= 40)
 }
 
 /// Rows of the pixels of colour `want` in column `x` of a panel's plotting area.
@@ -88,14 +90,20 @@ fn plot_panels_show_free_fall_and_the_removed_mass() {
     for t in [0.04, 0.08, 0.12] {
         let (x, y) = px(ke, t, 10.0 * 0.5 * m * (G * t).powi(2));
         let rows = line_rows(&img, ke, x, blue);
-        assert!(near(&rows, y, 3), "KE at t = {t}: line at rows {rows:?}, free fall at {y}");
+        assert!(
+            near(&rows, y, 3),
+            "KE at t = {t}: line at rows {rows:?}, free fall at {y}"
+        );
     }
     // removed mass: 0 until the first sphere reaches the floor, all ten after the last
     let rm = &info.panels[2];
     for (t, v) in [(0.05, 0.0), (0.12, 0.0), (0.22, 10.0 * m), (0.29, 10.0 * m)] {
         let (x, y) = px(rm, t, v);
         let rows = line_rows(&img, rm, x, blue);
-        assert!(near(&rows, y, 3), "removed mass at t = {t}: line at rows {rows:?}, expected {y}");
+        assert!(
+            near(&rows, y, 3),
+            "removed mass at t = {t}: line at rows {rows:?}, expected {y}"
+        );
     }
     // temperatures: nothing heats, mean and max both at 293.15 K (the default): the
     // lines lie on one row, the legend shows both colours
@@ -107,7 +115,12 @@ fn plot_panels_show_free_fall_and_the_removed_mass() {
             .flat_map(|x| line_rows(&img, temp, x, c))
             .count()
     };
-    assert!(count(blue) > 10 && count(orange) > 100, "{} {}", count(blue), count(orange));
+    assert!(
+        count(blue) > 10 && count(orange) > 100,
+        "{} {}",
+        count(blue),
+        count(orange)
+    );
     // every panel has its caption and axis labels: dark pixels above and left of it
     for p in &info.panels {
         let dark = |x0: i32, x1: i32, y0: i32, y1: i32| {
@@ -117,13 +130,28 @@ fn plot_panels_show_free_fall_and_the_removed_mass() {
                 .count()
         };
         let a = &p.plot_area;
-        assert!(dark(a.left, a.right, a.top - 40, a.top - 2) > 50, "{}: no caption", p.title);
-        assert!(dark(a.left - 90, a.left - 2, a.top, a.bottom) > 50, "{}: no y labels", p.title);
-        assert!(dark(a.left, a.right, a.bottom + 2, a.bottom + 44) > 50, "{}: no x labels", p.title);
+        assert!(
+            dark(a.left, a.right, a.top - 40, a.top - 2) > 50,
+            "{}: no caption",
+            p.title
+        );
+        assert!(
+            dark(a.left - 90, a.left - 2, a.top, a.bottom) > 50,
+            "{}: no y labels",
+            p.title
+        );
+        assert!(
+            dark(a.left, a.right, a.bottom + 2, a.bottom + 44) > 50,
+            "{}: no x labels",
+            p.title
+        );
     }
     // explicit quantities: one panel each; an unknown one is an error naming what there is
     let one = render_plot(&series, &["kinetic_energy".into()], "ke", (800, 600), &png).unwrap();
     assert_eq!(one.panels.len(), 1);
     let e = render_plot(&series, &["pressure".into()], "x", (800, 600), &png).unwrap_err();
-    assert!(e.to_string().contains("no `pressure`") && e.to_string().contains("kinetic_energy"), "{e}");
+    assert!(
+        e.to_string().contains("no `pressure`") && e.to_string().contains("kinetic_energy"),
+        "{e}"
+    );
 }

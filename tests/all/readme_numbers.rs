@@ -114,5 +114,8 @@ fn readme_examples_are_what_the_code_says() {
     assert_eq!(e, example);
     assert!(readme.contains("~10,000 spheres"));
     let hopper = std::fs::read_to_string("cases/hopper.toml").unwrap();
-    assert!(hopper.lines().any(|l| l.trim() == "count = 10000"), "the hopper's count changed");
+    assert!(
+        hopper.lines().any(|l| l.trim() == "count = 10000"),
+        "the hopper's count changed"
+    );
 }

@@ -32,7 +32,10 @@ fn zero_threads_are_refused() {
         .unwrap();
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     let e = stderr(&o);
-    assert!(e.contains("--threads") && e.contains("must be at least 1"), "{e}");
+    assert!(
+        e.contains("--threads") && e.contains("must be at least 1"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -51,7 +54,11 @@ fn an_output_path_that_is_a_file_is_refused_in_words() {
         e.contains("not_a_dir") && e.contains("is a file, not a directory"),
         "{e}"
     );
-    assert_eq!(std::fs::read_to_string(&file).unwrap(), "x", "the file is untouched");
+    assert_eq!(
+        std::fs::read_to_string(&file).unwrap(),
+        "x",
+        "the file is untouched"
+    );
 }
 
 /// `check` says a mesh looks like millimetres; `run` must say it too (before, it simulated a
@@ -60,7 +67,12 @@ fn an_output_path_that_is_a_file_is_refused_in_words() {
 fn run_prints_the_mesh_doctors_unit_warning() {
     let dir = scratch("millimetre-run");
     let o = bin()
-        .args(["run", "tests/golden/scene_cases/millimetre_mesh.toml", "--quiet", "--output"])
+        .args([
+            "run",
+            "tests/golden/scene_cases/millimetre_mesh.toml",
+            "--quiet",
+            "--output",
+        ])
         .arg(dir.join("out"))
         .output()
         .unwrap();
@@ -71,7 +83,9 @@ fn run_prints_the_mesh_doctors_unit_warning() {
         .find(|l| l.starts_with("warning:") && l.contains("looks like millimetres"))
         .unwrap_or_else(|| panic!("no unit warning in:\n{e}"));
     assert!(
-        w.contains("millimetre_mesh.toml") && w.contains("`mesh[0].file`") && w.contains("scale = 0.001"),
+        w.contains("millimetre_mesh.toml")
+            && w.contains("`mesh[0].file`")
+            && w.contains("scale = 0.001"),
         "{w}"
     );
 }
@@ -83,7 +97,11 @@ fn ctrl_c_exits_130() {
     let dir = scratch("sigint");
     // three spheres for 1000 s: minutes of steps, stopped long before
     let case = dir.join("case.toml");
-    std::fs::write(&case, three_particles().replace("end_time = 0.06", "end_time = 1000.0")).unwrap();
+    std::fs::write(
+        &case,
+        three_particles().replace("end_time = 0.06", "end_time = 1000.0"),
+    )
+    .unwrap();
     let out = dir.join("out");
     let child = bin()
         .arg("run")
@@ -131,7 +149,12 @@ fn a_restart_drops_the_interruption_row() {
     let stopped = run_case(&two, &text, false, true);
     assert!(stopped.interrupted && stopped.steps == 1);
     let rows = |d: &Path| std::fs::read_to_string(d.join("out/status.csv")).unwrap();
-    assert_eq!(rows(&two).lines().count(), 3, "header, t = 0 and the stop:\n{}", rows(&two));
+    assert_eq!(
+        rows(&two).lines().count(),
+        3,
+        "header, t = 0 and the stop:\n{}",
+        rows(&two)
+    );
     run_case(&two, &text, true, false);
     assert_eq!(rows(&one), rows(&two));
     assert_eq!(
@@ -152,7 +175,12 @@ fn the_last_frame_is_at_end_time() {
     let times: Vec<f64> = frames
         .iter()
         .map(|f| {
-            match file.group(&format!("particles/frames/{f}")).unwrap().attrs().unwrap()["time"] {
+            match file
+                .group(&format!("particles/frames/{f}"))
+                .unwrap()
+                .attrs()
+                .unwrap()["time"]
+            {
                 hdf5_pure::AttrValue::F64(t) => t,
                 ref other => panic!("time attribute {other:?}"),
             }
@@ -160,11 +188,18 @@ fn the_last_frame_is_at_end_time() {
         .collect();
     assert_eq!(times.len(), 4, "{times:?}");
     let last = *times.last().unwrap();
-    assert_eq!(last.to_bits(), sum.time.to_bits(), "the last frame is the run's last state");
+    assert_eq!(
+        last.to_bits(),
+        sum.time.to_bits(),
+        "the last frame is the run's last state"
+    );
     let dt = thermogran::case::parse_case(&text, &dir.join("case.toml"))
         .map(|c| thermogran::setup::build_scene(c).unwrap().dt)
         .unwrap();
-    assert!((last - 0.06).abs() <= 0.5 * dt, "last frame at {last} s, dt {dt}");
+    assert!(
+        (last - 0.06).abs() <= 0.5 * dt,
+        "last frame at {last} s, dt {dt}"
+    );
     // the frames before it are on their grid of round(0.025 s / dt) steps
     assert!((times[2] - 2.0 * times[1]).abs() <= 1e-12, "{times:?}");
     assert!(times[3] - times[2] < times[1], "{times:?}");
@@ -195,11 +230,20 @@ fn map_rise_and_view_choices() {
             .args(extra)
             .output()
             .unwrap();
-        (o.status.code(), String::from_utf8_lossy(&o.stdout).into_owned(), stderr(&o))
+        (
+            o.status.code(),
+            String::from_utf8_lossy(&o.stdout).into_owned(),
+            stderr(&o),
+        )
     };
     // "wrote … (view; temperature rise MIN .. MAX)"
     let range = |s: &str| -> (f64, f64) {
-        let r = s.rsplit("temperature rise ").next().unwrap().trim().trim_end_matches(')');
+        let r = s
+            .rsplit("temperature rise ")
+            .next()
+            .unwrap()
+            .trim()
+            .trim_end_matches(')');
         let (a, b) = r.split_once(" .. ").unwrap();
         (a.parse().unwrap(), b.parse().unwrap())
     };
@@ -213,8 +257,14 @@ fn map_rise_and_view_choices() {
     assert!(lo >= 0.0 && hi > 0.0, "{last}");
     let (code, _, e) = map(&["--view", "isometric"]);
     assert_eq!(code, Some(1));
-    assert!(e.contains("\"isometric\" is not a view") && e.contains("unrolled-z"), "{e}");
+    assert!(
+        e.contains("\"isometric\" is not a view") && e.contains("unrolled-z"),
+        "{e}"
+    );
     let (code, _, e) = map(&["--rise", "--quantity", "heat_flux"]);
     assert_eq!(code, Some(1));
-    assert!(e.contains("--rise: only with --quantity temperature"), "{e}");
+    assert!(
+        e.contains("--rise: only with --quantity temperature"),
+        "{e}"
+    );
 }

@@ -119,7 +119,10 @@ fn quick_accuracy_study_errors_behave_as_physics_demands() {
         eprintln!("{q}: error against 0.1 t_R {mid:.4e} at 0.2 t_R, {coarse:.4e} at 0.4 t_R");
         assert!(mid.is_finite() && mid > 0.0, "{q}: {mid}");
         if q == "discharge rate" {
-            assert!(mid < 0.1 && coarse < 0.1, "{q}: {mid} at 0.2 t_R, {coarse} at 0.4 t_R");
+            assert!(
+                mid < 0.1 && coarse < 0.1,
+                "{q}: {mid} at 0.2 t_R, {coarse} at 0.4 t_R"
+            );
         } else {
             assert!(mid < coarse, "{q}: {mid} at 0.2 t_R, {coarse} at 0.4 t_R");
         }
