@@ -243,11 +243,61 @@ pub fn ghost_pairs(
     h: f64,
     skin: f64,
 ) -> (Vec<u32>, Vec<[u32; 2]>) {
+    let near_face =
+        |p: &V3| (0..3).any(|a| per.axes[a] && (p[a] < per.lo[a] + h || p[a] >= per.hi[a] - h));
+    let grid = Grid { origin, h, skin };
+    pairs_with_ghosts(x, radius, g, &grid, near_face, |i, q| {
+        (g.owner[q] as usize) > i
+    })
+}
+
+/// The pairs (i, n + g) of this rank's particles i and the ghosts g of other ranks'
+/// particles ([`Ghosts::remote`]) whose surfaces are closer than the skin, per particle
+/// sorted by ghost, as [`ghost_pairs`] gives them. Every such pair is listed, on both of
+/// its particles' ranks: each rank evaluates it for its own particle. Only particles within
+/// the reach `h` of another slab of `s` (this rank is `rank`) can reach a ghost.
+pub fn remote_pairs(
+    s: &crate::parallel::decomp::Slabs,
+    rank: usize,
+    x: &[V3],
+    radius: &[f64],
+    g: &Ghosts,
+    grid: &Grid,
+) -> (Vec<u32>, Vec<[u32; 2]>) {
+    let near_cut = |p: &V3| {
+        [rank.wrapping_sub(1), rank + 1]
+            .iter()
+            .any(|&r| r < s.ranks() && s.near(r, p))
+    };
+    pairs_with_ghosts(x, radius, g, grid, near_cut, |_, _| true)
+}
+
+/// The neighbour grid of a ghost search: origin and cell size of the ghosts' spatial
+/// order, and the Verlet skin.
+#[derive(Debug, Clone, Copy)]
+pub struct Grid<'a> {
+    /// The grid's origin (m): below every particle and ghost.
+    pub origin: &'a V3,
+    /// The cell size (m): the largest diameter + skin.
+    pub h: f64,
+    /// The Verlet skin (m).
+    pub skin: f64,
+}
+
+/// The owner–ghost pairs closer than the skin, of the owners that `may_reach` a ghost,
+/// those that `listed` (owner index, ghost index) accepts, as a CSR over the owners.
+fn pairs_with_ghosts(
+    x: &[V3],
+    radius: &[f64],
+    g: &Ghosts,
+    grid: &Grid,
+    may_reach: impl Fn(&V3) -> bool + Sync,
+    listed: impl Fn(usize, usize) -> bool + Sync,
+) -> (Vec<u32>, Vec<[u32; 2]>) {
+    let Grid { origin, h, skin } = *grid;
     let n = x.len();
     let keys: Vec<u64> = g.x.iter().map(|p| cell_key(p, origin, h)).collect();
     debug_assert!(keys.windows(2).all(|w| w[0] <= w[1]));
-    let near_face =
-        |p: &V3| (0..3).any(|a| per.axes[a] && (p[a] < per.lo[a] + h || p[a] >= per.hi[a] - h));
     let chunks: Vec<(Vec<[u32; 2]>, Vec<u32>)> = (0..n.div_ceil(CHUNK))
         .into_par_iter()
         .map(|b| {
@@ -256,7 +306,7 @@ pub fn ghost_pairs(
             let mut counts = Vec::with_capacity(i1 - i0);
             for i in i0..i1 {
                 let before = pairs.len();
-                if near_face(&x[i]) && !g.is_empty() {
+                if !g.is_empty() && may_reach(&x[i]) {
                     let c = super::cell_coords(&x[i], origin, h);
                     let ri = radius[i] + skin;
                     for cx in c[0] - 1..=c[0] + 1 {
@@ -266,9 +316,7 @@ pub fn ghost_pairs(
                                 ..keys.partition_point(|&k| k <= k_hi);
                             for q in range {
                                 let reach = ri + g.radius[q];
-                                if (g.owner[q] as usize) > i
-                                    && (x[i] - g.x[q]).norm_squared() < reach * reach
-                                {
+                                if listed(i, q) && (x[i] - g.x[q]).norm_squared() < reach * reach {
                                     pairs.push([i as u32, (n + q) as u32]);
                                 }
                             }

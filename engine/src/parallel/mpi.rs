@@ -2,12 +2,14 @@
 //! application, kept for the whole run (dropping it finalises MPI).
 //!
 //! MPI is started with `MPI_THREAD_FUNNELED`: rayon's worker threads compute inside each
-//! rank, and only the thread that started MPI calls it.
+//! rank, and only the thread that started MPI calls it. The world is the run's
+//! [`super::comm::Comm`].
 
 use super::Ranks;
+use ::mpi::datatype::{Partition, PartitionMut};
 use ::mpi::environment::Universe;
-use ::mpi::topology::Communicator;
-use ::mpi::Threading;
+use ::mpi::traits::{Communicator, CommunicatorCollectives};
+use ::mpi::{Count, Threading};
 
 /// The MPI world: the universe (finalised when dropped) and this process's place in it.
 pub struct World {
@@ -65,4 +67,76 @@ pub fn start_run() -> Result<World, RanksError> {
         });
     }
     Ok(w)
+}
+
+impl super::comm::Comm for World {
+    fn ranks(&self) -> Ranks {
+        self.ranks
+    }
+
+    /// `MPI_Alltoall` of the byte counts, then `MPI_Alltoallv` of the bytes.
+    fn exchange(&self, out: Vec<Vec<u8>>) -> Vec<Vec<u8>> {
+        let w = self._universe.world();
+        let send_counts = counts(&out);
+        let mut recv_counts: Vec<Count> = vec![0; self.ranks.size];
+        w.all_to_all_into(&send_counts[..], &mut recv_counts[..]);
+        let send = out.concat();
+        let mut recv = vec![0u8; total(&recv_counts)];
+        let (sd, rd) = (offsets(&send_counts), offsets(&recv_counts));
+        {
+            let s = Partition::new(&send[..], &send_counts[..], &sd[..]);
+            let mut r = PartitionMut::new(&mut recv[..], &recv_counts[..], &rd[..]);
+            w.all_to_all_varcount_into(&s, &mut r);
+        }
+        split(&recv, &recv_counts)
+    }
+
+    /// `MPI_Allgather` of the byte counts, then `MPI_Allgatherv` of the bytes.
+    fn all_gather(&self, mine: Vec<u8>) -> Vec<Vec<u8>> {
+        let w = self._universe.world();
+        let n = Count::try_from(mine.len()).expect("a message under 2 GiB");
+        let mut recv_counts: Vec<Count> = vec![0; self.ranks.size];
+        w.all_gather_into(&n, &mut recv_counts[..]);
+        let mut recv = vec![0u8; total(&recv_counts)];
+        let rd = offsets(&recv_counts);
+        {
+            let mut r = PartitionMut::new(&mut recv[..], &recv_counts[..], &rd[..]);
+            w.all_gather_varcount_into(&mine[..], &mut r);
+        }
+        split(&recv, &recv_counts)
+    }
+}
+
+/// The byte count of each buffer, as MPI counts them.
+fn counts(b: &[Vec<u8>]) -> Vec<Count> {
+    b.iter()
+        .map(|b| Count::try_from(b.len()).expect("a message under 2 GiB"))
+        .collect()
+}
+
+fn total(c: &[Count]) -> usize {
+    c.iter().map(|&c| c as usize).sum()
+}
+
+/// Where each buffer starts in the concatenation.
+fn offsets(c: &[Count]) -> Vec<Count> {
+    c.iter()
+        .scan(0, |at, &n| {
+            let o = *at;
+            *at += n;
+            Some(o)
+        })
+        .collect()
+}
+
+/// The concatenation cut back into its buffers.
+fn split(all: &[u8], c: &[Count]) -> Vec<Vec<u8>> {
+    let mut at = 0;
+    c.iter()
+        .map(|&n| {
+            let b = all[at..at + n as usize].to_vec();
+            at += n as usize;
+            b
+        })
+        .collect()
 }
