@@ -129,9 +129,17 @@ fn stride(thermal: bool) -> usize {
 impl Domain {
     /// The ghosts of this rank's particles `p` after [`migrate`] by the slabs `s`: each of
     /// its particles within the reach of a neighbouring slab is sent there whole (a slab
-    /// is at least a reach thick, so only the two neighbours can need it).
+    /// is at least a reach thick, so only the two neighbours can need it). `p` is in the
+    /// order the rank keeps until the next build (its spatial order): `sends` indexes it.
     pub fn build(c: &dyn Comm, s: Slabs, p: &Particles) -> Domain {
         let me = c.ranks().rank;
+        if s.ranks() == 1 {
+            return Domain {
+                slabs: s,
+                sends: vec![Vec::new()],
+                remote: empty_like(p),
+            };
+        }
         let mut sends = vec![Vec::new(); s.ranks()];
         for (k, x) in p.x.iter().enumerate() {
             for r in [me.wrapping_sub(1), me + 1] {
@@ -141,22 +149,20 @@ impl Domain {
             }
         }
         let mut remote = empty_like(p);
-        if s.ranks() > 1 {
-            let none = ContactHistory::default();
-            let out = sends
-                .iter()
-                .map(|i| {
-                    if i.is_empty() {
-                        Vec::new()
-                    } else {
-                        Packet::of(p, &none, i).to_bytes()
-                    }
-                })
-                .collect();
-            for b in c.exchange(out).iter().filter(|b| !b.is_empty()) {
-                let pk = Packet::from_bytes(b).expect("a packet sent by another rank of this run");
-                append(&mut remote, pk.particles);
-            }
+        let none = ContactHistory::default();
+        let out = sends
+            .iter()
+            .map(|i| {
+                if i.is_empty() {
+                    Vec::new()
+                } else {
+                    Packet::of(p, &none, i).to_bytes()
+                }
+            })
+            .collect();
+        for b in c.exchange(out).iter().filter(|b| !b.is_empty()) {
+            let pk = Packet::from_bytes(b).expect("a packet sent by another rank of this run");
+            append(&mut remote, pk.particles);
         }
         Domain {
             slabs: s,
