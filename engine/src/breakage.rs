@@ -1,12 +1,15 @@
 //! The breakage of `hertz/fragmentation/bruchmueller` in the run
 //! ([`crate::laws::fragmentation`] has the law): the impacts of each step counted per
 //! particle after the force pass, and in the resolved mode the broken particles replaced
-//! by their fragments at the next neighbour build.
+//! by their fragments between two steps, with a neighbour build.
 
-use crate::contact::wall::sphere_mesh_contacts;
+use crate::contact::wall::{sphere_mesh_contacts, WallHit};
 use crate::laws::fragmentation::{
-    fragments, pair_impact_energy, step, wall_impact_energy, MIN_FREE,
+    fragments, pair_impact_energy, step, wall_impact_energy, HertzFragmentation, MIN_FREE,
 };
+use crate::laws::normal::NormalLaw;
+use crate::laws::V3;
+use crate::mesh::wall::WallMesh;
 use crate::sim::{Removed, Simulation};
 use serde::{Deserialize, Serialize};
 
@@ -24,7 +27,7 @@ pub struct BreakageTally {
     pub energy: f64,
     /// The id the next fragment gets.
     pub next_id: u64,
-    /// Ids of the broken particles waiting for the next neighbour build (resolved mode).
+    /// Ids of the broken particles waiting for their replacement (resolved mode).
     pub pending: Vec<u64>,
 }
 
@@ -105,6 +108,29 @@ impl Simulation {
         }
     }
 
+    /// The contacts with each mesh of particle `k` (its radius, its wall candidates of the
+    /// list) were its centre at each of `centres`: `f(mesh, index of the centre, hits)`.
+    fn wall_hits(&self, k: usize, centres: &[V3], mut f: impl FnMut(&WallMesh, usize, &[WallHit])) {
+        let r = self.particles.radius[k];
+        let (mut raw, mut hits, mut cands) = (Vec::new(), Vec::new(), Vec::new());
+        let list = self.nl.walls_of(k);
+        for (m, mesh) in self.meshes.iter().enumerate() {
+            if mesh.removed {
+                continue;
+            }
+            cands.clear();
+            cands.extend(list.iter().filter(|c| c.0 as usize == m).map(|c| c.1));
+            if cands.is_empty() {
+                continue;
+            }
+            for (i, c) in centres.iter().enumerate() {
+                let c_ref = mesh.pose.inverse_apply(c);
+                sphere_mesh_contacts(mesh, &c_ref, r, &cands, &mut raw, &mut hits);
+                f(mesh, i, &hits);
+            }
+        }
+    }
+
     /// The free radius of particle `k`: its radius less its largest overlap with another
     /// particle (a ghost included) or a wall at the current positions. A sphere of that
     /// radius about its centre overlaps nothing: a neighbour at overlap δ ≤ δ_max is at
@@ -126,32 +152,86 @@ impl Simulation {
                 overlap = overlap.max(r + rj - (x - xj).norm());
             }
         }
-        let (mut raw, mut hits, mut cands) = (Vec::new(), Vec::new(), Vec::new());
-        let list = self.nl.walls_of(k);
-        for (m, mesh) in self.meshes.iter().enumerate() {
-            if mesh.removed {
-                continue;
-            }
-            cands.clear();
-            cands.extend(list.iter().filter(|c| c.0 as usize == m).map(|c| c.1));
-            if cands.is_empty() {
-                continue;
-            }
-            let c_ref = mesh.pose.inverse_apply(&x);
-            sphere_mesh_contacts(mesh, &c_ref, r, &cands, &mut raw, &mut hits);
-            for h in &hits {
+        self.wall_hits(k, &[x], |_, _, hits| {
+            for h in hits {
                 overlap = overlap.max(r - h.dist);
             }
-        }
+        });
         r - overlap
     }
 
+    /// The elastic energy the contacts of particle `k` give up in the next half step (J):
+    /// `Σ U(δ) − U(δ')` over its contacts with particles (ghosts included) and walls, δ'
+    /// the overlap with every particle moved on by `(dt/2) v` (the walls held), U Hertz's
+    /// `8/15 Y* sqrt(R*) δ^(5/2)` (the normal law of the breakage). This is, to first order
+    /// in dt, the work of the contacts' elastic normal forces in the next first half-kick.
+    fn half_step_release(&self, k: usize) -> f64 {
+        let p = &self.particles;
+        let h = 0.5 * self.ctx.dt;
+        let (x, v, r) = (p.x[k], p.v[k], p.radius[k]);
+        let ahead = x + v * h;
+        let energy = |pc, delta: f64, r_star| {
+            if delta > 0.0 {
+                HertzFragmentation.stored_energy(pc, delta, r_star, 0.0)
+            } else {
+                0.0
+            }
+        };
+        let gh = &self.nl.ghosts;
+        let bodies = (0..p.len())
+            .filter(|&j| j != k)
+            .map(|j| (p.x[j], p.v[j], p.radius[j], p.material[j]))
+            .chain((0..gh.x.len()).map(|j| (gh.x[j], gh.v[j], gh.radius[j], gh.material[j])));
+        let mut release = 0.0;
+        for (xj, vj, rj, mj) in bodies {
+            if rj <= 0.0 || (x - xj).norm() >= r + rj {
+                continue;
+            }
+            let pc = self.ctx.pair(p.material[k], mj);
+            let r_star = r * rj / (r + rj);
+            let now = r + rj - (x - xj).norm();
+            let later = r + rj - (ahead - xj - vj * h).norm();
+            release += energy(pc, now, r_star) - energy(pc, later, r_star);
+        }
+        self.wall_hits(k, &[x, ahead], |mesh, c, hits| {
+            let pc = self.ctx.pair(p.material[k], mesh.material);
+            let sign = if c == 0 { 1.0 } else { -1.0 };
+            release += sign
+                * hits
+                    .iter()
+                    .map(|hit| energy(pc, r - hit.dist, r))
+                    .sum::<f64>();
+        });
+        release
+    }
+
+    /// Some broken particle waits with a free radius of at least [`MIN_FREE`] of its
+    /// radius: the next step starts with a build that replaces it.
+    pub(crate) fn breakage_ready(&self) -> bool {
+        self.breakage.pending.iter().any(|&id| {
+            self.index_of(id).is_some_and(|k| {
+                let r = self.particles.radius[k];
+                r > 0.0 && self.free_radius(k) >= MIN_FREE * r
+            })
+        })
+    }
+
     /// Replace the broken particles waiting for this build by their fragments (resolved
-    /// mode), before the build sorts the particles: each parent is recorded in `removed`
-    /// (as broken) and made inert, its fragments appended with new ids. A parent whose
-    /// free radius is below [`MIN_FREE`] of its radius waits for a later build. Returns
-    /// the elastic energy before the replacement (J), for the build to complete the
-    /// breakage energy with what the parents' contacts held; `None` if nothing was replaced.
+    /// mode), between two whole steps, before the build sorts the particles: each parent
+    /// is recorded in `removed` (as broken) and made inert, its fragments appended with
+    /// new ids. A parent whose free radius is below [`MIN_FREE`] of its radius waits for a
+    /// later build. Returns the elastic energy before the replacement (J), for the build
+    /// to complete the breakage energy with what the parents' contacts held; `None` if
+    /// nothing was replaced.
+    ///
+    ///
+    /// The state of a whole step is that of the leapfrog: the heat of the step counts the
+    /// damping of its force over the half step to come, and the fragments take the
+    /// parent's force and torque of the step (shares, so that momentum and angular momentum
+    /// stay those of the parent and its partners) in the next first half-kick. The elastic
+    /// part of that last half-kick gives back to the fragments what the parent's contacts
+    /// release in the half step, [`Simulation::half_step_release`]: it comes out of the
+    /// breakage energy, which thus counts the contacts' elastic energy at the half step.
     pub(crate) fn replace_broken(&mut self) -> Option<f64> {
         if self.breakage.pending.is_empty() {
             return None;
@@ -169,6 +249,7 @@ impl Simulation {
                 waiting.push(id);
                 continue;
             }
+            let release = self.half_step_release(k);
             let p = &mut self.particles;
             let t10 = p.breakage.as_ref().map_or(0.0, |b| b[k].t10);
             let (x, v) = (p.x[k], p.v[k]);
@@ -198,7 +279,7 @@ impl Simulation {
             }
             p.radius[k] = 0.0;
             self.breakage.fragments += frags.len() as u64;
-            self.breakage.energy -= dke;
+            self.breakage.energy -= dke + release;
             replaced = true;
         }
         self.breakage.pending = waiting;

@@ -708,13 +708,21 @@ impl Simulation {
         }
     }
 
-    /// Remove particles outside the domain, sort spatially, rebuild the lists, keep histories.
+    /// Remove particles outside the domain, replace the broken ones by their fragments,
+    /// sort spatially, rebuild the lists, keep histories. Between two steps only: the
+    /// replacement needs the state of a whole step.
     pub fn rebuild(&mut self) {
+        self.build(true);
+    }
+
+    /// [`Simulation::rebuild`], within a step (after its drift) without the replacement
+    /// of the broken particles (`replace = false`).
+    fn build(&mut self, replace: bool) {
         let t0 = Instant::now();
         // particles outside are recorded (if they were not when they left) and dropped
         self.retire_leavers();
         // broken particles replaced by their fragments (resolved fragmentation)
-        let elastic = self.replace_broken();
+        let elastic = if replace { self.replace_broken() } else { None };
         // those beyond a periodic face wrapped into the box: between builds a particle may
         // be up to half the skin past a face (its pairs and ghosts still hold the positions
         // of the build plus its travel), so the skin rule needs no change
@@ -832,6 +840,12 @@ impl Simulation {
             pending = self.after_forces()?;
         }
         drop(warm);
+        self.finish_step(pending)
+    }
+
+    /// Complete the step that `pending` leaves unfinished, so that the state is that of a
+    /// whole step.
+    fn finish_step(&mut self, pending: Parts) -> Result<()> {
         if pending != Parts::default() {
             let t0 = Instant::now();
             let rep = self.sweep(pending);
@@ -888,8 +902,14 @@ impl Simulation {
     /// The start of a step, after what `pending` finishes of the last one: first half-kick
     /// and drift with their checks, mesh poses, particles leaving the domain, and a
     /// neighbour build if a particle or a mesh moved too far.
-    fn start_step(&mut self, pending: Parts) -> Result<()> {
+    fn start_step(&mut self, mut pending: Parts) -> Result<()> {
         let dt = self.ctx.dt;
+        // broken particles are replaced between two whole steps (resolved fragmentation)
+        if self.breakage_ready() {
+            self.finish_step(pending)?;
+            pending = Parts::default();
+            self.rebuild();
+        }
         let t0 = Instant::now();
         let rep = self.sweep(Parts {
             start: true,
@@ -919,7 +939,7 @@ impl Simulation {
         self.times.integrate += t0.elapsed();
         let disp = drift.max_disp_sq.sqrt();
         if 2.0 * disp > self.skin || disp + self.mesh_displacement() > self.skin {
-            self.rebuild();
+            self.build(false);
         }
         Ok(())
     }

@@ -286,54 +286,71 @@ fn particle_heat(sim: &Simulation) -> f64 {
         .sum()
 }
 
+/// The energy budget of one breaking impact at time step `dt`: a sphere breaks at its
+/// impact on the plate (P ≈ 1) with a fracture energy (η = 0.3), resolved (replaced by 8
+/// fragments on its rebound) or unresolved. Returns (heat + breakage energy − mechanical
+/// energy lost) / lost and the steps the sphere touched the plate.
+fn breaking_impact_budget(unresolved: bool, dt: f64) -> (f64, usize) {
+    let dir = scratch(&format!("frag-budget-{unresolved}-{dt:e}"));
+    let ps = particle(1, [0.0, 0.0, R + 1e-4], [0.3, 0.0, -6.0], R);
+    let setting = if unresolved {
+        "unresolved_fragmentation = \"on\""
+    } else {
+        ""
+    };
+    let text = case(
+        &dir,
+        &ps,
+        setting,
+        0.5,
+        0.0,
+        &format!(
+            "breakageE0timesD = {E0D}\nbreakageProbabilityParam = 1000.0\nbreakageSizeParam = 30.0\nenergyDissipationCoeff = 0.3\n"
+        ),
+        true,
+        1.0,
+    );
+    let text = text.replace("timestep = 1e-5", &format!("timestep = {dt:e}"));
+    let mut sim = sim_in(&dir, &text);
+    let mech = |s: &Simulation| s.kinetic_energy() + s.potential_energy() + s.elastic_energy();
+    let e0 = mech(&sim);
+    let steps = (0.006 / dt).ceil() as usize;
+    let mut touching = 0;
+    for _ in 0..steps {
+        sim.step().unwrap();
+        let p = &sim.particles;
+        touching += usize::from((0..p.len()).any(|k| p.x[k].z < p.radius[k]));
+    }
+    let lost = e0 - mech(&sim);
+    let heat = particle_heat(&sim) + sim.quantity("heat_to_walls").unwrap();
+    let broke = sim.quantity("breakage_energy").unwrap();
+    let m = sim.particles.mass.iter().sum::<f64>();
+    let fracture = 0.3 * m * (18.0 - E0D / (2.0 * R));
+    let budget = (heat + broke - lost) / lost;
+    eprintln!(
+        "unresolved {unresolved}, dt {dt:e}: {touching} steps on the plate; lost {lost:.6e} J, heat {heat:.6e} J, breakage {broke:.6e} J (fracture {fracture:.6e}), budget {budget:.2e}",
+    );
+    assert_eq!(sim.quantity("broken").unwrap(), 1.0);
+    assert_eq!(sim.particles.len() > 1, !unresolved);
+    assert!(
+        broke >= fracture * (1.0 - 1e-12),
+        "the fracture energy is in it"
+    );
+    (budget, touching)
+}
+
+/// The mechanical energy lost is the heat in the particles and the plate plus the
+/// breakage energy, within 0.5 % at 50 steps per contact (the steps of the unresolved
+/// impact). The error is second order in dt: resolved −5.6e-3, −1.8e-3, −4.8e-4 at 26, 50
+/// and 89 steps per contact (unresolved −2.7e-3, −3.1e-4, 6.0e-5).
 #[test]
 fn the_energy_budget_closes_with_the_breakage_energy() {
-    // a sphere breaks at its impact on the plate (P ≈ 1) with a fracture energy
-    // (η = 0.3) and is replaced by 8 fragments on its rebound: the mechanical energy lost
-    // is the heat in the particles and the plate plus the breakage energy, within 0.5 %
-    for unresolved in [false, true] {
-        let dir = scratch(&format!("frag-budget-{unresolved}"));
-        let ps = particle(1, [0.0, 0.0, R + 1e-4], [0.3, 0.0, -6.0], R);
-        let setting = if unresolved {
-            "unresolved_fragmentation = \"on\""
-        } else {
-            ""
-        };
-        let text = case(
-            &dir,
-            &ps,
-            setting,
-            0.5,
-            0.0,
-            &format!(
-                "breakageE0timesD = {E0D}\nbreakageProbabilityParam = 1000.0\nbreakageSizeParam = 30.0\nenergyDissipationCoeff = 0.3\n"
-            ),
-            true,
-            1.0,
-        );
-        // 130 steps per contact: the budget of the contact integration itself is first
-        // order in dt
-        let text = text.replace("timestep = 1e-5", "timestep = 2e-6");
-        let mut sim = sim_in(&dir, &text);
-        let mech = |s: &Simulation| s.kinetic_energy() + s.potential_energy() + s.elastic_energy();
-        let e0 = mech(&sim);
-        sim.run_steps(3000).unwrap();
-        let lost = e0 - mech(&sim);
-        let heat = particle_heat(&sim) + sim.quantity("heat_to_walls").unwrap();
-        let broke = sim.quantity("breakage_energy").unwrap();
-        let m = sim.particles.mass.iter().sum::<f64>();
-        let fracture = 0.3 * m * (18.0 - E0D / (2.0 * R));
-        eprintln!(
-            "unresolved {unresolved}: lost {lost:.6e} J, heat {heat:.6e} J, breakage {broke:.6e} J (fracture {fracture:.6e}), budget {:.2e}",
-            (heat + broke - lost) / lost
-        );
-        assert_eq!(sim.quantity("broken").unwrap(), 1.0);
-        assert_eq!(sim.particles.len() > 1, !unresolved);
-        assert!(
-            broke >= fracture * (1.0 - 1e-12),
-            "the fracture energy is in it"
-        );
-        assert!((heat + broke - lost).abs() < 0.005 * lost);
+    let dt = 1.8e-5;
+    let (unresolved, steps) = breaking_impact_budget(true, dt);
+    assert!((45..=50).contains(&steps), "{steps} steps per contact");
+    let (resolved, _) = breaking_impact_budget(false, dt);
+    for (budget, mode) in [(unresolved, "unresolved"), (resolved, "resolved")] {
+        assert!(budget.abs() < 0.005, "{mode}: {budget:.2e}");
     }
 }
 

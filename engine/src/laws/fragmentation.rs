@@ -33,7 +33,8 @@
 //!
 //! Unresolved (`unresolved_fragmentation = "on"`), the particle stays and its breakage
 //! state ([`BreakState`]) is an output. Resolved (the default), a broken particle is
-//! replaced at the next neighbour build by fragments ([`fragments`]).
+//! replaced between two steps, as soon as its free radius allows, by fragments
+//! ([`fragments`]).
 
 use super::normal::{Hertz, NormalCoeffs, NormalLaw};
 use super::pair::PairCoeff;
