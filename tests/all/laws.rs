@@ -459,6 +459,25 @@ fn fingerprint(sim: &Simulation) -> String {
     format!("{:?}\n{walls:?}", sim.particles)
 }
 
+/// The pour of `text` into the box (in scratch directory `tag`) on `threads` threads to
+/// its end time, and what `finish` makes of it.
+fn pour(
+    tag: &str,
+    text: &str,
+    threads: usize,
+    finish: impl Fn(&Simulation) -> String + Sync,
+) -> String {
+    let dir = scratch(tag);
+    write_pour_box(&dir);
+    on_threads(threads, || {
+        let mut s = sim_in(&dir, text);
+        while s.time < s.end_time {
+            s.step().unwrap();
+        }
+        finish(&s)
+    })
+}
+
 #[test]
 fn time_temperature_and_velocity_dependent_laws_are_bitwise_identical_on_1_and_2_threads() {
     // 600 spheres poured into a heated box; each law in one of the two contact models, and
@@ -516,18 +535,51 @@ fn time_temperature_and_velocity_dependent_laws_are_bitwise_identical_on_1_and_2
             lw = lut(wt),
         );
         let run = |threads: usize| {
-            let dir = scratch(&format!("laws-det-{k}-{threads}"));
-            write_pour_box(&dir);
-            on_threads(threads, || {
-                let mut s = sim_in(&dir, &text);
-                while s.time < s.end_time {
-                    s.step().unwrap();
-                }
+            pour(&format!("laws-det-{k}-{threads}"), &text, threads, |s| {
                 assert!(s.tally.generated() > 0.0);
-                fingerprint(&s)
+                fingerprint(s)
             })
         };
         let (a, b) = (run(1), run(2));
         assert!(a == b, "models {k}: 1 and 2 threads differ");
     }
+}
+
+#[test]
+fn hooke_and_unresolved_fragmentation_are_bitwise_identical_on_1_and_2_threads() {
+    // the two laws the other 1-vs-2-threads tests leave out, heated: 600 spheres poured
+    // into a heated box, breaking unresolved at their pair impacts
+    // (hertz/fragmentation/bruchmueller between particles, E_0 ≈ 3 mJ/kg, P ≈ 0.35 for a
+    // head-on impact at 1 m/s), the walls hooke
+    let breakage = "breakageE0timesD = 1e-5\nbreakageProbabilityParam = 1000.0\nbreakageSizeParam = 20.0\nenergyDissipationCoeff = 0.1\n";
+    let text = format!(
+        "version = 1\n[simulation]\nend_time = 0.03\ngravity = [0.0, 0.0, -9.81]\ndomain = {{ min = [-0.1, -0.1, -0.1], max = [0.1, 0.1, 0.2] }}\n\
+         {mp}{mw}[[interaction]]\nmaterials = [\"glass\", \"glass\"]\ncoefficientRestitution = 0.6\ncoefficientFriction = 0.3\n\
+         [[interaction]]\nmaterials = [\"glass\", \"steel\"]\ncoefficientRestitution = 0.6\ncoefficientFriction = 0.3\n\
+         [enable_heat_transfer]\ninitial_temperature = 293.15\n[enable_surface_heating]\n\
+         [particle_contact_model]\nnormal = \"hertz fragmentation bruchmueller\"\ntangential = \"history\"\nsettings = {{ heating_normal_hertz = \"on\", heating_tangential_history = \"on\", unresolved_fragmentation = \"on\" }}\n\
+         [wall_contact_model]\nnormal = \"hooke\"\ntangential = \"history\"\nsettings = {{ heating_normal_hooke = \"on\", heating_tangential_history = \"on\" }}\n\
+         [[mesh]]\nid = \"box\"\nfile = \"box.stl\"\nmaterial = \"steel\"\ntemperature = 360.0\nheat_transfer = {{ thickness = 0.002 }}\n\
+         [[insertion]]\nregion = {{ box = {{ min = [-0.03, -0.03, 0.005], max = [0.03, 0.03, 0.08] }} }}\ncount = 600\nradius = {{ uniform = [0.0015, 0.002] }}\nmaterial = \"glass\"\nseed = 3\nvelocity = [0.3, -0.2, -0.5]\n",
+        mp = mat("glass", 1e7, 1.0, 840.0, breakage),
+        mw = mat("steel", 2e8, 45.0, 470.0, ""),
+    );
+    let run = |threads: usize| {
+        pour(
+            &format!("laws-det-hooke-frag-{threads}"),
+            &text,
+            threads,
+            |s| {
+                let generated = s.tally.generated();
+                let broken = s.breakage.broken;
+                eprintln!(
+                    "hooke walls, unresolved pairs: {broken} breakages, heat {generated:.4e} J"
+                );
+                assert!(generated > 0.0 && broken > 0, "heated and broken");
+                format!("{}\n{:?}", fingerprint(s), s.breakage)
+            },
+        )
+    };
+    let (a, b) = (run(1), run(2));
+    assert!(a == b, "1 and 2 threads differ");
 }
