@@ -52,13 +52,27 @@ impl Simulation {
             return;
         }
         let p = &mut self.particles;
-        let mut hits: Vec<(u32, f64)> = Vec::with_capacity(2 * pairs.len() + walls.len());
+        // each impact's energy and restitution; a wall impact's the largest of the
+        // particle's material against the meshes (the least dissipation)
+        let mut hits: Vec<(u32, (f64, f64))> = Vec::with_capacity(2 * pairs.len() + walls.len());
         for (i, j, v) in pairs {
-            let e = pair_impact_energy(p.mass[i as usize], p.mass[j as usize], v);
-            hits.push((i, e));
-            hits.push((j, e));
+            let (i_, j_) = (i as usize, j as usize);
+            let e = pair_impact_energy(p.mass[i_], p.mass[j_], v);
+            let cor = self.ctx.pair(p.material[i_], p.material[j_]).e;
+            hits.push((i, (e, cor)));
+            hits.push((j, (e, cor)));
         }
-        hits.extend(walls.into_iter().map(|(i, v)| (i, wall_impact_energy(v))));
+        let wall_cor = |mat: u16| {
+            self.meshes
+                .iter()
+                .map(|m| self.ctx.pair(mat, m.material).e)
+                .fold(0.0, f64::max)
+        };
+        hits.extend(
+            walls
+                .into_iter()
+                .map(|(i, v)| (i, (wall_impact_energy(v), wall_cor(p.material[i as usize])))),
+        );
         // stable: a particle's impacts in the order found
         hits.sort_by_key(|h| h.0);
         let Some(states) = p.breakage.as_mut() else {

@@ -354,6 +354,45 @@ fn the_energy_budget_closes_with_the_breakage_energy() {
     }
 }
 
+#[test]
+fn the_fracture_energy_is_capped_by_the_impact_s_dissipation() {
+    // two equal spheres meet head on at 4 m/s (E = v²/8 = 2 J/kg each, E_0 = 0.5 J/kg) at
+    // e = 0.9 with η = 1: uncapped the fracture would take m (E − E_0) = 1.5 m each,
+    // three quarters of the kinetic energy and four times the damping heat, and cool them;
+    // capped it is the impact's dissipation ½ m* v² (1 − e²), the damping heat, so the
+    // spheres end at their temperature
+    let dir = scratch("frag-cap");
+    let v = 4.0;
+    let ps = particle(1, [-R - 1e-4, 0.0, 0.5], [0.5 * v, 0.0, 0.0], R)
+        + &particle(2, [R + 1e-4, 0.0, 0.5], [-0.5 * v, 0.0, 0.0], R);
+    let text = case(
+        &dir,
+        &ps,
+        "unresolved_fragmentation = \"on\"",
+        0.9,
+        0.0,
+        &breakage_keys(20.0, 1.0),
+        true,
+        1.0,
+    );
+    let mut sim = sim_in(&dir, &text);
+    sim.run_steps(300).unwrap();
+    assert_eq!(sim.quantity("contacts").unwrap(), 0.0, "the impact is over");
+    let m = sim.particles.mass[0];
+    let dissipated = 0.5 * (0.5 * m) * v * v * (1.0 - 0.81);
+    let uncapped = 2.0 * m * (v * v / 8.0 - E0D / (2.0 * R));
+    let broke = sim.quantity("breakage_energy").unwrap();
+    let heat = particle_heat(&sim);
+    eprintln!(
+        "cap: breakage {broke:.6e} J, ½ m* v² (1 − e²) {dissipated:.6e} J, uncapped {uncapped:.6e} J, heat left {heat:.3e} J"
+    );
+    assert!(uncapped > 3.9 * dissipated);
+    assert!((broke - dissipated).abs() < 1e-12 * dissipated, "capped");
+    // the damping heat is the dissipation within 0.5 %: the spheres neither heat nor cool
+    // by more than that
+    assert!(heat.abs() < 0.005 * dissipated, "heat left {heat:e} J");
+}
+
 /// A 10 × 10 grid of spheres 1 mm apart falling onto the plate with sideways speeds, so
 /// that they also hit each other; resolved breakage with heat.
 fn crowd_case(dir: &std::path::Path) -> String {

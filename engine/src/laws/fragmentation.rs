@@ -21,8 +21,11 @@
 //!   percentage of the fragments finer than a tenth of the parent's size;
 //! - **fracture energy** (defined here: the vendor does not publish it): a fraction
 //!   η = `energyDissipationCoeff` ∈ [0, 1] of each counted impact's excess energy,
-//!   `η m (E_i − E_0)`, goes into new surface: it is taken from the heat the impact's
-//!   damping gave the particle and reported as breakage energy.
+//!   `η m (E_i − E_0)`, goes into new surface, at most the particle's share of what the
+//!   impact's damping dissipates, `m (1 − e²) E_i` (e the contact's restitution; the two
+//!   shares of a pair impact add to `½ m* v_n² (1 − e²)`): `m min(η (E_i − E_0), (1 − e²)
+//!   E_i)`. It is taken from the heat the impact's damping gives the particle and reported
+//!   as breakage energy.
 //!
 //! The breakage of a particle is drawn at the end of each step in which it had counted
 //! impacts: with `P_old` before and `P_new` after them, it breaks with the conditional
@@ -164,7 +167,8 @@ impl BreakState {
 pub struct StepOutcome {
     /// The particle broke in this step.
     pub broke: bool,
-    /// The fracture energy of the step's counted impacts, `η m Σ (E_i − E_0)` (J).
+    /// The fracture energy of the step's counted impacts, `m Σ min(η (E_i − E_0), (1 −
+    /// e_i²) E_i)` (J).
     pub fracture_energy: f64,
 }
 
@@ -181,24 +185,30 @@ pub fn unit(id: u64, step: u64) -> f64 {
     (z >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
 }
 
-/// The impacts `energies` (J/kg) of one step on a particle of diameter `d` (m) and mass
-/// `m` (kg), id `id`, in state `s`: the counted ones accumulated, the probability updated
-/// and the breakage drawn (see the module's documentation). On a breakage the state
-/// records `t10` and the count, and its energy starts again.
+/// The impacts of one step on a particle of diameter `d` (m) and mass `m` (kg), id `id`, in
+/// state `s`, each its energy `E_i` (J/kg) and its contact's restitution `e_i`: the counted
+/// ones accumulated, the probability updated and the breakage drawn (see the module's
+/// documentation), the fracture energy capped by each impact's dissipation. On a breakage
+/// the state records `t10` and the count, and its energy starts again.
 pub fn step(
     b: &BreakageParams,
     s: &mut BreakState,
-    energies: &[f64],
+    impacts: &[(f64, f64)],
     d: f64,
     m: f64,
     id: u64,
     step: u64,
 ) -> StepOutcome {
     let e0 = b.threshold(d);
-    let excess: f64 = energies.iter().map(|&e| (e - e0).max(0.0)).sum();
+    let excess: f64 = impacts.iter().map(|&(e, _)| (e - e0).max(0.0)).sum();
     if excess.is_nan() || excess <= 0.0 {
         return StepOutcome::default();
     }
+    let fracture: f64 = impacts
+        .iter()
+        .filter(|&&(e, _)| e > e0)
+        .map(|&(e, cor)| (b.dissipation * (e - e0)).min((1.0 - cor * cor) * e))
+        .sum();
     let p_old = s.probability;
     s.energy += excess;
     let p_new = b.probability(d, s.energy);
@@ -213,7 +223,7 @@ pub fn step(
     }
     StepOutcome {
         broke,
-        fracture_energy: b.dissipation * m * excess,
+        fracture_energy: m * fracture,
     }
 }
 
@@ -463,16 +473,37 @@ mod tests {
     #[test]
     fn impacts_below_the_threshold_do_not_count() {
         let mut s = BreakState::default();
-        let o = step(&B, &mut s, &[19.0, 20.0], 0.01, 1.0, 7, 1);
+        let o = step(&B, &mut s, &[(19.0, 0.5), (20.0, 0.5)], 0.01, 1.0, 7, 1);
         assert_eq!(o, StepOutcome::default());
         assert_eq!(s, BreakState::default());
         // two counted impacts: their excesses add, the fracture energy η m ΣΔE
-        let o = step(&B, &mut s, &[25.0, 22.0, 3.0], 0.01, 2.0, 7, 2);
+        let o = step(
+            &B,
+            &mut s,
+            &[(25.0, 0.5), (22.0, 0.5), (3.0, 0.5)],
+            0.01,
+            2.0,
+            7,
+            2,
+        );
         if !o.broke {
             assert_eq!(s.energy, 7.0);
             assert!((s.probability - B.probability(0.01, 7.0)).abs() < 1e-16);
         }
         assert!((o.fracture_energy - 0.1 * 2.0 * 7.0).abs() < 1e-14);
+    }
+
+    #[test]
+    fn the_fracture_energy_is_at_most_the_impact_s_dissipation() {
+        // η = 0.9 of the excess 5 J/kg at E = 25 J/kg: 4.5 J/kg; an impact at e = 0.95
+        // dissipates (1 − 0.9025) 25 = 2.4375 J/kg, one at e = 0.5 18.75 J/kg
+        let b = BreakageParams {
+            dissipation: 0.9,
+            ..B
+        };
+        let mut s = BreakState::default();
+        let o = step(&b, &mut s, &[(25.0, 0.95), (25.0, 0.5)], 0.01, 2.0, 7, 3);
+        assert!((o.fracture_energy - 2.0 * (2.4375 + 4.5)).abs() < 1e-12);
     }
 
     #[test]
