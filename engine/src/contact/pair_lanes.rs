@@ -27,7 +27,7 @@ use crate::laws::tangential::TangentialLaw;
 use crate::laws::tempdep::TempFriction;
 use crate::laws::V3;
 
-use super::pair_stage::PairHeat;
+use super::pair_stage::{HeatRecords, PairHeat, HEAT_ROWS};
 
 /// One pair (i, j) in contact, as the kernel sees it.
 #[derive(Debug, Clone, Copy)]
@@ -326,10 +326,28 @@ impl Lanes {
     }
 
     /// Append the heat record of every filled lane, with its pair, to `out` (after
-    /// [`Lanes::eval`] with surface heating).
+    /// [`Lanes::eval`] with surface heating), row by row.
     #[inline(always)]
-    pub fn heat_records(&self, out: &mut Vec<(u32, PairHeat)>) {
-        out.extend((0..self.len.min(LANES)).map(|l| (self.k[l], self.heat(l))));
+    pub fn heat_records(&self, out: &mut HeatRecords) {
+        let len = self.len.min(LANES);
+        out.pair.extend_from_slice(&self.k[..len]);
+        // the rows of `HeatRecords::record`, in its order
+        let src: [&[f64; LANES]; HEAT_ROWS] = [
+            &self.out[NX],
+            &self.out[NX + 1],
+            &self.out[NX + 2],
+            &self.out[CI],
+            &self.out[CJ],
+            &self.out[FND],
+            &self.out[FTDX],
+            &self.out[FTDX + 1],
+            &self.out[FTDX + 2],
+            &self.out[ESLIP],
+            &self.inp[PC + 5],
+        ];
+        for (row, s) in out.rows.iter_mut().zip(src) {
+            row.extend_from_slice(&s[..len]);
+        }
     }
 
     /// The heat record of lane `l` (after [`Lanes::eval`] with surface heating).

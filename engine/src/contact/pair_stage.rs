@@ -151,6 +151,64 @@ pub struct PairHeat {
     pub beta: f64,
 }
 
+/// The [`PairHeat`] records of one block's pair contacts, kept as rows (one row per
+/// scalar of the record, structure of arrays) with the pair of each: the force pass
+/// appends a batch of lanes row by row (a copy of contiguous values, no per-contact
+/// transposition), the heat pass reads the rows in order.
+#[derive(Debug, Clone, Default)]
+pub struct HeatRecords {
+    /// The pair (its index in the neighbour list) of each record.
+    pub pair: Vec<u32>,
+    /// The rows, in the order of [`HeatRecords::record`]: `n` (3), `c_i`, `c_j`, `F_nd`,
+    /// `F_td` (3), `e_slip`, `β_ij`.
+    pub rows: [Vec<f64>; HEAT_ROWS],
+}
+
+/// Scalars of a [`PairHeat`] record.
+pub const HEAT_ROWS: usize = 11;
+
+impl HeatRecords {
+    /// Number of records.
+    pub fn len(&self) -> usize {
+        self.pair.len()
+    }
+
+    /// Whether there is no record.
+    pub fn is_empty(&self) -> bool {
+        self.pair.is_empty()
+    }
+
+    /// Drop every record, keeping the allocations.
+    pub fn clear(&mut self) {
+        self.pair.clear();
+        for r in &mut self.rows {
+            r.clear();
+        }
+    }
+
+    /// Record `m`: its pair and what the heat pass needs of it.
+    #[inline(always)]
+    pub fn record(&self, m: usize) -> (u32, PairHeat) {
+        let r = &self.rows;
+        let v3 = |q: usize| V3::new(r[q][m], r[q + 1][m], r[q + 2][m]);
+        let h = PairHeat {
+            n: v3(0),
+            ci: r[3][m],
+            cj: r[4][m],
+            f_nd: r[5][m],
+            f_td: v3(6),
+            e_slip: r[9][m],
+            beta: r[10][m],
+        };
+        (self.pair[m], h)
+    }
+
+    /// Every record in order.
+    pub fn iter(&self) -> impl Iterator<Item = (u32, PairHeat)> + '_ {
+        (0..self.len()).map(|m| self.record(m))
+    }
+}
+
 /// The particle–particle contact stage as the simulation drives it, whatever its laws and heat mode (the composed [`PairStage`] behind a trait object).
 pub trait PairStageDyn: Send + Sync {
     /// Adds the pair forces and torques of each particle's own pairs (list order) to
@@ -245,7 +303,7 @@ pub struct PairStage<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode
     pub rev_heat: Vec<ModeEnergies>,
     /// Per block of `BLOCK` particles, the block's own pairs in contact this step: (pair,
     /// record), in list order (only with surface heating).
-    pub heat: Vec<Vec<(u32, PairHeat)>>,
+    pub heat: Vec<HeatRecords>,
     /// See [`Reverse::owner`].
     pub owner: Vec<u8>,
     _m: PhantomData<(T, H, R)>,
@@ -295,7 +353,7 @@ fn heat_pass<H: HeatMode, const HEAT_N: bool, const HEAT_T: bool>(
     ctx: &StepCtx,
     p: &mut Particles,
     nl: &NeighborList,
-    lists: &[Vec<(u32, PairHeat)>],
+    lists: &[HeatRecords],
     rev: &mut [ModeEnergies],
 ) -> [f64; 3] {
     let dt = ctx.dt;
@@ -322,8 +380,8 @@ fn heat_pass<H: HeatMode, const HEAT_N: bool, const HEAT_T: bool>(
                     add_modes(&mut track[l], e);
                 }
             };
-            for (k, h) in list {
-                let k = *k as usize;
+            for (k, h) in list.iter() {
+                let k = k as usize;
                 let [i, j] = nl.pairs[k];
                 let (i, j) = (i as usize, j as usize);
                 // body j may be a ghost (a periodic image): its state from the ghost layer;
@@ -383,7 +441,7 @@ struct Block<'a, A, B, C> {
     roll: &'a mut [B],
     nstate: &'a mut [C],
     /// The block's heat records (surface heating only).
-    heat: Option<&'a mut Vec<(u32, PairHeat)>>,
+    heat: Option<&'a mut HeatRecords>,
 }
 
 /// Split the particle arrays and the pair arrays into blocks of `BLOCK` particles and their
@@ -399,7 +457,7 @@ fn blocks<'a, A, B, C>(
     mut spring: &'a mut [A],
     mut roll: &'a mut [B],
     mut nstate: &'a mut [C],
-    heat: &'a mut [Vec<(u32, PairHeat)>],
+    heat: &'a mut [HeatRecords],
 ) -> Vec<Block<'a, A, B, C>> {
     let mut heat = heat.iter_mut();
     let n = force.len();
@@ -449,7 +507,8 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> PairStageDyn
             self.rev_cond.resize(nr, RevConduction::default());
         }
         if H::HEATING {
-            self.heat.resize_with(p.len().div_ceil(BLOCK), Vec::new);
+            self.heat
+                .resize_with(p.len().div_ceil(BLOCK), HeatRecords::default);
             self.rev_heat.resize(nr, [0.0; 3]);
         }
         let law = self.law;
@@ -753,8 +812,8 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> PairStageDyn
         if !H::HEATING {
             return;
         }
-        for (k, h) in self.heat.iter().flatten() {
-            let [i, j] = nl.pairs[*k as usize];
+        for (k, h) in self.heat.iter().flat_map(HeatRecords::iter) {
+            let [i, j] = nl.pairs[k as usize];
             let (i, j) = (i as usize, j as usize);
             let gh = &nl.ghosts;
             let (vj, wj) = (body(&p.v, &gh.v, j), body(&p.omega, &gh.omega, j));
