@@ -311,32 +311,72 @@ pub fn scene_benchmark_best_of(
     sim.run_steps(scene.settle_steps)?;
     let mut best: Option<BenchResult> = None;
     for _ in 0..repeats.max(1) {
-        sim.times = Default::default();
-        let builds0 = sim.nl.builds;
-        let cpu0 = thread_cpu_seconds();
-        let start = Instant::now();
-        sim.run_steps(steps)?;
-        let seconds = start.elapsed().as_secs_f64();
-        let cpu = thread_cpu_seconds().zip(cpu0).map(|(b, a)| b - a);
-        let r = BenchResult {
-            particles: sim.particles.len(),
-            steps,
-            seconds,
-            particle_steps_per_second: sim.particles.len() as f64 * steps as f64 / seconds,
-            pair_contacts: sim.quantity("contacts").unwrap_or(0.0) as usize,
-            wall_contacts: sim.quantity("wall_contacts").unwrap_or(0.0) as usize,
-            stages: sim.times,
-            builds: sim.nl.builds - builds0,
-            listed_pairs: sim.nl.pairs.len(),
-            thread_cpu_seconds: cpu,
-        };
-        let cost = |r: &BenchResult| r.thread_cpu_seconds.unwrap_or(r.seconds);
-        if best.as_ref().is_none_or(|b| cost(&r) < cost(b)) {
-            best = Some(r);
-        }
+        keep_fastest(&mut best, timed_stretch(&mut sim, steps)?);
     }
     let r = best.expect("at least one repeat");
     Ok(r)
+}
+
+/// Several benchmark scenes, each settled first, then timed `repeats` times in turn: one
+/// stretch of `steps` steps per scene per round, the order of the scenes reversed every
+/// other round (A B C, C B A, A B C, …), the fastest stretch of each scene kept. Every scene
+/// sees the same minutes of the machine, so the ratios of their costs do not depend on how
+/// busy the machine was while one of them ran. Returns one result per scene, in order.
+pub fn interleaved_best_of(
+    scenes: &[BenchScene],
+    steps: u64,
+    repeats: usize,
+) -> Result<Vec<BenchResult>> {
+    let mut sims = Vec::with_capacity(scenes.len());
+    for scene in scenes {
+        let mut sim = scene_simulation(scene)?;
+        sim.run_steps(scene.settle_steps)?;
+        sims.push(sim);
+    }
+    let mut best: Vec<Option<BenchResult>> = vec![None; scenes.len()];
+    for round in 0..repeats.max(1) {
+        let order: Vec<usize> = if round % 2 == 0 {
+            (0..sims.len()).collect()
+        } else {
+            (0..sims.len()).rev().collect()
+        };
+        for k in order {
+            keep_fastest(&mut best[k], timed_stretch(&mut sims[k], steps)?);
+        }
+    }
+    Ok(best.into_iter().flatten().collect())
+}
+
+/// `best` becomes `r` if `r` took less CPU time of the calling thread (wall time where
+/// that clock is missing).
+fn keep_fastest(best: &mut Option<BenchResult>, r: BenchResult) {
+    let cost = |r: &BenchResult| r.thread_cpu_seconds.unwrap_or(r.seconds);
+    if best.as_ref().is_none_or(|b| cost(&r) < cost(b)) {
+        *best = Some(r);
+    }
+}
+
+/// `steps` more steps of `sim`, timed (wall and thread CPU time, the stages' times).
+fn timed_stretch(sim: &mut Simulation, steps: u64) -> Result<BenchResult> {
+    sim.times = Default::default();
+    let builds0 = sim.nl.builds;
+    let cpu0 = thread_cpu_seconds();
+    let start = Instant::now();
+    sim.run_steps(steps)?;
+    let seconds = start.elapsed().as_secs_f64();
+    let cpu = thread_cpu_seconds().zip(cpu0).map(|(b, a)| b - a);
+    Ok(BenchResult {
+        particles: sim.particles.len(),
+        steps,
+        seconds,
+        particle_steps_per_second: sim.particles.len() as f64 * steps as f64 / seconds,
+        pair_contacts: sim.quantity("contacts").unwrap_or(0.0) as usize,
+        wall_contacts: sim.quantity("wall_contacts").unwrap_or(0.0) as usize,
+        stages: sim.times,
+        builds: sim.nl.builds - builds0,
+        listed_pairs: sim.nl.pairs.len(),
+        thread_cpu_seconds: cpu,
+    })
 }
 
 /// Steps per stretch of [`interleaved_benchmark`]. Each change of turn costs the incoming
