@@ -311,23 +311,23 @@ pub fn scene_benchmark_best_of(
     sim.run_steps(scene.settle_steps)?;
     let mut best: Option<BenchResult> = None;
     for _ in 0..repeats.max(1) {
-        sim.times = Default::default();
-        let builds0 = sim.nl.builds;
+        sim.reset_stage_times();
+        let builds0 = sim.neighbor_list().builds;
         let cpu0 = thread_cpu_seconds();
         let start = Instant::now();
         sim.run_steps(steps)?;
         let seconds = start.elapsed().as_secs_f64();
         let cpu = thread_cpu_seconds().zip(cpu0).map(|(b, a)| b - a);
         let r = BenchResult {
-            particles: sim.particles.len(),
+            particles: sim.particles().len(),
             steps,
             seconds,
-            particle_steps_per_second: sim.particles.len() as f64 * steps as f64 / seconds,
+            particle_steps_per_second: sim.particles().len() as f64 * steps as f64 / seconds,
             pair_contacts: sim.quantity("contacts").unwrap_or(0.0) as usize,
             wall_contacts: sim.quantity("wall_contacts").unwrap_or(0.0) as usize,
-            stages: sim.times,
-            builds: sim.nl.builds - builds0,
-            listed_pairs: sim.nl.pairs.len(),
+            stages: sim.stage_times(),
+            builds: sim.neighbor_list().builds - builds0,
+            listed_pairs: sim.neighbor_list().pairs.len(),
             thread_cpu_seconds: cpu,
         };
         let cost = |r: &BenchResult| r.thread_cpu_seconds.unwrap_or(r.seconds);
@@ -397,7 +397,7 @@ pub fn time_in_turns(
     let mut out: Vec<BenchResult> = threads
         .iter()
         .map(|_| BenchResult {
-            particles: sim.particles.len(),
+            particles: sim.particles().len(),
             steps: 0,
             seconds: 0.0,
             particle_steps_per_second: 0.0,
@@ -417,8 +417,8 @@ pub fn time_in_turns(
         let len = stretch.min(steps - done);
         for &t in &turns {
             let (pool, r, work) = (&pools[t], &mut out[t], &mut work[t]);
-            sim.times = StageTimes::default();
-            let builds0 = sim.nl.builds;
+            sim.reset_stage_times();
+            let builds0 = sim.neighbor_list().builds;
             let (seconds, cpu) = pool.install(|| -> Result<(f64, Option<f64>)> {
                 let cpu0 = thread_cpu_seconds();
                 let start = Instant::now();
@@ -428,9 +428,9 @@ pub fn time_in_turns(
             })?;
             r.steps += len;
             r.seconds += seconds;
-            *work += sim.particles.len() as f64 * len as f64;
-            r.stages.add(&sim.times);
-            r.builds += sim.nl.builds - builds0;
+            *work += sim.particles().len() as f64 * len as f64;
+            r.stages.add(&sim.stage_times());
+            r.builds += sim.neighbor_list().builds - builds0;
             r.thread_cpu_seconds = r.thread_cpu_seconds.zip(cpu).map(|(a, b)| a + b);
         }
         done += len;
@@ -442,10 +442,10 @@ pub fn time_in_turns(
         } else {
             0.0
         };
-        r.particles = sim.particles.len();
+        r.particles = sim.particles().len();
         r.pair_contacts = sim.quantity("contacts").unwrap_or(0.0) as usize;
         r.wall_contacts = sim.quantity("wall_contacts").unwrap_or(0.0) as usize;
-        r.listed_pairs = sim.nl.pairs.len();
+        r.listed_pairs = sim.neighbor_list().pairs.len();
     }
     Ok(out)
 }

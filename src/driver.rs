@@ -79,7 +79,7 @@ fn steps_of(interval: f64, dt: f64) -> u64 {
 /// stop between them (a row a restart drops): the previous row is the last step of the
 /// grid before this one.
 fn mass_flow_rate(sim: &Simulation, every: u64) -> f64 {
-    let s = sim.step;
+    let s = sim.steps_done();
     if s == 0 {
         return 0.0;
     }
@@ -90,7 +90,7 @@ fn mass_flow_rate(sim: &Simulation, every: u64) -> f64 {
     };
     // removals are recorded in step order
     let mass: f64 = sim
-        .removed
+        .removed()
         .iter()
         .rev()
         .take_while(|r| r.step > prev)
@@ -111,8 +111,8 @@ impl Rows {
             Some(CsvOut::create(
                 &dir.join("probes.csv"),
                 &probes_header(
-                    sim.particles.thermal.is_some(),
-                    sim.particles.heating.is_some(),
+                    sim.particles().thermal.is_some(),
+                    sim.particles().heating.is_some(),
                 ),
             )?)
         };
@@ -152,10 +152,10 @@ impl Rows {
     /// Write the status row, the probes and the newly removed particles of the current
     /// step (once per step); returns the status row.
     fn write(&mut self, sim: &Simulation) -> Result<Option<Vec<f64>>> {
-        if self.last_step == Some(sim.step) {
+        if self.last_step == Some(sim.steps_done()) {
             return Ok(None);
         }
-        self.last_step = Some(sim.step);
+        self.last_step = Some(sim.steps_done());
         let mut row = status_row(sim, &self.names);
         if let Some(i) = self.names.iter().position(|n| n == "mass_flow_rate") {
             row[i] = mass_flow_rate(sim, self.status_every);
@@ -167,7 +167,7 @@ impl Rows {
                 pr.line(&r)?;
             }
         }
-        for r in &sim.removed[self.written_removed..] {
+        for r in &sim.removed()[self.written_removed..] {
             let n = crate::output::csv::fmt_number;
             let (x, v) = (r.x, r.v);
             self.removed.line(&format!(
@@ -185,7 +185,7 @@ impl Rows {
                 u8::from(r.broken)
             ))?;
         }
-        self.written_removed = sim.removed.len();
+        self.written_removed = sim.removed().len();
         Ok(Some(row))
     }
 
@@ -299,12 +299,12 @@ pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<Ru
         .map(|c| steps_of(c, dt))
         .unwrap_or(frame_every);
     let total_steps = (scene.end_time / dt).round() as u64;
-    if opts.restart && sim.step >= total_steps {
+    if opts.restart && sim.steps_done() >= total_steps {
         return Err(Error::Restart {
             dir: dir.to_path_buf(),
             reason: RestartError::AtEnd {
-                time: sim.time,
-                step: sim.step,
+                time: sim.time(),
+                step: sim.steps_done(),
                 end_time: scene.end_time,
             },
         });
@@ -315,13 +315,13 @@ pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<Ru
         // the plan first: a run whose step count is far off shows it at once
         eprintln!(
             "{} particles, {} meshes: {} steps of {:.4e} s to t = {} s{}; output in {}",
-            sim.particles.len(),
+            sim.particles().len(),
             scene.meshes.len(),
-            total_steps - sim.step,
+            total_steps - sim.steps_done(),
             dt,
             scene.end_time,
             if opts.restart {
-                format!(" (from the checkpoint at step {})", sim.step)
+                format!(" (from the checkpoint at step {})", sim.steps_done())
             } else {
                 String::new()
             },
@@ -333,7 +333,7 @@ pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<Ru
     }
     let bar = if terminal {
         let b = ProgressBar::with_draw_target(Some(total_steps), ProgressDrawTarget::stderr());
-        let first = sim.step;
+        let first = sim.steps_done();
         b.set_style(
             ProgressStyle::with_template(
                 "{bar:40} {pos}/{len} steps  {elapsed_precise} ETA {mean_eta}  {msg}",
@@ -364,15 +364,19 @@ pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<Ru
         ProgressBar::hidden()
     };
     let start = Instant::now();
-    let step0 = sim.step;
-    let builds0 = if opts.restart { sim.nl.builds } else { 0 };
+    let step0 = sim.steps_done();
+    let builds0 = if opts.restart {
+        sim.neighbor_list().builds
+    } else {
+        0
+    };
     // a status row to the files, and to the progress bar or the terminal
     let write_status = |sim: &Simulation, out: &mut Rows| -> Result<()> {
         let Some(row) = out.write(sim)? else {
             return Ok(());
         };
         if terminal {
-            bar.set_message(format!("{} particles", sim.particles.len()));
+            bar.set_message(format!("{} particles", sim.particles().len()));
         } else if !opts.quiet {
             let line = out
                 .names
@@ -387,16 +391,17 @@ pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<Ru
     };
     if !opts.restart {
         write_status(&sim, &mut out)?;
-        frames.write(&mut sim)?;
+        frames.write(&sim)?;
+        sim.frame_written();
     }
     let mut interrupted = false;
     let mut failure = None;
     let mut saved_at = None;
     let mut output_time = std::time::Duration::ZERO;
-    while sim.step < total_steps {
+    while sim.steps_done() < total_steps {
         // up to the next output (or at most `POLL_STEPS`, to see an interrupt soon): the
         // steps of one call share their kick sweeps (see `Simulation::advance`)
-        let next = |every: u64| (sim.step / every + 1) * every;
+        let next = |every: u64| (sim.steps_done() / every + 1) * every;
         let poll = if stop.load(Ordering::Relaxed) {
             1
         } else {
@@ -406,40 +411,42 @@ pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<Ru
             .min(next(status_every))
             .min(next(checkpoint_every))
             .min(total_steps)
-            .min(sim.step + poll);
-        if let Err(e) = sim.advance(to - sim.step) {
+            .min(sim.steps_done() + poll);
+        if let Err(e) = sim.advance(to - sim.steps_done()) {
             failure = Some(e);
             break;
         }
-        bar.set_position(sim.step);
+        bar.set_position(sim.steps_done());
         let t_out = Instant::now();
         interrupted = stop.load(Ordering::Relaxed);
         // the end of the run, or a stop, between output times gets a frame and a status
         // row of its own, written after the checkpoint: a run continued from it drops
         // them (as a run that never stopped has none there) and the checkpoint holds the
         // state before the frame resets the walls' heat-flux tallies
-        let closing = sim.step == total_steps || interrupted;
+        let closing = sim.steps_done() == total_steps || interrupted;
         let (frame, status, checkpoint) = (
-            sim.step % frame_every == 0,
-            sim.step % status_every == 0,
-            sim.step % checkpoint_every == 0 || closing,
+            sim.steps_done() % frame_every == 0,
+            sim.steps_done() % status_every == 0,
+            sim.steps_done() % checkpoint_every == 0 || closing,
         );
         if frame || status || checkpoint {
             // what is written holds only the particles in the domain
             sim.drop_retired();
         }
         if frame {
-            frames.write(&mut sim)?;
+            frames.write(&sim)?;
+            sim.frame_written();
         }
         if status {
             write_status(&sim, &mut out)?;
         }
         if checkpoint {
             save(&dir, scene, &sim, &mut frames, &mut out)?;
-            saved_at = Some(sim.step);
+            saved_at = Some(sim.steps_done());
         }
         if closing && !frame {
-            frames.write(&mut sim)?;
+            frames.write(&sim)?;
+            sim.frame_written();
         }
         if closing && !status {
             write_status(&sim, &mut out)?;
@@ -452,7 +459,7 @@ pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<Ru
     bar.finish_and_clear();
     // a finished or interrupted run can be continued from where it stopped; after a
     // failure the last good checkpoint stays
-    if failure.is_none() && saved_at != Some(sim.step) {
+    if failure.is_none() && saved_at != Some(sim.steps_done()) {
         sim.drop_retired();
         save(&dir, scene, &sim, &mut frames, &mut out)?;
     }
@@ -462,15 +469,15 @@ pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<Ru
         return Err(e);
     }
     Ok(RunSummary {
-        steps: sim.step - step0,
-        time: sim.time,
+        steps: sim.steps_done() - step0,
+        time: sim.time(),
         wall_seconds: start.elapsed().as_secs_f64(),
-        particles: sim.particles.len(),
-        removed: sim.removed.iter().filter(|r| !r.broken).count(),
+        particles: sim.particles().len(),
+        removed: sim.removed().iter().filter(|r| !r.broken).count(),
         interrupted,
         directory: dir,
-        stage_times: sim.times,
-        builds: sim.nl.builds - builds0,
+        stage_times: sim.stage_times(),
+        builds: sim.neighbor_list().builds - builds0,
         output_seconds: output_time.as_secs_f64(),
     })
 }
@@ -519,12 +526,12 @@ impl Frames {
         overwrite: bool,
     ) -> Result<Self> {
         let verts: Vec<Vec<[f64; 3]>> = sim
-            .meshes
+            .meshes()
             .iter()
             .map(|m| m.ref_vertices.iter().map(|v| [v.x, v.y, v.z]).collect())
             .collect();
         let geoms: Vec<crate::output::WallGeometry> = sim
-            .meshes
+            .meshes()
             .iter()
             .zip(&verts)
             .map(|(m, v)| crate::output::WallGeometry {
@@ -541,9 +548,10 @@ impl Frames {
     }
 
     /// Write the current state as a frame; the heat flux is the energy received since the
-    /// previous frame over the triangle area and the elapsed time.
-    pub fn write(&mut self, sim: &mut Simulation) -> Result<()> {
-        let p = &sim.particles;
+    /// previous frame over the triangle area and the elapsed time (the caller then tells
+    /// the simulation, [`Simulation::frame_written`]).
+    pub fn write(&mut self, sim: &Simulation) -> Result<()> {
+        let p = sim.particles();
         let arr = |v: &[crate::laws::V3]| -> Vec<[f64; 3]> {
             v.iter().map(|x| [x.x, x.y, x.z]).collect()
         };
@@ -560,7 +568,7 @@ impl Frames {
             compaction: p.compaction.as_deref(),
             breakage: p.breakage.as_deref(),
         };
-        let elapsed = sim.time - self.last_time;
+        let elapsed = sim.time() - self.last_time;
         struct WallData {
             vertices: Vec<[f64; 3]>,
             temperature: Vec<f64>,
@@ -569,13 +577,13 @@ impl Frames {
             flux: Vec<f64>,
         }
         let data: Vec<WallData> = sim
-            .meshes
-            .iter_mut()
+            .meshes()
+            .iter()
             .filter(|m| !m.removed)
             .map(|m| {
                 let nt = m.triangle_count();
                 let vertices = m.current_vertices();
-                match m.thermal.as_mut() {
+                match m.thermal.as_ref() {
                     Some(th) => {
                         let flux = th
                             .since_frame
@@ -589,7 +597,6 @@ impl Frames {
                                 }
                             })
                             .collect();
-                        th.since_frame.iter_mut().for_each(|e| *e = 0.0);
                         WallData {
                             vertices,
                             temperature: th.temperature.clone(),
@@ -610,9 +617,9 @@ impl Frames {
             .collect();
         // the normal load of the step that led to this frame (zero before the first step)
         let walls: Vec<crate::output::WallFrame> = sim
-            .meshes
+            .meshes()
             .iter()
-            .zip(&sim.loads.meshes)
+            .zip(&sim.loads().meshes)
             .filter(|(m, _)| !m.removed)
             .zip(&data)
             .map(|((m, l), d)| crate::output::WallFrame {
@@ -626,8 +633,8 @@ impl Frames {
             })
             .collect();
         self.writer
-            .write_frame(sim.time, sim.step, &frame, &walls)?;
-        self.last_time = sim.time;
+            .write_frame(sim.time(), sim.steps_done(), &frame, &walls)?;
+        self.last_time = sim.time();
         Ok(())
     }
 

@@ -184,83 +184,83 @@ pub enum StateMismatch {
 /// A running simulation: the particles, the walls, the neighbour list, the composed contact stages and the running totals. Built from a [`Scene`] by [`Simulation::new`], advanced by [`Simulation::advance`]; [`Simulation::state`] and [`Simulation::from_state`] carry it through a checkpoint.
 pub struct Simulation {
     /// The particles (positions, velocities, radii, temperatures, ...), reordered at neighbour builds.
-    pub particles: Particles,
+    pub(crate) particles: Particles,
     /// The wall meshes, in case order.
-    pub meshes: Vec<WallMesh>,
+    pub(crate) meshes: Vec<WallMesh>,
     /// The Verlet neighbour list of the particle pairs.
-    pub nl: NeighborList,
+    pub(crate) nl: NeighborList,
     /// Settings the contact stages share in a step (time step, pair coefficients, switches).
-    pub ctx: StepCtx,
+    pub(crate) ctx: StepCtx,
     /// Gravitational acceleration (m/s²).
-    pub gravity: V3,
+    pub(crate) gravity: V3,
     /// Lower corner of the domain (m).
-    pub domain_min: V3,
+    pub(crate) domain_min: V3,
     /// Upper corner of the domain (m).
-    pub domain_max: V3,
+    pub(crate) domain_max: V3,
     /// The periodic axes of the domain box (particles wrapped at each neighbour build, a
     /// ghost layer of their images in the list).
-    pub periodic: Periodic,
+    pub(crate) periodic: Periodic,
     /// Verlet skin of the neighbour list (m): `simulation.skin` × the largest radius.
-    pub skin: f64,
+    pub(crate) skin: f64,
     /// Cell size of the neighbour grid (m): 2 r_max + skin.
-    pub cell: f64,
+    pub(crate) cell: f64,
     /// Simulated time to reach (s).
-    pub end_time: f64,
+    pub(crate) end_time: f64,
     /// Simulated time (s).
-    pub time: f64,
+    pub(crate) time: f64,
     /// Steps done.
-    pub step: u64,
+    pub(crate) step: u64,
     /// The heat-transfer settings, `None` without heat transfer.
-    pub heat: Option<HeatSpec>,
+    pub(crate) heat: Option<HeatSpec>,
     /// The particle–particle contact model.
-    pub particle_model: ModelSpec,
+    pub(crate) particle_model: ModelSpec,
     /// The particle–wall contact model.
-    pub wall_model: ModelSpec,
+    pub(crate) wall_model: ModelSpec,
     /// Running totals of the heat given to particles and walls (J).
-    pub tally: HeatTally,
+    pub(crate) tally: HeatTally,
     /// Energy put into the contacts by the overlap dependence of the tangential stiffness
     /// (J, cumulative; docs/physics.md#stiffness-work): KE + PE + elastic + heat − this is conserved.
     /// Summed only when `ctx.stiffness_work` is set (the case asks for it in its status
     /// quantities); zero otherwise.
-    pub stiffness_work: f64,
+    pub(crate) stiffness_work: f64,
     /// Energy dissipated by rolling resistance (J, cumulative; status quantity
     /// `rolling_dissipation`).
-    pub rolling_dissipation: f64,
+    pub(crate) rolling_dissipation: f64,
     /// The particles removed so far (left the domain), in the order they left.
-    pub removed: Vec<Removed>,
+    pub(crate) removed: Vec<Removed>,
     /// The wear of `history/attrition` (`None` without the law).
-    pub attrition: Option<Attrition>,
+    pub(crate) attrition: Option<Attrition>,
     /// Mass worn off the particles so far (kg, status quantity `removed_mass_attrition`) and
     /// the kinetic and potential energy it took with it (J, `attrition_energy`): KE + PE +
     /// elastic + heat + this is what the contacts conserve.
-    pub attrition_removed: f64,
+    pub(crate) attrition_removed: f64,
     /// The kinetic and potential energy the worn mass took with it (J).
-    pub attrition_energy: f64,
+    pub(crate) attrition_energy: f64,
     /// The breakage of `hertz/fragmentation/bruchmueller` (`None` without the law).
-    pub fragmentation: Option<Fragmentation>,
+    pub(crate) fragmentation: Option<Fragmentation>,
     /// Its totals, the broken particles waiting for a build and the next fragment id.
-    pub breakage: BreakageTally,
+    pub(crate) breakage: BreakageTally,
     /// Particles that left the domain since the last neighbour build: already in `removed`
     /// and inert (radius 0: no contact, no force, no heat), dropped from the arrays at the
     /// next build (a build per leaving particle would more than double the builds of a
     /// hopper discharge) or before any output ([`Simulation::drop_retired`]).
-    pub retired: usize,
+    pub(crate) retired: usize,
     /// Wall-clock time per stage, summed over the run.
-    pub times: StageTimes,
+    pub(crate) times: StageTimes,
     /// The particle–particle contact stage, composed from the contact model.
-    pub pp: Box<dyn PairStageDyn>,
+    pub(crate) pp: Box<dyn PairStageDyn>,
     /// The particle–wall contact stage, composed from the contact model.
-    pub wall: Box<dyn WallStageDyn>,
+    pub(crate) wall: Box<dyn WallStageDyn>,
     /// Sub-steps of the coupled thermal update per step, at least (1: not sub-stepped;
     /// predicted before step 1, see [`crate::heat::limits`]).
-    pub thermal_substeps: u32,
+    pub(crate) thermal_substeps: u32,
     network: Network,
     /// The pair coefficients that change in time (time-dependent laws), applied to
     /// `ctx.coeff` at the start of every step; empty otherwise.
     schedule: CoeffSchedule,
     /// Force, torque and drive power on each mesh and the normal load per triangle, of the
     /// last step of the last `advance` call (nothing is recorded in the steps before it).
-    pub loads: MeshLoads,
+    pub(crate) loads: MeshLoads,
 }
 
 fn with_heat<S, FC, FD, FH, FT>(
@@ -497,6 +497,165 @@ impl Simulation {
     /// The time step (s).
     pub fn dt(&self) -> f64 {
         self.ctx.dt
+    }
+
+    /// The particles, in their current order (reordered at every neighbour build: find one
+    /// by id with [`Simulation::index_of`]).
+    pub fn particles(&self) -> &Particles {
+        &self.particles
+    }
+
+    /// The wall meshes, in case order, posed at the current time.
+    pub fn meshes(&self) -> &[WallMesh] {
+        &self.meshes
+    }
+
+    /// The neighbour list of the last build (its pairs, ghosts and build count).
+    pub fn neighbor_list(&self) -> &NeighborList {
+        &self.nl
+    }
+
+    /// Simulated time (s).
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// Steps done since the start of the run (a restart continues the count).
+    pub fn steps_done(&self) -> u64 {
+        self.step
+    }
+
+    /// The case's end time (s).
+    pub fn end_time(&self) -> f64 {
+        self.end_time
+    }
+
+    /// The domain box, lower and upper corner (m).
+    pub fn domain(&self) -> (V3, V3) {
+        (self.domain_min, self.domain_max)
+    }
+
+    /// Verlet skin of the neighbour list (m).
+    pub fn skin(&self) -> f64 {
+        self.skin
+    }
+
+    /// Cell size of the neighbour grid (m): 2 r_max + skin.
+    pub fn cell(&self) -> f64 {
+        self.cell
+    }
+
+    /// The particles removed so far (left the domain or broke), in the order they left.
+    pub fn removed(&self) -> &[Removed] {
+        &self.removed
+    }
+
+    /// Particles that left the domain since the last neighbour build: recorded in
+    /// [`Simulation::removed`], inert, and still in the arrays until
+    /// [`Simulation::drop_retired`] or the next build.
+    pub fn retired(&self) -> usize {
+        self.retired
+    }
+
+    /// Running totals of the heat given to particles and walls (J).
+    pub fn tally(&self) -> &HeatTally {
+        &self.tally
+    }
+
+    /// Energy put into the contacts by the overlap dependence of the tangential stiffness
+    /// (J, cumulative; docs/physics.md#stiffness-work); zero unless it is summed (the case
+    /// asks for the status quantity `stiffness_work`, or
+    /// [`Simulation::track_stiffness_work`]).
+    pub fn stiffness_work(&self) -> f64 {
+        self.stiffness_work
+    }
+
+    /// The breakage totals of `hertz/fragmentation/bruchmueller` and the broken particles
+    /// waiting for the next build.
+    pub fn breakage(&self) -> &BreakageTally {
+        &self.breakage
+    }
+
+    /// Force, torque and drive power on each mesh and the normal load per triangle, of the
+    /// last step of the last [`Simulation::advance`] call.
+    pub fn loads(&self) -> &MeshLoads {
+        &self.loads
+    }
+
+    /// Sub-steps of the coupled thermal update per step (1: not sub-stepped).
+    pub fn thermal_substeps(&self) -> u32 {
+        self.thermal_substeps
+    }
+
+    /// Wall-clock time per stage since the start or the last
+    /// [`Simulation::reset_stage_times`].
+    pub fn stage_times(&self) -> StageTimes {
+        self.times
+    }
+
+    /// Give particle `id` the temperature `t` (K) between steps, e.g. a hot particle in a
+    /// settled bed (the heat it holds then differs from the tallies by the change). False,
+    /// and nothing changed, if no particle has that id or there is no heat transfer.
+    #[must_use]
+    pub fn set_temperature(&mut self, id: u64, t: f64) -> bool {
+        match (self.index_of(id), self.particles.thermal.as_mut()) {
+            (Some(k), Some(th)) => {
+                th.temperature[k] = t;
+                true
+            }
+            _ => false,
+        }
+    }
+
+    /// Give particle `id` the angular velocity `w` (rad/s) between steps, e.g. a spin on a
+    /// settled particle. False, and nothing changed, if no particle has that id.
+    #[must_use]
+    pub fn set_angular_velocity(&mut self, id: u64, w: V3) -> bool {
+        let Some(k) = self.index_of(id) else {
+            return false;
+        };
+        self.particles.omega[k] = w;
+        true
+    }
+
+    /// Move the domain box to `lo`..`hi` (m) and build the neighbour list again: the
+    /// particles outside the new box leave now (recorded in [`Simulation::removed`]), and
+    /// the periodic axes wrap at the new faces.
+    pub fn set_domain(&mut self, lo: V3, hi: V3) {
+        (self.domain_min, self.domain_max) = (lo, hi);
+        (self.periodic.lo, self.periodic.hi) = (lo, hi);
+        self.rebuild();
+    }
+
+    /// The current state has been written as an output frame: the energy each wall in
+    /// place has received since the last frame (the heat-flux density of a frame) counts
+    /// from now.
+    pub fn frame_written(&mut self) {
+        for m in self.meshes.iter_mut().filter(|m| !m.removed) {
+            if let Some(th) = m.thermal.as_mut() {
+                th.since_frame.fill(0.0);
+            }
+        }
+    }
+
+    /// Start the stage times from zero (to time a stretch of steps).
+    pub fn reset_stage_times(&mut self) {
+        self.times = StageTimes::default();
+    }
+
+    /// Sum the stiffness work ([`Simulation::stiffness_work`]) from the next step on, as a
+    /// case does whose status quantities include `stiffness_work`: for an energy budget
+    /// of a scene built without it.
+    pub fn track_stiffness_work(&mut self) {
+        self.ctx.stiffness_work = true;
+    }
+
+    /// Sub-step the coupled thermal update `k` times per step (at least 1, at most
+    /// [`MAX_SUBSTEPS`]) instead of the count predicted from the case: `1` runs the plain
+    /// explicit update without sub-steps, to show what the prediction guards against;
+    /// above 1 it is the least count, and a step whose bodies need more takes more.
+    pub fn set_thermal_substeps(&mut self, k: u32) {
+        self.thermal_substeps = k.clamp(1, MAX_SUBSTEPS);
     }
 
     /// The dynamic state, for a checkpoint.

@@ -43,7 +43,7 @@ impl Clock {
         Clock {
             wall: Instant::now(),
             cpu: thread_cpu_seconds(),
-            builds: sim.nl.builds,
+            builds: sim.neighbor_list().builds,
         }
     }
 
@@ -54,7 +54,7 @@ impl Clock {
             (Some(a), Some(b)) => b - a,
             _ => wall,
         };
-        cost.builds += sim.nl.builds - self.builds;
+        cost.builds += sim.neighbor_list().builds - self.builds;
     }
 }
 
@@ -151,7 +151,7 @@ pub fn base(s: &Scenario) -> Result<Base> {
 fn step(sim: &mut Simulation, cost: &mut Cost) -> Result<()> {
     sim.step()?;
     cost.steps += 1;
-    cost.particle_steps += sim.particles.len() as f64;
+    cost.particle_steps += sim.particles().len() as f64;
     Ok(())
 }
 
@@ -160,7 +160,7 @@ fn advance(sim: &mut Simulation, until: f64, max_steps: u64, cost: &mut Cost) ->
     let clock = Clock::start(sim);
     let mut n = 0;
     let out = loop {
-        if sim.time >= until || n == max_steps {
+        if sim.time() >= until || n == max_steps {
             break Ok(());
         }
         if let Err(e) = step(sim, cost) {
@@ -244,7 +244,7 @@ fn impact(
     let (r, v) = (imp.r, imp.v);
     // overlap, contact force, rebound restitution
     let probe = |s: &Simulation| -> (f64, f64, f64) {
-        let p = &s.particles;
+        let p = s.particles();
         match imp.wall {
             Some(_) => (r - p.x[0].z, p.force[0].norm(), p.v[0].z / v),
             None => {
@@ -263,14 +263,14 @@ fn impact(
     let mut prev = probe(sim).0;
     // the probe runs on the clock too: it is a few vector operations per step
     let clock = Clock::start(sim);
-    while sim.time < sim.end_time && end.is_none() {
+    while sim.time() < sim.end_time() && end.is_none() {
         if let Err(e) = step(sim, cost) {
             clock.stop(sim, cost);
             return Err(e);
         }
         let (delta, f, e) = probe(sim);
         // δ = 0 crossings, linearly interpolated
-        let crossing = sim.time - dt * delta / (delta - prev);
+        let crossing = sim.time() - dt * delta / (delta - prev);
         if delta > 0.0 {
             start.get_or_insert(crossing);
             dmax = dmax.max(delta);
@@ -286,7 +286,7 @@ fn impact(
     let (Some(t0), Some(t1)) = (start, end) else {
         return Err(StudyError::ContactIncomplete {
             which: if start.is_none() { "start" } else { "end" },
-            time: sim.time,
+            time: sim.time(),
         }
         .into());
     };
@@ -308,7 +308,7 @@ fn impact(
             } else {
                 "heat, two spheres"
             };
-            vec![Measure::relative(q, sim.tally.generated(), want.heat)]
+            vec![Measure::relative(q, sim.tally().generated(), want.heat)]
         }
     })
 }
@@ -318,16 +318,16 @@ fn impact(
 /// stiffness work is the energy the Hertz–Mindlin spring F = −k_t(δ) s puts in
 /// (`docs/physics.md#stiffness-work`), which the engine reports.
 fn budget(sim: &mut Simulation, label: &str, cost: &mut Cost) -> Result<Vec<Measure>> {
-    sim.ctx.stiffness_work = true;
+    sim.track_stiffness_work();
     let total = |s: &Simulation| {
-        s.kinetic_energy() + s.potential_energy() + s.elastic_energy() + s.tally.generated()
-            - s.stiffness_work
+        s.kinetic_energy() + s.potential_energy() + s.elastic_energy() + s.tally().generated()
+            - s.stiffness_work()
     };
     let (e0, ke0, pe0) = (total(sim), sim.kinetic_energy(), sim.potential_energy());
     let every = ((2e-4 / sim.dt()).round() as u64).max(1);
     let mut worst: f64 = 0.0;
-    while sim.time < sim.end_time {
-        advance(sim, sim.end_time, every, cost)?;
+    while sim.time() < sim.end_time() {
+        advance(sim, sim.end_time(), every, cost)?;
         worst = worst.max((total(sim) - e0).abs());
     }
     let scale = ke0 + pe0 - sim.potential_energy();
@@ -342,11 +342,11 @@ fn budget(sim: &mut Simulation, label: &str, cost: &mut Cost) -> Result<Vec<Meas
 
 /// Discharge rate (particles/s) between the removal of 10 % and of 50 % of the spheres.
 fn hopper(sim: &mut Simulation, cost: &mut Cost) -> Result<Vec<Measure>> {
-    let n0 = sim.particles.len();
-    let end = sim.end_time;
+    let n0 = sim.particles().len();
+    let end = sim.end_time();
     advance(sim, end, u64::MAX, cost)?;
     let (i10, i50) = ((n0 as f64 * 0.1).ceil() as usize, n0 / 2);
-    let times: Vec<f64> = sim.removed.iter().map(|r| r.time).collect();
+    let times: Vec<f64> = sim.removed().iter().map(|r| r.time).collect();
     if times.len() < i50 || i50 <= i10 {
         return Err(StudyError::HopperTooSlow {
             left: times.len(),
@@ -368,7 +368,7 @@ fn hopper(sim: &mut Simulation, cost: &mut Cost) -> Result<Vec<Measure>> {
 /// Area-weighted mean temperature of the tracked walls (K).
 fn wall_temperature(sim: &Simulation) -> f64 {
     let (mut at, mut a) = (0.0, 0.0);
-    for m in &sim.meshes {
+    for m in sim.meshes() {
         if let Some(th) = m.thermal.as_ref().filter(|t| t.tracked.is_some()) {
             for (t, area) in th.temperature.iter().zip(&m.topo.area) {
                 at += t * area;
@@ -383,7 +383,7 @@ fn wall_temperature(sim: &Simulation) -> f64 {
 fn drum(sim: &mut Simulation, cost: &mut Cost) -> Result<Vec<Measure>> {
     let mean = |s: &Simulation| s.quantity("mean_temperature").unwrap_or(f64::NAN);
     let (tp0, tw0) = (mean(sim), wall_temperature(sim));
-    let end = sim.end_time;
+    let end = sim.end_time();
     advance(sim, end, u64::MAX, cost)?;
     let m = |q: &str, v: f64| Measure {
         quantity: q.into(),

@@ -97,9 +97,9 @@ fn slide(v0: f64, mu: f64, model: &str, settings: &str, tag: &str) -> (Simulatio
 fn time_to_rolling(sim: &mut Simulation, lever: f64, v0: f64) -> f64 {
     for _ in 0..1_000_000 {
         sim.step().unwrap();
-        let p = &sim.particles;
+        let p = sim.particles();
         if p.v[0].x - p.omega[0].y * lever <= 1e-4 * v0 {
-            return sim.time;
+            return sim.time();
         }
     }
     panic!("never rolled");
@@ -141,8 +141,8 @@ fn a_slide_wears_off_the_abrasive_severity_times_the_friction_work() {
     let want = ka * mass() * v0 * v0 / 7.0;
     let got = rolls_worn(&mut sim, lever, v0, mu, want, "abrasive slide");
     // the per-particle record is the total, and the mass is unchanged
-    assert_eq!(sim.particles.attrition.as_ref().unwrap()[0], got);
-    assert_eq!(sim.particles.mass[0], mass());
+    assert_eq!(sim.particles().attrition.as_ref().unwrap()[0], got);
+    assert_eq!(sim.particles().mass[0], mass());
 }
 
 #[test]
@@ -159,14 +159,15 @@ fn a_slide_losing_mass_keeps_its_velocity_and_rolls_after_two_v0_over_seven_mu_g
     let e0 = total_energy(&sim);
     let want = mass() * (1.0 - (-ka * v0 * v0 / 7.0).exp());
     let got = rolls_worn(&mut sim, lever, v0, mu, want, "slide losing mass");
-    let p = &sim.particles;
+    let p = sim.particles();
     assert!(rel(p.mass[0] + got, mass()) < 1e-12);
     assert_eq!(p.radius[0], R);
     assert!(rel(p.inertia[0], 0.4 * p.mass[0] * R * R) < 1e-12);
     // the rolling speed 5/7 v₀ (as with a constant mass)
     assert!(rel(p.v[0].x, 5.0 / 7.0 * v0) < 0.01, "v = {}", p.v[0].x);
     // energy: what the particle has + the heat + what the debris took = at the launch
-    let e1 = total_energy(&sim) + sim.tally.generated() + sim.attrition_energy;
+    let e1 =
+        total_energy(&sim) + sim.tally().generated() + sim.quantity("attrition_energy").unwrap();
     eprintln!("budget with wear: {:.2e}", e1 / e0 - 1.0);
     assert!(
         (e1 - e0).abs() < 0.005 * mass() * v0 * v0 / 7.0,
@@ -197,13 +198,13 @@ fn repeated_impacts_wear_off_the_erosive_severity_times_the_damping_energy() {
     let mut touching = false;
     while vs.len() < 5 {
         sim.step().unwrap();
-        let z = sim.particles.x[0].z;
+        let z = sim.particles().x[0].z;
         let now = z < R || z > h - R;
         if touching && !now {
-            vs.push(sim.particles.v[0].z.abs());
+            vs.push(sim.particles().v[0].z.abs());
         }
         touching = now;
-        assert!(sim.time < 1.0, "too few impacts");
+        assert!(sim.time() < 1.0, "too few impacts");
     }
     let want: f64 = vs
         .windows(2)
@@ -247,7 +248,7 @@ fn a_shrinking_particle_stops_at_the_attrition_limit_with_its_density() {
     for _ in 0..20_000 {
         sim.step().unwrap();
     }
-    let p = &sim.particles;
+    let p = sim.particles();
     let removed = sim.quantity("removed_mass_attrition").unwrap();
     assert!(
         rel(removed, (1.0 - limit) * mass()) < 1e-12,
@@ -267,13 +268,15 @@ fn a_shrinking_particle_stops_at_the_attrition_limit_with_its_density() {
         "z = {}",
         p.x[0].z
     );
-    assert_eq!(sim.wall.contacts(), 1);
+    assert_eq!(sim.quantity("wall_contacts"), Some(1.0));
 }
 
 fn fingerprint(sim: &Simulation) -> String {
     format!(
-        "{:?}\n{} {}",
-        sim.particles, sim.attrition_removed, sim.attrition_energy
+        "{:?}\n{:?} {:?}",
+        sim.particles(),
+        sim.quantity("removed_mass_attrition"),
+        sim.quantity("attrition_energy")
     )
 }
 
@@ -299,10 +302,10 @@ fn attrition_is_bitwise_identical_on_1_and_2_threads() {
         write_pour_box(&dir);
         on_threads(threads, || {
             let mut s = sim_in(&dir, &text);
-            while s.time < s.end_time {
+            while s.time() < s.end_time() {
                 s.step().unwrap();
             }
-            assert!(s.attrition_removed > 0.0);
+            assert!(s.quantity("removed_mass_attrition").unwrap() > 0.0);
             fingerprint(&s)
         })
     };

@@ -47,7 +47,7 @@ fn pp_impact(
     let mut sim = sim_in(&dir, &text);
     measure(&mut sim, |s| {
         let (a, b) = (s.index_of(1).unwrap(), s.index_of(2).unwrap());
-        let p = &s.particles;
+        let p = s.particles();
         let delta = 2.0 * r - (p.x[a] - p.x[b]).norm();
         (delta, p.force[a].norm(), (p.v[b].x - p.v[a].x) / (2.0 * v))
     })
@@ -82,7 +82,7 @@ fn wall_impact(
     );
     let mut sim = sim_in(&dir, &text);
     measure(&mut sim, |s| {
-        let p = &s.particles;
+        let p = s.particles();
         (r - p.x[0].z, p.force[0].norm(), p.v[0].z / v)
     })
 }
@@ -96,18 +96,18 @@ fn measure(
     let mut rest = 0.0;
     let dt = sim.dt();
     let mut prev_delta = -1.0;
-    while sim.time < sim.end_time {
+    while sim.time() < sim.end_time() {
         sim.step().unwrap();
         let (delta, f, e) = probe(sim);
         if delta > 0.0 {
             // linear interpolation of the crossing of δ = 0 for the contact start and end
             if t_start.is_none() {
-                t_start = Some(sim.time - dt * delta / (delta - prev_delta));
+                t_start = Some(sim.time() - dt * delta / (delta - prev_delta));
             }
             dmax = dmax.max(delta);
             fmax = fmax.max(f);
         } else if t_start.is_some() && t_end.is_none() {
-            t_end = Some(sim.time - dt * delta / (delta - prev_delta));
+            t_end = Some(sim.time() - dt * delta / (delta - prev_delta));
             rest = e;
         }
         prev_delta = delta;

@@ -102,7 +102,7 @@ fn run_impact(text: &str, dir: &std::path::Path, ids: &[u64]) -> Vec<After> {
     ids.iter()
         .map(|&id| {
             let i = sim.index_of(id).unwrap();
-            let p = &sim.particles;
+            let p = sim.particles();
             After {
                 x: p.x[i],
                 v: p.v[i],
@@ -115,16 +115,19 @@ fn run_impact(text: &str, dir: &std::path::Path, ids: &[u64]) -> Vec<After> {
 /// Steps `sim` until every contact has ended (after it began).
 fn impact(sim: &mut Simulation, name: &str) {
     let mut touched = false;
-    while sim.time < sim.end_time {
+    while sim.time() < sim.end_time() {
         sim.step().unwrap();
-        let in_contact = sim.particles.force.iter().any(|f| f.norm() > 0.0);
+        let in_contact = sim.particles().force.iter().any(|f| f.norm() > 0.0);
         touched |= in_contact;
         if touched && !in_contact {
             break;
         }
     }
     assert!(touched, "{name}: no contact happened");
-    assert!(sim.time < sim.end_time, "{name}: the contact did not end");
+    assert!(
+        sim.time() < sim.end_time(),
+        "{name}: the contact did not end"
+    );
 }
 
 fn header(end: f64, dt: f64, half: f64) -> String {
@@ -825,12 +828,12 @@ fn oblique_impacts_heat_what_the_motion_loses() {
         };
         let (dir, text) = plane_case(&heated_models(), &i);
         let mut sim = sim_in(&dir, &text);
-        sim.ctx.stiffness_work = true;
+        sim.track_stiffness_work();
         let ke0 = sim.kinetic_energy();
         impact(&mut sim, what);
         let lost = ke0 - sim.kinetic_energy();
-        let heat = sim.tally.generated();
-        let stiff = sim.stiffness_work;
+        let heat = sim.tally().generated();
+        let stiff = sim.stiffness_work();
         eprintln!(
             "{what}: KE0 {ke0:.4e} J, lost {lost:.4e}, heat {heat:.4e}, stiffness work {stiff:.3e}, heat − (lost + stiffness work) = {:.2e} of KE0",
             (heat - lost - stiff) / ke0

@@ -3,7 +3,7 @@
 use thermogran::sim::Simulation;
 
 fn state(sim: &Simulation) -> Vec<(u64, [u64; 9])> {
-    let p = &sim.particles;
+    let p = sim.particles();
     let mut s: Vec<(u64, [u64; 9])> = (0..p.len())
         .map(|k| {
             let b = |x: f64| x.to_bits();
@@ -54,7 +54,7 @@ fn two_thousand_particles_one_and_two_threads_bitwise_equal() {
 /// Every bit of a run's state that a step changes: particles (kinematics, temperatures,
 /// tracked energies), the heat tally and the wall temperatures.
 fn full_state(sim: &Simulation) -> Vec<u64> {
-    let p = &sim.particles;
+    let p = sim.particles();
     let mut s: Vec<u64> = p.id.clone();
     for k in 0..p.len() {
         for a in [p.x[k], p.v[k], p.omega[k]] {
@@ -67,7 +67,7 @@ fn full_state(sim: &Simulation) -> Vec<u64> {
     if let Some(h) = &p.heating {
         s.extend(h.iter().flatten().map(|e| e.to_bits()));
     }
-    let t = &sim.tally;
+    let t = sim.tally();
     s.extend(
         t.particle_columns
             .iter()
@@ -75,12 +75,12 @@ fn full_state(sim: &Simulation) -> Vec<u64> {
             .map(|e| e.to_bits()),
     );
     s.push(t.wall_conduction_to_particles.to_bits());
-    for m in &sim.meshes {
+    for m in sim.meshes() {
         if let Some(wt) = &m.thermal {
             s.extend(wt.temperature.iter().map(|e| e.to_bits()));
         }
     }
-    s.push(sim.step);
+    s.push(sim.steps_done());
     s
 }
 
@@ -94,9 +94,10 @@ fn advance_in_chunks_equals_single_steps_bitwise() {
         let build = || {
             let mut sim = thermogran::bench::bench_simulation(800, mode).unwrap();
             // a temperature field that conduction acts on
-            if let Some(th) = sim.particles.thermal.as_mut() {
-                for (k, t) in th.temperature.iter_mut().enumerate() {
-                    *t = 280.0 + (k % 17) as f64;
+            if sim.particles().thermal.is_some() {
+                let ids = sim.particles().id.clone();
+                for (k, id) in ids.into_iter().enumerate() {
+                    assert!(sim.set_temperature(id, 280.0 + (k % 17) as f64));
                 }
             }
             sim
@@ -115,7 +116,7 @@ fn advance_in_chunks_equals_single_steps_bitwise() {
             "{mode}: the pile is in contact"
         );
         if mode != "off" {
-            let th = a.particles.thermal.as_ref().unwrap();
+            let th = a.particles().thermal.as_ref().unwrap();
             let spread = th.temperature.iter().fold(0.0f64, |m, t| m.max(*t))
                 - th.temperature.iter().fold(f64::MAX, |m, t| m.min(*t));
             assert!(spread > 1.0, "{mode}: temperatures still differ");
@@ -135,9 +136,10 @@ fn advance_in_chunks_equals_single_steps_bitwise() {
 fn turns_of_thread_counts_leave_the_run_bitwise_unchanged() {
     let build = || {
         let mut sim = thermogran::bench::bench_simulation(800, "conduction").unwrap();
-        if let Some(th) = sim.particles.thermal.as_mut() {
-            for (k, t) in th.temperature.iter_mut().enumerate() {
-                *t = 280.0 + (k % 13) as f64;
+        if sim.particles().thermal.is_some() {
+            let ids = sim.particles().id.clone();
+            for (k, id) in ids.into_iter().enumerate() {
+                assert!(sim.set_temperature(id, 280.0 + (k % 13) as f64));
             }
         }
         sim.run_steps(3000).unwrap();

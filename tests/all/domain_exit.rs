@@ -36,15 +36,15 @@ fn a_particle_leaving_is_reported_at_its_step_and_causes_no_build() {
     assert_eq!(dt, 1e-6);
     // first step after the centre crosses z = −0.05: 0.1 mm at 1 m/s = 100 µs
     let t_cross = 1e-4 / 1.0;
-    let builds0 = sim.nl.builds;
+    let builds0 = sim.neighbor_list().builds;
     let mut left_at = None;
     for _ in 0..200 {
         sim.step().unwrap();
-        if left_at.is_none() && !sim.removed.is_empty() {
-            left_at = Some(sim.time);
+        if left_at.is_none() && !sim.removed().is_empty() {
+            left_at = Some(sim.time());
             // reported once, with its id, at the step it left: not before the crossing
             // and at most one step after
-            let rec = &sim.removed[0];
+            let rec = &sim.removed()[0];
             assert_eq!(rec.id, 1);
             assert!(
                 rec.time >= t_cross - 1e-12 && rec.time <= t_cross + dt + 1e-12,
@@ -58,27 +58,28 @@ fn a_particle_leaving_is_reported_at_its_step_and_causes_no_build() {
             );
             // no build for it: it is inert until the next one
             assert_eq!(
-                sim.nl.builds, builds0,
+                sim.neighbor_list().builds,
+                builds0,
                 "a leaving particle must not force a build"
             );
-            assert_eq!(sim.retired, 1);
+            assert_eq!(sim.retired(), 1);
         }
     }
     assert!(left_at.is_some(), "A must have left");
     // the resting particles felt nothing
     let (b, c) = (sim.index_of(2).unwrap(), sim.index_of(3).unwrap());
     for k in [b, c] {
-        assert_eq!(sim.particles.v[k].norm(), 0.0);
+        assert_eq!(sim.particles().v[k].norm(), 0.0);
     }
     // until A has moved half the skin (0.25 mm, 250 steps) no build happens at all; then one
     // build drops it, and it is not reported again
     for _ in 200..400 {
         sim.step().unwrap();
     }
-    assert_eq!(sim.nl.builds, builds0 + 1);
-    assert_eq!(sim.retired, 0);
-    assert_eq!(sim.particles.len(), 2);
-    assert_eq!(sim.removed.len(), 1);
+    assert_eq!(sim.neighbor_list().builds, builds0 + 1);
+    assert_eq!(sim.retired(), 0);
+    assert_eq!(sim.particles().len(), 2);
+    assert_eq!(sim.removed().len(), 1);
 }
 
 #[test]
@@ -88,17 +89,17 @@ fn before_any_output_the_particles_that_left_are_dropped() {
     for _ in 0..150 {
         sim.step().unwrap();
     }
-    assert_eq!((sim.particles.len(), sim.retired), (3, 1));
+    assert_eq!((sim.particles().len(), sim.retired()), (3, 1));
     sim.drop_retired();
     assert_eq!(
-        (sim.particles.len(), sim.retired, sim.removed.len()),
+        (sim.particles().len(), sim.retired(), sim.removed().len()),
         (2, 0, 1)
     );
     assert!(sim.index_of(1).is_none());
     // and `run_steps` ends with the particles in the domain only
     let mut sim = sim_in(&dir, &case(0.001));
     sim.run_steps(150).unwrap();
-    assert_eq!((sim.particles.len(), sim.removed.len()), (2, 1));
+    assert_eq!((sim.particles().len(), sim.removed().len()), (2, 1));
 }
 
 /// In the short hopper: the first time particles have left, dropping them (the build before
@@ -112,7 +113,7 @@ fn dropping_the_particles_that_left_keeps_the_step_s_contacts() {
     let scene = thermogran::setup::build_scene(case).unwrap();
     let mut sim = thermogran::sim::Simulation::new(&scene);
     let mut steps = 0;
-    while sim.retired == 0 {
+    while sim.retired() == 0 {
         sim.step().unwrap();
         steps += 1;
         assert!(steps < 40_000, "no particle left the hopper");
@@ -123,8 +124,8 @@ fn dropping_the_particles_that_left_keeps_the_step_s_contacts() {
     let (before, e_before, n_before, retired) = (
         q(&sim),
         sim.elastic_energy(),
-        sim.particles.len(),
-        sim.retired,
+        sim.particles().len(),
+        sim.retired(),
     );
     assert!(before[0] > 50.0 && before[1] > 10.0, "{before:?}");
     sim.drop_retired();
@@ -134,5 +135,5 @@ fn dropping_the_particles_that_left_keeps_the_step_s_contacts() {
         (e_after - e_before).abs() <= 1e-12 * e_before,
         "{e_before} -> {e_after}"
     );
-    assert_eq!(sim.particles.len(), n_before - retired);
+    assert_eq!(sim.particles().len(), n_before - retired);
 }

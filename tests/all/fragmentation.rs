@@ -115,7 +115,7 @@ fn the_fraction_broken_by_one_impact_is_the_breakage_probability() {
     );
     let mut sim = sim_in(&dir, &text);
     sim.run_steps(200).unwrap();
-    let p = &sim.particles;
+    let p = sim.particles();
     assert_eq!(p.len(), side * side, "unresolved: the particles stay");
     let states = p.breakage.as_ref().expect("breakage state");
     for (g, &v) in speeds.iter().enumerate() {
@@ -167,7 +167,7 @@ fn the_fraction_broken_by_one_impact_is_the_breakage_probability() {
 /// The totals a resolved breakage must keep: mass, momentum, angular momentum about the
 /// origin, heat `Σ m c T`.
 fn totals(sim: &Simulation) -> (f64, [f64; 3], [f64; 3], f64) {
-    let p = &sim.particles;
+    let p = sim.particles();
     let (mut m, mut mom, mut l, mut q) = (0.0, [0.0; 3], [0.0; 3], 0.0);
     let th = p.thermal.as_ref().unwrap();
     for k in 0..p.len() {
@@ -208,22 +208,22 @@ fn a_resolved_breakage_keeps_mass_momentum_angular_momentum_and_heat() {
         let mut sim = sim_in(&dir, &text);
         for _ in 0..200 {
             sim.step().unwrap();
-            if !sim.breakage.pending.is_empty() {
+            if !sim.breakage().pending.is_empty() {
                 break;
             }
         }
         assert_eq!(
-            sim.breakage.pending,
+            sim.breakage().pending,
             [1],
             "{tag}: the sphere broke at its impact"
         );
-        let overlap = R - sim.particles.x[0].z;
+        let overlap = R - sim.particles().x[0].z;
         assert!(overlap > 0.0, "{tag}: still on the plate");
         let (m0, p0, l0, q0) = totals(&sim);
-        let t_parent = sim.particles.thermal.as_ref().unwrap().temperature[0];
+        let t_parent = sim.particles().thermal.as_ref().unwrap().temperature[0];
         sim.rebuild();
         let (m1, p1, l1, q1) = totals(&sim);
-        let n = sim.particles.len();
+        let n = sim.particles().len();
         eprintln!(
             "{tag}: {n} fragments; mass {:.1e}, momentum {:.1e}, angular momentum {:.1e}, heat {:.1e} (relative)",
             (m1 - m0).abs() / m0,
@@ -244,7 +244,7 @@ fn a_resolved_breakage_keeps_mass_momentum_angular_momentum_and_heat() {
             );
         }
         assert!((q1 - q0).abs() <= 1e-14 * q0, "{tag}: heat");
-        let p = &sim.particles;
+        let p = sim.particles();
         let th = p.thermal.as_ref().unwrap();
         for k in 0..n {
             assert!(p.id[k] > 1, "{tag}: new ids");
@@ -264,7 +264,7 @@ fn a_resolved_breakage_keeps_mass_momentum_angular_momentum_and_heat() {
         let want = if tag == "eight" { 8 } else { 3 };
         assert_eq!(n, want, "{tag}: the count of t10");
         assert_eq!(sim.quantity("fragments").unwrap() as usize, n);
-        assert!(sim.removed.len() == 1 && sim.removed[0].broken);
+        assert!(sim.removed().len() == 1 && sim.removed()[0].broken);
         assert_eq!(
             sim.quantity("removed").unwrap(),
             0.0,
@@ -272,13 +272,13 @@ fn a_resolved_breakage_keeps_mass_momentum_angular_momentum_and_heat() {
         );
         // the fragments fly on and do not break again
         sim.run_steps(200).unwrap();
-        assert_eq!(sim.particles.len(), n);
+        assert_eq!(sim.particles().len(), n);
     }
 }
 
 /// Σ m c (T − T₀) of the particles (J).
 fn particle_heat(sim: &Simulation) -> f64 {
-    let th = sim.particles.thermal.as_ref().unwrap();
+    let th = sim.particles().thermal.as_ref().unwrap();
     th.capacity
         .iter()
         .zip(&th.temperature)
@@ -321,14 +321,14 @@ fn the_energy_budget_closes_with_the_breakage_energy() {
         let lost = e0 - mech(&sim);
         let heat = particle_heat(&sim) + sim.quantity("heat_to_walls").unwrap();
         let broke = sim.quantity("breakage_energy").unwrap();
-        let m = sim.particles.mass.iter().sum::<f64>();
+        let m = sim.particles().mass.iter().sum::<f64>();
         let fracture = 0.3 * m * (18.0 - E0D / (2.0 * R));
         eprintln!(
             "unresolved {unresolved}: lost {lost:.6e} J, heat {heat:.6e} J, breakage {broke:.6e} J (fracture {fracture:.6e}), budget {:.2e}",
             (heat + broke - lost) / lost
         );
         assert_eq!(sim.quantity("broken").unwrap(), 1.0);
-        assert_eq!(sim.particles.len() > 1, !unresolved);
+        assert_eq!(sim.particles().len() > 1, !unresolved);
         assert!(
             broke >= fracture * (1.0 - 1e-12),
             "the fracture energy is in it"
@@ -366,7 +366,7 @@ fn crowd_case(dir: &std::path::Path) -> String {
 }
 
 fn fingerprint(sim: &Simulation) -> (Vec<u64>, Vec<u64>, String) {
-    let p = &sim.particles;
+    let p = sim.particles();
     let bits: Vec<u64> = (0..p.len())
         .flat_map(|k| {
             let t = p.thermal.as_ref().unwrap().temperature[k];
@@ -383,7 +383,7 @@ fn fingerprint(sim: &Simulation) -> (Vec<u64>, Vec<u64>, String) {
         })
         .map(f64::to_bits)
         .collect();
-    let states = format!("{:?} {:?}", p.breakage, sim.breakage);
+    let states = format!("{:?} {:?}", p.breakage, sim.breakage());
     (p.id.clone(), bits, states)
 }
 

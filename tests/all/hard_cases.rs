@@ -203,9 +203,9 @@ fn fifty_m_s_impact_on_a_thin_plate_bounces_or_is_refused() {
         let depth = hertz_depth(ys, r, sphere_mass(rho, r), V_IMPACT);
         let mut sim = sim_in(&dir, &impact_case(&dir, e, rho));
         let mut deepest: f64 = 0.0;
-        while sim.time < sim.end_time {
+        while sim.time() < sim.end_time() {
             sim.step().unwrap_or_else(|e| panic!("{e}"));
-            let z = sim.particles.x[0].z;
+            let z = sim.particles().x[0].z;
             assert!(
                 z > 0.0,
                 "E = {e:e}: the centre reached the far side, z = {z:e}"
@@ -213,7 +213,7 @@ fn fifty_m_s_impact_on_a_thin_plate_bounces_or_is_refused() {
             deepest = deepest.max(r - z);
             assert!(sim.quantity("wall_contacts").unwrap() <= 1.0);
         }
-        let p = &sim.particles;
+        let p = sim.particles();
         assert!(
             deepest <= depth && deepest > 0.5 * depth,
             "E = {e:e}: deepest overlap {deepest:e}, elastic closed form {depth:e}"
@@ -266,7 +266,7 @@ fn rebound(e_mod: f64, rho: f64, v: f64, rest: f64, extra: &str, gap: f64) -> (f
             },
             1_000_000,
         );
-        let p = &sim.particles;
+        let p = sim.particles();
         out[k] = match sim.index_of(2) {
             Some(b) => (p.v[b].x - p.v[sim.index_of(1).unwrap()].x) / (2.0 * v),
             None => p.v[0].z / v,
@@ -354,7 +354,7 @@ fn drum_with_a_ten_to_one_mixture_loses_no_particle_and_gains_no_energy() {
         mesh = mesh_section("drum", "w"),
     );
     let mut sim = sim_in(&dir, &text);
-    let n0 = sim.particles.len();
+    let n0 = sim.particles().len();
     assert_eq!(n0, 126);
     // The inner faces of the 48-gon lie at R cos(π/48) from the axis, with normals at the
     // mid-angles 2π(j + ½)/48; the caps at y = ±L/2. Every centre must stay inside by at
@@ -362,10 +362,10 @@ fn drum_with_a_ten_to_one_mixture_loses_no_particle_and_gains_no_energy() {
     // face by ~2 % of its radius, a tunnelling one would have its centre outside.
     let apothem = rd * (PI / segments as f64).cos();
     let inside = |s: &Simulation| {
-        let p = &s.particles;
+        let p = s.particles();
         for k in 0..p.len() {
             // in the drum's frame (the drum turns about y after `settle`)
-            let x = s.meshes[0].pose.inverse_apply(&p.x[k]);
+            let x = s.meshes()[0].pose.inverse_apply(&p.x[k]);
             let slack = p.radius[k] * 0.5;
             for j in 0..segments {
                 let a = 2.0 * PI * (j as f64 + 0.5) / segments as f64;
@@ -374,28 +374,28 @@ fn drum_with_a_ten_to_one_mixture_loses_no_particle_and_gains_no_energy() {
                     out <= 0.0,
                     "particle {} beyond face {j} by {out:e} m at t = {}",
                     p.id[k],
-                    s.time
+                    s.time()
                 );
             }
             assert!(
                 x.y.abs() <= 0.5 * len - slack,
                 "particle {} beyond a cap at t = {}",
                 p.id[k],
-                s.time
+                s.time()
             );
         }
     };
     let mut rise = Rise::default();
     rise.push(mechanical(&sim));
     let e0 = mechanical(&sim);
-    while sim.time < settle {
+    while sim.time() < settle {
         sim.step().unwrap_or_else(|e| panic!("{e}"));
         rise.push(mechanical(&sim));
         assert_eq!(
-            sim.particles.len(),
+            sim.particles().len(),
             n0,
             "lost a particle at t = {}",
-            sim.time
+            sim.time()
         );
     }
     inside(&sim);
@@ -411,27 +411,27 @@ fn drum_with_a_ten_to_one_mixture_loses_no_particle_and_gains_no_energy() {
     );
     eprintln!(
         "drum settling: {} steps, largest rise of KE + PE + elastic {:.3e} J = {:.2e} of the released {released:.3e} J",
-        sim.step,
+        sim.steps_done(),
         rise.worst,
         rise.worst / released
     );
     // then the drum turns at 3 rad/s: still every particle inside
-    while sim.time < sim.end_time {
+    while sim.time() < sim.end_time() {
         sim.step().unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(
-            sim.particles.len(),
+            sim.particles().len(),
             n0,
             "lost a particle at t = {}",
-            sim.time
+            sim.time()
         );
-        if sim.step.is_multiple_of(100) {
+        if sim.steps_done().is_multiple_of(100) {
             inside(&sim);
         }
     }
     inside(&sim);
-    assert_eq!(sim.removed.len(), 0);
-    let r_max = sim.particles.radius.iter().cloned().fold(0.0, f64::max);
-    let r_min = sim.particles.radius.iter().cloned().fold(1.0, f64::min);
+    assert_eq!(sim.removed().len(), 0);
+    let r_max = sim.particles().radius.iter().cloned().fold(0.0, f64::max);
+    let r_min = sim.particles().radius.iter().cloned().fold(1.0, f64::min);
     assert_eq!((r_max, r_min), (r_big, r_small));
 }
 
@@ -461,7 +461,7 @@ fn dense_pile_settles_for_2e5_steps_without_energy_gain_or_temperature_overshoot
         mesh = mesh_section("box", "w"),
     );
     let mut sim = sim_in(&dir, &text);
-    let th = sim.particles.thermal.as_ref().unwrap();
+    let th = sim.particles().thermal.as_ref().unwrap();
     let c_min = th.capacity.iter().cloned().fold(f64::INFINITY, f64::min);
     let e0 = mechanical(&sim);
     let mut rise = Rise::default();
@@ -473,12 +473,12 @@ fn dense_pile_settles_for_2e5_steps_without_energy_gain_or_temperature_overshoot
         // Maximum principle: conduction mixes temperatures (the wall's lies between the
         // initial ones), heating only adds; so every temperature stays in
         // [min T0, max T0 + Q/C_min], Q the heat the particles received so far.
-        let upper = t_hot + sim.tally.to_particles() / c_min;
-        for &t in &sim.particles.thermal.as_ref().unwrap().temperature {
+        let upper = t_hot + sim.tally().to_particles() / c_min;
+        for &t in &sim.particles().thermal.as_ref().unwrap().temperature {
             assert!(
                 t >= t_cold && t <= upper,
                 "T = {t} outside [{t_cold}, {upper}] at step {}",
-                sim.step
+                sim.steps_done()
             );
             t_lo = t_lo.min(t);
             t_hi = t_hi.max(t);
@@ -486,18 +486,18 @@ fn dense_pile_settles_for_2e5_steps_without_energy_gain_or_temperature_overshoot
     }
     let released = e0 - mechanical(&sim);
     assert!(sim.kinetic_energy() < 1e-6 * released, "not settled");
-    assert_eq!(sim.particles.len(), 100);
+    assert_eq!(sim.particles().len(), 100);
     assert!(
         rise.worst <= 1e-3 * released,
         "mechanical energy rose by {:e} J above its running minimum (released {released:e} J)",
         rise.worst
     );
-    assert!(sim.tally.to_particles() > 0.0 && t_hi > t_lo);
+    assert!(sim.tally().to_particles() > 0.0 && t_hi > t_lo);
     eprintln!(
         "pile: largest rise of KE + PE + elastic {:.3e} J = {:.2e} of the released {released:.3e} J; T in [{t_lo}, {t_hi}], bound [{t_cold}, {:.4}]",
         rise.worst,
         rise.worst / released,
-        t_hot + sim.tally.to_particles() / c_min
+        t_hot + sim.tally().to_particles() / c_min
     );
 }
 
@@ -635,7 +635,7 @@ fn feature_run(
     let mut last: Option<(V3, V3)> = None;
     for _ in 0..steps {
         sim.step().unwrap_or_else(|e| panic!("{tag}: {e}"));
-        let p = &sim.particles;
+        let p = sim.particles();
         if p.is_empty() {
             break;
         }
@@ -655,14 +655,15 @@ fn feature_run(
         if delta.abs() > 1e-9 * r {
             let expect = if delta > 0.0 { 1.0 } else { 0.0 };
             assert_eq!(
-                count, expect,
+                count,
+                expect,
                 "{tag}: {count} contacts at step {} (δ = {delta:e}, x = {x:?})",
-                sim.step
+                sim.steps_done()
             );
         }
         if count > 0.0 {
             run.contact_steps += 1;
-            let mesh = &sim.meshes[0];
+            let mesh = &sim.meshes()[0];
             cands.clear();
             mesh.candidates(&x, r, &mut cands);
             sphere_mesh_contacts(mesh, &x, r, &cands, &mut raw_hits, &mut hits);
@@ -690,7 +691,7 @@ fn feature_run(
                 "{tag}: force jump {:e} N against analytic {:e} N at step {}",
                 (f_wall - f0).norm(),
                 (want - w0).norm(),
-                sim.step
+                sim.steps_done()
             );
         }
         last = Some((f_wall, want));
@@ -834,7 +835,7 @@ fn zero_velocity_and_exactly_touching_contacts_stay_finite() {
     let mut sim = sim_in(&dir, &two_glass([-r, 0.0, 0.0], [r, 0.0, 0.0], r));
     sim.run_steps(500).unwrap();
     assert_eq!(sim.quantity("contacts"), Some(0.0));
-    let p = &sim.particles;
+    let p = sim.particles();
     let (a, b) = (sim.index_of(1).unwrap(), sim.index_of(2).unwrap());
     assert_eq!((p.x[a].x, p.x[b].x), (-r, r));
     assert_eq!(p.v[a].norm() + p.v[b].norm(), 0.0);
@@ -851,7 +852,7 @@ fn zero_velocity_and_exactly_touching_contacts_stay_finite() {
     assert!((e_el - stored).abs() <= 1e-9 * stored, "{e_el} vs {stored}");
     run_until(&mut sim, |s| s.quantity("contacts") == Some(0.0), 10_000);
     sim.run_steps(10).unwrap();
-    let p = &sim.particles;
+    let p = sim.particles();
     assert!(p
         .x
         .iter()
@@ -898,13 +899,13 @@ fn centre_on_a_triangle_plane() {
     // centre on the plane z = 0 but beside the plate, 0.95 R from its edge x = 0.01:
     // an edge contact with an in-plane normal; the sphere is pushed along +x only
     let mut sim = sim_in(&dir, &case([0.01 + 0.95 * r, 0.002, 0.0]));
-    assert_eq!(sim.particles.x[0].z, 0.0);
+    assert_eq!(sim.particles().x[0].z, 0.0);
     run_until(
         &mut sim,
         |s| s.quantity("wall_contacts") == Some(0.0),
         10_000,
     );
-    let p = &sim.particles;
+    let p = sim.particles();
     assert!(p.v[0]
         .iter()
         .chain(p.omega[0].iter())
@@ -916,7 +917,7 @@ fn centre_on_a_triangle_plane() {
     );
     // and the contact routine itself, centre exactly in a triangle: one contact, a unit
     // normal along ±z, distance 0
-    let mesh = &sim.meshes[0];
+    let mesh = &sim.meshes()[0];
     let cands: Vec<u32> = (0..mesh.triangle_count() as u32).collect();
     let (mut raw, mut out) = (Vec::new(), Vec::new());
     for c in [
@@ -957,17 +958,17 @@ fn conductive_pair(plain: bool, mut each: impl FnMut(u64, f64, f64)) -> Option<S
         b = particle(2, [r, 0.0, 0.0], [-0.02, 0.0, 0.0], r, "m"),
     );
     let mut sim = sim_in(&dir, &text);
-    assert!(sim.thermal_substeps > 1, "the limit is predicted");
+    assert!(sim.thermal_substeps() > 1, "the limit is predicted");
     if plain {
-        sim.thermal_substeps = 1;
+        sim.set_thermal_substeps(1);
     }
-    while sim.step < 3000 {
+    while sim.steps_done() < 3000 {
         if let Err(e) = sim.step() {
             return Some(e.to_string());
         }
-        let t = &sim.particles.thermal.as_ref().unwrap().temperature;
+        let t = &sim.particles().thermal.as_ref().unwrap().temperature;
         each(
-            sim.step,
+            sim.steps_done(),
             t[sim.index_of(1).unwrap()],
             t[sim.index_of(2).unwrap()],
         );
@@ -1111,10 +1112,10 @@ fn two_colliding_clouds_conserve_linear_and_angular_momentum() {
         b = cloud(0.0005, 0.021, [-0.6, 0.0, 0.3], 12),
     );
     let mut sim = sim_in(&dir, &text);
-    let n = sim.particles.len();
+    let n = sim.particles().len();
     assert_eq!(n, 1400);
     let moments = |s: &Simulation| {
-        let p = &s.particles;
+        let p = s.particles();
         let (mut lin, mut ang, mut scale_p, mut scale_l) = (V3::zeros(), V3::zeros(), 0.0, 0.0);
         for k in 0..p.len() {
             let mv = p.v[k] * p.mass[k];
@@ -1141,7 +1142,7 @@ fn two_colliding_clouds_conserve_linear_and_angular_momentum() {
             "angular momentum {l:?} vs {l0:?}"
         );
     }
-    assert_eq!(sim.particles.len(), n, "no particle left the domain");
+    assert_eq!(sim.particles().len(), n, "no particle left the domain");
     assert!(
         most_contacts > 300.0,
         "the clouds collided ({most_contacts} contacts at most)"
@@ -1153,7 +1154,7 @@ fn two_colliding_clouds_conserve_linear_and_angular_momentum() {
     );
     // the spins took up angular momentum from the orbits: the torques did act
     let spin: f64 = (0..n)
-        .map(|k| (sim.particles.omega[k] * sim.particles.inertia[k]).norm())
+        .map(|k| (sim.particles().omega[k] * sim.particles().inertia[k]).norm())
         .sum();
     assert!(spin > 1e-6 * sl, "spin angular momentum {spin:e}");
 }

@@ -91,7 +91,7 @@ fn pp_impact(rest: f64, spc: f64, v: f64, tag: &str) -> Run {
     );
     let mut sim = sim_in(&dir, &text);
     let ke0 = sim.kinetic_energy();
-    while sim.time < sim.end_time {
+    while sim.time() < sim.end_time() {
         sim.step().unwrap();
     }
     let ke_loss = ke0 - sim.kinetic_energy() - sim.elastic_energy();
@@ -142,7 +142,7 @@ fn wall_impact(rest: f64, spc: f64, v: f64, tracked: bool, tag: &str) -> Run {
     );
     let mut sim = sim_in(&dir, &text);
     let ke0 = sim.kinetic_energy();
-    while sim.time < sim.end_time {
+    while sim.time() < sim.end_time() {
         sim.step().unwrap();
     }
     let ke_loss = ke0 - sim.kinetic_energy() - sim.elastic_energy();
@@ -159,7 +159,7 @@ fn wall_impact(rest: f64, spc: f64, v: f64, tracked: bool, tag: &str) -> Run {
 
 fn wall_modes(sim: &Simulation) -> [f64; 3] {
     let mut s = [0.0; 3];
-    for m in &sim.meshes {
+    for m in sim.meshes() {
         if let Some(t) = &m.thermal {
             for h in &t.heat_received {
                 for c in 0..3 {
@@ -175,7 +175,7 @@ fn wall_modes(sim: &Simulation) -> [f64; 3] {
 fn normal_impact_two_spheres_heat_is_restitution_loss_split_in_halves() {
     let run = pp_impact(0.5, 100.0, 10.0, "t1");
     let sim = &run.sim;
-    let q = sim.tally.generated();
+    let q = sim.tally().generated();
     eprintln!(
         "pp e=0.5: heat {q:.7e} J, expected {:.7e}, KE loss {:.7e}, KE0 {:.4e}",
         run.expected, run.ke_loss, run.ke0
@@ -190,8 +190,8 @@ fn normal_impact_two_spheres_heat_is_restitution_loss_split_in_halves() {
     close("heat generated", q, run.expected, 0.005);
     close("heat generated vs the published value", q, 0.8796459, 0.005);
     close("KE loss vs heat", run.ke_loss, q, 0.005);
-    let cols = sim.tally.particle_columns;
-    assert_eq!(sim.tally.to_walls(), 0.0, "no wall in the case");
+    let cols = sim.tally().particle_columns;
+    assert_eq!(sim.tally().to_walls(), 0.0, "no wall in the case");
     for (c, col) in cols.iter().enumerate().skip(1) {
         assert!(
             col.abs() <= 1e-12 * q,
@@ -200,7 +200,11 @@ fn normal_impact_two_spheres_heat_is_restitution_loss_split_in_halves() {
             col
         );
     }
-    let h = sim.particles.heating.as_ref().expect("track_heating = yes");
+    let h = sim
+        .particles()
+        .heating
+        .as_ref()
+        .expect("track_heating = yes");
     let (a, b) = (sim.index_of(1).unwrap(), sim.index_of(2).unwrap());
     for (c, (ha, hb)) in h[a].iter().zip(&h[b]).enumerate().skip(1) {
         assert!(
@@ -214,12 +218,13 @@ fn normal_impact_two_spheres_heat_is_restitution_loss_split_in_halves() {
     close("particle 1 share = ½", h[a][0], 0.5 * q, 1e-12);
     close("particle 2 share = ½", h[b][0], 0.5 * q, 1e-12);
     close("column 1 = Σ particles", h[a][0] + h[b][0], cols[0], 1e-12);
-    let th = sim.particles.thermal.as_ref().unwrap();
+    let th = sim.particles().thermal.as_ref().unwrap();
     for k in [a, b] {
         let dt_k = th.temperature[k] - 293.15;
         eprintln!(
             "particle {}: ΔT = {dt_k:.7e} K (share {:.7e} J)",
-            sim.particles.id[k], h[k][0]
+            sim.particles().id[k],
+            h[k][0]
         );
         close("ΔT vs the published value", dt_k, 4.464286e-2, 0.005);
         close("ΔT = share / (m c)", dt_k, h[k][0] / (run.m * run.c), 1e-9);
@@ -235,8 +240,8 @@ fn sphere_on_mesh_wall_heat_partitioned_by_beta() {
     for tracked in [false, true] {
         let run = wall_impact(0.5, 100.0, 1.0, tracked, "t2");
         let sim = &run.sim;
-        let q = sim.tally.generated();
-        let h = sim.particles.heating.as_ref().unwrap();
+        let q = sim.tally().generated();
+        let h = sim.particles().heating.as_ref().unwrap();
         let p_share = h[0][3];
         let w = wall_modes(sim);
         eprintln!(
@@ -263,24 +268,24 @@ fn sphere_on_mesh_wall_heat_partitioned_by_beta() {
             w[2]
         );
         close("particle + wall = generated", p_share + w[0], q, 1e-12);
-        close("wall modes tally", sim.tally.wall_modes[0], w[0], 1e-12);
+        close("wall modes tally", sim.tally().wall_modes[0], w[0], 1e-12);
         close("particle share / total = β_p", p_share / q, beta, 1e-12);
         // the particle's thermal energy: its heating share plus what the wall conducted in
-        let th = sim.particles.thermal.as_ref().unwrap();
+        let th = sim.particles().thermal.as_ref().unwrap();
         let gained = (th.temperature[0] - 293.15) * run.m * run.c;
         close(
             "m c ΔT = share + conduction",
             gained,
-            p_share + sim.tally.wall_conduction_to_particles,
+            p_share + sim.tally().wall_conduction_to_particles,
             1e-8,
         );
-        let wt = sim.meshes[0].thermal.as_ref().unwrap();
+        let wt = sim.meshes()[0].thermal.as_ref().unwrap();
         if tracked {
             let (_, _, rhow, _, cw, _) = COPPER;
             let stored: f64 = wt
                 .temperature
                 .iter()
-                .zip(&sim.meshes[0].topo.area)
+                .zip(&sim.meshes()[0].topo.area)
                 .map(|(t, a)| (t - 293.15) * rhow * cw * 0.003 * a)
                 .sum();
             let received: f64 = wt
@@ -309,7 +314,7 @@ fn elastic_impacts_generate_no_heat() {
     let pp = pp_impact(1.0, 100.0, 10.0, "t3");
     let w = wall_impact(1.0, 100.0, 1.0, true, "t3");
     for (what, run) in [("pp", &pp), ("wall", &w)] {
-        let q = run.sim.tally.generated();
+        let q = run.sim.tally().generated();
         eprintln!("{what} e = 1: heat {q:e} J of KE0 {:e} J", run.ke0);
         assert!(
             q.abs() < 1e-9 * run.ke0,
@@ -330,12 +335,12 @@ fn impact_heat_converges_with_dt() {
         let pp = pp_impact(0.5, spc, 10.0, "t4");
         let w = wall_impact(0.5, spc, 1.0, false, "t4");
         let (ep, ew) = (
-            rel(pp.sim.tally.generated(), pp.expected),
-            rel(w.sim.tally.generated(), w.expected),
+            rel(pp.sim.tally().generated(), pp.expected),
+            rel(w.sim.tally().generated(), w.expected),
         );
         let (mp, mw) = (
-            rel(pp.sim.tally.generated(), pp.ke_loss),
-            rel(w.sim.tally.generated(), w.ke_loss),
+            rel(pp.sim.tally().generated(), pp.ke_loss),
+            rel(w.sim.tally().generated(), w.ke_loss),
         );
         eprintln!("{spc} steps/contact: |heat − loss|/loss pp {mp:.3e}, wall {mw:.3e}; |heat − ½m*v²(1−e²)|/… pp {ep:.3e}, wall {ew:.3e}; KE loss vs closed form pp {:.3e}", rel(pp.ke_loss, pp.expected));
         assert!(
@@ -384,9 +389,9 @@ fn resting_sphere_relaxes_to_wall_temperature() {
     );
     let mut sim = sim_in(&dir, &text);
     sim.run_steps(5000).unwrap(); // 50 ms: settled
-    let v = sim.particles.v[0].norm();
+    let v = sim.particles().v[0].norm();
     assert!(v < 1e-6, "not settled: |v| = {v:e}");
-    let z = sim.particles.x[0].z;
+    let z = sim.particles().x[0].z;
     let delta = r - z;
     let a2 = r * r - (r - delta) * (r - delta);
     let h_c = 4.0 * lp * lw / (lp + lw) * (PI * a2).sqrt();
@@ -394,14 +399,15 @@ fn resting_sphere_relaxes_to_wall_temperature() {
     let tau = cap / h_c;
     eprintln!("settled: δ = {delta:.5e} m, a = {:.5e} m, h_c = {h_c:.5e} W/K, m c = {cap:.5e} J/K, τ = {tau:.5e} s", a2.sqrt());
     assert!(delta > 0.0);
-    sim.particles.thermal.as_mut().unwrap().temperature[0] = t0;
-    let start = sim.time;
+    let id = sim.particles().id[0];
+    assert!(sim.set_temperature(id, t0));
+    let start = sim.time();
     let mut worst: f64 = 0.0;
-    while sim.time - start < 2.0 * tau {
+    while sim.time() - start < 2.0 * tau {
         sim.step().unwrap();
-        if sim.step.is_multiple_of(100) {
-            let t = sim.time - start;
-            let got = (sim.particles.thermal.as_ref().unwrap().temperature[0] - t_w) / (t0 - t_w);
+        if sim.steps_done().is_multiple_of(100) {
+            let t = sim.time() - start;
+            let got = (sim.particles().thermal.as_ref().unwrap().temperature[0] - t_w) / (t0 - t_w);
             let want = (-t / tau).exp();
             worst = worst.max(rel(got, want));
             assert!(
@@ -410,7 +416,7 @@ fn resting_sphere_relaxes_to_wall_temperature() {
             );
         }
     }
-    let delta_end = r - sim.particles.x[0].z;
+    let delta_end = r - sim.particles().x[0].z;
     eprintln!(
         "relaxation over 2τ: worst relative error {worst:.3e}; overlap drift {:.2e}",
         rel(delta_end, delta)
@@ -446,7 +452,7 @@ fn stacked_spheres_conserve_thermal_energy() {
     let (r, c) = (0.005, 1.0);
     let mut sim = stacked_pair("heat-relax-stack", 400.0);
     let energy = |s: &Simulation| {
-        let th = s.particles.thermal.as_ref().unwrap();
+        let th = s.particles().thermal.as_ref().unwrap();
         th.capacity
             .iter()
             .zip(&th.temperature)
@@ -457,7 +463,7 @@ fn stacked_spheres_conserve_thermal_energy() {
     let cap = sphere_mass(rho, r) * c;
     close(
         "capacity = m c",
-        sim.particles.thermal.as_ref().unwrap().capacity[0],
+        sim.particles().thermal.as_ref().unwrap().capacity[0],
         cap,
         1e-12,
     );
@@ -471,7 +477,7 @@ fn stacked_spheres_conserve_thermal_energy() {
             rel(energy(&sim), e0)
         );
     }
-    let th = sim.particles.thermal.as_ref().unwrap();
+    let th = sim.particles().thermal.as_ref().unwrap();
     let (a, b) = (sim.index_of(1).unwrap(), sim.index_of(2).unwrap());
     let dtemp = th.temperature[b] - th.temperature[a];
     eprintln!("stack after 50 ms: T1 = {:.6}, T2 = {:.6}, ΔT = {dtemp:.4e} (from 100), worst Σ m c T drift {worst:.3e}", th.temperature[a], th.temperature[b]);
@@ -492,25 +498,21 @@ fn stacked_spheres_relax_as_the_exact_exponential() {
     let mut sim = stacked_pair("heat-relax-stack-exp", 300.0);
     sim.run_steps(5000).unwrap(); // 50 ms: settled
     let (a, b) = (sim.index_of(1).unwrap(), sim.index_of(2).unwrap());
-    let v = sim.particles.v[b].norm();
+    let v = sim.particles().v[b].norm();
     assert!(v < 1e-6, "not settled: |v| = {v:e}");
-    let d = (sim.particles.x[b] - sim.particles.x[a]).norm();
+    let d = (sim.particles().x[b] - sim.particles().x[a]).norm();
     let a2 = r * r - 0.25 * d * d;
     assert!(a2 > 0.0, "the spheres do not touch");
     let h_c = 4.0 * lp * lp / (lp + lp) * (PI * a2).sqrt();
     let cap = sphere_mass(rho, r) * c;
     let tau = 1.0 / (h_c * 2.0 / cap);
-    {
-        let th = sim.particles.thermal.as_mut().unwrap();
-        th.temperature[a] = 300.0;
-        th.temperature[b] = 400.0;
-    }
-    let start = sim.time;
+    assert!(sim.set_temperature(1, 300.0) && sim.set_temperature(2, 400.0));
+    let start = sim.time();
     let mut worst: f64 = 0.0;
-    while sim.time - start < 2.0 * tau {
+    while sim.time() - start < 2.0 * tau {
         sim.run_steps(100).unwrap();
-        let t = sim.time - start;
-        let th = sim.particles.thermal.as_ref().unwrap();
+        let t = sim.time() - start;
+        let th = sim.particles().thermal.as_ref().unwrap();
         let got = (th.temperature[b] - th.temperature[a]) / 100.0;
         let want = (-t / tau).exp();
         worst = worst.max(rel(got, want));
@@ -590,7 +592,7 @@ const PILE_DT: f64 = 5e-6;
 
 fn shares(sim: &Simulation) -> (f64, f64) {
     let p: f64 = sim
-        .particles
+        .particles()
         .heating
         .as_ref()
         .unwrap()
@@ -604,19 +606,19 @@ fn shares(sim: &Simulation) -> (f64, f64) {
 #[test]
 fn particle_and_triangle_shares_sum_to_generated() {
     let mut sim = pile("identity", 300, 0.08, PILE_DT, true, 45.0, 470.0, 293.15);
-    assert_eq!(sim.particles.len(), 300);
-    while sim.time < sim.end_time {
+    assert_eq!(sim.particles().len(), 300);
+    while sim.time() < sim.end_time() {
         sim.step().unwrap();
     }
     assert!(
-        sim.removed.is_empty(),
+        sim.removed().is_empty(),
         "particles left the domain: {:?}",
-        sim.removed.len()
+        sim.removed().len()
     );
     let (p, w) = shares(&sim);
-    let g = sim.tally.generated();
-    let c = sim.tally.particle_columns;
-    eprintln!("pile: generated {g:.6e} J; particles {p:.6e}, triangles {w:.6e}; columns {c:?}; wall modes {:?}", sim.tally.wall_modes);
+    let g = sim.tally().generated();
+    let c = sim.tally().particle_columns;
+    eprintln!("pile: generated {g:.6e} J; particles {p:.6e}, triangles {w:.6e}; columns {c:?}; wall modes {:?}", sim.tally().wall_modes);
     for k in 0..6 {
         assert!(c[k] > 0.0, "column {} never heated: {c:?}", k + 1);
     }
@@ -629,13 +631,13 @@ fn particle_and_triangle_shares_sum_to_generated() {
     close(
         "Σ particle shares = tally.to_particles",
         p,
-        sim.tally.to_particles(),
+        sim.tally().to_particles(),
         1e-12,
     );
     close(
         "Σ triangle shares = tally.to_walls",
         w,
-        sim.tally.to_walls(),
+        sim.tally().to_walls(),
         1e-12,
     );
 }
@@ -647,15 +649,15 @@ fn budget(dt: f64, tag: &str, mu: f64, normal: &str) -> (f64, f64) {
         tag, 300, 0.08, dt, true, 45.0, 470.0, 293.15, mu, 0.6, normal, 1.7e-7,
     );
     // the energy the tangential stiffness change put in is reported, not hidden (docs/physics.md#stiffness-work)
-    sim.ctx.stiffness_work = true;
+    sim.track_stiffness_work();
     let total = |s: &Simulation| {
-        s.kinetic_energy() + s.potential_energy() + s.elastic_energy() + s.tally.generated()
-            - s.stiffness_work
+        s.kinetic_energy() + s.potential_energy() + s.elastic_energy() + s.tally().generated()
+            - s.stiffness_work()
     };
     let (e0, ke0, pe0) = (total(&sim), sim.kinetic_energy(), sim.potential_energy());
     let every = (2e-4 / dt).round() as u64;
     let mut worst: f64 = 0.0;
-    while sim.time < sim.end_time {
+    while sim.time() < sim.end_time() {
         sim.run_steps(every).unwrap();
         worst = worst.max((total(&sim) - e0).abs());
     }
@@ -663,8 +665,8 @@ fn budget(dt: f64, tag: &str, mu: f64, normal: &str) -> (f64, f64) {
     eprintln!(
         "budget {normal} μ = {mu} dt = {dt:e}: KE0 {ke0:.4e}, PE released {:.4e}, heat {:.4e}, stiffness work {:.4e}, KE end {:.3e}, elastic end {:.3e}, worst |ΔE| {worst:.4e} = {:.3e} of KE0",
         pe0 - sim.potential_energy(),
-        sim.tally.generated(),
-        sim.stiffness_work,
+        sim.tally().generated(),
+        sim.stiffness_work(),
         sim.kinetic_energy(),
         sim.elastic_energy(),
         worst / reference
@@ -741,7 +743,7 @@ fn tracked_wall_temperature_is_received_energy_over_capacity() {
             "hertz",
             1e3,
         );
-        while s.time < s.end_time {
+        while s.time() < s.end_time() {
             s.step().unwrap();
         }
         s
@@ -749,10 +751,10 @@ fn tracked_wall_temperature_is_received_energy_over_capacity() {
     let tr = run(true);
     let un = run(false);
     let (wt, wu) = (
-        tr.meshes[0].thermal.as_ref().unwrap(),
-        un.meshes[0].thermal.as_ref().unwrap(),
+        tr.meshes()[0].thermal.as_ref().unwrap(),
+        un.meshes()[0].thermal.as_ref().unwrap(),
     );
-    let area = &tr.meshes[0].topo.area;
+    let area = &tr.meshes()[0].topo.area;
     let (mut worst, mut heated, mut max_dt): (f64, usize, f64) = (0.0, 0, 0.0);
     for (k, &area_k) in area.iter().enumerate() {
         assert_eq!(
@@ -788,10 +790,10 @@ fn tracked_wall_temperature_is_received_energy_over_capacity() {
         wu.heat_received.iter().any(|h| h[0] + h[1] + h[2] > 0.0),
         "untracked wall recorded nothing"
     );
-    assert_eq!(tr.tally, un.tally, "tallies differ");
+    assert_eq!(tr.tally(), un.tally(), "tallies differ");
     let th = (
-        tr.particles.thermal.as_ref().unwrap(),
-        un.particles.thermal.as_ref().unwrap(),
+        tr.particles().thermal.as_ref().unwrap(),
+        un.particles().thermal.as_ref().unwrap(),
     );
     assert_eq!(
         th.0.temperature, th.1.temperature,
@@ -801,7 +803,7 @@ fn tracked_wall_temperature_is_received_energy_over_capacity() {
 
 /// Every particle array (sorted by id) and every wall accumulator, as bits.
 pub(crate) fn fingerprint(sim: &Simulation) -> Vec<u64> {
-    let p = &sim.particles;
+    let p = sim.particles();
     let th = p.thermal.as_ref().unwrap();
     let h = p.heating.as_ref().unwrap();
     let mut order: Vec<usize> = (0..p.len()).collect();
@@ -815,14 +817,14 @@ pub(crate) fn fingerprint(sim: &Simulation) -> Vec<u64> {
         out.extend([p.radius[k], p.mass[k], th.temperature[k]].map(f64::to_bits));
         out.extend(h[k].map(f64::to_bits));
     }
-    for m in &sim.meshes {
+    for m in sim.meshes() {
         let t = m.thermal.as_ref().unwrap();
         for k in 0..t.temperature.len() {
             out.extend([t.temperature[k], t.conduction[k]].map(f64::to_bits));
             out.extend(t.heat_received[k].map(f64::to_bits));
         }
     }
-    let tl = &sim.tally;
+    let tl = sim.tally();
     out.extend(tl.particle_columns.map(f64::to_bits));
     out.extend(tl.wall_modes.map(f64::to_bits));
     out.push(tl.wall_conduction_to_particles.to_bits());
@@ -848,10 +850,10 @@ fn heated_run_is_bitwise_identical_on_1_and_2_threads() {
                     470.0,
                     293.15,
                 );
-                while s.time < s.end_time {
+                while s.time() < s.end_time() {
                     s.step().unwrap();
                 }
-                assert!(s.tally.to_walls() > 0.0 && s.tally.particle_columns[2] > 0.0);
+                assert!(s.tally().to_walls() > 0.0 && s.tally().particle_columns[2] > 0.0);
                 fingerprint(&s)
             })
     };
@@ -899,12 +901,13 @@ fn softened_modulus_with_original_conducts_as_the_real_one() {
         let note = scene.timestep.thermal.as_ref().unwrap().note.clone();
         let mut sim = Simulation::new(&scene);
         sim.run_steps(5000).unwrap(); // 50 ms: settled
-        let v = sim.particles.v[0].norm();
+        let v = sim.particles().v[0].norm();
         assert!(v < 1e-6, "not settled: |v| = {v:e}");
         let t0 = t_w + 100.0;
-        sim.particles.thermal.as_mut().unwrap().temperature[0] = t0;
+        let id = sim.particles().id[0];
+        assert!(sim.set_temperature(id, t0));
         sim.step().unwrap();
-        let th = sim.particles.thermal.as_ref().unwrap();
+        let th = sim.particles().thermal.as_ref().unwrap();
         let h_c = th.capacity[0] * (th.temperature[0] - t0) / ((t_w - t0) * dt);
         (h_c, note)
     };

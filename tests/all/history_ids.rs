@@ -79,16 +79,17 @@ fn a_build_that_resorts_the_particles_keeps_every_spring_by_ids() {
             continue;
         }
         let before = springs_by_id(&sim);
-        let order = sim.particles.id.clone();
+        let order = sim.particles().id.clone();
         sim.rebuild();
         let after = springs_by_id(&sim);
-        if sim.particles.id != order {
+        if sim.particles().id != order {
             resorted += 1;
         }
         assert_eq!(
-            before, after,
+            before,
+            after,
             "step {}: springs changed by a build",
-            sim.step
+            sim.steps_done()
         );
         let n = kinds(&before);
         most = (most.0.max(n.0), most.1.max(n.1));
@@ -112,9 +113,9 @@ fn removing_particles_in_contact_keeps_the_other_contacts_springs() {
     // cut the domain through the pile: the particles beyond x = 0 leave at the next build
     // while in contact with the ones that stay and with the box
     let before = springs_by_id(&sim);
-    let leaving: std::collections::BTreeSet<u64> = (0..sim.particles.len())
-        .filter(|&k| sim.particles.x[k].x > 0.0)
-        .map(|k| sim.particles.id[k])
+    let leaving: std::collections::BTreeSet<u64> = (0..sim.particles().len())
+        .filter(|&k| sim.particles().x[k].x > 0.0)
+        .map(|k| sim.particles().id[k])
         .collect();
     let kept: BTreeMap<Key, [u64; 3]> = before
         .iter()
@@ -125,8 +126,9 @@ fn removing_particles_in_contact_keeps_the_other_contacts_springs() {
         .keys()
         .filter(|k| k.2 == u32::MAX && (leaving.contains(&k.0) != leaving.contains(&k.1)))
         .count();
-    sim.domain_max.x = 0.0;
-    sim.rebuild();
+    let (lo, mut hi) = sim.domain();
+    hi.x = 0.0;
+    sim.set_domain(lo, hi);
     let after = springs_by_id(&sim);
     eprintln!(
         "{} particles removed, {cut} pair springs across the cut, {} of {} springs kept ({:?} pair / wall before)",
@@ -139,7 +141,7 @@ fn removing_particles_in_contact_keeps_the_other_contacts_springs() {
         leaving.len() > 20 && cut > 3,
         "the cut removed too little: {cut} pair springs across it"
     );
-    assert_eq!(sim.particles.len() + leaving.len(), 150);
+    assert_eq!(sim.particles().len() + leaving.len(), 150);
     assert_eq!(kept, after, "springs of the remaining contacts changed");
 }
 
@@ -189,13 +191,13 @@ fn a_run_built_again_at_every_step_keeps_the_histories_of_an_independent_run() {
     let (mut resorted, mut most) = (0, 0);
     for k in 1..=4000 {
         a.step().unwrap();
-        let order = a.particles.id.clone();
+        let order = a.particles().id.clone();
         a.rebuild();
-        resorted += usize::from(a.particles.id != order);
+        resorted += usize::from(a.particles().id != order);
         if k % 500 == 0 {
             b.advance(500).unwrap();
             let (worst, only, n) = compare(&springs(&a), &springs(&b));
-            eprintln!("step {k}: {n} springs, {only} in one run only, worst relative difference {worst:.3e}, {resorted} re-sorting builds, B: {} builds", b.nl.builds);
+            eprintln!("step {k}: {n} springs, {only} in one run only, worst relative difference {worst:.3e}, {resorted} re-sorting builds, B: {} builds", b.neighbor_list().builds);
             assert_eq!(only, 0, "step {k}: contacts with a spring in one run only");
             // rounding: 0 up to step 3000, 2e-16 at 3500, 2e-12 at 4000
             assert!(

@@ -50,7 +50,7 @@ fn contact_steps(extra: &str, dt: f64, t_start: f64, tag: &str) -> u64 {
     let (mut steps, mut touched) = (0, false);
     for _ in 0..2_000_000 {
         sim.step().unwrap();
-        let p = &sim.particles;
+        let p = sim.particles();
         let d = (p.x[0] - p.x[1]).norm();
         if d < 2.0 * r {
             steps += 1;
@@ -122,11 +122,11 @@ fn time_dependent_modulus_impact_heat_is_the_energy_lost() {
     );
     let mut sim = sim_in(&scratch("laws-td-heat"), &text);
     let ke0 = sim.kinetic_energy();
-    while sim.time < sim.end_time {
+    while sim.time() < sim.end_time() {
         sim.step().unwrap();
     }
     let lost = ke0 - sim.kinetic_energy() - sim.elastic_energy();
-    let heat = sim.tally.generated();
+    let heat = sim.tally().generated();
     let closed = 0.5 * (m / 2.0) * (2.0 * v) * (2.0 * v) * (1.0 - e * e);
     eprintln!("α = 4 impact: heat {heat:.6e} J, lost {lost:.6e} J, closed form {closed:.6e} J");
     assert!(rel(heat, lost) < 0.005, "heat {heat:e} vs lost {lost:e}");
@@ -275,9 +275,9 @@ impl Slide {
     fn time_to_rolling(&mut self) -> f64 {
         for _ in 0..1_000_000 {
             self.sim.step().unwrap();
-            let p = &self.sim.particles;
+            let p = self.sim.particles();
             if p.v[0].x - p.omega[0].y * self.lever <= 1e-4 * self.v0 {
-                return self.sim.time;
+                return self.sim.time();
             }
         }
         panic!("never rolled");
@@ -288,7 +288,7 @@ impl Slide {
     fn budget(&self, ke0: f64, el0: f64) -> (f64, f64) {
         let s = &self.sim;
         let lost = ke0 + el0 - s.kinetic_energy() - s.elastic_energy();
-        (s.tally.generated(), lost)
+        (s.tally().generated(), lost)
     }
 }
 
@@ -428,7 +428,7 @@ fn tempdep_slide_heated_by_its_own_slip_follows_the_coupled_equations() {
     let (t_want, dt_want) = coupled(v0, mu0, t_w, t0, beta, c_p, lever, &lut);
     let (ke0, el0) = (s.sim.kinetic_energy(), s.sim.elastic_energy());
     let t = s.time_to_rolling();
-    let temp = s.sim.particles.thermal.as_ref().unwrap().temperature[0] - t0;
+    let temp = s.sim.particles().thermal.as_ref().unwrap().temperature[0] - t0;
     // the feedback matters: μ₀ alone would roll later
     let t_const = 2.0 * v0 / (7.0 * mu0 * G);
     assert!(t_want < 0.95 * t_const, "{t_want} vs {t_const}");
@@ -452,11 +452,11 @@ fn tempdep_slide_heated_by_its_own_slip_follows_the_coupled_equations() {
 /// prints the shortest decimal that reads back to the same bits).
 fn fingerprint(sim: &Simulation) -> String {
     let walls: Vec<_> = sim
-        .meshes
+        .meshes()
         .iter()
         .map(|m| &m.thermal.as_ref().unwrap().temperature)
         .collect();
-    format!("{:?}\n{walls:?}", sim.particles)
+    format!("{:?}\n{walls:?}", sim.particles())
 }
 
 #[test]
@@ -520,10 +520,10 @@ fn time_temperature_and_velocity_dependent_laws_are_bitwise_identical_on_1_and_2
             write_pour_box(&dir);
             on_threads(threads, || {
                 let mut s = sim_in(&dir, &text);
-                while s.time < s.end_time {
+                while s.time() < s.end_time() {
                     s.step().unwrap();
                 }
-                assert!(s.tally.generated() > 0.0);
+                assert!(s.tally().generated() > 0.0);
                 fingerprint(&s)
             })
         };

@@ -34,10 +34,10 @@ fn fine_flat_mesh_equals_two_triangle_plane() {
     let mut fine = rolling_case(40, &dir);
     let mut max_rel: f64 = 0.0;
     let mut contact_steps = 0;
-    while coarse.time < coarse.end_time {
+    while coarse.time() < coarse.end_time() {
         coarse.step().unwrap();
         fine.step().unwrap();
-        let (a, b) = (&coarse.particles, &fine.particles);
+        let (a, b) = (coarse.particles(), fine.particles());
         for (x, y) in [(a.x[0], b.x[0]), (a.v[0], b.v[0]), (a.omega[0], b.omega[0])] {
             let scale = x.norm().max(1e-3);
             max_rel = max_rel.max((x - y).norm() / scale);
@@ -46,11 +46,11 @@ fn fine_flat_mesh_equals_two_triangle_plane() {
         assert!(
             nc <= 1.0,
             "two contacts from one flat patch at t = {}",
-            fine.time
+            fine.time()
         );
         contact_steps += nc as usize;
     }
-    let p = &fine.particles;
+    let p = fine.particles();
     // it really rolled and slid across many triangles (5 mm each)
     assert!(
         (p.x[0] - V3::new(-0.0613, -0.0371, 0.0051)).norm() > 0.05,

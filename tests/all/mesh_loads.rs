@@ -221,8 +221,7 @@ fn drum_drive_work_over_a_revolution_is_heat_plus_mechanical_energy() {
         i2 = interaction("glass", "steel", 0.5, 0.4),
     );
     let mut sim: Simulation = sim_in(&dir, &text);
-    assert!(sim.ctx.stiffness_work, "stiffness_work is asked for");
-    assert_eq!(sim.particles.len(), 150);
+    assert_eq!(sim.particles().len(), 150);
     let mech = |s: &Simulation| s.kinetic_energy() + s.potential_energy() + s.elastic_energy();
     let e0 = mech(&sim);
     let dt = sim.dt();
@@ -235,18 +234,20 @@ fn drum_drive_work_over_a_revolution_is_heat_plus_mechanical_energy() {
         assert!(
             (p + omega * tau).abs() <= 1e-9 * p.abs() + 1e-12,
             "step {}: power {p} W, −ω τ = {} W",
-            sim.step,
+            sim.steps_done(),
             -omega * tau
         );
         work += p * dt;
     }
-    assert!(sim.removed.is_empty());
-    let heat = sim.tally.generated();
+    assert!(sim.removed().is_empty());
+    let heat = sim.tally().generated();
     let de = mech(&sim) - e0;
-    let rhs = heat + de - sim.stiffness_work;
+    // the case asks for `stiffness_work`: it is summed
+    assert!(sim.stiffness_work() != 0.0, "stiffness_work is asked for");
+    let rhs = heat + de - sim.stiffness_work();
     eprintln!(
         "drum: {steps} steps of {dt:.3e} s; drive work {work:.6e} J; heat {heat:.6e} J, ΔE_mech {de:.6e} J, stiffness work {:.3e} J: residual {:.3e} of the work",
-        sim.stiffness_work,
+        sim.stiffness_work(),
         (work - rhs) / work
     );
     assert!(work > 0.0 && heat > 0.1 * work, "work {work}, heat {heat}");
@@ -270,14 +271,14 @@ fn mesh_loads_are_bitwise_equal_on_one_and_two_threads() {
                 let mut sim = sim_in(&dir, &text);
                 sim.run_steps(3000).unwrap();
                 let mut b = Vec::new();
-                for l in &sim.loads.meshes {
+                for l in &sim.loads().meshes {
                     b.extend(l.force.iter().map(|x| x.to_bits()));
                     b.push(l.torque.to_bits());
                     b.push(l.power.to_bits());
                     b.extend(l.triangle.iter().map(|x| x.to_bits()));
                 }
                 assert!(
-                    sim.loads.meshes[0].force.z < 0.0,
+                    sim.loads().meshes[0].force.z < 0.0,
                     "the bed presses on the floor"
                 );
                 b

@@ -81,12 +81,12 @@ impl Energies {
 
 /// Runs `sim` to its end time with the stiffness work summed.
 fn energies(mut sim: Simulation) -> (Energies, Simulation) {
-    sim.ctx.stiffness_work = true;
+    sim.track_stiffness_work();
     let e0 = sim.kinetic_energy() + sim.potential_energy();
-    while sim.time < sim.end_time {
+    while sim.time() < sim.end_time() {
         sim.step().unwrap_or_else(|e| panic!("{e}"));
     }
-    let t = &sim.tally;
+    let t = sim.tally();
     let e = Energies {
         supplied: e0 - sim.potential_energy(),
         lost: e0 - sim.kinetic_energy() - sim.potential_energy() - sim.elastic_energy(),
@@ -97,7 +97,7 @@ fn energies(mut sim: Simulation) -> (Energies, Simulation) {
             + t.particle_columns[5]
             + t.wall_modes[1]
             + t.wall_modes[2],
-        stiffness_work: sim.stiffness_work,
+        stiffness_work: sim.stiffness_work(),
     };
     (e, sim)
 }
@@ -207,7 +207,7 @@ fn oblique_impacts_heat_is_the_loss_plus_the_stiffness_work_for_both_springs() {
 fn settling_bed_heat_is_the_loss_plus_the_stiffness_work_for_both_springs() {
     let run = |spring: &str| {
         let (e, sim) = energies(bed(spring, "balance", 300, 0.08));
-        assert!(sim.removed.is_empty(), "{spring}: spheres left the box");
+        assert!(sim.removed().is_empty(), "{spring}: spheres left the box");
         e
     };
     balanced(
@@ -223,10 +223,10 @@ fn rescaled_run_is_bitwise_identical_on_1_and_2_threads() {
     let run = |threads: usize| {
         on_threads(threads, || {
             let mut s = bed("mindlin_rescale", &format!("det{threads}"), 600, 0.03);
-            while s.time < s.end_time {
+            while s.time() < s.end_time() {
                 s.step().unwrap();
             }
-            assert!(s.tally.particle_columns[2] > 0.0);
+            assert!(s.tally().particle_columns[2] > 0.0);
             crate::heating::fingerprint(&s)
         })
     };

@@ -46,7 +46,7 @@ fn collision(centre: f64, periodic: bool) -> Simulation {
 
 /// (id, x wrapped into [0, 0.06) relative to `centre`, v, ω, temperature) by id.
 fn bodies(sim: &Simulation, centre: f64) -> Vec<(u64, V3, V3, V3, f64)> {
-    let p = &sim.particles;
+    let p = sim.particles();
     let th = p.thermal.as_ref().unwrap();
     let mut out: Vec<_> = (0..p.len())
         .map(|k| {
@@ -68,7 +68,7 @@ fn spring(sim: &Simulation) -> V3 {
 
 /// Whether the listed pair in contact is one with a ghost.
 fn touching_ghost_pairs(sim: &Simulation) -> usize {
-    let (p, nl) = (&sim.particles, &sim.nl);
+    let (p, nl) = (sim.particles(), sim.neighbor_list());
     let n = p.len();
     nl.pairs
         .iter()
@@ -87,7 +87,7 @@ fn a_collision_across_a_periodic_face_is_the_interior_collision() {
     let mut across = collision(0.0595, true);
     let mut inside = collision(0.0295, false);
     let (mut in_contact, mut ghost_contact, mut wrapped) = (0, 0, false);
-    let builds0 = across.nl.builds;
+    let builds0 = across.neighbor_list().builds;
     for step in 0..4000 {
         across.step().unwrap();
         inside.step().unwrap();
@@ -104,9 +104,9 @@ fn a_collision_across_a_periodic_face_is_the_interior_collision() {
             assert_eq!(sa, V3::zeros(), "step {step}: contact only across the face");
         }
         // the first sphere (smallest id, starting at x = 0.0573) brought back past x = 0
-        let first = across.particles.id.iter().min().copied().unwrap();
+        let first = across.particles().id.iter().min().copied().unwrap();
         let k = across.index_of(first).unwrap();
-        wrapped |= across.particles.x[k].x < 0.03;
+        wrapped |= across.particles().x[k].x < 0.03;
     }
     assert!(in_contact > 100, "a real contact ({in_contact} steps)");
     assert!(
@@ -114,7 +114,10 @@ fn a_collision_across_a_periodic_face_is_the_interior_collision() {
         "the contact ran through a ghost ({ghost_contact} steps)"
     );
     assert!(wrapped, "the particles were wrapped through the face");
-    assert!(across.nl.builds > builds0 + 3, "rebuilt during the run");
+    assert!(
+        across.neighbor_list().builds > builds0 + 3,
+        "rebuilt during the run"
+    );
     let (a, b) = (
         bodies(&across, 0.0595 + 4000.0 * 2e-7 * 8.0),
         bodies(&inside, 0.0295 + 4000.0 * 2e-7 * 8.0),
@@ -190,7 +193,7 @@ fn gas_scene(name: &str, shift: [f64; 3]) -> thermogran::setup::Scene {
 }
 
 fn momentum(sim: &Simulation) -> (V3, f64) {
-    let p = &sim.particles;
+    let p = sim.particles();
     let total = (0..p.len()).map(|k| p.v[k] * p.mass[k]).sum();
     let scale = (0..p.len()).map(|k| p.v[k].norm() * p.mass[k]).sum();
     (total, scale)
@@ -210,7 +213,11 @@ fn a_periodic_elastic_gas_conserves_momentum_and_energy_across_the_faces() {
     }
     let (p1, _) = momentum(&sim);
     // the particles' travel: about 4 mm each (1/6 of the period) in 2 ms
-    assert!(sim.nl.builds > 5, "builds {}", sim.nl.builds);
+    assert!(
+        sim.neighbor_list().builds > 5,
+        "builds {}",
+        sim.neighbor_list().builds
+    );
     assert!(
         ghost_contacts > 20,
         "contacts across the faces ({ghost_contacts} seen)"
@@ -223,7 +230,7 @@ fn a_periodic_elastic_gas_conserves_momentum_and_energy_across_the_faces() {
     // kinetic energy to O(dt²); a pair lost or counted twice across a face would break it
     assert!(worst < 1e-3, "energy drift {worst:e}");
     assert_eq!(
-        sim.particles.len(),
+        sim.particles().len(),
         216,
         "no particle leaves a periodic box"
     );
@@ -231,7 +238,7 @@ fn a_periodic_elastic_gas_conserves_momentum_and_energy_across_the_faces() {
 
 /// Per id: the position (relative to the translation, wrapped) and the velocity.
 fn gas_state(sim: &Simulation, shift: [f64; 3]) -> Vec<(u64, V3, V3)> {
-    let p = &sim.particles;
+    let p = sim.particles();
     let l = 0.024;
     let mut out: Vec<_> = (0..p.len())
         .map(|k| {
@@ -270,7 +277,7 @@ fn a_periodic_gas_translated_by_a_fraction_of_the_period_is_the_same_run() {
 }
 
 fn bits(sim: &Simulation) -> Vec<(u64, [u64; 6])> {
-    let p = &sim.particles;
+    let p = sim.particles();
     let mut out: Vec<_> = (0..p.len())
         .map(|k| {
             let (x, v) = (p.x[k], p.v[k]);
@@ -324,8 +331,16 @@ fn a_periodic_run_restarted_from_its_checkpoint_is_bitwise_the_continuous_run() 
     thermogran::output::checkpoint::write(&dir, &ck).unwrap();
     let st = thermogran::output::checkpoint::read(&dir).unwrap().sim;
     let mut restarted = Simulation::from_state(&scene, st).unwrap();
-    assert_eq!(restarted.nl.ghosts.id, cont.nl.ghosts.id, "the same ghosts");
-    assert_eq!(restarted.nl.pairs, cont.nl.pairs, "the same list");
+    assert_eq!(
+        restarted.neighbor_list().ghosts.id,
+        cont.neighbor_list().ghosts.id,
+        "the same ghosts"
+    );
+    assert_eq!(
+        restarted.neighbor_list().pairs,
+        cont.neighbor_list().pairs,
+        "the same list"
+    );
     cont.advance(700).unwrap();
     restarted.advance(700).unwrap();
     assert_eq!(bits(&cont), bits(&restarted));

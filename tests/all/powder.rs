@@ -94,23 +94,23 @@ fn a_column_compacted_by_its_weight_follows_the_relaxation_to_heckel_s_state() {
     let mut sim = sim_in(&dir, &text);
     let mut worst: f64 = 0.0;
     for t_check in [0.005, 0.01, 0.03] {
-        while sim.time < t_check - 1e-12 {
+        while sim.time() < t_check - 1e-12 {
             sim.step().unwrap();
         }
-        let p = &sim.particles;
+        let p = sim.particles();
         let alpha = p.compaction.as_ref().unwrap();
         for (k, &id) in p.id.iter().enumerate() {
             // id 1 is the bottom sphere: k_top = n + 1 − id
             let from_top = (n + 1 - id as usize) as f64;
             let pressure = (2.0 * from_top - 1.0) * m * G / (4.0 * PI * R * R);
             let eq = 1.0 - (1.0 - alpha_min) * (-c * pressure / Y).exp();
-            let want = eq - (eq - alpha_min) * (-sim.time / tau).exp();
+            let want = eq - (eq - alpha_min) * (-sim.time() / tau).exp();
             let err = (alpha[k] - want).abs() / (want - alpha_min);
             worst = worst.max(err);
             assert!(
                 err < 1e-9,
                 "t = {:.4} s, sphere {from_top} from the top: α = {:.9}, closed form {want:.9}",
-                sim.time,
+                sim.time(),
                 alpha[k]
             );
         }
@@ -131,26 +131,27 @@ fn a_pair_contact_slips_with_the_mean_friction_of_its_two_compacted_particles() 
     let dir = scratch("powder-pair-slip");
     let mat = powder_material("powder", alpha_min, c, tau);
     let mut sim = sim_in(&dir, &plate_case(&dir, 1e-6, mu0, &mat, &column(2)));
-    while sim.time < 20.0 * tau - 1e-12 {
+    while sim.time() < 20.0 * tau - 1e-12 {
         sim.step().unwrap();
     }
-    let t_compact = sim.time;
+    let t_compact = sim.time();
     let level = |k: f64| {
         let eq = 1.0 - (-c * k * m * G / (4.0 * PI * R * R) / Y).exp();
         eq * (1.0 - (-t_compact / tau).exp())
     };
     let mu = mu0 * 0.5 * (level(1.0) + level(3.0));
-    let top = sim.index_of(2).unwrap();
-    sim.particles.omega[top].y = 20.0;
+    let mut w = sim.particles().omega[sim.index_of(2).unwrap()];
+    w.y = 20.0;
+    assert!(sim.set_angular_velocity(2, w));
     let spin = |sim: &mut Simulation, until: f64| {
-        while sim.time < until - 1e-12 {
+        while sim.time() < until - 1e-12 {
             sim.step().unwrap();
         }
         let k = sim.index_of(2).unwrap();
-        (sim.time, sim.particles.omega[k].y)
+        (sim.time(), sim.particles().omega[k].y)
     };
     // past the spring's loading to the Coulomb bound (about 0.1 ms)
-    let t0 = sim.time;
+    let t0 = sim.time();
     let (t1, w1) = spin(&mut sim, t0 + 3e-4);
     let (t2, w2) = spin(&mut sim, t0 + 1.3e-3);
     let lever = R - 0.5 * hertz_overlap(m * G, 0.5 * R);
@@ -220,15 +221,15 @@ fn a_sliding_sphere_rolls_when_the_friction_of_its_compaction_has_stopped_it() {
         "rolling after {t:.5e} s, closed form {want:.5e} s"
     );
     // μ follows α at the end: the particle's state is the relaxation's
-    let alpha = sim.particles.compaction.as_ref().unwrap()[0];
+    let alpha = sim.particles().compaction.as_ref().unwrap()[0];
     let eq = 1.0 - (1.0 - alpha_min) * (-c * p / Y).exp();
-    let a_want = eq - (eq - alpha_min) * (-sim.time / tau).exp();
+    let a_want = eq - (eq - alpha_min) * (-sim.time() / tau).exp();
     assert!(
         ((alpha - a_want) / (a_want - alpha_min)).abs() < 1e-3,
         "α {alpha} vs {a_want}"
     );
     let lost = ke0 + el0 - sim.kinetic_energy() - sim.elastic_energy();
-    let heat = sim.tally.generated();
+    let heat = sim.tally().generated();
     eprintln!(
         "powder slide: t_roll {t:.5e} s vs {want:.5e} s ({:.2e}), compacted from the start {t_compacted:.4e} s; heat/lost − 1 = {:.2e}",
         (t - want) / want,
@@ -245,9 +246,9 @@ fn time_to_rolling(sim: &mut Simulation, v0: f64) -> f64 {
     let l = lever();
     for _ in 0..1_000_000 {
         sim.step().unwrap();
-        let p = &sim.particles;
+        let p = sim.particles();
         if p.v[0].x - p.omega[0].y * l <= 1e-4 * v0 {
-            return sim.time;
+            return sim.time();
         }
     }
     panic!("never rolled");
@@ -276,12 +277,12 @@ fn powder_compaction_is_bitwise_identical_on_1_and_2_threads() {
         write_pour_box(&dir);
         on_threads(threads, || {
             let mut s = sim_in(&dir, &text);
-            while s.time < s.end_time {
+            while s.time() < s.end_time() {
                 s.step().unwrap();
             }
-            let alpha = s.particles.compaction.as_ref().unwrap();
+            let alpha = s.particles().compaction.as_ref().unwrap();
             assert!(alpha.iter().any(|&a| a > 0.35), "the bed compacted");
-            format!("{:?}\n{:?}", s.particles, s.tally)
+            format!("{:?}\n{:?}", s.particles(), s.tally())
         })
     };
     let (a, b) = (run(1), run(2));

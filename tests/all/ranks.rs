@@ -15,9 +15,12 @@ use thermogran::sim::{SimState, Simulation};
 fn half_drained() -> Simulation {
     let dir = scratch("ranks-hopper");
     let mut sim = sim_in(&dir, &edited_case("hopper_short", &[]));
-    while sim.removed.len() < 750 {
+    while sim.removed().len() < 750 {
         sim.advance(200).unwrap();
-        assert!(sim.time < 0.3, "the hopper did not half drain by t = 0.3 s");
+        assert!(
+            sim.time() < 0.3,
+            "the hopper did not half drain by t = 0.3 s"
+        );
     }
     sim.drop_retired();
     sim
@@ -26,13 +29,13 @@ fn half_drained() -> Simulation {
 #[test]
 fn slabs_balance_a_half_drained_hopper_and_their_ghosts_cover_every_pair_across_a_cut() {
     let sim = half_drained();
-    let p = &sim.particles;
+    let p = sim.particles();
     let keep = vec![true; p.len()];
     // the ghost reach of the neighbour grid: the largest diameter + skin
-    let reach = sim.cell;
+    let reach = sim.cell();
     for ranks in 2..=4 {
         let s =
-            Slabs::balance(&p.x, &keep, &sim.domain_min, &sim.domain_max, ranks, reach).unwrap();
+            Slabs::balance(&p.x, &keep, &sim.domain().0, &sim.domain().1, ranks, reach).unwrap();
         assert_eq!(s.axis, 2, "the hopper's longest axis is z");
         let counts = s.counts(&p.x, &keep);
         assert_eq!(counts.iter().sum::<usize>(), p.len());
@@ -41,8 +44,8 @@ fn slabs_balance_a_half_drained_hopper_and_their_ghosts_cover_every_pair_across_
             "{ranks} ranks: counts {counts:?} differ by more than 10 %"
         );
         // slabs of equal height would not balance this bed (the test's scene is uneven)
-        let lo = sim.domain_min.z;
-        let h = (sim.domain_max.z - lo) / ranks as f64;
+        let lo = sim.domain().0.z;
+        let h = (sim.domain().1.z - lo) / ranks as f64;
         let even = Slabs {
             axis: 2,
             cuts: (1..ranks).map(|r| lo + h * r as f64).collect(),
@@ -58,7 +61,7 @@ fn slabs_balance_a_half_drained_hopper_and_their_ghosts_cover_every_pair_across_
             for j in i + 1..p.len() {
                 let (ri, rj) = (s.rank_of(&p.x[i]), s.rank_of(&p.x[j]));
                 let gap = (p.x[i] - p.x[j]).norm() - p.radius[i] - p.radius[j];
-                if ri != rj && gap < sim.skin {
+                if ri != rj && gap < sim.skin() {
                     across += 1;
                     assert!(ghosts[ri].binary_search(&(j as u32)).is_ok());
                     assert!(ghosts[rj].binary_search(&(i as u32)).is_ok());
@@ -93,11 +96,11 @@ fn slabs_balance_a_half_drained_hopper_and_their_ghosts_cover_every_pair_across_
         )
         .unwrap()
         .particles;
-        let g = Ghosts::remote(&got, &sim.domain_min, sim.cell);
+        let g = Ghosts::remote(&got, &sim.domain().0, sim.cell());
         assert_eq!(g.len(), ghosts[0].len());
         let keys: Vec<u64> =
             g.x.iter()
-                .map(|x| cell_key(x, &sim.domain_min, sim.cell))
+                .map(|x| cell_key(x, &sim.domain().0, sim.cell()))
                 .collect();
         assert!(keys.windows(2).all(|w| w[0] <= w[1]));
         assert!(g.shift.iter().all(|s| *s == nalgebra::Vector3::zeros()));
@@ -144,7 +147,7 @@ fn particles_migrating_while_in_contact_keep_their_history() {
     let st = sim.state();
     let p = &st.particles;
     let keep = vec![true; p.len()];
-    let s = Slabs::balance(&p.x, &keep, &sim.domain_min, &sim.domain_max, 2, sim.cell).unwrap();
+    let s = Slabs::balance(&p.x, &keep, &sim.domain().0, &sim.domain().1, 2, sim.cell()).unwrap();
     let on = |r: usize| -> Vec<u32> {
         (0..p.len() as u32)
             .filter(|&k| s.rank_of(&p.x[k as usize]) == r)
@@ -188,8 +191,8 @@ fn particles_migrating_while_in_contact_keep_their_history() {
         &merged.x,
         &merged.id,
         &vec![true; merged.len()],
-        &sim.domain_min,
-        sim.cell,
+        &sim.domain().0,
+        sim.cell(),
     );
     merged.permute(&order);
     assert_eq!(merged.id, p.id);
@@ -205,7 +208,7 @@ fn particles_migrating_while_in_contact_keep_their_history() {
     there.advance(500).unwrap();
     assert_eq!(springs_by_id(&there), springs_by_id(&sim));
     let bits = |s: &Simulation| -> Vec<[u64; 3]> {
-        s.particles
+        s.particles()
             .v
             .iter()
             .map(|v| [v.x.to_bits(), v.y.to_bits(), v.z.to_bits()])

@@ -74,7 +74,7 @@ fn rolling_sphere_heated(
 }
 
 fn run_until(sim: &mut Simulation, t: f64) {
-    while sim.time < t {
+    while sim.time() < t {
         sim.step().unwrap_or_else(|e| panic!("{e}"));
     }
 }
@@ -89,24 +89,24 @@ fn cdt_decelerates_at_five_sevenths_mu_r_g_and_dissipates_the_energy_lost() {
     let (t0, t1) = (0.02, 0.5 * v0 / a);
     run_until(&mut sim, t0);
     let (v_a, e_a, d_a) = (
-        sim.particles.v[0].x,
+        sim.particles().v[0].x,
         sim.kinetic_energy(),
         sim.quantity("rolling_dissipation").unwrap(),
     );
-    let ta = sim.time;
+    let ta = sim.time();
     run_until(&mut sim, t1);
     let (v_b, e_b, d_b) = (
-        sim.particles.v[0].x,
+        sim.particles().v[0].x,
         sim.kinetic_energy(),
         sim.quantity("rolling_dissipation").unwrap(),
     );
-    let measured = (v_a - v_b) / (sim.time - ta);
+    let measured = (v_a - v_b) / (sim.time() - ta);
     assert!(
         (measured - a).abs() < 0.01 * a,
         "deceleration {measured} m/s², closed form 5/7 μ_r g = {a}"
     );
     // the spin follows the rolling: the contact point does not slip
-    let slip = sim.particles.v[0].x - sim.particles.omega[0].y * R;
+    let slip = sim.particles().v[0].x - sim.particles().omega[0].y * R;
     assert!(slip.abs() < 1e-3 * v_b, "contact point slips at {slip} m/s");
     let lost = e_a - e_b;
     assert!(lost > 0.0);
@@ -133,9 +133,9 @@ fn cdt_rolling_heat_is_the_kinetic_energy_lost() {
     run_until(&mut sim, 0.97 * v0 / a);
     let (e_b, q_b) = (sim.kinetic_energy(), heat(&sim));
     assert!(
-        sim.particles.v[0].x < 0.05 * v0,
+        sim.particles().v[0].x < 0.05 * v0,
         "not near rest: {}",
-        sim.particles.v[0].x
+        sim.particles().v[0].x
     );
     let lost = e_a - e_b;
     let particle = sim.quantity("surfaceHeating_8").unwrap();
@@ -159,7 +159,7 @@ fn without_rolling_friction_the_sphere_rolls_on() {
     let v0 = 0.2;
     let mut sim = rolling_sphere("none", "off", 0.0, v0, V3::new(0.0, 0.0, -G));
     run_until(&mut sim, 0.1);
-    let v = sim.particles.v[0].x;
+    let v = sim.particles().v[0].x;
     assert!((v - v0).abs() < 1e-3 * v0, "speed {v} m/s, started at {v0}");
     assert_eq!(sim.quantity("rolling_dissipation"), Some(0.0));
 }
@@ -169,7 +169,7 @@ fn incline(name: &str, mu_r: f64, theta: f64, t: f64) -> f64 {
     let g = V3::new(G * theta.sin(), 0.0, -G * theta.cos());
     let mut sim = rolling_sphere(name, "epsd2", mu_r, 0.0, g);
     run_until(&mut sim, t);
-    sim.particles.x[0].x
+    sim.particles().x[0].x
 }
 
 #[test]
@@ -221,13 +221,13 @@ fn cdt_rolling_heat_between_two_particles_is_the_kinetic_energy_lost() {
         xb = 1.05 * R,
     );
     let mut sim = sim_in(&dir, &text);
-    let temps = |s: &Simulation| s.particles.thermal.as_ref().unwrap().temperature.clone();
+    let temps = |s: &Simulation| s.particles().thermal.as_ref().unwrap().temperature.clone();
     let (e0, t0) = (sim.kinetic_energy(), temps(&sim)[0]);
-    let spin = |s: &Simulation| s.particles.omega[0] + s.particles.omega[1];
+    let spin = |s: &Simulation| s.particles().omega[0] + s.particles().omega[1];
     let l0 = spin(&sim);
     // meet after 0.05 R / v0 each way, part again after the contact (well under 1 ms here)
     run_until(&mut sim, 0.02);
-    let gap = sim.particles.x[1].x - sim.particles.x[0].x - 2.0 * R;
+    let gap = sim.particles().x[1].x - sim.particles().x[0].x - 2.0 * R;
     assert!(gap > 0.0, "the spheres are still in contact (gap {gap} m)");
     let lost = e0 - sim.kinetic_energy();
     let heat = sim.quantity("surfaceHeating_7").unwrap();

@@ -46,14 +46,14 @@ fn materials(y: f64, rho: f64, lambda: f64) -> String {
 /// Thermal energy: Σ C T of the particles and of the tracked triangles, plus the heat
 /// conducted into the untracked walls (J).
 fn thermal_energy(sim: &Simulation) -> f64 {
-    let th = sim.particles.thermal.as_ref().unwrap();
+    let th = sim.particles().thermal.as_ref().unwrap();
     let mut e: f64 = th
         .capacity
         .iter()
         .zip(&th.temperature)
         .map(|(c, t)| c * t)
         .sum();
-    for m in &sim.meshes {
+    for m in sim.meshes() {
         let wt = m.thermal.as_ref().unwrap();
         e += match &wt.tracked {
             Some(tr) => tr
@@ -70,8 +70,14 @@ fn thermal_energy(sim: &Simulation) -> f64 {
 
 /// All particle and tracked-triangle temperatures.
 fn temperatures(sim: &Simulation) -> Vec<f64> {
-    let mut t = sim.particles.thermal.as_ref().unwrap().temperature.clone();
-    for m in &sim.meshes {
+    let mut t = sim
+        .particles()
+        .thermal
+        .as_ref()
+        .unwrap()
+        .temperature
+        .clone();
+    for m in sim.meshes() {
         let wt = m.thermal.as_ref().unwrap();
         if wt.tracked.is_some() {
             t.extend_from_slice(&wt.temperature);
@@ -94,7 +100,7 @@ fn run_conserving(sim: &mut Simulation, steps: u64, lo: f64, hi: f64, what: &str
             assert!(
                 t >= lo - 1e-9 && t <= hi + 1e-9,
                 "{what}: a temperature {t} left [{lo}, {hi}] at step {}",
-                sim.step
+                sim.steps_done()
             );
         }
         let drift = (thermal_energy(sim) - e0).abs() / e0;
@@ -102,7 +108,7 @@ fn run_conserving(sim: &mut Simulation, steps: u64, lo: f64, hi: f64, what: &str
         assert!(
             drift <= 1e-9,
             "{what}: thermal energy drifted by {drift:.3e} relative at step {}",
-            sim.step
+            sim.steps_done()
         );
     }
     worst
@@ -147,16 +153,16 @@ fn thin_foil_is_sub_stepped_and_conserves_energy() {
         );
         assert!(tri.particle_limit() < scene.dt, "the foil needs sub-steps");
         let mut sim = Simulation::new(&scene);
-        assert!(sim.thermal_substeps > 1, "sub-stepped");
+        assert!(sim.thermal_substeps() > 1, "sub-stepped");
         let worst = run_conserving(&mut sim, 2000, 300.0, 400.0, tag);
-        let th = sim.particles.thermal.as_ref().unwrap();
-        let t_foil = &sim.meshes[0].thermal.as_ref().unwrap().temperature;
+        let th = sim.particles().thermal.as_ref().unwrap();
+        let t_foil = &sim.meshes()[0].thermal.as_ref().unwrap().temperature;
         let hottest = t_foil.iter().cloned().fold(f64::MIN, f64::max);
         eprintln!(
             "{tag}: dt = {:.4e} s, {} sub-steps; after {} steps T_p = {:.6} K, hottest triangle {hottest:.6} K, energy drift {worst:.3e}",
             sim.dt(),
-            sim.thermal_substeps,
-            sim.step,
+            sim.thermal_substeps(),
+            sim.steps_done(),
             th.temperature[0]
         );
         // heat went from the particle into the foil
@@ -169,7 +175,7 @@ fn thin_foil_without_sub_steps_stops_naming_the_thermal_cause() {
     // 10 nm: the vertex under the particle at dt h_c / (3 C_v) ≈ 8, beyond stability
     let dir = scratch("thermal-foil-plain");
     let mut sim = Simulation::new(&scene_in(&dir, &foil_of(&dir, "1.0e-5", 1e-8)));
-    sim.thermal_substeps = 1;
+    sim.set_thermal_substeps(1);
     let err = sim
         .run_steps(3000)
         .expect_err("an unstable foil must stop")
@@ -225,16 +231,16 @@ fn tiny_conductive_particles_are_sub_stepped_and_conserve_energy() {
         assert!((p.capacity - mc).abs() < 1e-12 * mc);
         assert!(p.limit() < scene.dt, "{} vs {}", p.limit(), scene.dt);
         let mut sim = Simulation::new(&scene);
-        assert!(sim.thermal_substeps > 1);
+        assert!(sim.thermal_substeps() > 1);
         let worst = run_conserving(&mut sim, 3000, 300.0, 450.0, tag);
-        let th = sim.particles.thermal.as_ref().unwrap();
+        let th = sim.particles().thermal.as_ref().unwrap();
         let spread = th.temperature.iter().cloned().fold(f64::MIN, f64::max)
             - th.temperature.iter().cloned().fold(f64::MAX, f64::min);
         eprintln!(
             "{tag}: dt = {:.4e} s, {} sub-steps, after {} steps spread {spread:.4e} K, energy drift {worst:.3e}",
             sim.dt(),
-            sim.thermal_substeps,
-            sim.step
+            sim.thermal_substeps(),
+            sim.steps_done()
         );
         // in contact the four relax towards each other and the plate
         assert!(spread < 150.0);
@@ -321,10 +327,10 @@ fn sub_stepped_foil_agrees_with_a_ten_times_smaller_step() {
         let scene = hard_scene("foil-converge", ts, ts, foil_case);
         let mut sim = Simulation::new(&scene);
         sim.run_steps(steps).unwrap();
-        let th = sim.particles.thermal.as_ref().unwrap();
+        let th = sim.particles().thermal.as_ref().unwrap();
         (
             th.capacity[0] * (400.0 - th.temperature[0]),
-            sim.thermal_substeps,
+            sim.thermal_substeps(),
         )
     };
     let (coarse, k1) = heat_out("1.0e-5", 1000);
@@ -353,14 +359,14 @@ fn plate_cools_through_h_out_exponentially() {
     let mut sim = sim_in(&dir, &text);
     let tau = 2800.0 * 840.0 * th / h;
     let mut worst: f64 = 0.0;
-    while sim.time < tau {
+    while sim.time() < tau {
         sim.run_steps(100).unwrap();
-        let want = (-sim.time / tau).exp();
-        for t in &sim.meshes[0].thermal.as_ref().unwrap().temperature {
+        let want = (-sim.time() / tau).exp();
+        for t in &sim.meshes()[0].thermal.as_ref().unwrap().temperature {
             let got = (t - t_out) / (t0 - t_out);
             worst = worst.max((got - want).abs() / want);
         }
     }
-    eprintln!("h_out cooling over τ = {tau:.4e} s in {} steps of {:.4e} s: worst relative error {worst:.3e}", sim.step, sim.dt());
+    eprintln!("h_out cooling over τ = {tau:.4e} s in {} steps of {:.4e} s: worst relative error {worst:.3e}", sim.steps_done(), sim.dt());
     assert!(worst < 1e-3, "{worst}");
 }

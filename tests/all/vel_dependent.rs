@@ -59,7 +59,7 @@ fn impact(v: f64, wall: bool) -> (f64, f64, f64) {
     }
     let mut sim = sim_in(&dir, &text);
     let what = if wall { "wall_contacts" } else { "contacts" };
-    let m = sim.particles.mass[0];
+    let m = sim.particles().mass[0];
     let m_star = if wall { m } else { 0.5 * m };
     let mut touched = false;
     for _ in 0..2_000_000 {
@@ -72,14 +72,14 @@ fn impact(v: f64, wall: bool) -> (f64, f64, f64) {
     }
     assert!(touched, "no contact");
     let rebound = rebound(&sim, wall) / v;
-    let heat = sim.tally.generated();
+    let heat = sim.tally().generated();
     let expected = 0.5 * m_star * v * v * (1.0 - e_of(v).powi(2));
     (rebound, heat, expected)
 }
 
 /// The relative normal speed after the impact (separating, > 0).
 fn rebound(sim: &Simulation, wall: bool) -> f64 {
-    let p = &sim.particles;
+    let p = sim.particles();
     if wall {
         p.v[0].z
     } else {

@@ -363,16 +363,16 @@ fn drum_with_in_plane_conduction_and_h_out_keeps_its_energy_budget() {
     );
     let dir = scratch("wall-conduction-drum");
     let mut sim = sim_in(&dir, &text);
-    let th = sim.particles.thermal.as_ref().unwrap();
+    let th = sim.particles().thermal.as_ref().unwrap();
     let stored = |s: &Simulation| -> f64 {
-        let th = s.particles.thermal.as_ref().unwrap();
+        let th = s.particles().thermal.as_ref().unwrap();
         let mut e: f64 = th
             .capacity
             .iter()
             .zip(&th.temperature)
             .map(|(c, t)| c * (t - 293.15))
             .sum();
-        for m in &s.meshes {
+        for m in s.meshes() {
             let wt = m.thermal.as_ref().unwrap();
             let tr = wt.tracked.as_ref().expect("the lining is tracked");
             assert!(tr.in_plane.is_some());
@@ -389,9 +389,9 @@ fn drum_with_in_plane_conduction_and_h_out_keeps_its_energy_budget() {
     assert!(th.capacity.len() > 10);
     let e0 = stored(&sim);
     sim.run_steps(20000).unwrap();
-    let generated = sim.tally.generated();
+    let generated = sim.tally().generated();
     let e = stored(&sim) - e0;
-    let wt = sim.meshes[0].thermal.as_ref().unwrap();
+    let wt = sim.meshes()[0].thermal.as_ref().unwrap();
     eprintln!(
         "drum: generated {generated:.9e} J, stored + outside {e:.9e} J (outside {:.3e} J)",
         wt.outside_heat
