@@ -121,20 +121,30 @@ pub fn triangle_mean(vertex_t: &[f64], tri: &[u32; 3]) -> f64 {
     (vertex_t[tri[0] as usize] + vertex_t[tri[1] as usize] + vertex_t[tri[2] as usize]) / 3.0
 }
 
-/// `k` explicit steps of `h` of the exchange between nodes (`links`, `(a, b, w)`: the heat
-/// `w (T_b − T_a)` into a, out of b) and with the outside at `t_out`; a node of capacity 0
-/// keeps its temperature. `flow` is scratch. Returns the heat given to the outside (J).
-#[allow(clippy::too_many_arguments)]
-pub fn relax(
-    temp: &mut [f64],
-    capacity: &[f64],
-    links: &[Link],
-    outside: &[f64],
-    t_out: f64,
-    h: f64,
-    k: u32,
-    flow: &mut Vec<f64>,
-) -> f64 {
+/// The heat exchange of a set of thermal nodes: between them and with the outside.
+#[derive(Debug, Clone, Copy)]
+pub struct Exchange<'a> {
+    /// Heat capacity per node (J/K); a node of capacity 0 keeps its temperature.
+    pub capacity: &'a [f64],
+    /// The links between nodes, `(a, b, w)`: the heat flow `w (T_b − T_a)` (W) into a, out
+    /// of b.
+    pub links: &'a [Link],
+    /// Conductance of each node to the outside (W/K); empty: none.
+    pub outside: &'a [f64],
+    /// Temperature of the outside (K).
+    pub t_out: f64,
+}
+
+/// `k` explicit steps of `h` of the exchange `x` on the node temperatures `temp`:
+/// C_a dT_a/dt = Σ_links w (T_b − T_a) + g_a (T_out − T_a). `flow` is scratch. Returns the
+/// heat given to the outside (J).
+pub fn relax(temp: &mut [f64], x: &Exchange, h: f64, k: u32, flow: &mut Vec<f64>) -> f64 {
+    let Exchange {
+        capacity,
+        links,
+        outside,
+        t_out,
+    } = *x;
     flow.resize(temp.len(), 0.0);
     let mut lost = 0.0;
     for _ in 0..k {
@@ -344,16 +354,13 @@ impl WallMesh {
             }
             if !outside.is_empty() || !links.is_empty() {
                 let h = dt / tr.substeps as f64;
-                th.outside_heat += relax(
-                    nodes_t,
+                let exchange = Exchange {
                     capacity,
                     links,
                     outside,
-                    tr.t_out,
-                    h,
-                    tr.substeps,
-                    &mut flow,
-                );
+                    t_out: tr.t_out,
+                };
+                th.outside_heat += relax(nodes_t, &exchange, h, tr.substeps, &mut flow);
             }
             if vertices {
                 for (t, tri) in th.temperature.iter_mut().zip(&self.triangles) {
@@ -430,7 +437,18 @@ mod tests {
         let mut t = [400.0, 300.0];
         let mut flow = Vec::new();
         assert_eq!(
-            relax(&mut t, &c, &[(0, 1, w)], &[], 0.0, h, 10, &mut flow),
+            relax(
+                &mut t,
+                &Exchange {
+                    capacity: &c,
+                    links: &[(0, 1, w)],
+                    outside: &[],
+                    t_out: 0.0,
+                },
+                h,
+                10,
+                &mut flow
+            ),
             0.0
         );
         let want = 100.0 * (1.0 - h * w * (1.0 / 1.0 + 1.0 / 3.0)).powi(10);

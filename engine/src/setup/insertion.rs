@@ -255,20 +255,44 @@ pub fn lattice_pitch(r_max: f64) -> (f64, f64) {
     )
 }
 
+/// What a new sphere must not touch: the particles near the region (with a grid of them)
+/// and the meshes.
+struct Occupied<'a> {
+    /// The cells of the particles in `all`.
+    grid: CellGrid,
+    /// Positions (m) and radii (m) of the particles near the region.
+    all: Vec<(V3, f64)>,
+    /// The wall meshes.
+    meshes: &'a [WallMesh],
+}
+
+impl Occupied<'_> {
+    /// A sphere at `x` of radius `r` overlaps a particle or a mesh (`cands`: scratch).
+    fn touches(&self, x: &V3, r: f64, cands: &mut Vec<u32>) -> bool {
+        self.grid.any_near(x, |o| {
+            let (xo, ro) = self.all[o];
+            (x - xo).norm() < r + ro
+        }) || closest_mesh_triangle(self.meshes, x, r, cands).is_some()
+    }
+
+    /// A particle at `x` of radius `r` is there from now on.
+    fn add(&mut self, x: V3, r: f64) {
+        self.all.push((x, r));
+        self.grid.push(&x, self.all.len() - 1);
+    }
+}
+
 /// Fill `shape` on a simple cubic lattice of spacing `LATTICE_SPACING · 2 r_max`, each site
 /// moved by a uniform jitter of at most `LATTICE_JITTER · 2 r_max` per axis and given a
 /// radius of the distribution. The layers go up the lattice axis nearest to `up` (against
 /// gravity), so the lowest layers fill first; a site whose sphere would touch an earlier
-/// particle (`grid`, `all`) or a mesh is skipped. Sites never overlap each other, so the
+/// particle or a mesh (`occupied`) is skipped. Sites never overlap each other, so the
 /// cost is one check per site: no attempts that fail as the region fills.
-#[allow(clippy::too_many_arguments)]
 fn lattice(
     ins: &Insertion,
     shape: &Shape,
     r_max: f64,
-    grid: &CellGrid,
-    all: &[(V3, f64)],
-    meshes: &[WallMesh],
+    occupied: &Occupied,
     up: V3,
     rng: &mut Pcg64,
     fit: impl Fn(usize, f64) -> Error,
@@ -322,11 +346,7 @@ fn lattice(
                 for k in 0..3 {
                     p[k] += rng.gen_range(-a..=a);
                 }
-                let touches = grid.any_near(&p, |o| {
-                    let (xo, ro) = all[o];
-                    (p - xo).norm() < r + ro
-                });
-                if touches || closest_mesh_triangle(meshes, &p, r, &mut cands).is_some() {
+                if occupied.touches(&p, r, &mut cands) {
                     continue;
                 }
                 placed.push((p, r));
@@ -448,13 +468,15 @@ pub fn insert(
     }
     refuse_early(ins, k, file, &shape)?;
     let (blo, bhi) = shape.bounds();
-    let mut grid = CellGrid::new(blo, bhi, 2.0 * r_big, ins.count + existing.len());
-    let mut all: Vec<(V3, f64)> = Vec::with_capacity(existing.len() + ins.count);
+    let mut occupied = Occupied {
+        grid: CellGrid::new(blo, bhi, 2.0 * r_big, ins.count + existing.len()),
+        all: Vec::with_capacity(existing.len() + ins.count),
+        meshes,
+    };
     for i in 0..existing.len() {
         // a particle farther than a cell from the region cannot touch a sphere inside it
-        if grid.covers(&existing.x[i]) {
-            all.push((existing.x[i], existing.radius[i]));
-            grid.push(&existing.x[i], all.len() - 1);
+        if occupied.grid.covers(&existing.x[i]) {
+            occupied.add(existing.x[i], existing.radius[i]);
         }
     }
     let mut rng = Pcg64::seed_from_u64(ins.seed.unwrap_or(1));
@@ -466,7 +488,7 @@ pub fn insert(
                 format!("only {placed} of {} particles fit on the lattice (spacing {spacing:.3e} m) in the region; enlarge the region or lower the count", ins.count),
             ))
         };
-        return lattice(ins, &shape, r_max, &grid, &all, meshes, up, &mut rng, fit);
+        return lattice(ins, &shape, r_max, &occupied, up, &mut rng, fit);
     }
     let mut placed = Vec::with_capacity(ins.count);
     let mut cands = Vec::new();
@@ -537,18 +559,10 @@ pub fn insert(
                 p
             }
         };
-        // overlap with particles
-        if grid.any_near(&x, |o| {
-            let (xo, ro) = all[o];
-            (x - xo).norm() < r + ro
-        }) {
+        if occupied.touches(&x, r, &mut cands) {
             continue;
         }
-        if closest_mesh_triangle(meshes, &x, r, &mut cands).is_some() {
-            continue;
-        }
-        all.push((x, r));
-        grid.push(&x, all.len() - 1);
+        occupied.add(x, r);
         placed.push((x, r));
         last_placed = attempts;
     }

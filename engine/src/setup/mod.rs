@@ -296,82 +296,6 @@ fn friction(m: &Option<schema::ContactModel>) -> Option<TempFriction> {
     })
 }
 
-/// The pair-table entries whose coefficients change in time. An entry between two particle
-/// materials follows the particle contact model, one between a particle material and a
-/// mesh material the wall contact model; an entry used by both must have the same
-/// time-dependent laws in both models.
-#[allow(clippy::too_many_arguments)]
-fn schedule(
-    f: &CaseFile,
-    file: &std::path::Path,
-    materials: &[MaterialProps],
-    pairs: &[Option<PairCoeff>],
-    pmats: &[u16],
-    meshes: &[WallMesh],
-    pm: ModelSpec,
-    wm: ModelSpec,
-) -> Result<CoeffSchedule> {
-    let nm = materials.len();
-    let modifier = |a: usize| f.material[a].y_modifier.as_ref().map(table);
-    let friction_modifier = |a: usize, b: usize| {
-        f.interaction
-            .iter()
-            .find(|it| {
-                let (x, y) = (&it.materials[0], &it.materials[1]);
-                let (na, nb) = (&materials[a].name, &materials[b].name);
-                (x == na && y == nb) || (x == nb && y == na)
-            })
-            .and_then(|it| it.coefficient_friction_modifier.as_ref().map(table))
-    };
-    let mut out = CoeffSchedule::default();
-    for a in 0..nm {
-        for b in 0..nm {
-            let Some(base) = pairs[a * nm + b] else {
-                continue;
-            };
-            let (am, bm) = (a as u16, b as u16);
-            let by_pairs = pmats.contains(&am) && pmats.contains(&bm);
-            let by_walls = pmats.contains(&am) && meshes.iter().any(|m| m.material == bm);
-            let laws = |m: ModelSpec| (m.normal.time_dependent(), m.tangential.time_dependent());
-            let (y, mu) = match (by_pairs, by_walls) {
-                (true, true) if laws(pm) != laws(wm) => {
-                    return Err(Error::Case(CaseError::invalid(
-                        file,
-                        "wall_contact_model",
-                        format!(
-                            "material \"{}\" is both a particle and a mesh material, so its contacts with \"{}\" follow both contact models: give both the same time-dependent laws (hertz/time_dependent, history/time_dependent) or neither, or give the mesh its own material",
-                            materials[b].name, materials[a].name
-                        ),
-                    )))
-                }
-                (true, _) => laws(pm),
-                (false, true) => laws(wm),
-                (false, false) => (false, false),
-            };
-            let moduli = if y {
-                let m = |k: usize| ScheduledModulus {
-                    youngs: materials[k].youngs,
-                    poisson: materials[k].poisson,
-                    modifier: modifier(k),
-                };
-                Some([m(a), m(b)]).filter(|m| m[0].modifier.is_some() || m[1].modifier.is_some())
-            } else {
-                None
-            };
-            let friction = if mu { friction_modifier(a, b) } else { None };
-            if moduli.is_some() || friction.is_some() {
-                out.pairs.push(ScheduledPair {
-                    index: a * nm + b,
-                    base,
-                    moduli,
-                    friction,
-                });
-            }
-        }
-    }
-    Ok(out)
-}
-
 /// The materials and pairs with the moduli scaled by the modifiers' largest (`pick` =
 /// `Table::max`) or smallest value the schedule reaches, for the time-step analysis (the
 /// Rayleigh and Hertz times are shortest at the stiffest modulus, the thermal limits at the
@@ -436,362 +360,92 @@ fn model(m: &Option<schema::ContactModel>) -> ModelSpec {
     }
 }
 
-/// Resolve a validated case into a scene: load meshes, insert particles, choose dt.
+/// Resolve a validated case into a scene: load meshes, insert particles, choose dt. The
+/// steps run in the order of their refusals: everything that can refuse the case is
+/// checked before the first sphere is inserted.
 pub fn build_scene(case: Case) -> Result<Scene> {
     let f: &CaseFile = &case.file;
-    let file = case.path.clone();
-    let inv = |key: String, rule: String| Error::Case(CaseError::invalid(&file, key, rule));
-    let heat_on = f.enable_heat_transfer.is_some();
-    let materials: Vec<MaterialProps> = f
-        .material
-        .iter()
-        .map(|m| MaterialProps {
-            name: m.name.clone(),
-            youngs: m.youngs_modulus,
-            youngs_original: m.youngs_modulus_original.unwrap_or(m.youngs_modulus),
-            poisson: m.poissons_ratio,
-            density: m.density,
-            conductivity: m.thermal_conductivity.unwrap_or(0.0),
-            capacity: m.thermal_capacity.unwrap_or(0.0),
-            resistivity: m.electrical_resistivity.unwrap_or(0.0),
-        })
-        .collect();
-    let mat_index = |name: &str, key: String| -> Result<u16> {
-        materials
-            .iter()
-            .position(|m| m.name == name)
-            .map(|p| p as u16)
-            .ok_or_else(|| inv(key, format!("no [[material]] named \"{name}\"")))
+    let materials = materials(f);
+    let r = Resolve {
+        f,
+        file: &case.path,
+        materials: &materials,
     };
-    let nm = materials.len();
-    let mut pairs: Vec<Option<PairCoeff>> = vec![None; nm * nm];
-    let mut cor_tables = Vec::new();
-    for (k, it) in f.interaction.iter().enumerate() {
-        let cor = match &it.cor_lookup {
-            Some(t) => {
-                cor_tables.push(t.clone().into_boxed_slice());
-                cor_tables.len() as u32 - 1
-            }
-            None => crate::laws::hertz_vel_dependent::NO_TABLE,
-        };
-        let a = mat_index(&it.materials[0], format!("interaction[{k}].materials"))?;
-        let b = mat_index(&it.materials[1], format!("interaction[{k}].materials"))?;
-        for (i, j) in [(a, b), (b, a)] {
-            let (mi, mj) = (&materials[i as usize], &materials[j as usize]);
-            let mixed = PairCoeff::mix(
-                mi.youngs,
-                mi.poisson,
-                mj.youngs,
-                mj.poisson,
-                it.coefficient_restitution,
-                it.coefficient_friction,
-                beta(
-                    mi.resistivity,
-                    mi.conductivity,
-                    mj.resistivity,
-                    mj.conductivity,
-                ),
-                lambda_factor(mi.conductivity, mj.conductivity) * area_correction(mi, mj),
-            );
-            pairs[i as usize * nm + j as usize] = Some(PairCoeff {
-                mu_r: it.coefficient_rolling_friction.unwrap_or(0.0),
-                cor,
-                ..mixed
-            });
-        }
-    }
+    let (pairs, cor_tables) = r.pair_table()?;
     let particle_model = model(&f.particle_contact_model);
     let wall_model = model(&f.wall_contact_model);
-    let heating = f.enable_surface_heating.is_some();
-    if heating && !heat_on {
-        return Err(inv(
-            "enable_surface_heating".into(),
-            "surface heating needs heat transfer: add an [enable_heat_transfer] section".into(),
-        ));
-    }
-    let heat = f.enable_heat_transfer.as_ref().map(|h| HeatSpec {
-        initial_temperature: h.initial_temperature.unwrap_or(293.15),
-        heating,
-        track: f
-            .enable_surface_heating
-            .as_ref()
-            .and_then(|s| s.track_heating.as_deref())
-            .map(|t| t == "yes")
-            .unwrap_or(false),
-    });
+    let heat = r.heat_spec()?;
     let s = &f.simulation;
     let gravity = V3::from(s.gravity.unwrap_or([0.0, 0.0, -9.81]));
-    let domain_min = V3::from(s.domain.min);
-    let domain_max = V3::from(s.domain.max);
-    let coplanar = s.coplanar_tolerance.unwrap_or(0.25);
+    let (domain_min, domain_max) = (V3::from(s.domain.min), V3::from(s.domain.max));
     let t0 = heat.map(|h| h.initial_temperature).unwrap_or(293.15);
-
-    // meshes
-    let mut meshes = Vec::new();
-    let mut mesh_reports = Vec::new();
-    for (k, m) in f.mesh.iter().enumerate() {
-        let material = mat_index(&m.material, format!("mesh[{k}].material"))?;
-        let path = case.dir.join(&m.file);
-        let opts = LoadOptions {
-            scale: m.scale.unwrap_or(1.0),
-            rotate: m.rotate.as_ref().map(|r| (r.axis, r.angle)),
-            translate: m.translate.unwrap_or([0.0; 3]),
-            weld_tolerance: m.weld_tolerance,
-        };
-        // a missing or corrupt file is named with the case file and the key that points to it
-        let (raw, report) =
-            load_stl(&path, &opts).map_err(|e| inv(format!("mesh[{k}].file"), e.to_string()))?;
-        let mut motion = Motion::default();
-        if let Some(mo) = &m.motion {
-            if let Some(r) = &mo.rotation {
-                let axis = V3::from(r.axis);
-                if !axis.norm().is_finite() || axis.norm() <= 0.0 {
-                    return Err(inv(
-                        format!("mesh[{k}].motion.rotation.axis"),
-                        "must be a non-zero vector".into(),
-                    ));
-                }
-                motion.rotation = Some(Rotation {
-                    axis: Unit::new_normalize(axis),
-                    origin: V3::from(r.origin),
-                    omega: r.angular_velocity,
-                    start: r.start_time.unwrap_or(0.0),
-                });
-            }
-            if let Some(t) = &mo.translation {
-                motion.translation = Some(Translation {
-                    velocity: V3::from(t.velocity),
-                    start: t.start_time.unwrap_or(0.0),
-                });
-            }
-        }
-        let mut wall = WallMesh::new(m.id.clone(), material, &raw, coplanar, motion)
-            .map_err(|e| Error::io(&path, e))?;
-        wall.remove_at = m.remove_at;
-        if heat_on {
-            let nt = wall.triangle_count();
-            let temp = m.temperature.unwrap_or(t0);
-            let tracked = match &m.heat_transfer {
-                None => None,
-                Some(h) => Some(tracked_wall(
-                    &wall,
-                    &materials[material as usize],
-                    h,
-                    temp,
-                    s.timestep.as_ref(),
-                    &file,
-                    k,
-                )?),
-            };
-            wall.thermal = Some(WallThermal {
-                temperature: vec![temp; nt],
-                heat_received: vec![[0.0; 3]; nt],
-                conduction: vec![0.0; nt],
-                step_in: vec![0.0; nt],
-                since_frame: vec![0.0; nt],
-                vertex_temperature: match tracked.as_ref().and_then(|t| t.in_plane.as_ref()) {
-                    Some(ip) => vec![temp; ip.capacity.len()],
-                    None => Vec::new(),
-                },
-                outside_heat: 0.0,
-                tracked,
-                non_finite: None,
-            });
-        }
-        meshes.push(wall);
-        mesh_reports.push(report);
-    }
-
-    // particles: explicit first, then insertions
-    let mut particles = Particles::default();
-    let explicit_ids = crate::case::validate::explicit_particle_ids(f);
-    let mut temps = Vec::new();
-    for (k, p) in f.particle.iter().enumerate() {
-        let material = mat_index(&p.material, format!("particle[{k}].material"))?;
-        let id = explicit_ids[k];
-        push_particle(
-            &mut particles,
-            &materials,
-            id,
-            V3::from(p.position),
-            V3::from(p.velocity.unwrap_or([0.0; 3])),
-            V3::from(p.omega.unwrap_or([0.0; 3])),
-            p.radius,
-            material,
-        );
-        temps.push(p.temperature.unwrap_or(t0));
-    }
-    explicit_mesh_overlaps(&file, &particles, &meshes)?;
-    // what the insertions will add, by material, so that every check that can refuse the
-    // case runs before the insertion's work (minutes for millions of spheres)
-    let mut planned = ParticleSizes::of(&particles, nm);
-    planned.thermal = heat.is_some();
-    let mut ins_material = Vec::with_capacity(f.insertion.len());
-    for (k, ins) in f.insertion.iter().enumerate() {
-        let material = mat_index(&ins.material, format!("insertion[{k}].material"))?;
-        let (lo, hi) = insertion::radius_bounds(&ins.radius);
-        let v = V3::from(ins.velocity.unwrap_or([0.0; 3])).norm();
-        planned.add(material as usize, lo, hi, ins.count, v);
-        ins_material.push(material);
-    }
-    // every pair in contact needs an interaction
-    let pmats: Vec<u16> = (0..nm as u16)
+    let (meshes, mesh_reports) = r.meshes(&case.dir, heat.is_some(), t0)?;
+    let (mut particles, mut temps) = r.explicit_particles(t0)?;
+    explicit_mesh_overlaps(r.file, &particles, &meshes)?;
+    let mut planned = r.planned_sizes(&particles, heat.is_some())?;
+    // the particle materials, of the explicit and the inserted particles
+    let pmats: Vec<u16> = (0..materials.len() as u16)
         .filter(|&m| planned.count[m as usize] > 0)
         .collect();
-    for &a in &pmats {
-        for &b in pmats.iter().chain(meshes.iter().map(|m| &m.material)) {
-            if pairs[a as usize * nm + b as usize].is_none() {
-                return Err(inv(
-                    "interaction".into(),
-                    format!("no [[interaction]] for the pair \"{}\" – \"{}\": add one with coefficientRestitution and coefficientFriction", materials[a as usize].name, materials[b as usize].name),
-                ));
-            }
-        }
-    }
+    r.check_interactions(&pairs, &pmats, &meshes)?;
     let laws = timestep::NormalLaws {
         particle: particle_model.normal,
         wall: wall_model.normal,
         hooke_velocity: s.characteristic_velocity.unwrap_or(1.0),
     };
-    let schedule = schedule(
-        f,
-        &file,
-        &materials,
-        &pairs,
-        &pmats,
-        &meshes,
-        particle_model,
-        wall_model,
-    )?;
+    let contacts = Contacts {
+        pmats: &pmats,
+        meshes: &meshes,
+        particle: particle_model,
+        wall: wall_model,
+    };
+    let schedule = r.schedule(&pairs, &contacts)?;
     // the time step for the stiffest moduli the run reaches, the impact overlap and the
     // thermal limits for the softest (the largest overlaps and conductances)
     let (stiff_materials, stiff_pairs) =
         extreme_moduli(f, &materials, &pairs, &schedule, Table::max);
     let (_, soft_pairs) = extreme_moduli(f, &materials, &pairs, &schedule, Table::min);
-    let analyse = |sizes: &ParticleSizes, meshes: &[WallMesh]| {
-        timestep::analyse(
-            f,
-            &file,
-            &stiff_materials,
-            &stiff_pairs,
-            &soft_pairs,
-            sizes,
-            meshes,
-            domain_min,
-            domain_max,
-            gravity,
-            laws,
-        )
+    let setting = timestep::Setting {
+        materials: &stiff_materials,
+        pairs: &stiff_pairs,
+        soft_pairs: &soft_pairs,
+        domain_min,
+        domain_max,
+        gravity,
+        laws,
     };
+    let analyse = |sizes: &ParticleSizes| timestep::analyse(f, r.file, &setting, sizes, &meshes);
     // the analysis of the planned sizes refuses what the inserted particles would; the
     // time step is that of the radii actually drawn (the analysis below)
     let wear = attrition(f);
     shrink_for_wear(&mut planned, wear.as_ref());
     let breakage = fragmentation(f);
     shrink_for_fragments(&mut planned, breakage.as_ref());
-    analyse(&planned, &meshes)?;
-    let periodic = periodic_axes(f, &file, &planned, &meshes, domain_min, domain_max)?;
+    analyse(&planned)?;
+    let periodic = periodic_axes(f, r.file, &planned, &meshes, domain_min, domain_max)?;
     if heat.is_some() {
-        for &a in &pmats {
-            let m = &materials[a as usize];
-            if m.capacity.is_nan() || m.capacity <= 0.0 {
-                return Err(inv(
-                    format!("material \"{}\".thermalCapacity", m.name),
-                    "heat transfer needs thermalCapacity > 0 for every particle material".into(),
-                ));
-            }
-        }
+        r.check_capacities(&pmats)?;
     }
-    // the insertions' own refusals (a count that cannot fit, a region thinner than a
-    // sphere), all of them before the first sphere is placed
-    for (k, ins) in f.insertion.iter().enumerate() {
-        insertion::precheck(ins, k, &file)?;
-    }
-    particles.reserve(f.insertion.iter().map(|ins| ins.count).sum());
-    temps.reserve(f.insertion.iter().map(|ins| ins.count).sum());
-    // the lattice fill goes up against gravity
-    let up = if gravity.norm() > 0.0 {
-        -gravity
-    } else {
-        V3::z()
-    };
-    let mut next_id = *crate::case::validate::inserted_particle_ids(f).start();
-    for (k, ins) in f.insertion.iter().enumerate() {
-        let material = ins_material[k];
-        let placed = insertion::insert(ins, k, &file, &particles, &meshes, up)?;
-        for (x, r) in placed {
-            push_particle(
-                &mut particles,
-                &materials,
-                next_id,
-                x,
-                V3::from(ins.velocity.unwrap_or([0.0; 3])),
-                V3::zeros(),
-                r,
-                material,
-            );
-            temps.push(ins.temperature.unwrap_or(t0));
-            next_id += 1;
-        }
-    }
-    if let Some(h) = &heat {
-        particles.thermal = Some(ParticleThermal {
-            capacity: (0..particles.len())
-                .map(|k| particles.mass[k] * materials[particles.material[k] as usize].capacity)
-                .collect(),
-            temperature: temps,
-            dq: vec![0.0; particles.len()],
-            conductance: vec![0.0; particles.len()],
-        });
-        if h.track {
-            particles.heating = Some(vec![[0.0; 6]; particles.len()]);
-        }
-    }
-
+    let next_id = r.insert_all(&meshes, gravity, t0, &mut particles, &mut temps)?;
     let compaction = powder(f);
-    if let Some(pw) = &compaction {
-        // every particle starts uncompacted
-        particles.compaction = Some(particles.material.iter().map(|&m| pw.initial(m)).collect());
-    }
-    let mut sizes = ParticleSizes::of(&particles, nm);
-    if wear.is_some() {
-        particles.attrition = Some(vec![0.0; particles.len()]);
-    }
-    if breakage.is_some() {
-        particles.breakage = Some(vec![Default::default(); particles.len()]);
-    }
+    per_particle_states(
+        &mut particles,
+        &materials,
+        Optional {
+            heat,
+            temperatures: temps,
+            compaction: compaction.as_ref(),
+            wear: wear.as_ref(),
+            breakage: breakage.as_ref(),
+        },
+    );
+    let mut sizes = ParticleSizes::of(&particles, materials.len());
     shrink_for_wear(&mut sizes, wear.as_ref());
     shrink_for_fragments(&mut sizes, breakage.as_ref());
-    let ts = analyse(&sizes, &meshes)?;
+    let mut ts = analyse(&sizes)?;
     let r_max = particles.radius.iter().cloned().fold(0.0, f64::max);
     let skin = s.skin.unwrap_or(0.5) * if r_max > 0.0 { r_max } else { 1e-3 };
-    let out = f.output.as_ref();
-    let stem = case
-        .path
-        .file_stem()
-        .map(|s| s.to_string_lossy().to_string())
-        .unwrap_or_else(|| "case".into());
-    let output = OutputSpec {
-        directory: PathBuf::from(
-            out.and_then(|o| o.directory.clone())
-                .unwrap_or_else(|| format!("out/{stem}")),
-        ),
-        every: out.and_then(|o| o.every).unwrap_or(s.end_time / 100.0),
-        status_every: out
-            .and_then(|o| o.status_every)
-            .unwrap_or(s.end_time / 100.0),
-        status: out.and_then(|o| o.status.clone()).unwrap_or_else(|| {
-            vec![
-                "time".into(),
-                "step".into(),
-                "particles".into(),
-                "kinetic_energy".into(),
-            ]
-        }),
-        probes: out.map(|o| o.probes.clone()).unwrap_or_default(),
-        checkpoint_every: out.and_then(|o| o.checkpoint_every),
-    };
-    let mut ts = ts;
+    let output = output_spec(f, &case.path);
     if let Some(t) = ts.thermal.as_mut() {
         let mut used = pmats.clone();
         used.extend(meshes.iter().map(|m| m.material));
@@ -801,28 +455,7 @@ pub fn build_scene(case: Case) -> Result<Scene> {
     }
     let mut warnings = ts.warnings.clone();
     warnings.extend(crate::case::validate::temperature_warnings(f));
-    // an interval below the time step is met every step: say so, with what it writes
-    let steps = ts.steps;
-    for (key, every, what) in [
-        ("output.every", Some(output.every), "result frame"),
-        (
-            "output.status_every",
-            Some(output.status_every),
-            "status row",
-        ),
-        (
-            "output.checkpoint_every",
-            output.checkpoint_every,
-            "checkpoint",
-        ),
-    ] {
-        if let Some(e) = every.filter(|&e| e < ts.dt) {
-            warnings.push(format!(
-                "{key}: {e:e} s is shorter than the time step {:.4e} s: a {what} is written every step ({steps:.0} of them to end_time)",
-                ts.dt
-            ));
-        }
-    }
+    warnings.extend(interval_warnings(&output, &ts));
     Ok(Scene {
         heating_id: f
             .enable_surface_heating
@@ -859,6 +492,497 @@ pub fn build_scene(case: Case) -> Result<Scene> {
         powder: compaction,
         case,
     })
+}
+
+/// The case's materials, in case order.
+fn materials(f: &CaseFile) -> Vec<MaterialProps> {
+    f.material
+        .iter()
+        .map(|m| MaterialProps {
+            name: m.name.clone(),
+            youngs: m.youngs_modulus,
+            youngs_original: m.youngs_modulus_original.unwrap_or(m.youngs_modulus),
+            poisson: m.poissons_ratio,
+            density: m.density,
+            conductivity: m.thermal_conductivity.unwrap_or(0.0),
+            capacity: m.thermal_capacity.unwrap_or(0.0),
+            resistivity: m.electrical_resistivity.unwrap_or(0.0),
+        })
+        .collect()
+}
+
+/// The restitution tables of `hertz/vel_dependent` (`cor_lookup`), in interaction order.
+type CorTables = Vec<crate::laws::hertz_vel_dependent::CorTable>;
+
+/// The contacts the run can have, for the time-dependent schedule: the particle materials,
+/// the meshes (with their materials), and the two contact models.
+struct Contacts<'a> {
+    /// The materials of the explicit and the inserted particles.
+    pmats: &'a [u16],
+    /// The wall meshes.
+    meshes: &'a [WallMesh],
+    /// The particle–particle contact model.
+    particle: ModelSpec,
+    /// The particle–wall contact model.
+    wall: ModelSpec,
+}
+
+/// The optional per-particle states of the run, from its laws and its heat transfer.
+struct Optional<'a> {
+    /// Heat transfer, `None` without.
+    heat: Option<HeatSpec>,
+    /// The particles' initial temperatures (K), in particle order.
+    temperatures: Vec<f64>,
+    /// `history/powder`.
+    compaction: Option<&'a Powder>,
+    /// `history/attrition`.
+    wear: Option<&'a Attrition>,
+    /// `hertz/fragmentation/bruchmueller`.
+    breakage: Option<&'a Fragmentation>,
+}
+
+/// The particles' optional states at t = 0: temperatures and heat capacities, the tracked
+/// heating columns, the compaction, the worn mass and the breakage state.
+fn per_particle_states(particles: &mut Particles, materials: &[MaterialProps], o: Optional) {
+    if let Some(h) = &o.heat {
+        particles.thermal = Some(ParticleThermal {
+            capacity: (0..particles.len())
+                .map(|k| particles.mass[k] * materials[particles.material[k] as usize].capacity)
+                .collect(),
+            temperature: o.temperatures,
+            dq: vec![0.0; particles.len()],
+            conductance: vec![0.0; particles.len()],
+        });
+        if h.track {
+            particles.heating = Some(vec![[0.0; 6]; particles.len()]);
+        }
+    }
+    if let Some(pw) = o.compaction {
+        // every particle starts uncompacted
+        particles.compaction = Some(particles.material.iter().map(|&m| pw.initial(m)).collect());
+    }
+    if o.wear.is_some() {
+        particles.attrition = Some(vec![0.0; particles.len()]);
+    }
+    if o.breakage.is_some() {
+        particles.breakage = Some(vec![Default::default(); particles.len()]);
+    }
+}
+
+/// The `[output]` settings with their defaults (the directory `out/<case file stem>`, a
+/// hundred frames and status rows to the end time).
+fn output_spec(f: &CaseFile, path: &Path) -> OutputSpec {
+    let (out, end_time) = (f.output.as_ref(), f.simulation.end_time);
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().to_string())
+        .unwrap_or_else(|| "case".into());
+    OutputSpec {
+        directory: PathBuf::from(
+            out.and_then(|o| o.directory.clone())
+                .unwrap_or_else(|| format!("out/{stem}")),
+        ),
+        every: out.and_then(|o| o.every).unwrap_or(end_time / 100.0),
+        status_every: out.and_then(|o| o.status_every).unwrap_or(end_time / 100.0),
+        status: out.and_then(|o| o.status.clone()).unwrap_or_else(|| {
+            vec![
+                "time".into(),
+                "step".into(),
+                "particles".into(),
+                "kinetic_energy".into(),
+            ]
+        }),
+        probes: out.map(|o| o.probes.clone()).unwrap_or_default(),
+        checkpoint_every: out.and_then(|o| o.checkpoint_every),
+    }
+}
+
+/// An output interval below the time step is met every step: a warning for each, with
+/// what it writes.
+fn interval_warnings(output: &OutputSpec, ts: &timestep::TimestepReport) -> Vec<String> {
+    let steps = ts.steps;
+    [
+        ("output.every", Some(output.every), "result frame"),
+        (
+            "output.status_every",
+            Some(output.status_every),
+            "status row",
+        ),
+        (
+            "output.checkpoint_every",
+            output.checkpoint_every,
+            "checkpoint",
+        ),
+    ]
+    .into_iter()
+    .filter_map(|(key, every, what)| {
+        every.filter(|&e| e < ts.dt).map(|e| {
+            format!(
+                "{key}: {e:e} s is shorter than the time step {:.4e} s: a {what} is written every step ({steps:.0} of them to end_time)",
+                ts.dt
+            )
+        })
+    })
+    .collect()
+}
+
+/// What the set-up's steps read: the case, its file (named in every error) and its
+/// materials (the material indices refer to them).
+struct Resolve<'a> {
+    /// The validated case.
+    f: &'a CaseFile,
+    /// The case file.
+    file: &'a Path,
+    /// The resolved materials, in case order.
+    materials: &'a [MaterialProps],
+}
+
+impl Resolve<'_> {
+    /// A refusal of the value at `key`.
+    fn invalid(&self, key: String, rule: String) -> Error {
+        Error::Case(CaseError::invalid(self.file, key, rule))
+    }
+
+    /// The index of the material `name`, given at `key`.
+    fn material(&self, name: &str, key: String) -> Result<u16> {
+        self.materials
+            .iter()
+            .position(|m| m.name == name)
+            .map(|p| p as u16)
+            .ok_or_else(|| self.invalid(key, format!("no [[material]] named \"{name}\"")))
+    }
+
+    /// The pair table over all materials (`None` where no interaction is given; both
+    /// orders of an interaction, the share `beta_i` that of the row material) and the
+    /// restitution tables it indexes.
+    fn pair_table(&self) -> Result<(Vec<Option<PairCoeff>>, CorTables)> {
+        let nm = self.materials.len();
+        let mut pairs: Vec<Option<PairCoeff>> = vec![None; nm * nm];
+        let mut cor_tables = Vec::new();
+        for (k, it) in self.f.interaction.iter().enumerate() {
+            let cor = match &it.cor_lookup {
+                Some(t) => {
+                    cor_tables.push(t.clone().into_boxed_slice());
+                    cor_tables.len() as u32 - 1
+                }
+                None => crate::laws::hertz_vel_dependent::NO_TABLE,
+            };
+            let a = self.material(&it.materials[0], format!("interaction[{k}].materials"))?;
+            let b = self.material(&it.materials[1], format!("interaction[{k}].materials"))?;
+            for (i, j) in [(a, b), (b, a)] {
+                let (mi, mj) = (&self.materials[i as usize], &self.materials[j as usize]);
+                let mixed = PairCoeff::mix(
+                    mi.youngs,
+                    mi.poisson,
+                    mj.youngs,
+                    mj.poisson,
+                    it.coefficient_restitution,
+                    it.coefficient_friction,
+                    beta(
+                        mi.resistivity,
+                        mi.conductivity,
+                        mj.resistivity,
+                        mj.conductivity,
+                    ),
+                    lambda_factor(mi.conductivity, mj.conductivity) * area_correction(mi, mj),
+                );
+                pairs[i as usize * nm + j as usize] = Some(PairCoeff {
+                    mu_r: it.coefficient_rolling_friction.unwrap_or(0.0),
+                    cor,
+                    ..mixed
+                });
+            }
+        }
+        Ok((pairs, cor_tables))
+    }
+
+    /// The heat-transfer settings; surface heating needs heat transfer.
+    fn heat_spec(&self) -> Result<Option<HeatSpec>> {
+        let f = self.f;
+        let heating = f.enable_surface_heating.is_some();
+        if heating && f.enable_heat_transfer.is_none() {
+            return Err(self.invalid(
+                "enable_surface_heating".into(),
+                "surface heating needs heat transfer: add an [enable_heat_transfer] section".into(),
+            ));
+        }
+        Ok(f.enable_heat_transfer.as_ref().map(|h| HeatSpec {
+            initial_temperature: h.initial_temperature.unwrap_or(293.15),
+            heating,
+            track: f
+                .enable_surface_heating
+                .as_ref()
+                .and_then(|s| s.track_heating.as_deref())
+                .map(|t| t == "yes")
+                .unwrap_or(false),
+        }))
+    }
+
+    /// The wall meshes, in case order, each loaded through the doctor (files relative to
+    /// `dir`, the case's directory) with its motion and, with heat transfer, its thermal
+    /// field at the temperature `t0` unless it gives its own; and the doctor's reports.
+    fn meshes(
+        &self,
+        dir: &Path,
+        heat_on: bool,
+        t0: f64,
+    ) -> Result<(Vec<WallMesh>, Vec<DoctorReport>)> {
+        let coplanar = self.f.simulation.coplanar_tolerance.unwrap_or(0.25);
+        let mut meshes = Vec::new();
+        let mut mesh_reports = Vec::new();
+        for (k, m) in self.f.mesh.iter().enumerate() {
+            let material = self.material(&m.material, format!("mesh[{k}].material"))?;
+            let path = dir.join(&m.file);
+            let opts = LoadOptions {
+                scale: m.scale.unwrap_or(1.0),
+                rotate: m.rotate.as_ref().map(|r| (r.axis, r.angle)),
+                translate: m.translate.unwrap_or([0.0; 3]),
+                weld_tolerance: m.weld_tolerance,
+            };
+            // a missing or corrupt file is named with the case file and the key that points to it
+            let (raw, report) = load_stl(&path, &opts)
+                .map_err(|e| self.invalid(format!("mesh[{k}].file"), e.to_string()))?;
+            let motion = self.motion(m, k)?;
+            let mut wall = WallMesh::new(m.id.clone(), material, &raw, coplanar, motion)
+                .map_err(|e| Error::io(&path, e))?;
+            wall.remove_at = m.remove_at;
+            if heat_on {
+                let temp = m.temperature.unwrap_or(t0);
+                let tracked = match &m.heat_transfer {
+                    None => None,
+                    Some(h) => Some(tracked_wall(
+                        &wall,
+                        &self.materials[material as usize],
+                        h,
+                        temp,
+                        self.file,
+                        k,
+                    )?),
+                };
+                wall.thermal = Some(wall_thermal(wall.triangle_count(), temp, tracked));
+            }
+            meshes.push(wall);
+            mesh_reports.push(report);
+        }
+        Ok((meshes, mesh_reports))
+    }
+
+    /// The motion of mesh `k` (`m`): its rotation and translation, if any.
+    fn motion(&self, m: &schema::Mesh, k: usize) -> Result<Motion> {
+        let mut motion = Motion::default();
+        let Some(mo) = &m.motion else {
+            return Ok(motion);
+        };
+        if let Some(r) = &mo.rotation {
+            let axis = V3::from(r.axis);
+            if !axis.norm().is_finite() || axis.norm() <= 0.0 {
+                return Err(self.invalid(
+                    format!("mesh[{k}].motion.rotation.axis"),
+                    "must be a non-zero vector".into(),
+                ));
+            }
+            motion.rotation = Some(Rotation {
+                axis: Unit::new_normalize(axis),
+                origin: V3::from(r.origin),
+                omega: r.angular_velocity,
+                start: r.start_time.unwrap_or(0.0),
+            });
+        }
+        if let Some(t) = &mo.translation {
+            motion.translation = Some(Translation {
+                velocity: V3::from(t.velocity),
+                start: t.start_time.unwrap_or(0.0),
+            });
+        }
+        Ok(motion)
+    }
+
+    /// The explicit particles (`[[particle]]`), in file order, and their temperatures
+    /// (`t0` unless they give their own).
+    fn explicit_particles(&self, t0: f64) -> Result<(Particles, Vec<f64>)> {
+        let mut particles = Particles::default();
+        let explicit_ids = crate::case::validate::explicit_particle_ids(self.f);
+        let mut temps = Vec::new();
+        for (k, p) in self.f.particle.iter().enumerate() {
+            let material = self.material(&p.material, format!("particle[{k}].material"))?;
+            NewParticle {
+                id: explicit_ids[k],
+                x: V3::from(p.position),
+                v: V3::from(p.velocity.unwrap_or([0.0; 3])),
+                omega: V3::from(p.omega.unwrap_or([0.0; 3])),
+                radius: p.radius,
+                material,
+            }
+            .push(&mut particles, self.materials);
+            temps.push(p.temperature.unwrap_or(t0));
+        }
+        Ok((particles, temps))
+    }
+
+    /// The sizes of the explicit `particles` with what the insertions will add, by
+    /// material, so that every check that can refuse the case runs before the insertion's
+    /// work (minutes for millions of spheres).
+    fn planned_sizes(&self, particles: &Particles, thermal: bool) -> Result<ParticleSizes> {
+        let mut planned = ParticleSizes::of(particles, self.materials.len());
+        planned.thermal = thermal;
+        for (k, ins) in self.f.insertion.iter().enumerate() {
+            let material = self.material(&ins.material, format!("insertion[{k}].material"))?;
+            let (lo, hi) = insertion::radius_bounds(&ins.radius);
+            let v = V3::from(ins.velocity.unwrap_or([0.0; 3])).norm();
+            planned.add(material as usize, lo, hi, ins.count, v);
+        }
+        Ok(planned)
+    }
+
+    /// Every pair that can touch (two particle materials, a particle material and a mesh's)
+    /// needs an interaction.
+    fn check_interactions(
+        &self,
+        pairs: &[Option<PairCoeff>],
+        pmats: &[u16],
+        meshes: &[WallMesh],
+    ) -> Result<()> {
+        let (nm, mats) = (self.materials.len(), self.materials);
+        for &a in pmats {
+            for &b in pmats.iter().chain(meshes.iter().map(|m| &m.material)) {
+                if pairs[a as usize * nm + b as usize].is_none() {
+                    return Err(self.invalid(
+                        "interaction".into(),
+                        format!("no [[interaction]] for the pair \"{}\" – \"{}\": add one with coefficientRestitution and coefficientFriction", mats[a as usize].name, mats[b as usize].name),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The pair-table entries whose coefficients change in time. An entry between two particle
+    /// materials follows the particle contact model, one between a particle material and a
+    /// mesh material the wall contact model; an entry used by both must have the same
+    /// time-dependent laws in both models.
+    fn schedule(&self, pairs: &[Option<PairCoeff>], c: &Contacts) -> Result<CoeffSchedule> {
+        let (f, file, materials) = (self.f, self.file, self.materials);
+        let (pmats, meshes, pm, wm) = (c.pmats, c.meshes, c.particle, c.wall);
+        let nm = materials.len();
+        let modifier = |a: usize| f.material[a].y_modifier.as_ref().map(table);
+        let friction_modifier = |a: usize, b: usize| {
+            f.interaction
+                .iter()
+                .find(|it| {
+                    let (x, y) = (&it.materials[0], &it.materials[1]);
+                    let (na, nb) = (&materials[a].name, &materials[b].name);
+                    (x == na && y == nb) || (x == nb && y == na)
+                })
+                .and_then(|it| it.coefficient_friction_modifier.as_ref().map(table))
+        };
+        let mut out = CoeffSchedule::default();
+        for a in 0..nm {
+            for b in 0..nm {
+                let Some(base) = pairs[a * nm + b] else {
+                    continue;
+                };
+                let (am, bm) = (a as u16, b as u16);
+                let by_pairs = pmats.contains(&am) && pmats.contains(&bm);
+                let by_walls = pmats.contains(&am) && meshes.iter().any(|m| m.material == bm);
+                let laws =
+                    |m: ModelSpec| (m.normal.time_dependent(), m.tangential.time_dependent());
+                let (y, mu) = match (by_pairs, by_walls) {
+                    (true, true) if laws(pm) != laws(wm) => {
+                        return Err(Error::Case(CaseError::invalid(
+                            file,
+                            "wall_contact_model",
+                            format!(
+                                "material \"{}\" is both a particle and a mesh material, so its contacts with \"{}\" follow both contact models: give both the same time-dependent laws (hertz/time_dependent, history/time_dependent) or neither, or give the mesh its own material",
+                                materials[b].name, materials[a].name
+                            ),
+                        )))
+                    }
+                    (true, _) => laws(pm),
+                    (false, true) => laws(wm),
+                    (false, false) => (false, false),
+                };
+                let moduli = if y {
+                    let m = |k: usize| ScheduledModulus {
+                        youngs: materials[k].youngs,
+                        poisson: materials[k].poisson,
+                        modifier: modifier(k),
+                    };
+                    Some([m(a), m(b)])
+                        .filter(|m| m[0].modifier.is_some() || m[1].modifier.is_some())
+                } else {
+                    None
+                };
+                let friction = if mu { friction_modifier(a, b) } else { None };
+                if moduli.is_some() || friction.is_some() {
+                    out.pairs.push(ScheduledPair {
+                        index: a * nm + b,
+                        base,
+                        moduli,
+                        friction,
+                    });
+                }
+            }
+        }
+        Ok(out)
+    }
+
+    /// With heat transfer, every particle material needs a heat capacity.
+    fn check_capacities(&self, pmats: &[u16]) -> Result<()> {
+        for &a in pmats {
+            let m = &self.materials[a as usize];
+            if m.capacity.is_nan() || m.capacity <= 0.0 {
+                return Err(self.invalid(
+                    format!("material \"{}\".thermalCapacity", m.name),
+                    "heat transfer needs thermalCapacity > 0 for every particle material".into(),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The insertions' particles after the explicit ones in `particles` (their
+    /// temperatures onto `temps`): every insertion's own refusals first (a count that
+    /// cannot fit, a region thinner than a sphere), then the placing, the lattice fill
+    /// going up against `gravity`. Returns the id after the last inserted particle's.
+    fn insert_all(
+        &self,
+        meshes: &[WallMesh],
+        gravity: V3,
+        t0: f64,
+        particles: &mut Particles,
+        temps: &mut Vec<f64>,
+    ) -> Result<u64> {
+        let f = self.f;
+        for (k, ins) in f.insertion.iter().enumerate() {
+            insertion::precheck(ins, k, self.file)?;
+        }
+        particles.reserve(f.insertion.iter().map(|ins| ins.count).sum());
+        temps.reserve(f.insertion.iter().map(|ins| ins.count).sum());
+        let up = if gravity.norm() > 0.0 {
+            -gravity
+        } else {
+            V3::z()
+        };
+        let mut next_id = *crate::case::validate::inserted_particle_ids(f).start();
+        for (k, ins) in f.insertion.iter().enumerate() {
+            let material = self.material(&ins.material, format!("insertion[{k}].material"))?;
+            let placed = insertion::insert(ins, k, self.file, particles, meshes, up)?;
+            for (x, r) in placed {
+                NewParticle {
+                    id: next_id,
+                    x,
+                    v: V3::from(ins.velocity.unwrap_or([0.0; 3])),
+                    omega: V3::zeros(),
+                    radius: r,
+                    material,
+                }
+                .push(particles, self.materials);
+                temps.push(ins.temperature.unwrap_or(t0));
+                next_id += 1;
+            }
+        }
+        Ok(next_id)
+    }
 }
 
 /// The periodic axes of `simulation.periodic`, refused when the ghost layer cannot work:
@@ -977,11 +1101,7 @@ fn softened_conduction_note(
 /// [`MAX_INITIAL_OVERLAP`](crate::case::validate::MAX_INITIAL_OVERLAP) of its radius (a
 /// centre on a triangle is a full radius): the first step would be a violent impact.
 /// `particles` holds the explicit particles in file order.
-fn explicit_mesh_overlaps(
-    file: &PathBuf,
-    particles: &Particles,
-    meshes: &[WallMesh],
-) -> Result<()> {
+fn explicit_mesh_overlaps(file: &Path, particles: &Particles, meshes: &[WallMesh]) -> Result<()> {
     use crate::case::validate::MAX_INITIAL_OVERLAP;
     let mut cands = Vec::new();
     for k in 0..particles.len() {
@@ -1012,8 +1132,6 @@ fn explicit_mesh_overlaps(
     Ok(())
 }
 
-/// With wear that shrinks the particles, the smallest radius of `sizes` lowered to the
-/// smallest the wear can leave (the time step must hold for it).
 /// With resolved fragmentation, the smallest radii become those of the smallest fragments
 /// the breakage can give, for the time step.
 fn shrink_for_fragments(sizes: &mut ParticleSizes, breakage: Option<&Fragmentation>) {
@@ -1026,6 +1144,8 @@ fn shrink_for_fragments(sizes: &mut ParticleSizes, breakage: Option<&Fragmentati
     }
 }
 
+/// With wear that shrinks the particles, the smallest radius of `sizes` lowered to the
+/// smallest the wear can leave (the time step must hold for it).
 fn shrink_for_wear(sizes: &mut ParticleSizes, wear: Option<&Attrition>) {
     if let Some(a) = wear.filter(|a| a.mode == WearMode::Size) {
         let shrink = a.limit.max(crate::laws::attrition::MIN_FRACTION).cbrt();
@@ -1033,30 +1153,60 @@ fn shrink_for_wear(sizes: &mut ParticleSizes, wear: Option<&Attrition>) {
     }
 }
 
-#[allow(clippy::too_many_arguments)]
-fn push_particle(
-    p: &mut Particles,
-    mats: &[MaterialProps],
+/// A sphere to add at t = 0: where, how fast, how large, of which material.
+struct NewParticle {
+    /// Its id.
     id: u64,
+    /// Position (m).
     x: V3,
+    /// Velocity (m/s).
     v: V3,
-    w: V3,
-    r: f64,
+    /// Angular velocity (rad/s).
+    omega: V3,
+    /// Radius (m).
+    radius: f64,
+    /// Index into the materials.
     material: u16,
-) {
-    let m = mats[material as usize].density * 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
-    p.id.push(id);
-    p.x.push(x);
-    p.v.push(v);
-    p.omega.push(w);
-    p.force.push(V3::zeros());
-    p.torque.push(V3::zeros());
-    p.radius.push(r);
-    p.mass.push(m);
-    p.inertia.push(0.4 * m * r * r);
-    p.inv_mass.push(1.0 / m);
-    p.inv_inertia.push(1.0 / (0.4 * m * r * r));
-    p.material.push(material);
+}
+
+impl NewParticle {
+    /// Append it to `p`, with its mass m = ρ 4/3 π r³ and moment of inertia 2/5 m r² from
+    /// its material in `mats`, and no force or torque.
+    fn push(self, p: &mut Particles, mats: &[MaterialProps]) {
+        let r = self.radius;
+        let m = mats[self.material as usize].density * 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
+        p.id.push(self.id);
+        p.x.push(self.x);
+        p.v.push(self.v);
+        p.omega.push(self.omega);
+        p.force.push(V3::zeros());
+        p.torque.push(V3::zeros());
+        p.radius.push(r);
+        p.mass.push(m);
+        p.inertia.push(0.4 * m * r * r);
+        p.inv_mass.push(1.0 / m);
+        p.inv_inertia.push(1.0 / (0.4 * m * r * r));
+        p.material.push(self.material);
+    }
+}
+
+/// A wall's thermal field at t = 0: `nt` triangles at `temp` (K), nothing received yet;
+/// with in-plane conduction, its vertices at `temp` too.
+fn wall_thermal(nt: usize, temp: f64, tracked: Option<TrackedWall>) -> WallThermal {
+    WallThermal {
+        temperature: vec![temp; nt],
+        heat_received: vec![[0.0; 3]; nt],
+        conduction: vec![0.0; nt],
+        step_in: vec![0.0; nt],
+        since_frame: vec![0.0; nt],
+        vertex_temperature: match tracked.as_ref().and_then(|t| t.in_plane.as_ref()) {
+            Some(ip) => vec![temp; ip.capacity.len()],
+            None => Vec::new(),
+        },
+        outside_heat: 0.0,
+        tracked,
+        non_finite: None,
+    }
 }
 
 fn tracked_wall(
@@ -1064,8 +1214,7 @@ fn tracked_wall(
     mat: &MaterialProps,
     h: &schema::WallHeatTransfer,
     temp: f64,
-    _ts: Option<&schema::Timestep>,
-    file: &PathBuf,
+    file: &Path,
     k: usize,
 ) -> Result<TrackedWall> {
     if mat.capacity.is_nan() || mat.capacity <= 0.0 {

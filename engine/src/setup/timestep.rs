@@ -191,38 +191,51 @@ fn speed(v: f64) -> String {
     }
 }
 
-/// The time-step limits are taken with `materials` and `pairs`, the impact overlap and the
+/// What the time-step analysis takes besides the case, the particle sizes and the meshes.
+#[derive(Debug, Clone, Copy)]
+pub struct Setting<'a> {
+    /// The materials, at the stiffest moduli the run reaches.
+    pub materials: &'a [MaterialProps],
+    /// The pair table at the stiffest moduli (the mechanical limits).
+    pub pairs: &'a [Option<PairCoeff>],
+    /// The pair table at the softest moduli (the impact overlap and the thermal limits).
+    pub soft_pairs: &'a [Option<PairCoeff>],
+    /// Lower corner of the domain (m).
+    pub domain_min: V3,
+    /// Upper corner of the domain (m).
+    pub domain_max: V3,
+    /// Gravitational acceleration (m/s²).
+    pub gravity: V3,
+    /// The normal laws of the two contact models.
+    pub laws: NormalLaws,
+}
+
+/// The time-step limits are taken with the setting's `materials` and `pairs`, the impact overlap and the
 /// thermal limits of the contacts with `soft_pairs` (with a modulus that changes in time:
 /// the stiffest moduli for the former, the softest, whose overlaps and conductances are the
 /// largest, for the latter). In order: the Rayleigh time, the velocity scale, the Hertz
 /// contact time with the impact-overlap check, the sanity of both time scales, the step
 /// (automatic or the case's, checked against the safe limit), the thermal limits.
-#[allow(clippy::too_many_arguments)]
 pub fn analyse(
     f: &CaseFile,
     file: &Path,
-    materials: &[MaterialProps],
-    pairs: &[Option<PairCoeff>],
-    soft_pairs: &[Option<PairCoeff>],
+    setting: &Setting,
     p: &ParticleSizes,
     meshes: &[WallMesh],
-    dmin: V3,
-    dmax: V3,
-    g: V3,
-    laws: NormalLaws,
 ) -> Result<TimestepReport> {
     let s = &f.simulation;
     let a = Analysis {
         file,
-        materials,
-        pairs,
-        soft_pairs,
+        materials: setting.materials,
+        pairs: setting.pairs,
+        soft_pairs: setting.soft_pairs,
         p,
         meshes,
-        laws,
+        laws: setting.laws,
     };
     let t_r = a.rayleigh_time();
-    let vs = VelocityScale::new(s, p, meshes, dmax - dmin, g);
+    let extent = setting.domain_max - setting.domain_min;
+    let vs = VelocityScale::new(s, p, meshes, extent, setting.gravity);
     let t_h = a.hertz_time(&vs)?;
     a.check_time_scales(t_r, t_h)?;
     let r_all = p.rmin.iter().cloned().fold(f64::INFINITY, f64::min);
