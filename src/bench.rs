@@ -377,7 +377,7 @@ pub fn thread_pool(threads: usize) -> Result<rayon::ThreadPool> {
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
-        .map_err(|source| Error::ThreadPool { threads, source })
+        .map_err(|cause| Error::ThreadPool { threads, cause })
 }
 
 /// `steps` steps of `sim` for each thread count of `threads`, taking turns in stretches of

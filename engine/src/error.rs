@@ -49,13 +49,14 @@ pub enum Error {
         /// Why.
         reason: RestartError,
     },
-    /// The worker threads could not be started.
-    #[error("a pool of {threads} threads: {source}")]
+    /// The worker threads could not be started (rayon's reason is in the message, not in
+    /// the error chain: printed once).
+    #[error("a pool of {threads} threads: {cause}")]
     ThreadPool {
         /// The number of threads asked for.
         threads: usize,
         /// rayon's error.
-        source: rayon::ThreadPoolBuildError,
+        cause: rayon::ThreadPoolBuildError,
     },
     /// An error of the program driving the engine (the application's study or plots), kept
     /// as its own type so that a caller can downcast it.

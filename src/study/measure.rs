@@ -126,9 +126,9 @@ impl Record {
 }
 
 fn build(s: &Scenario, case: &toml::Table) -> Result<crate::setup::Scene> {
-    let text = toml::to_string(case).map_err(|source| StudyError::CaseWrite {
+    let text = toml::to_string(case).map_err(|cause| StudyError::CaseWrite {
         label: s.label.clone(),
-        source,
+        cause,
     })?;
     let path = s.dir.join("case.toml");
     let case = crate::case::parse_case(&text, &path)?;

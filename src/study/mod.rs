@@ -23,20 +23,21 @@ pub mod setting;
 use crate::error::{Error, Result};
 use std::path::{Path, PathBuf};
 
-/// What can go wrong in the study itself (beyond the engine's errors).
+/// What can go wrong in the study itself (beyond the engine's errors). A cause from another
+/// library is in the message, not in the error chain, so that it is printed once.
 #[derive(Debug, thiserror::Error)]
 pub enum StudyError {
     /// A scene's case text (built by the study) does not parse as TOML.
-    #[error("study: the {what} case does not parse: {source}")]
+    #[error("study: the {what} case does not parse: {cause}")]
     CaseText {
         what: String,
-        source: toml::de::Error,
+        cause: toml::de::Error,
     },
     /// A scenario's case could not be written as TOML.
-    #[error("study: writing the case of {label}: {source}")]
+    #[error("study: writing the case of {label}: {cause}")]
     CaseWrite {
         label: String,
-        source: toml::ser::Error,
+        cause: toml::ser::Error,
     },
     /// The measured impact did not start or end within the run.
     #[error("the contact did not {which} by t = {time:.3e} s")]
@@ -185,7 +186,7 @@ fn one_thread<T: Send>(f: impl FnOnce() -> Result<T> + Send) -> Result<T> {
     rayon::ThreadPoolBuilder::new()
         .num_threads(1)
         .build()
-        .map_err(|source| Error::ThreadPool { threads: 1, source })?
+        .map_err(|cause| Error::ThreadPool { threads: 1, cause })?
         .install(f)
 }
 

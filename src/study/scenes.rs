@@ -362,10 +362,10 @@ impl Plan {
 }
 
 fn parse_table(text: &str, what: &str) -> Result<Table> {
-    text.parse::<Table>().map_err(|source| {
+    text.parse::<Table>().map_err(|cause| {
         StudyError::CaseText {
             what: what.into(),
-            source,
+            cause,
         }
         .into()
     })

@@ -299,6 +299,46 @@ fn an_unreadable_file_is_named_with_its_reason_once() {
     }
 }
 
+/// A cause from another library (the collision library refusing a wall's triangles, TOML
+/// refusing a study's case text, rayon refusing a pool) is in the message and not also in
+/// the error chain: as the command line prints an error (`{:#}`), it appears once.
+#[test]
+fn a_cause_from_another_library_is_printed_once() {
+    use thermogran::mesh::{import::RawMesh, motion::Motion, wall::WallMesh};
+    let empty = RawMesh {
+        vertices: vec![[0.0; 3]; 3],
+        triangles: Vec::new(),
+    };
+    let wall = WallMesh::new("plate".into(), 0, &empty, 0.25, Motion::default())
+        .expect_err("a wall without triangles");
+    let wall_reason = wall.cause.to_string();
+    let not_toml = "= 1".parse::<toml::Table>().expect_err("not TOML");
+    let toml_reason = not_toml.to_string();
+    let study = thermogran::study::StudyError::CaseText {
+        what: "drum".into(),
+        cause: not_toml,
+    };
+    // a pool can be installed as the global one once only
+    let _ = rayon::ThreadPoolBuilder::new().build_global();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .build_global()
+        .expect_err("a second global pool");
+    let pool_reason = pool.to_string();
+    let pool = thermogran::error::Error::ThreadPool {
+        threads: 2,
+        cause: pool,
+    };
+    for (e, reason) in [
+        (anyhow::Error::new(wall), wall_reason),
+        (anyhow::Error::new(study), toml_reason),
+        (anyhow::Error::new(pool), pool_reason),
+    ] {
+        let msg = format!("{e:#}");
+        assert!(!reason.is_empty());
+        assert_eq!(msg.matches(&reason).count(), 1, "{msg}");
+    }
+}
+
 /// Cases that parse but fail or warn once their meshes are loaded and the scene is built:
 /// `tests/golden/scene_cases/NAME.toml` with `NAME.expected`, whose first line is `error`
 /// or `warning` and whose other lines must all be in the error message, or in one of the

@@ -224,15 +224,15 @@ pub struct WallMesh {
 }
 
 /// A mesh whose triangles the collision library refuses (no triangles, an index out of
-/// range); the mesh doctor's output never is.
+/// range); the mesh doctor's output never is. The library's reason is in the message, not
+/// in the error chain, so that it is printed once.
 #[derive(Debug, thiserror::Error)]
-#[error("mesh `{id}`: {source}")]
+#[error("mesh `{id}`: {cause}")]
 pub struct WallBuildError {
     /// The mesh's `id`.
     pub id: String,
     /// The collision library's reason.
-    #[source]
-    pub source: parry3d_f64::shape::TriMeshBuilderError,
+    pub cause: parry3d_f64::shape::TriMeshBuilderError,
 }
 
 impl WallMesh {
@@ -251,9 +251,9 @@ impl WallMesh {
             .collect();
         let topo = Topology::build(&ref_vertices, &raw.triangles, coplanar_deg);
         let pts: Vec<Point<f64>> = ref_vertices.iter().map(|v| Point::from(*v)).collect();
-        let shape = TriMesh::new(pts, raw.triangles.clone()).map_err(|source| WallBuildError {
+        let shape = TriMesh::new(pts, raw.triangles.clone()).map_err(|cause| WallBuildError {
             id: id.clone(),
-            source,
+            cause,
         })?;
         let tri_box = raw
             .triangles
