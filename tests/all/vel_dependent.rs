@@ -73,7 +73,7 @@ fn impact(v: f64, wall: bool, spc: f64) -> Impact {
     }
     let mut sim = sim_in(&dir, &text);
     let what = if wall { "wall_contacts" } else { "contacts" };
-    let m = sim.particles.mass[0];
+    let m = sim.particles().mass[0];
     let m_star = if wall { m } else { 0.5 * m };
     let ke0 = sim.kinetic_energy();
     let mut steps = 0;
@@ -88,7 +88,7 @@ fn impact(v: f64, wall: bool, spc: f64) -> Impact {
     assert!(steps > 0, "no contact");
     Impact {
         e: rebound(&sim, wall) / v,
-        heat: sim.tally.generated(),
+        heat: sim.tally().generated(),
         expected: 0.5 * m_star * v * v * (1.0 - e_of(v).powi(2)),
         lost: ke0 - sim.kinetic_energy(),
         steps,
@@ -97,7 +97,7 @@ fn impact(v: f64, wall: bool, spc: f64) -> Impact {
 
 /// The relative normal speed after the impact (separating, > 0).
 fn rebound(sim: &Simulation, wall: bool) -> f64 {
-    let p = &sim.particles;
+    let p = sim.particles();
     if wall {
         p.v[0].z
     } else {
