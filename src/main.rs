@@ -14,7 +14,10 @@ const EXIT_INTERRUPTED: i32 = 130;
 fn main() {
     let cli = Cli::parse();
     if let Err(e) = real_main(cli) {
-        eprintln!("error: {e:#}");
+        // one write of the whole line: under mpirun, other processes' lines (mpirun's own
+        // notices) would otherwise land between the pieces of a formatted message
+        let line = format!("error: {e:#}\n");
+        let _ = std::io::stderr().write_all(line.as_bytes());
         std::process::exit(1);
     }
 }
