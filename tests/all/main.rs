@@ -21,6 +21,8 @@ mod mesh_doctor;
 mod mesh_loads;
 mod mindlin_rescale;
 mod mpi_ranks;
+mod mpi_world;
+mod mpirun;
 mod output_h5;
 mod paraview;
 mod periodic;

@@ -6,48 +6,13 @@
 //! say so and pass, except under CI (`CI` set), where `.ci/run` installs OpenMPI and a
 //! missing `mpirun` is a failure.
 
+use crate::mpirun::{mpi_build, mpirun};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
-use std::sync::OnceLock;
 
 /// The feature binary, built once per test run; `None` without mpirun (outside CI).
 fn mpi_binary() -> Option<&'static PathBuf> {
-    static BIN: OnceLock<Option<PathBuf>> = OnceLock::new();
-    BIN.get_or_init(|| {
-        let found = Command::new("mpirun")
-            .arg("--version")
-            .output()
-            .is_ok_and(|o| o.status.success());
-        if !found {
-            assert!(
-                std::env::var_os("CI").is_none(),
-                "CI: mpirun is not installed (.ci/run installs openmpi-bin)"
-            );
-            eprintln!("mpirun not found: the MPI tests are skipped");
-            return None;
-        }
-        let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-        let o = Command::new(cargo)
-            .args([
-                "build",
-                "--locked",
-                "--features",
-                "mpi",
-                "--bin",
-                "thermogran",
-                "--target-dir",
-                "target/mpi",
-            ])
-            .output()
-            .unwrap();
-        assert!(
-            o.status.success(),
-            "building the mpi binary: {}",
-            String::from_utf8_lossy(&o.stderr)
-        );
-        Some(std::fs::canonicalize("target/mpi/debug/thermogran").unwrap())
-    })
-    .as_ref()
+    mpi_build().map(|b| &b.thermogran)
 }
 
 fn scratch(name: &str) -> PathBuf {
@@ -78,20 +43,6 @@ fn run(dir: &Path, launcher: &[&str]) -> Output {
         ])
         .current_dir(dir);
     c.output().unwrap()
-}
-
-fn mpirun(np: &str, bin: &Path) -> Vec<String> {
-    [
-        "mpirun",
-        "--allow-run-as-root",
-        "--oversubscribe",
-        "-np",
-        np,
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .chain([bin.display().to_string()])
-    .collect()
 }
 
 /// The files a run writes that hold its results.

@@ -77,12 +77,15 @@ impl super::comm::Comm for World {
     /// `MPI_Alltoall` of the byte counts, then `MPI_Alltoallv` of the bytes.
     fn exchange(&self, out: Vec<Vec<u8>>) -> Vec<Vec<u8>> {
         let w = self._universe.world();
-        let send_counts = counts(&out);
+        let send_counts = counts(out.iter().map(Vec::len));
         let mut recv_counts: Vec<Count> = vec![0; self.ranks.size];
         w.all_to_all_into(&send_counts[..], &mut recv_counts[..]);
-        let send = out.concat();
-        let mut recv = vec![0u8; total(&recv_counts)];
+        let mut send = allocated(total(&send_counts));
+        for b in &out {
+            send.extend_from_slice(b);
+        }
         let (sd, rd) = (offsets(&send_counts), offsets(&recv_counts));
+        let mut recv = zeros(total(&recv_counts));
         {
             let s = Partition::new(&send[..], &send_counts[..], &sd[..]);
             let mut r = PartitionMut::new(&mut recv[..], &recv_counts[..], &rd[..]);
@@ -94,28 +97,52 @@ impl super::comm::Comm for World {
     /// `MPI_Allgather` of the byte counts, then `MPI_Allgatherv` of the bytes.
     fn all_gather(&self, mine: Vec<u8>) -> Vec<Vec<u8>> {
         let w = self._universe.world();
-        let n = Count::try_from(mine.len()).expect("a message under 2 GiB");
+        let n = counts([mine.len()])[0];
         let mut recv_counts: Vec<Count> = vec![0; self.ranks.size];
         w.all_gather_into(&n, &mut recv_counts[..]);
-        let mut recv = vec![0u8; total(&recv_counts)];
+        let send = if mine.capacity() == 0 {
+            allocated(0)
+        } else {
+            mine
+        };
         let rd = offsets(&recv_counts);
+        let mut recv = zeros(total(&recv_counts));
         {
             let mut r = PartitionMut::new(&mut recv[..], &recv_counts[..], &rd[..]);
-            w.all_gather_varcount_into(&mine[..], &mut r);
+            w.all_gather_varcount_into(&send[..], &mut r);
         }
         split(&recv, &recv_counts)
     }
 }
 
-/// The byte count of each buffer, as MPI counts them.
-fn counts(b: &[Vec<u8>]) -> Vec<Count> {
-    b.iter()
-        .map(|b| Count::try_from(b.len()).expect("a message under 2 GiB"))
+/// The byte counts of buffers, as MPI counts them (a rank's messages of one call are
+/// limited to 2 GiB in all).
+fn counts(lens: impl IntoIterator<Item = usize>) -> Vec<Count> {
+    lens.into_iter()
+        .map(|n| Count::try_from(n).expect("a message under 2 GiB"))
         .collect()
 }
 
+/// The sum of counts, which must itself be a count (the last displacement is one).
 fn total(c: &[Count]) -> usize {
-    c.iter().map(|&c| c as usize).sum()
+    let t = c.iter().try_fold(0 as Count, |a, &n| a.checked_add(n));
+    t.expect("the messages of one call under 2 GiB in all") as usize
+}
+
+/// An empty buffer with room for `n` bytes and at least one: the pointer MPI is given is
+/// then that of an allocation. An empty `Vec<u8>` that never allocated points at address
+/// 1, which is OpenMPI's `MPI_IN_PLACE`: passed as a send or receive buffer of no bytes it
+/// is taken for "in place" (`MPI_Alltoallv` refuses it with `MPI_ERR_ARG`,
+/// `MPI_Allgatherv` would read the receive buffer instead).
+fn allocated(n: usize) -> Vec<u8> {
+    Vec::with_capacity(n + 1)
+}
+
+/// `n` zero bytes in an [`allocated`] buffer.
+fn zeros(n: usize) -> Vec<u8> {
+    let mut v = allocated(n);
+    v.resize(n, 0);
+    v
 }
 
 /// Where each buffer starts in the concatenation.
