@@ -1,16 +1,21 @@
 #!/usr/bin/env python3
 """Scaling runs of the lattice-filled settled box (bench/README.md, "Scaling"): thermogran
-with 1 and 2 threads (each its own process) and LIGGGHTS with 1 and 2 MPI ranks, on
-the same scene, for each particle count given. Appends one row per run to
+with 1 and 2 threads (each its own process) and LIGGGHTS with 1 and 2 MPI ranks (`mpirun
+-np 1` and `-np 2`), on the same scene, for each particle count given; with --mpi-ranks,
+also thermogran's `--features mpi` binary running the scene's case (`thermogran run`) under
+`mpirun -np R`, one thread per rank. Appends one row per run to
 bench/scaling.csv and prints it: the wall-time speed of the timed steps, and the
 particle-steps of the whole run (settling and timed steps) per CPU second of the whole
 process (user + system, all threads and ranks), which the other jobs of a shared machine
 change far less than the wall time. Standard library only (python 3.11+, for tomllib).
 
-  python3 bench/scaling.py [--settle S] [--steps M] [--skip-liggghts] N [N ...]
+  python3 bench/scaling.py [--settle S] [--steps M] [--skip-liggghts] [--skip-thermogran]
+                           [--mpi-ranks 1,2 [--mpi-binary PATH]] N [N ...]
 
 Needs target/release/thermogran (cargo build --release) and, unless --skip-liggghts,
-LIGGGHTS (Debian package liggghts) with mpirun.
+LIGGGHTS (Debian package liggghts) with mpirun; --mpi-ranks needs the `--features mpi`
+binary (cargo build --release --features mpi --target-dir target/mpi, the default
+--mpi-binary) and mpirun. A rank count the binary refuses is reported and skipped.
 """
 import argparse
 import csv
@@ -37,15 +42,32 @@ MARGIN = RADIUS + JITTER
 
 
 def timed(cmd, cwd=None):
-    """Run cmd under /usr/bin/time -v; its output and the peak resident set (kB)."""
+    """Run cmd under /usr/bin/time -v; its output, the peak resident set (kB) and the CPU
+    seconds (user + system)."""
+    out, rss, cpu, _ = timed_run(cmd, cwd)
+    return out, rss, cpu
+
+
+def timed_run(cmd, cwd=None, refused=None):
+    """timed(), and the wall seconds. A failure exits, unless its output matches the
+    pattern `refused`: then None."""
     p = subprocess.run(["/usr/bin/time", "-v"] + cmd, cwd=cwd, capture_output=True, text=True)
     if p.returncode != 0:
+        if refused and re.search(refused, p.stderr):
+            return None
         sys.stderr.write(p.stdout[-3000:] + p.stderr[-3000:])
         raise SystemExit(f"scaling.py: {' '.join(cmd[:3])} … failed ({p.returncode})")
     rss = int(re.search(r"Maximum resident set size \(kbytes\): (\d+)", p.stderr).group(1))
     cpu = sum(float(re.search(rf"{k} time \(seconds\): ([\d.]+)", p.stderr).group(1))
               for k in ("User", "System"))
-    return p.stdout + p.stderr, rss, cpu
+    clock = re.search(r"Elapsed \(wall clock\) time \(h:mm:ss or m:ss\): ([\d:.]+)", p.stderr)
+    wall = 0.0
+    for part in clock.group(1).split(":"):
+        wall = 60 * wall + float(part)
+    return p.stdout + p.stderr, rss, cpu, wall
+
+
+MPIRUN = ["mpirun", "--allow-run-as-root", "--oversubscribe"]
 
 
 def liggghts_vars(case, box_ascii, n, settle, steps):
@@ -120,12 +142,41 @@ def thermogran(n, settle, steps):
             m.group(4))
 
 
+def thermogran_ranks(n, settle, steps, ranks, binary, work):
+    """The `--features mpi` binary on the scene's case, cut to settle + steps steps, under
+    `mpirun -np R` with one thread per rank: a row per rank count that runs (its speed over
+    the whole process's wall time, set-up included), a line for one it refuses."""
+    text = open(os.path.join(work, "bench.toml")).read()
+    case = tomllib.loads(text)
+    dt = case["simulation"]["timestep"]
+    end = (settle + steps) * dt
+    text = re.sub(r"(?m)^end_time = .*$", f"end_time = {end!r}", text, count=1)
+    path = os.path.join(work, "ranks.toml")
+    open(path, "w").write(text)
+    n_case = sum(i["count"] for i in case["insertion"])
+    for r in ranks:
+        LOAD[0] = load()
+        cmd = MPIRUN + ["-np", str(r), binary, "run", path, "--output", f"ranks-{r}",
+                        "--threads", "1", "--quiet", "--overwrite"]
+        got = timed_run(cmd, cwd=work, refused=r"error: mpirun started \d+ ranks")
+        if got is None:
+            print(f"scaling.py: {binary} refuses `mpirun -np {r}` (this version computes a "
+                  f"run on one rank): no row for {r} ranks", flush=True)
+            continue
+        _, rss, cpu, wall = got
+        row("thermogran run", n_case, r, 1, 0, settle + steps, wall, rss, cpu)
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--settle", type=int, default=2000)
     ap.add_argument("--steps", type=int, default=500)
     ap.add_argument("--skip-liggghts", action="store_true")
     ap.add_argument("--skip-thermogran", action="store_true")
+    ap.add_argument("--mpi-ranks", default="",
+                    help="comma-separated rank counts for the --features mpi binary")
+    ap.add_argument("--mpi-binary",
+                    default=os.path.join(ROOT, "target", "mpi", "release", "thermogran"))
     ap.add_argument("counts", type=int, nargs="+")
     a = ap.parse_args()
     for n in a.counts:
@@ -136,6 +187,9 @@ def main():
         case = tomllib.load(open(os.path.join(work, "bench.toml"), "rb"))
         if not a.skip_thermogran:
             thermogran(n, a.settle, a.steps)
+        if a.mpi_ranks:
+            ranks = [int(r) for r in a.mpi_ranks.split(",")]
+            thermogran_ranks(n, a.settle, a.steps, ranks, os.path.abspath(a.mpi_binary), work)
         if a.skip_liggghts:
             continue
         box = os.path.join(work, "box_ascii.stl")
@@ -148,9 +202,8 @@ def main():
         open(inp, "w").write(script)
         for ranks in (1, 2):
             LOAD[0] = load()
-            cmd = ["liggghts", "-in", inp, "-log", f"log.{ranks}", "-echo", "none"] + args
-            if ranks > 1:
-                cmd = ["mpirun", "--allow-run-as-root", "--oversubscribe", "-np", str(ranks)] + cmd
+            cmd = MPIRUN + ["-np", str(ranks), "liggghts", "-in", inp, "-log", f"log.{ranks}",
+                            "-echo", "none"] + args
             out, rss, cpu = timed(cmd, cwd=work)
             loops = re.findall(r"Loop time of ([\d.e+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms", out)
             sec, _, steps, atoms = loops[-1]
