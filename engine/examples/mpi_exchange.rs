@@ -32,7 +32,7 @@ use std::process::ExitCode;
 use thermogran_engine::contact::history::{ContactHistory, Layout, PairTable, WallTable};
 use thermogran_engine::laws::V3;
 use thermogran_engine::parallel::comm::{all_f64, any, Comm, Local};
-use thermogran_engine::parallel::decomp::{Packet, Slabs};
+use thermogran_engine::parallel::decomp::{DecompError, Packet, Slabs};
 use thermogran_engine::parallel::exchange::{cut, gather, migrate, sum_by_key, Domain};
 use thermogran_engine::parallel::mpi::World;
 use thermogran_engine::parallel::Ranks;
@@ -280,7 +280,7 @@ fn operations(
     full: &ContactHistory,
     (lo, hi): (&V3, &V3),
     start: Start,
-) -> Result<Held, String> {
+) -> Result<Held, DecompError> {
     let c = Counted {
         inner: comm,
         sent: Cell::new(0),
@@ -297,7 +297,7 @@ fn operations(
         particles: mut p,
         contacts: h,
     } = Packet::of(all, full, &idx);
-    let s = cut(&c, &p.x, &vec![true; p.len()], lo, hi, REACH).map_err(|e| e.to_string())?;
+    let s = cut(&c, &p.x, &vec![true; p.len()], lo, hi, REACH)?;
     let cut_bytes = c.take();
     let h = migrate(&c, &s, &mut p, &h);
     let migrate_bytes = c.take();
