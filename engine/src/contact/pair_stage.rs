@@ -392,7 +392,10 @@ fn heat_pass<H: HeatMode, const HEAT_N: bool, const HEAT_T: bool>(
                 let e = dissipated::<HEAT_N, HEAT_T>(h.f_nd, &h.f_td, h.e_slip, &vc, &h.n, dt);
                 let (si, sj) = split(&e, h.beta);
                 add_modes(&mut cols, &si);
-                add_modes(&mut cols, &sj);
+                // a remote ghost's share is tallied by its own rank
+                if j < n || !gh.remote {
+                    add_modes(&mut cols, &sj);
+                }
                 give(i - i0, &si);
                 let slot = nl.rev_pos[k];
                 if slot == NO_SLOT {
