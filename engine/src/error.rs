@@ -49,6 +49,9 @@ pub enum Error {
         /// Why.
         reason: RestartError,
     },
+    /// The run cannot go on across the ranks it was started on.
+    #[error(transparent)]
+    Across(#[from] crate::parallel::step::AcrossError),
     /// The worker threads could not be started (rayon's reason is in the message, not in
     /// the error chain: printed once).
     #[error("a pool of {threads} threads: {cause}")]

@@ -27,6 +27,8 @@ use crate::laws::V3;
 use crate::mesh::wall::WallMesh;
 use crate::neighbor::ghost::Periodic;
 use crate::neighbor::{spatial_order, NeighborList};
+use crate::parallel::comm::{Comm, Single};
+use crate::parallel::exchange::Domain;
 use crate::particles::Particles;
 use crate::pool::KeepWarm;
 use crate::setup::{HeatSpec, ModelSpec, Scene};
@@ -261,6 +263,10 @@ pub struct Simulation {
     /// Force, torque and drive power on each mesh and the normal load per triangle, of the
     /// last step of the last `advance` call (nothing is recorded in the steps before it).
     pub(crate) loads: MeshLoads,
+    /// On one rank of several: the slabs of the last build, the particles this rank
+    /// sends as ghosts and its copy of the other ranks' particles near its slab (`None`
+    /// for a run of one process).
+    pub(crate) across: Option<Domain>,
 }
 
 fn with_heat<S, FC, FD, FH, FT>(
@@ -414,6 +420,13 @@ impl Simulation {
     }
 
     fn with_particles(scene: &Scene, particles: Particles) -> Simulation {
+        let mut sim = Self::set_up(scene, particles);
+        sim.rebuild();
+        sim
+    }
+
+    /// The simulation of `scene` with `particles`, before its first neighbour build.
+    pub(crate) fn set_up(scene: &Scene, particles: Particles) -> Simulation {
         let nm = scene.materials.len();
         let zero = PairCoeff::mix(1.0, 0.0, 1.0, 0.0, 1.0, 0.0, 0.5, 0.0);
         let coeff = scene.pairs.iter().map(|p| p.unwrap_or(zero)).collect();
@@ -480,6 +493,7 @@ impl Simulation {
             network: Network::default(),
             schedule: scene.schedule.clone(),
             loads: MeshLoads::new(&scene.meshes),
+            across: None,
         };
         sim.schedule.apply(0.0, &mut sim.ctx.coeff);
         for m in &mut sim.meshes {
@@ -490,7 +504,6 @@ impl Simulation {
             }
         }
         sim.update_meshes();
-        sim.rebuild();
         sim
     }
 
@@ -822,7 +835,7 @@ impl Simulation {
         Ok(sim)
     }
 
-    fn update_meshes(&mut self) {
+    pub(crate) fn update_meshes(&mut self) {
         for m in &mut self.meshes {
             if !m.motion.is_static() {
                 m.pose = m.motion.pose(self.time);
@@ -838,7 +851,7 @@ impl Simulation {
     /// Particles that have just left the domain (through a face that is not periodic):
     /// recorded as removed now (time and step of this step, their position and velocity)
     /// and made inert until the next build.
-    fn retire_leavers(&mut self) {
+    pub(crate) fn retire_leavers(&mut self) {
         let (lo, hi) = self.periodic.exit_box(&self.domain_min, &self.domain_max);
         let p = &mut self.particles;
         for k in 0..p.len() {
@@ -876,7 +889,7 @@ impl Simulation {
 
     /// [`Simulation::rebuild`], within a step (after its drift) without the replacement
     /// of the broken particles (`replace = false`).
-    fn build(&mut self, replace: bool) {
+    pub(crate) fn build(&mut self, replace: bool) {
         let t0 = Instant::now();
         // particles outside are recorded (if they were not when they left) and dropped
         self.retire_leavers();
@@ -948,7 +961,7 @@ impl Simulation {
             .fold(0.0, f64::max)
     }
 
-    fn stopped(&self, message: String) -> Error {
+    pub(crate) fn stopped(&self, message: String) -> Error {
         Error::Stopped {
             step: self.step,
             time: self.time,
@@ -971,6 +984,13 @@ impl Simulation {
     /// step, so the result is bitwise that of `steps` single steps. Between calls the state
     /// is complete (all of a step done).
     pub fn advance(&mut self, steps: u64) -> Result<()> {
+        self.advance_on(&Single, steps)
+    }
+
+    /// [`Simulation::advance`] on this rank of `c` (every rank calls it with the same
+    /// `steps`; a simulation set up by [`Simulation::new_on`]). An error on any rank stops
+    /// all of them at the same point of the step.
+    pub fn advance_on(&mut self, c: &dyn Comm, steps: u64) -> Result<()> {
         /// Steps between renewals of the spinning jobs.
         const WARM_STEPS: u64 = 32;
         // several steps: the other workers stay awake between the passes (see `KeepWarm`);
@@ -984,32 +1004,34 @@ impl Simulation {
                 drop(warm.take());
                 warm = KeepWarm::start();
             }
-            self.start_step(pending)?;
+            self.start_step(c, pending)?;
             // the loads on the meshes of the last step: what a status row or a frame reads
             let record = k + 1 == steps && !self.meshes.is_empty();
             self.wall.record_loads(record);
-            self.forces();
+            self.forces(c);
             self.compact();
             self.count_impacts(self.step + 1);
             if record {
                 self.loads
                     .gather(self.step + 1, &self.meshes, self.wall.loads().iter());
+                self.sum_loads(c);
             }
             self.step += 1;
-            pending = self.after_forces()?;
+            pending = self.after_forces(c)?;
         }
         drop(warm);
-        self.finish_step(pending)
+        self.finish_step(c, pending)
     }
 
     /// Complete the step that `pending` leaves unfinished, so that the state is that of a
     /// whole step.
-    fn finish_step(&mut self, pending: Parts) -> Result<()> {
+    fn finish_step(&mut self, c: &dyn Comm, pending: Parts) -> Result<()> {
         if pending != Parts::default() {
             let t0 = Instant::now();
             let rep = self.sweep(pending);
             self.times.integrate += t0.elapsed();
-            self.check_end(&rep)?;
+            let end = self.check_end(&rep);
+            self.agree(c, end)?;
         }
         Ok(())
     }
@@ -1061,11 +1083,12 @@ impl Simulation {
     /// The start of a step, after what `pending` finishes of the last one: first half-kick
     /// and drift with their checks, mesh poses, particles leaving the domain, and a
     /// neighbour build if a particle or a mesh moved too far.
-    fn start_step(&mut self, mut pending: Parts) -> Result<()> {
+    fn start_step(&mut self, c: &dyn Comm, mut pending: Parts) -> Result<()> {
         let dt = self.ctx.dt;
-        // broken particles are replaced between two whole steps (resolved fragmentation)
+        // broken particles are replaced between two whole steps (resolved fragmentation,
+        // one process only)
         if self.breakage_ready() {
-            self.finish_step(pending)?;
+            self.finish_step(c, pending)?;
             pending = Parts::default();
             self.rebuild();
         }
@@ -1074,7 +1097,30 @@ impl Simulation {
             start: true,
             ..pending
         });
-        self.check_end(&rep)?;
+        let start = self.start_checks(&rep);
+        self.agree(c, start)?;
+        let drift = rep.drift;
+        self.time = (self.step + 1) as f64 * dt;
+        if !self.schedule.is_empty() {
+            self.schedule.apply(self.time, &mut self.ctx.coeff);
+        }
+        self.update_meshes();
+        if drift.left_domain {
+            self.retire_leavers();
+        }
+        self.times.integrate += t0.elapsed();
+        let disp = drift.max_disp_sq.sqrt();
+        let wanted = 2.0 * disp > self.skin || disp + self.mesh_displacement() > self.skin;
+        if self.any_rank(c, wanted) {
+            self.build_on(c, false)?;
+        }
+        Ok(())
+    }
+
+    /// The errors of the first sweep of a step: those of the end of the last step, and a
+    /// particle moving too far per step.
+    fn start_checks(&self, rep: &SweepReport) -> Result<()> {
+        self.check_end(rep)?;
         let drift = rep.drift;
         if drift.max_travel > MAX_TRAVEL_FRACTION {
             let k = drift.worst;
@@ -1087,19 +1133,6 @@ impl Simulation {
                 p.v[k].norm()
             )));
         }
-        self.time = (self.step + 1) as f64 * dt;
-        if !self.schedule.is_empty() {
-            self.schedule.apply(self.time, &mut self.ctx.coeff);
-        }
-        self.update_meshes();
-        if drift.left_domain {
-            self.retire_leavers();
-        }
-        self.times.integrate += t0.elapsed();
-        let disp = drift.max_disp_sq.sqrt();
-        if 2.0 * disp > self.skin || disp + self.mesh_displacement() > self.skin {
-            self.build(false);
-        }
         Ok(())
     }
 
@@ -1108,14 +1141,17 @@ impl Simulation {
     /// the wall pass: it runs on the calling thread beside the pair passes (one serial stretch
     /// less per step: on two threads a worker left idle that long falls asleep, and waking
     /// it costs more than the stretch).
-    fn forces(&mut self) {
+    fn forces(&mut self, c: &dyn Comm) {
         // the ghosts' state of this step from their owners (counted with the neighbour
-        // stage)
-        if !self.nl.ghosts.is_empty() {
-            let t0 = Instant::now();
+        // stage): on ranks, the other ranks' particles near this slab first
+        let t0 = Instant::now();
+        if let Some(d) = self.across.as_mut() {
+            d.refresh(c, &self.particles);
+            self.nl.ghosts.refresh(&d.remote);
+        } else if !self.nl.ghosts.is_empty() {
             self.nl.ghosts.refresh(&self.particles);
-            self.times.neighbor += t0.elapsed();
         }
+        self.times.neighbor += t0.elapsed();
         let t1 = Instant::now();
         let owner = self.pp.reverse(&self.nl).owner;
         let (wall_work, wall_conduction, wall_rolled) = self.wall.compute(
@@ -1130,7 +1166,7 @@ impl Simulation {
         let beside = self.heat.is_some() && !self.heating();
         let (pair_work, pair_rolled) = {
             let (ctx, nl, pp, p) = (&self.ctx, &self.nl, &mut self.pp, &mut self.particles);
-            if beside {
+            if beside && self.across.is_none() {
                 let (wall, meshes, tally) = (&self.wall, &mut self.meshes, &mut self.tally);
                 let update = self.thermal_substeps == 1;
                 rayon::join(
@@ -1142,6 +1178,12 @@ impl Simulation {
                 pp.forces(ctx, p, nl)
             }
         };
+        // on ranks the walls' side follows the pairs on this thread (it sums the
+        // triangles' accumulators over the ranks)
+        if beside && self.across.is_some() {
+            let update = self.thermal_substeps == 1;
+            self.wall_side_across(c, update);
+        }
         self.stiffness_work += pair_work + wall_work;
         self.rolling_dissipation += pair_rolled + wall_rolled;
         // heating_rolling: both shares of a pair's rolling heat are particles' (the wall
@@ -1156,7 +1198,7 @@ impl Simulation {
     /// After the forces, with surface heating: the second half-kick and the heat of the step
     /// (the walls' side beside the pair heat pass). Returns what the next sweep must do to
     /// end the step.
-    fn after_forces(&mut self) -> Result<Parts> {
+    fn after_forces(&mut self, c: &dyn Comm) -> Result<Parts> {
         let thermal = self.heat.is_some();
         let mut pending = Parts {
             gather: true,
@@ -1177,7 +1219,8 @@ impl Simulation {
             ..Parts::default()
         });
         self.times.integrate += t3.elapsed();
-        self.check_end(&rep)?;
+        let end = self.check_end(&rep);
+        self.agree(c, end)?;
         pending.gather = false;
         pending.end_kick = false;
         if !self.heating() {
@@ -1198,16 +1241,27 @@ impl Simulation {
             self.particle_model.heat_tangential,
         );
         // the ghosts' end-of-step velocities
-        if !self.nl.ghosts.is_empty() {
+        if let Some(d) = self.across.as_mut() {
+            d.refresh(c, &self.particles);
+            self.nl.ghosts.refresh_motion(&d.remote);
+        } else if !self.nl.ghosts.is_empty() {
             self.nl.ghosts.refresh_motion(&self.particles);
         }
         let (ctx, nl, pp, p) = (&self.ctx, &self.nl, &mut self.pp, &mut self.particles);
-        let (wall, meshes, tally) = (&self.wall, &mut self.meshes, &mut self.tally);
-        let cols = rayon::join(
-            || wall_side(wall.as_ref(), ctx, meshes, tally, !sub_stepped),
-            || pp.heat(ctx, p, nl, hn, ht),
-        )
-        .1;
+        let cols = if self.across.is_none() {
+            let (wall, meshes, tally) = (&self.wall, &mut self.meshes, &mut self.tally);
+            rayon::join(
+                || wall_side(wall.as_ref(), ctx, meshes, tally, !sub_stepped),
+                || pp.heat(ctx, p, nl, hn, ht),
+            )
+            .1
+        } else {
+            // on ranks the walls' side follows on this thread (it sums the triangles'
+            // accumulators over the ranks)
+            let cols = pp.heat(ctx, p, nl, hn, ht);
+            self.wall_side_across(c, !sub_stepped);
+            cols
+        };
         for (t, c) in self.tally.particle_columns.iter_mut().zip(cols) {
             *t += c;
         }

@@ -27,6 +27,7 @@ mod periodic;
 mod plot_png;
 mod powder;
 mod ranks;
+mod ranks_step;
 mod readme_numbers;
 mod restart;
 mod rolling;

@@ -102,6 +102,12 @@ pub struct Ghosts {
     pub material: Vec<u16>,
     /// Empty without heat transfer.
     pub temperature: Vec<f64>,
+    /// Whether these are other ranks' particles (see `Ghosts::remote` in
+    /// [`crate::parallel::decomp`]) rather than periodic images: `owner` then indexes the
+    /// rank's copy of them, from which they are refreshed, and what a pair gives one goes
+    /// to a reverse slot no particle gathers (its own rank computes it).
+    #[serde(default)]
+    pub remote: bool,
 }
 
 /// Body `j` of a pair list over `own.len()` owners: owner `j`, or ghost `j − own.len()`.
@@ -180,6 +186,7 @@ impl Ghosts {
             material: owner.iter().map(|&o| p.material[o as usize]).collect(),
             temperature: Vec::new(),
             owner,
+            remote: false,
         }
     }
 

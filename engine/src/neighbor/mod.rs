@@ -221,16 +221,38 @@ impl NeighborList {
         let origin = lo - V3::repeat(2.0 * h);
         let ghosts = Ghosts::images(per, p, x, &origin, h);
         let (g_start, g_pairs) = ghost_pairs(per, x, radius, &ghosts, &origin, h, skin);
-        let n = x.len();
-        let mut merged = Vec::with_capacity(pairs.len() + g_pairs.len());
-        let mut start = Vec::with_capacity(n + 1);
-        start.push(0u32);
-        for i in 0..n {
-            merged.extend_from_slice(&pairs[own_start[i] as usize..own_start[i + 1] as usize]);
-            merged.extend_from_slice(&g_pairs[g_start[i] as usize..g_start[i + 1] as usize]);
-            start.push(merged.len() as u32);
-        }
-        drop(pairs);
+        let (start, merged) = merge(&own_start, pairs, &g_start, &g_pairs);
+        Self::finish(x, radius, skin, meshes, t, start, merged, ghosts)
+    }
+
+    /// [`NeighborList::build`] on one rank of several: the owners are this rank's
+    /// particles (positions `x`, in spatial order by `grid`), the ghosts the other ranks'
+    /// particles within reach of its slab ([`Across`]), each owner's pairs with ghosts after
+    /// its pairs with owners. Every pair across a cut is listed on both of its ranks, each
+    /// with its own particle first; a remote ghost's shares go to the reverse slots that no
+    /// particle gathers (see [`Ghosts::remote`]).
+    pub fn build_remote(
+        x: &[V3],
+        radius: &[f64],
+        grid: &ghost::Grid,
+        meshes: &[WallMesh],
+        t: f64,
+        across: &Across,
+    ) -> NeighborList {
+        let (lo, h, skin) = (grid.origin, grid.h, grid.skin);
+        let (own_start, pairs) = owner_pairs(x, radius, lo, h, skin);
+        // the ghosts' cells from an origin two cells below the box, as for the periodic
+        // images
+        let origin = lo - V3::repeat(2.0 * h);
+        let ghosts = Ghosts::remote(across.remote, &origin, h);
+        let g_grid = ghost::Grid {
+            origin: &origin,
+            h,
+            skin,
+        };
+        let (g_start, g_pairs) =
+            ghost::remote_pairs(across.slabs, across.rank, x, radius, &ghosts, &g_grid);
+        let (start, merged) = merge(&own_start, pairs, &g_start, &g_pairs);
         Self::finish(x, radius, skin, meshes, t, start, merged, ghosts)
     }
 
@@ -247,7 +269,7 @@ impl NeighborList {
         ghosts: Ghosts,
     ) -> NeighborList {
         let n = x.len();
-        let (rev_start, rev, rev_pos) = reverse_lists(&pairs, n, &ghosts.owner);
+        let (rev_start, rev, rev_pos) = reverse_lists(&pairs, n, &ghosts.owner, ghosts.remote);
         let (wall_start, wall) = wall_candidates(x, radius, skin, meshes);
         NeighborList {
             pairs,
@@ -271,15 +293,18 @@ impl NeighborList {
     /// with a ghost, under the ghost's owner). The contact passes index by these without
     /// further checks, so a list read from a file must pass this first.
     pub fn is_consistent(&self, n: usize, triangles: &[usize]) -> bool {
-        let csr = |start: &[u32], len: usize| {
+        let remote = self.ghosts.remote;
+        // a CSR over the n particles; `sink`: slots may follow the last particle's (the
+        // remote ghosts' shares)
+        let csr = |start: &[u32], len: usize, sink: bool| {
             start.len() == n + 1
                 && start[0] == 0
                 && start.windows(2).all(|w| w[0] <= w[1])
-                && start[n] as usize == len
+                && (start[n] as usize == len || sink && (start[n] as usize) < len)
         };
-        if !csr(&self.own_start, self.pairs.len())
-            || !csr(&self.rev_start, self.rev.len())
-            || !csr(&self.wall_start, self.wall.len())
+        if !csr(&self.own_start, self.pairs.len(), false)
+            || !csr(&self.rev_start, self.rev.len(), remote)
+            || !csr(&self.wall_start, self.wall.len(), false)
             || self.rev_pos.len() != self.pairs.len()
             || self.x_build.len() != n
             || !self.ghosts_consistent(n)
@@ -303,11 +328,14 @@ impl NeighborList {
                     if !across(i, j, n) {
                         return slot == NO_SLOT;
                     }
-                    let j = self.owner_of(j);
                     let s = slot as usize;
-                    slot != NO_SLOT
-                        && (self.rev_start[j] as usize..self.rev_start[j + 1] as usize).contains(&s)
-                        && self.rev[s] as usize == k
+                    let slots = if remote && j >= n {
+                        self.rev_start[n] as usize..self.rev.len()
+                    } else {
+                        let j = self.owner_of(j);
+                        self.rev_start[j] as usize..self.rev_start[j + 1] as usize
+                    };
+                    slot != NO_SLOT && slots.contains(&s) && self.rev[s] as usize == k
                 });
         let wall_ok = self.wall.iter().all(|&(m, t)| {
             triangles
@@ -334,10 +362,11 @@ impl NeighborList {
         .iter()
         .all(|&l| l == len)
             && (g.temperature.is_empty() || g.temperature.len() == len)
-            && g.owner.iter().all(|&o| (o as usize) < n)
+            && (g.remote || g.owner.iter().all(|&o| (o as usize) < n))
     }
 
-    /// The owner of body `j` of a pair: `j` itself, or the owner of ghost `j − n`.
+    /// The owner of body `j` of a pair: `j` itself, or the owner of ghost `j − n` (for a
+    /// remote ghost, its index in the rank's copy of the other ranks' particles).
     #[inline]
     pub fn owner_of(&self, j: usize) -> usize {
         let n = self.own_start.len() - 1;
@@ -369,6 +398,38 @@ impl NeighborList {
     pub fn walls_of(&self, i: usize) -> &[(u16, u32)] {
         &self.wall[self.wall_start[i] as usize..self.wall_start[i + 1] as usize]
     }
+}
+
+/// Where a rank stands at a neighbour build: the slabs, its rank, and its copy of the other
+/// ranks' particles within reach of its slab (the exchange's `Domain::remote`).
+#[derive(Debug, Clone, Copy)]
+pub struct Across<'a> {
+    /// The slabs of the build.
+    pub slabs: &'a crate::parallel::decomp::Slabs,
+    /// This rank.
+    pub rank: usize,
+    /// The other ranks' particles within reach of this rank's slab.
+    pub remote: &'a crate::particles::Particles,
+}
+
+/// The owners' pairs (CSR `own_start`, `pairs`) and their pairs with ghosts (CSR `g_start`,
+/// `g_pairs`) as one list: each owner's pairs with owners, then its pairs with ghosts.
+fn merge(
+    own_start: &[u32],
+    pairs: Vec<[u32; 2]>,
+    g_start: &[u32],
+    g_pairs: &[[u32; 2]],
+) -> (Vec<u32>, Vec<[u32; 2]>) {
+    let n = own_start.len() - 1;
+    let mut merged = Vec::with_capacity(pairs.len() + g_pairs.len());
+    let mut start = Vec::with_capacity(n + 1);
+    start.push(0u32);
+    for i in 0..n {
+        merged.extend_from_slice(&pairs[own_start[i] as usize..own_start[i + 1] as usize]);
+        merged.extend_from_slice(&g_pairs[g_start[i] as usize..g_start[i + 1] as usize]);
+        start.push(merged.len() as u32);
+    }
+    (start, merged)
 }
 
 /// The pairs (i, j), i < j, of owners in spatial order whose surfaces are closer than the
@@ -462,12 +523,23 @@ fn owner_pairs(x: &[V3], radius: &[f64], lo: &V3, h: f64, skin: f64) -> (Vec<u32
 ///
 /// A pair with ghost j (j ≥ n) is always across: its share goes to the slot under the
 /// ghost's owner `owner[j − n]`, so an owner sums what its ghosts received with its
-/// other shares, in list order.
-fn reverse_lists(pairs: &[[u32; 2]], n: usize, owner: &[u32]) -> (Vec<u32>, Vec<u32>, Vec<u32>) {
+/// other shares, in list order. With `remote` ghosts (other ranks' particles, whose
+/// owners are not among the `n`) the shares go to slots after `rev_start[n]`, which no
+/// particle gathers: a remote ghost's share is its own rank's to compute.
+fn reverse_lists(
+    pairs: &[[u32; 2]],
+    n: usize,
+    owner: &[u32],
+    remote: bool,
+) -> (Vec<u32>, Vec<u32>, Vec<u32>) {
+    // the second bodies' lists, and after them (index n) the never-gathered sink of
+    // the remote ghosts' shares
     let target = |j: u32| -> usize {
         let j = j as usize;
         if j < n {
             j
+        } else if remote {
+            n
         } else {
             owner[j - n] as usize
         }
@@ -479,7 +551,7 @@ fn reverse_lists(pairs: &[[u32; 2]], n: usize, owner: &[u32]) -> (Vec<u32>, Vec<
     let mut counts: Vec<Vec<u32>> = pairs
         .par_chunks(len)
         .map(|range| {
-            let mut c = vec![0u32; n];
+            let mut c = vec![0u32; n + 1];
             for p in range.iter().filter(|p| across(p)) {
                 c[target(p[1])] += 1;
             }
@@ -489,7 +561,7 @@ fn reverse_lists(pairs: &[[u32; 2]], n: usize, owner: &[u32]) -> (Vec<u32>, Vec<
     // rev_start, and counts[r][j] turned into the first slot of range r in j's list
     let mut rev_start = Vec::with_capacity(n + 1);
     let mut next = 0u32;
-    for j in 0..n {
+    for j in 0..=n {
         rev_start.push(next);
         for c in counts.iter_mut() {
             let k = c[j];
@@ -497,7 +569,6 @@ fn reverse_lists(pairs: &[[u32; 2]], n: usize, owner: &[u32]) -> (Vec<u32>, Vec<
             next += k;
         }
     }
-    rev_start.push(next);
     let mut rev = vec![0u32; next as usize];
     let mut rev_pos = vec![NO_SLOT; pairs.len()];
     let slots = SlotWriter::new(&mut rev);
@@ -511,7 +582,7 @@ fn reverse_lists(pairs: &[[u32; 2]], n: usize, owner: &[u32]) -> (Vec<u32>, Vec<
                 if across(p) {
                     let slot = &mut first[target(p[1])];
                     // SAFETY: the slots first[j]..(first[j] + count) of range r are its own
-                    // (see `SlotWriter`) and lie below rev_start[n] = rev.len()
+                    // (see `SlotWriter`) and lie below rev.len()
                     unsafe { slots.put(*slot as usize, (r * len + q) as u32) };
                     *slot_of = *slot;
                     *slot += 1;
@@ -740,7 +811,7 @@ mod tests {
                 .num_threads(threads)
                 .build()
                 .unwrap();
-            let (start, rev, pos) = pool.install(|| reverse_lists(&pairs, n, &[]));
+            let (start, rev, pos) = pool.install(|| reverse_lists(&pairs, n, &[], false));
             for (j, want) in expected.iter().enumerate() {
                 let got = &rev[start[j] as usize..start[j + 1] as usize];
                 assert_eq!(got, &want[..], "particle {j}, {threads} threads");

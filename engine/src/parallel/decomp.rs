@@ -354,6 +354,7 @@ impl Ghosts {
             material: order.iter().map(|&o| p.material[o as usize]).collect(),
             temperature: Vec::new(),
             owner: order,
+            remote: true,
         };
         g.refresh(p);
         g

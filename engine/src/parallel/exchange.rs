@@ -109,7 +109,7 @@ pub struct Domain {
 }
 
 /// No particles, with the optional per-particle fields `p` has (what [`append`] extends).
-fn empty_like(p: &Particles) -> Particles {
+pub(crate) fn empty_like(p: &Particles) -> Particles {
     Particles {
         thermal: p.thermal.as_ref().map(|_| Default::default()),
         heating: p.heating.as_ref().map(|_| Vec::new()),

@@ -15,6 +15,7 @@ pub mod decomp;
 pub mod exchange;
 #[cfg(feature = "mpi")]
 pub mod mpi;
+pub mod step;
 
 /// Where this process stands among the processes of a run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

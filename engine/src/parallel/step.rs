@@ -1,0 +1,396 @@
+//! The time step on one rank of several: what [`Simulation`] does besides the step of one
+//! process when it runs on a [`Comm`] of more than one rank.
+//!
+//! - Set-up ([`Simulation::new_on`]): every rank builds the same scene; rank 0 starts
+//!   with all its particles, the others with none, and the first neighbour build shares
+//!   them out.
+//! - A neighbour build ([`Simulation::build_on`]), when any rank wants one: the particles
+//!   that left the domain dropped, the slabs cut by the particle count of all ranks
+//!   ([`cut`]), the particles that changed slab sent to their new rank with their
+//!   contacts' history ([`migrate`]), the ghosts exchanged ([`Domain::build`]) and the
+//!   list built over this rank's particles and the ghosts
+//!   ([`NeighborList::build_remote`]).
+//! - Every step: the ghosts refreshed from their owners before the force pass (and, with
+//!   surface heating, their end-of-step velocities before the heat pass). A pair across a
+//!   cut is evaluated by both of its ranks, each keeping its own particle's force, torque
+//!   and heat; nothing is sent back. Each rank computes its own particles' wall contacts
+//!   against the replicated meshes; what they gave the triangles in the step is summed
+//!   over the ranks in rank order, so every rank holds the same wall field.
+//! - Errors: a rank that fails tells the others at the next check of the step, and all
+//!   of them stop there with the failing rank's message.
+//!
+//! With one rank ([`super::comm::Single`]) none of this runs.
+
+use super::comm::{all_f64, any, Comm};
+use super::decomp::DecompError;
+use super::exchange::{cut, empty_like, gather, migrate, Domain};
+use crate::contact::history::{ContactHistory, HistoryMismatch};
+use crate::error::{Error, Result};
+use crate::heat::HeatTally;
+use crate::neighbor::ghost::Grid;
+use crate::neighbor::{spatial_order, Across, NeighborList};
+use crate::setup::Scene;
+use crate::sim::{Removed, SimState, Simulation};
+use std::collections::HashMap;
+use std::time::Instant;
+
+/// Why a run cannot go on across ranks.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum AcrossError {
+    /// The case asks for an effect that the step across ranks does not carry yet.
+    #[error("the case uses {what}, which runs on one rank only: run it without mpirun, or with `mpirun -np 1`")]
+    Unsupported {
+        /// The effect, as the case names it.
+        what: &'static str,
+    },
+    /// The domain cannot be cut into the ranks.
+    #[error(transparent)]
+    Decomp(#[from] DecompError),
+    /// The contact history sent with migrating particles does not fit the contact laws
+    /// (a rank of another run, or a damaged message).
+    #[error("the contact history received from another rank does not fit the case: {0}")]
+    History(HistoryMismatch),
+}
+
+impl Simulation {
+    /// [`Simulation::new`] on this rank of `c`: every rank calls it with the same scene;
+    /// on one rank it is [`Simulation::new`]. Effects that do not run across ranks yet
+    /// (periodic axes, resolved breakage or fragmentation, attrition, powder compaction, a
+    /// sub-stepped thermal update) are refused with [`AcrossError::Unsupported`], as is a
+    /// domain that cannot be cut into the ranks.
+    pub fn new_on(c: &dyn Comm, scene: &Scene) -> Result<Simulation> {
+        if c.ranks().size == 1 {
+            return Ok(Simulation::new(scene));
+        }
+        let particles = if c.ranks().rank == 0 {
+            scene.particles.clone()
+        } else {
+            empty_like(&scene.particles)
+        };
+        let mut sim = Simulation::set_up(scene, particles);
+        // the cell of the grid from the largest radius of all (rank 0's particles)
+        sim.cell = super::comm::max(c, sim.cell);
+        sim.refuse_across()?;
+        sim.build_on(c, false)?;
+        Ok(sim)
+    }
+
+    /// The effects that run on one rank only, refused on several.
+    fn refuse_across(&self) -> std::result::Result<(), AcrossError> {
+        let what = if self.periodic.is_on() {
+            Some("simulation.periodic")
+        } else if self.fragmentation.is_some() {
+            Some("normal = \"hertz/fragmentation/bruchmueller\"")
+        } else if self.attrition.is_some() {
+            Some("tangential = \"history/attrition\"")
+        } else if self.ctx.powder.is_some() {
+            Some("tangential = \"history/powder\"")
+        } else if self.thermal_substeps > 1 {
+            Some("a thermal update sub-stepped within the time step (heat transfer faster than the time step)")
+        } else {
+            None
+        };
+        match what {
+            Some(what) => Err(AcrossError::Unsupported { what }),
+            None => Ok(()),
+        }
+    }
+
+    /// A neighbour build on this rank of `c`: [`Simulation::rebuild`] on one rank (with the
+    /// replacement of broken particles if `replace`); on several, the build of the module
+    /// documentation (drop, cut, migrate, ghosts, list).
+    pub(crate) fn build_on(&mut self, c: &dyn Comm, replace: bool) -> Result<()> {
+        if c.ranks().size == 1 {
+            self.build(replace);
+            return Ok(());
+        }
+        self.build_across(c).map_err(Error::from)
+    }
+
+    fn build_across(&mut self, c: &dyn Comm) -> std::result::Result<(), AcrossError> {
+        let t0 = Instant::now();
+        self.retire_leavers();
+        // the live contacts by ids, taken before the particles move
+        let ids = &self.particles.id;
+        let hist = ContactHistory {
+            pairs: self.pp.export(&self.nl, ids),
+            walls: self.wall.export(ids),
+        };
+        // the particles still in the domain, and where each was (for the wall stage's
+        // record of the step's contacts)
+        let p = &mut self.particles;
+        let kept: Vec<u32> = (0..p.len() as u32)
+            .filter(|&k| p.radius[k as usize] > 0.0)
+            .collect();
+        let was: HashMap<u64, u32> = kept.iter().map(|&k| (p.id[k as usize], k)).collect();
+        p.permute(&kept);
+        let keep = vec![true; p.len()];
+        let (lo, hi) = (self.domain_min, self.domain_max);
+        let slabs = cut(c, &p.x, &keep, &lo, &hi, self.cell)?;
+        let hist = migrate(c, &slabs, p, &hist);
+        // this rank's particles in spatial order
+        let order = spatial_order(&p.x, &p.id, &vec![true; p.len()], &lo, self.cell);
+        p.permute(&order);
+        let from: Vec<u32> =
+            p.id.iter()
+                .map(|id| was.get(id).copied().unwrap_or(u32::MAX))
+                .collect();
+        self.wall.permute(&from);
+        self.pp.import(&hist.pairs).map_err(AcrossError::History)?;
+        self.wall
+            .import(&hist.walls)
+            .map_err(AcrossError::History)?;
+        let d = Domain::build(c, slabs, &self.particles);
+        let builds = self.nl.builds;
+        let grid = Grid {
+            origin: &lo,
+            h: self.cell,
+            skin: self.skin,
+        };
+        let across = Across {
+            slabs: &d.slabs,
+            rank: c.ranks().rank,
+            remote: &d.remote,
+        };
+        let p = &self.particles;
+        self.nl =
+            NeighborList::build_remote(&p.x, &p.radius, &grid, &self.meshes, self.time, &across);
+        self.nl.builds = builds + 1;
+        // the pairs' states by ids, the ghosts' ids after the rank's own
+        let mut all_ids = p.id.clone();
+        all_ids.extend_from_slice(&self.nl.ghosts.id);
+        self.pp.restore(&self.nl, &all_ids);
+        self.wall.restore(&self.particles.id);
+        self.across = Some(d);
+        self.retired = 0;
+        self.times.neighbor += t0.elapsed();
+        Ok(())
+    }
+
+    /// Whether `mine` holds on any rank (`mine` itself on one).
+    pub(crate) fn any_rank(&self, c: &dyn Comm, mine: bool) -> bool {
+        if self.across.is_none() {
+            return mine;
+        }
+        any(c, mine)
+    }
+
+    /// `r` on one rank; on several, an error on any rank is an error on all: the failing
+    /// rank's own, the others the message of the first failing rank.
+    pub(crate) fn agree(&self, c: &dyn Comm, r: Result<()>) -> Result<()> {
+        if self.across.is_none() {
+            return r;
+        }
+        let text = match &r {
+            Ok(()) => String::new(),
+            Err(Error::Stopped { message, .. }) => message.clone(),
+            Err(e) => e.to_string(),
+        };
+        let all = c.all_gather(text.into_bytes());
+        r?;
+        match all.iter().enumerate().find(|(_, m)| !m.is_empty()) {
+            None => Ok(()),
+            Some((rank, m)) => {
+                Err(self.stopped(format!("{} (on rank {rank})", String::from_utf8_lossy(m))))
+            }
+        }
+    }
+
+    /// The walls' side of the step's heat on this rank's contacts, the triangles'
+    /// accumulators of the step then summed over the ranks (what each rank added, in rank
+    /// order, onto the field all ranks share), then the walls' temperature update
+    /// (unless `update` is false: sub-stepped).
+    pub(crate) fn wall_side_across(&mut self, c: &dyn Comm, update: bool) {
+        let before = self.wall_fields();
+        self.wall
+            .wall_side(&self.ctx, &mut self.meshes, &mut self.tally);
+        let after = self.wall_fields();
+        let added: Vec<f64> = after.iter().zip(&before).map(|(a, b)| a - b).collect();
+        let ranks = all_f64(c, &added);
+        let mut sum = before;
+        for r in &ranks {
+            for (s, a) in sum.iter_mut().zip(r) {
+                *s += a;
+            }
+        }
+        self.set_wall_fields(&sum);
+        if update {
+            let dt = self.ctx.dt;
+            for m in self.meshes.iter_mut() {
+                m.update_temperature(dt);
+            }
+        }
+    }
+
+    /// The walls' accumulators, mesh by mesh: per triangle the heat received per mode,
+    /// conducted, received in the step and since the last frame.
+    fn wall_fields(&self) -> Vec<f64> {
+        let mut v = Vec::new();
+        for t in self.meshes.iter().filter_map(|m| m.thermal.as_ref()) {
+            v.extend(t.heat_received.iter().flatten());
+            v.extend_from_slice(&t.conduction);
+            v.extend_from_slice(&t.step_in);
+            v.extend_from_slice(&t.since_frame);
+            v.extend_from_slice(&t.temperature);
+            v.extend_from_slice(&t.vertex_temperature);
+            v.push(t.outside_heat);
+        }
+        v
+    }
+
+    /// The accumulators of [`Simulation::wall_fields`] set from `v`.
+    fn set_wall_fields(&mut self, v: &[f64]) {
+        let mut at = 0;
+        let mut next = |n: usize| {
+            let s = &v[at..at + n];
+            at += n;
+            s
+        };
+        for t in self.meshes.iter_mut().filter_map(|m| m.thermal.as_mut()) {
+            let nt = t.conduction.len();
+            for (h, s) in t.heat_received.iter_mut().zip(next(3 * nt).chunks_exact(3)) {
+                h.copy_from_slice(s);
+            }
+            t.conduction.copy_from_slice(next(nt));
+            t.step_in.copy_from_slice(next(nt));
+            t.since_frame.copy_from_slice(next(nt));
+            t.temperature.copy_from_slice(next(nt));
+            let nv = t.vertex_temperature.len();
+            t.vertex_temperature.copy_from_slice(next(nv));
+            t.outside_heat = next(1)[0];
+        }
+    }
+
+    /// The loads on the meshes of the recorded step summed over the ranks (in rank
+    /// order), the same on every rank.
+    pub(crate) fn sum_loads(&mut self, c: &dyn Comm) {
+        if self.across.is_none() {
+            return;
+        }
+        let mut mine = Vec::new();
+        for l in &self.loads.meshes {
+            mine.extend_from_slice(l.force.as_slice());
+            mine.extend([l.torque, l.power]);
+            mine.extend_from_slice(&l.triangle);
+        }
+        let ranks = all_f64(c, &mine);
+        let mut sum = vec![0.0; mine.len()];
+        for r in &ranks {
+            for (s, a) in sum.iter_mut().zip(r) {
+                *s += a;
+            }
+        }
+        let mut at = 0;
+        for l in &mut self.loads.meshes {
+            l.force = crate::laws::V3::new(sum[at], sum[at + 1], sum[at + 2]);
+            (l.torque, l.power) = (sum[at + 3], sum[at + 4]);
+            at += 5;
+            let nt = l.triangle.len();
+            l.triangle.copy_from_slice(&sum[at..at + nt]);
+            at += nt;
+        }
+    }
+
+    /// [`Simulation::drop_retired`] on this rank of `c`: a build on all ranks if any rank
+    /// holds a particle that left the domain.
+    pub fn drop_retired_on(&mut self, c: &dyn Comm) -> Result<()> {
+        if self.any_rank(c, self.retired > 0) {
+            self.build_on(c, true)?;
+        }
+        Ok(())
+    }
+
+    /// A status quantity ([`Simulation::quantity`]) of the whole run, on every rank:
+    /// sums over the particles and the contacts added over the ranks, the largest
+    /// temperature of all, the mean over all particles; the time, the step and the walls'
+    /// quantities (the same on every rank) as they are.
+    pub fn quantity_on(&self, c: &dyn Comm, name: &str) -> Option<f64> {
+        // unknown, or without heat transfer, on every rank alike
+        let mine = self.quantity(name)?;
+        let local = matches!(name, "time" | "step" | "wall_heat") || name.starts_with("mesh:");
+        if self.across.is_none() || local {
+            return Some(mine);
+        }
+        let th = self.particles.thermal.as_ref();
+        let (v, n) = match name {
+            "mean_temperature" => {
+                let t = th.map(|t| &t.temperature);
+                (
+                    t.map_or(0.0, |t| t.iter().sum()),
+                    self.particles.len() as f64,
+                )
+            }
+            _ => (mine, 0.0),
+        };
+        let all = all_f64(c, &[v, n]);
+        Some(match name {
+            "max_temperature" => all.iter().map(|r| r[0]).fold(f64::NEG_INFINITY, f64::max),
+            "mean_temperature" => {
+                let n: f64 = all.iter().map(|r| r[1]).sum();
+                if n == 0.0 {
+                    f64::NAN
+                } else {
+                    all.iter().map(|r| r[0]).sum::<f64>() / n
+                }
+            }
+            _ => all.iter().map(|r| r[0]).sum(),
+        })
+    }
+
+    /// The whole state on rank 0 (`None` on the others): every rank's particles and
+    /// contacts, the removed particles of all ranks (by step, then id), the tallies summed
+    /// over the ranks. A checkpoint of it continues on any number of ranks
+    /// ([`Simulation::from_state_on`]). On one rank it is [`Simulation::state`].
+    pub fn state_on(&self, c: &dyn Comm) -> Option<SimState> {
+        let mut st = self.state();
+        if self.across.is_none() {
+            return Some(st);
+        }
+        let whole = gather(c, &st.particles, &st.contacts);
+        let removed = c.all_gather(postcard::to_stdvec(&st.removed).expect("plain numbers"));
+        let sums = all_f64(c, &totals(&st));
+        let (p, h) = whole?;
+        st.particles = p;
+        st.contacts = h;
+        st.x_build = st.particles.x.clone();
+        let mut all: Vec<Removed> = removed
+            .iter()
+            .flat_map(|b| postcard::from_bytes::<Vec<Removed>>(b).expect("sent by a rank"))
+            .collect();
+        all.sort_by_key(|r| (r.step, r.id));
+        st.removed = all;
+        let mut sum = vec![0.0; sums[0].len()];
+        for r in &sums {
+            for (s, a) in sum.iter_mut().zip(r) {
+                *s += a;
+            }
+        }
+        set_totals(&mut st, &sum);
+        Some(st)
+    }
+}
+
+/// The running totals of a state that are sums over particles and contacts.
+fn totals(st: &SimState) -> Vec<f64> {
+    let t = &st.tally;
+    let mut v = Vec::new();
+    v.extend_from_slice(&t.particle_columns);
+    v.extend_from_slice(&t.wall_modes);
+    v.push(t.wall_conduction_to_particles);
+    v.extend_from_slice(&t.rolling);
+    v.extend([st.stiffness_work, st.rolling_dissipation]);
+    v.extend([st.attrition_removed, st.attrition_energy]);
+    v
+}
+
+/// The totals of [`totals`] set from `v`.
+fn set_totals(st: &mut SimState, v: &[f64]) {
+    let mut t = HeatTally::default();
+    t.particle_columns.copy_from_slice(&v[0..6]);
+    t.wall_modes.copy_from_slice(&v[6..9]);
+    t.wall_conduction_to_particles = v[9];
+    t.rolling.copy_from_slice(&v[10..13]);
+    st.tally = t;
+    (st.stiffness_work, st.rolling_dissipation) = (v[13], v[14]);
+    (st.attrition_removed, st.attrition_energy) = (v[15], v[16]);
+}

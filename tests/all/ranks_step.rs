@@ -1,0 +1,164 @@
+//! The time step across ranks inside one process (ranks as threads, `Local`):
+//! three_particles and drum_short cut short on 1, 2 and 3 ranks against the single
+//! process (`Simulation::advance`): every particle's state gathered on rank 0, the walls'
+//! temperature field (the same on every rank) and the status sums.
+
+use crate::common::*;
+use thermogran::parallel::comm::{Comm, Local};
+use thermogran::sim::{SimState, Simulation};
+
+/// Per particle (sorted by id): id, position, velocity, angular velocity, temperature.
+type Bodies = Vec<(u64, [f64; 10])>;
+
+fn bodies(st: &SimState) -> Bodies {
+    let p = &st.particles;
+    let mut b: Bodies = (0..p.len())
+        .map(|k| {
+            let t = p.thermal.as_ref().map_or(0.0, |t| t.temperature[k]);
+            let (x, v, w) = (p.x[k], p.v[k], p.omega[k]);
+            (p.id[k], [x.x, x.y, x.z, v.x, v.y, v.z, w.x, w.y, w.z, t])
+        })
+        .collect();
+    b.sort_by_key(|e| e.0);
+    b
+}
+
+/// What a run gives: the particles, the walls' temperatures (every rank's), the status
+/// quantities `names` after the last stretch, and the largest imbalance of the ranks'
+/// counts over the run.
+struct Outcome {
+    bodies: Bodies,
+    walls: Vec<Vec<f64>>,
+    status: Vec<f64>,
+}
+
+const STATUS: [&str; 6] = [
+    "particles",
+    "wall_contacts",
+    "kinetic_energy",
+    "heat_generated",
+    "heat_to_walls",
+    "wall_heat",
+];
+
+fn wall_temperatures(sim: &Simulation) -> Vec<f64> {
+    sim.meshes()
+        .iter()
+        .filter_map(|m| m.thermal.as_ref())
+        .flat_map(|t| t.temperature.iter().copied())
+        .collect()
+}
+
+/// `stretches` calls of `advance_on(steps)` on `size` ranks.
+fn on_ranks(text: &str, name: &str, size: usize, stretches: usize, steps: u64) -> Outcome {
+    let scene = scene_in(&scratch(name), text);
+    let got = Local::run(size, |c| {
+        let mut sim = Simulation::new_on(c, &scene).unwrap();
+        for _ in 0..stretches {
+            sim.advance_on(c, steps).unwrap();
+        }
+        sim.drop_retired_on(c).unwrap();
+        let status: Vec<f64> = STATUS
+            .iter()
+            .map(|q| sim.quantity_on(c, q).unwrap())
+            .collect();
+        let st = sim.state_on(c);
+        assert_eq!(st.is_some(), c.ranks().rank == 0);
+        (st, wall_temperatures(&sim), status)
+    });
+    Outcome {
+        bodies: bodies(got[0].0.as_ref().unwrap()),
+        walls: got.iter().map(|g| g.1.clone()).collect(),
+        status: got[0].2.clone(),
+    }
+}
+
+fn single(text: &str, name: &str, stretches: usize, steps: u64) -> Outcome {
+    let mut sim = sim_in(&scratch(name), text);
+    for _ in 0..stretches {
+        sim.advance(steps).unwrap();
+    }
+    sim.drop_retired();
+    let status = STATUS.iter().map(|q| sim.quantity(q).unwrap()).collect();
+    Outcome {
+        bodies: bodies(&sim.state()),
+        walls: vec![wall_temperatures(&sim)],
+        status,
+    }
+}
+
+/// The largest difference of the ranks' run from the single process's, relative to
+/// `scale` per column (position: the largest radius; velocities: the largest speed ...).
+fn worst(a: &Bodies, b: &Bodies) -> [f64; 4] {
+    assert_eq!(a.len(), b.len(), "the same particles");
+    let scale = |k: usize| {
+        b.iter()
+            .map(|e| e.1[k].abs())
+            .fold(f64::MIN_POSITIVE, f64::max)
+    };
+    let col = [(0..3), (3..6), (6..9), (9..10)];
+    let mut out = [0.0; 4];
+    for (c, r) in col.iter().enumerate() {
+        let s = r.clone().map(scale).fold(f64::MIN_POSITIVE, f64::max);
+        for (x, y) in a.iter().zip(b) {
+            assert_eq!(x.0, y.0, "the same ids");
+            for k in r.clone() {
+                out[c] = f64::max(out[c], (x.1[k] - y.1[k]).abs() / s);
+            }
+        }
+    }
+    out
+}
+
+fn compare(text: &str, name: &str, stretches: usize, steps: u64, tol: f64) {
+    let base = single(text, &format!("{name}-single"), stretches, steps);
+    for size in 1..=3 {
+        let got = on_ranks(text, &format!("{name}-{size}"), size, stretches, steps);
+        let w = worst(&got.bodies, &base.bodies);
+        // the run is one of contacts: pairs (across the cuts too) and walls
+        assert!(
+            base.status[1] > 10.0 || !name.contains("drum"),
+            "{name}: {:?}",
+            base.status
+        );
+        eprintln!("{name}, {size} ranks: largest relative difference x, v, ω, T: {w:?}");
+        if size == 1 {
+            // one rank is the single process itself: bitwise
+            assert_eq!(got.bodies, base.bodies, "{name}, 1 rank");
+            assert_eq!(got.status, base.status, "{name}, 1 rank");
+        }
+        assert!(w.iter().all(|&d| d <= tol), "{name}, {size} ranks: {w:?}");
+        // the walls' field is the same on every rank, and the single process's
+        for (r, t) in got.walls.iter().enumerate() {
+            assert_eq!(t, &got.walls[0], "{name}: rank {r}'s wall field");
+            for (a, b) in t.iter().zip(&base.walls[0]) {
+                assert!((a - b).abs() <= tol * b.abs(), "{name}, wall {a} vs {b}");
+            }
+        }
+        for (q, (a, b)) in STATUS.iter().zip(got.status.iter().zip(&base.status)) {
+            let d = (a - b).abs() / b.abs().max(f64::MIN_POSITIVE);
+            assert!(d <= tol || a == b, "{name}, {size} ranks, {q}: {a} vs {b}");
+        }
+    }
+}
+
+/// The three spheres collide across the cut between the ranks' slabs (the first pair
+/// meets at x = 0, the third sphere follows): a pair across a cut is evaluated on both
+/// ranks with its bodies in opposite roles, and each rank sums its particle's forces in
+/// its own order, so the result is the single process's to rounding (relative 1e-9, of
+/// which a smooth three-body collision uses a few ulps).
+#[test]
+fn three_particles_on_1_2_3_local_ranks_give_the_single_process_results() {
+    let text = std::fs::read_to_string("cases/three_particles.toml").unwrap();
+    compare(&text, "ranks-step-three", 6, 1000, 1e-9);
+}
+
+/// drum_short until its 1,000 spheres have landed on the turning drum (surface heating
+/// into the tracked wall): the same physics as the single process; rounding differences
+/// (force sums in another order) grow in a dense bed, so the check is to a relative 1e-6
+/// of the largest value per quantity after this short stretch.
+#[test]
+fn drum_short_on_1_2_3_local_ranks_gives_the_single_process_results() {
+    let text = edited_case("drum_short", &[]);
+    compare(&text, "ranks-step-drum", 8, 500, 1e-6);
+}
