@@ -162,3 +162,116 @@ fn drum_short_on_1_2_3_local_ranks_gives_the_single_process_results() {
     let text = edited_case("drum_short", &[]);
     compare(&text, "ranks-step-drum", 8, 500, 1e-6);
 }
+
+/// The pair springs of a state by ids, and the largest spring.
+fn springs(st: &SimState) -> (std::collections::BTreeMap<[u64; 2], [f64; 3]>, f64) {
+    let m: std::collections::BTreeMap<[u64; 2], [f64; 3]> = st
+        .contacts
+        .pairs
+        .springs()
+        .map(|(k, s)| (k, [s.x, s.y, s.z]))
+        .collect();
+    let top = m
+        .values()
+        .flat_map(|s| s.iter().map(|v| v.abs()))
+        .fold(0.0, f64::max);
+    (m, top)
+}
+
+/// The state of drum_short after `steps` on `size` ranks, gathered on rank 0.
+fn drum_state(scene: &thermogran::setup::Scene, size: usize, steps: u64) -> SimState {
+    let got = Local::run(size, |c| {
+        let mut sim = Simulation::new_on(c, scene).unwrap();
+        sim.advance_on(c, steps).unwrap();
+        sim.drop_retired_on(c).unwrap();
+        sim.state_on(c)
+    });
+    got[0].clone().unwrap()
+}
+
+/// The state gathered from 2 and 3 ranks is that of one process: the particles in the
+/// single process's order (the spatial order of the last build, which all ranks make at the
+/// same steps) and the contacts' springs by ids, which survive the particles' migration
+/// between the slabs as the bed moves (bitwise for three_particles, to rounding for the
+/// drum's bed and for the heat totals). A checkpoint of 2 ranks then continues on 1 and on 3 ranks and ends where
+/// the uninterrupted run ends (to the same rounding).
+#[test]
+fn a_state_of_2_ranks_is_the_single_process_state_and_continues_on_1_and_3_ranks() {
+    let three = scene_in(
+        &scratch("ranks-state-three"),
+        &std::fs::read_to_string("cases/three_particles.toml").unwrap(),
+    );
+    let mut one = Simulation::new(&three);
+    one.advance(2000).unwrap();
+    for size in [2, 3] {
+        let got = Local::run(size, |c| {
+            let mut sim = Simulation::new_on(c, &three).unwrap();
+            sim.advance_on(c, 2000).unwrap();
+            sim.state_on(c)
+        });
+        let st = got[0].clone().unwrap();
+        let want = one.state();
+        assert_eq!(
+            st.particles.id, want.particles.id,
+            "{size} ranks: the order"
+        );
+        assert_eq!(bodies(&st), bodies(&want), "{size} ranks");
+        assert_eq!(st.x_build, want.x_build, "{size} ranks");
+        assert_eq!(st.contacts, want.contacts, "{size} ranks");
+        // the heat totals are each rank's running sums added at the end, not one
+        // running sum: equal to rounding
+        let (a, b) = (st.tally.particle_columns, want.tally.particle_columns);
+        for (x, y) in a.iter().zip(&b) {
+            assert!(
+                (x - y).abs() <= 1e-12 * y.abs(),
+                "{size} ranks: {a:?} vs {b:?}"
+            );
+        }
+    }
+
+    let drum = scene_in(
+        &scratch("ranks-state-drum"),
+        &edited_case("drum_short", &[]),
+    );
+    let (n, m) = (3000, 1000);
+    let mut whole = Simulation::new(&drum);
+    whole.advance(n).unwrap();
+    whole.drop_retired();
+    let (want_springs, top) = springs(&whole.state());
+    let saved = drum_state(&drum, 2, n);
+    let (got_springs, _) = springs(&saved);
+    assert!(want_springs.len() > 100, "{} springs", want_springs.len());
+    assert_eq!(
+        got_springs.keys().collect::<Vec<_>>(),
+        want_springs.keys().collect::<Vec<_>>(),
+        "the same contacts"
+    );
+    for (k, s) in &want_springs {
+        for a in 0..3 {
+            assert!(
+                (got_springs[k][a] - s[a]).abs() <= 1e-6 * top,
+                "spring {k:?}: {:?} vs {s:?}",
+                got_springs[k]
+            );
+        }
+    }
+    whole.advance(m).unwrap();
+    whole.drop_retired();
+    let end = bodies(&whole.state());
+    let mut on_one = Simulation::from_state(&drum, saved.clone()).unwrap();
+    on_one.advance(m).unwrap();
+    on_one.drop_retired();
+    let w = worst(&bodies(&on_one.state()), &end);
+    eprintln!("2 ranks then 1: {w:?}");
+    assert!(w.iter().all(|&d| d <= 1e-6), "2 ranks then 1: {w:?}");
+    let got = Local::run(3, |c| {
+        let st = (c.ranks().rank == 0).then(|| saved.clone());
+        let mut sim = Simulation::from_state_on(c, &drum, st).unwrap();
+        sim.advance_on(c, m).unwrap();
+        sim.drop_retired_on(c).unwrap();
+        sim.state_on(c)
+    });
+    let w = worst(&bodies(got[0].as_ref().unwrap()), &end);
+    eprintln!("2 ranks then 3: {w:?}");
+    assert!(w.iter().all(|&d| d <= 1e-6), "2 ranks then 3: {w:?}");
+}

@@ -46,6 +46,12 @@ pub enum AcrossError {
     /// The domain cannot be cut into the ranks.
     #[error(transparent)]
     Decomp(#[from] DecompError),
+    /// The checkpointed state does not fit the case (found by rank 0, which reads it).
+    #[error(transparent)]
+    State(crate::sim::StateMismatch),
+    /// Rank 0 could not continue from the checkpoint (what it found is its error).
+    #[error("rank 0 could not continue the run from its checkpoint")]
+    StateOnRankZero,
     /// The contact history sent with migrating particles does not fit the contact laws
     /// (a rank of another run, or a damaged message).
     #[error("the contact history received from another rank does not fit the case: {0}")]
@@ -70,6 +76,50 @@ impl Simulation {
         let mut sim = Simulation::set_up(scene, particles);
         // the cell of the grid from the largest radius of all (rank 0's particles)
         sim.cell = super::comm::max(c, sim.cell);
+        sim.refuse_across()?;
+        sim.build_on(c, false)?;
+        Ok(sim)
+    }
+
+    /// [`Simulation::from_state`] on this rank of `c`: `st` is the whole state (as
+    /// [`Simulation::state_on`] gives it, written by any number of ranks) on rank 0 and
+    /// `None` on the others; the first build shares the particles out. On one rank it is
+    /// [`Simulation::from_state`].
+    pub fn from_state_on(c: &dyn Comm, scene: &Scene, st: Option<SimState>) -> Result<Simulation> {
+        let mine = st.map(|st| Simulation::from_state(scene, st));
+        if c.ranks().size == 1 {
+            let sim = mine.expect("rank 0 holds the state");
+            return sim.map_err(|m| AcrossError::State(m).into());
+        }
+        let failed = mine.as_ref().is_some_and(|r| r.is_err());
+        if any(c, failed) {
+            return Err(match mine {
+                Some(Err(m)) => AcrossError::State(m),
+                _ => AcrossError::StateOnRankZero,
+            }
+            .into());
+        }
+        let mut sim = match mine {
+            Some(r) => r.map_err(AcrossError::State)?,
+            None => Simulation::set_up(scene, empty_like(&scene.particles)),
+        };
+        // rank 0's time, step, build count and wall fields on every rank (the last two
+        // were the same on every rank of the run that wrote the state)
+        let mut head = vec![sim.time, sim.step as f64, sim.nl.builds as f64, sim.cell];
+        head.extend(sim.wall_fields());
+        let head = &all_f64(c, &head)[0];
+        (sim.time, sim.step, sim.nl.builds) = (head[0], head[1] as u64, head[2] as u64);
+        sim.cell = head[3];
+        sim.set_wall_fields(&head[4..]);
+        let removed: Vec<bool> = sim.meshes.iter().map(|m| m.removed).collect();
+        let removed = all_f64(
+            c,
+            &removed.iter().map(|&r| r as u8 as f64).collect::<Vec<_>>(),
+        );
+        for (m, r) in sim.meshes.iter_mut().zip(&removed[0]) {
+            m.removed = *r != 0.0;
+        }
+        sim.update_meshes();
         sim.refuse_across()?;
         sim.build_on(c, false)?;
         Ok(sim)
@@ -347,12 +397,31 @@ impl Simulation {
             return Some(st);
         }
         let whole = gather(c, &st.particles, &st.contacts);
+        // the positions of the last build, in the gathered order (rank order)
+        let x_build: Vec<f64> = st.x_build.iter().flat_map(|x| x.iter().copied()).collect();
+        let x_build = all_f64(c, &x_build);
         let removed = c.all_gather(postcard::to_stdvec(&st.removed).expect("plain numbers"));
         let sums = all_f64(c, &totals(&st));
-        let (p, h) = whole?;
+        let (mut p, h) = whole?;
+        let mut xb: Vec<crate::laws::V3> = x_build
+            .iter()
+            .flat_map(|r| r.chunks_exact(3).map(crate::laws::V3::from_column_slice))
+            .collect();
+        // the order of one process: the spatial order of the last build (all ranks build
+        // at the same steps), so that the list a restart builds from `x_build` is the one
+        // of the run
+        let order = spatial_order(
+            &xb,
+            &p.id,
+            &vec![true; p.len()],
+            &self.domain_min,
+            self.cell,
+        );
+        p.permute(&order);
+        xb = order.iter().map(|&k| xb[k as usize]).collect();
         st.particles = p;
         st.contacts = h;
-        st.x_build = st.particles.x.clone();
+        st.x_build = xb;
         let mut all: Vec<Removed> = removed
             .iter()
             .flat_map(|b| postcard::from_bytes::<Vec<Removed>>(b).expect("sent by a rank"))
