@@ -29,7 +29,7 @@ use crate::laws::conduction::{conductance, overlap_circle_sq_spheres, overlap_ci
 use crate::mesh::wall::WallMesh;
 use crate::neighbor::ghost::body;
 use crate::neighbor::NeighborList;
-use crate::particles::Particles;
+use crate::particles::{ParticleThermal, Particles};
 
 /// A body of the thermal network.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -136,11 +136,37 @@ impl Network {
     ) -> Result<u32, Fault> {
         let dt = ctx.dt;
         let n = p.len();
-        let Some(th) = p.thermal.as_mut() else {
+        let Some(th) = p.thermal.as_ref() else {
             return Ok(1);
         };
-        // the nodes: particles, then the triangles (or vertices) of the meshes with a
-        // temperature
+        self.gather_nodes(th, meshes);
+        self.pair_links(p, nl, ctx);
+        self.wall_links(p, meshes, nl, ctx);
+        self.in_plane_links(meshes);
+        let k = self.substep_count(dt, k_min, n, meshes)?;
+        let into_wall_start = self.take_out_start_conduction(dt);
+        self.run_substeps(k, dt, meshes.len());
+        if let Some(th) = p.thermal.as_mut() {
+            self.write_back(th, meshes, tally, into_wall_start);
+        }
+        if let Some(node) = (0..self.temp.len()).find(|&k| !self.temp[k].is_finite()) {
+            return Err(Fault {
+                body: self.body(node, n, meshes),
+                capacity: 1.0 / self.inv_c[node],
+                conductance: self.g[node],
+                substeps: k as f64,
+                non_finite: true,
+            });
+        }
+        Ok(k)
+    }
+
+    /// The nodes of the network: the particles, then the triangles (or, with in-plane
+    /// conduction, the vertices) of every mesh with a temperature, each with its
+    /// temperature, `1/C` (0 where the temperature is held) and the step's heat other than
+    /// contact conduction still to come (`rest`); also the tracked walls' exchange with the
+    /// outside.
+    fn gather_nodes(&mut self, th: &ParticleThermal, meshes: &[WallMesh]) {
         self.temp.clear();
         self.inv_c.clear();
         self.rest.clear();
@@ -194,8 +220,11 @@ impl Network {
                 }
             }
         }
-        let nodes = self.temp.len();
-        // the contacts of the step, as the contact stages found them
+    }
+
+    /// The particle–particle contacts of the step, as the contact stages found them, each
+    /// with its conductance `h_c` at the step's positions; a ghost's link joins its owner.
+    fn pair_links(&mut self, p: &Particles, nl: &NeighborList, ctx: &StepCtx) {
         self.links.clear();
         let g = &nl.ghosts;
         for &[i, j] in &nl.pairs {
@@ -216,8 +245,14 @@ impl Network {
             }
         }
         self.pp_end = self.links.len();
+    }
+
+    /// The particle–triangle contacts of the step with a mesh that has a temperature,
+    /// found again from each particle's listed candidate triangles, each with its
+    /// conductance `h_c` and the wall nodes it exchanges with.
+    fn wall_links(&mut self, p: &Particles, meshes: &[WallMesh], nl: &NeighborList, ctx: &StepCtx) {
         self.walls.clear();
-        for i in 0..n {
+        for i in 0..p.len() {
             let list = nl.walls_of(i);
             let ri = p.radius[i];
             if list.is_empty() || ri <= 0.0 {
@@ -263,6 +298,10 @@ impl Network {
                 }
             }
         }
+    }
+
+    /// The tracked walls' in-plane links, after the particle–particle ones in `links`.
+    fn in_plane_links(&mut self, meshes: &[WallMesh]) {
         for (m, mesh) in meshes.iter().enumerate() {
             let (Some((off, _)), Some(tr)) = (
                 self.offset[m],
@@ -277,9 +316,21 @@ impl Network {
                     .map(|&(a, b, g)| (off as u32 + a, off as u32 + b, g)),
             );
         }
-        // the sub-step count: every body stable (Gershgorin rows: a link by its
-        // magnitude; a particle's link to a vertex mean counts h for the particle and
-        // h/3 for each vertex)
+    }
+
+    /// The sub-step count `k`: the first that makes every body stable,
+    /// `dt/k · Σ|G| / C <` [`STABLE_RATIO`] (Gershgorin rows: a link by its magnitude; a
+    /// particle's link to a vertex mean counts `h` for the particle and `h/3` for each
+    /// vertex), at least `k_min`; a fault naming the body when it exceeds
+    /// [`MAX_SUBSTEPS`]. Leaves each node's `Σ|G|` in `g`.
+    fn substep_count(
+        &mut self,
+        dt: f64,
+        k_min: u32,
+        n: usize,
+        meshes: &[WallMesh],
+    ) -> Result<u32, Fault> {
+        let nodes = self.temp.len();
         self.g.clear();
         self.g.resize(nodes, 0.0);
         for &(a, b, h) in &self.links {
@@ -323,15 +374,20 @@ impl Network {
                 non_finite: false,
             });
         }
-        let k = k as u32;
-        // the contact conduction the stages added (start temperatures) taken out again
+        Ok(k as u32)
+    }
+
+    /// The contact conduction the stages added at the start temperatures,
+    /// `h_c (T_b − T_a) dt`, taken out of `rest` again (the particle–particle links and
+    /// the particle–wall contacts, whose heat into the wall is kept in `into_wall`);
+    /// returns the total heat the walls had received that way (J).
+    fn take_out_start_conduction(&mut self, dt: f64) -> f64 {
         let t = &self.temp;
         for &(a, b, h) in &self.links[..self.pp_end] {
             let q = h * (t[b as usize] - t[a as usize]) * dt;
             self.rest[a as usize] -= q;
             self.rest[b as usize] += q;
         }
-        // ... and the wall's side of it, to be replaced by what the sub-steps exchange
         self.into_wall.clear();
         for w in &self.walls {
             let q = w.h * (w.wall_t(t) - t[w.particle as usize]) * dt;
@@ -339,14 +395,22 @@ impl Network {
             w.add(&mut self.rest, q);
             self.into_wall.push(-q);
         }
-        let into_wall_start: f64 = self.into_wall.iter().sum();
+        self.into_wall.iter().sum()
+    }
+
+    /// `k` explicit sub-steps of `h = dt/k`: per node
+    /// `T += (rest/k + h Σ G (T_other − T)) / C`, each exchange added to one body and
+    /// taken from the other; the heat into each wall contact (`wall_after`) and to the
+    /// outside per mesh (`lost`) summed over the sub-steps.
+    fn run_substeps(&mut self, k: u32, dt: f64, n_meshes: usize) {
+        let nodes = self.temp.len();
         let hs = dt / k as f64;
         let share = 1.0 / k as f64;
         self.flow.resize(nodes, 0.0);
         self.wall_after.clear();
         self.wall_after.resize(self.walls.len(), 0.0);
         self.lost.clear();
-        self.lost.resize(meshes.len(), 0.0);
+        self.lost.resize(n_meshes, 0.0);
         for _ in 0..k {
             self.flow.iter_mut().for_each(|f| *f = 0.0);
             let t = &self.temp;
@@ -373,7 +437,20 @@ impl Network {
                 }
             }
         }
-        // back into the bodies; the walls' records get the heat actually exchanged
+    }
+
+    /// The temperatures back into the bodies (a vertex-based wall's triangles as the
+    /// means of their vertices), the step's accumulators cleared; the walls' conduction
+    /// records and the tally get the heat actually exchanged in the sub-steps in place of
+    /// what the contact stages recorded.
+    fn write_back(
+        &self,
+        th: &mut ParticleThermal,
+        meshes: &mut [WallMesh],
+        tally: &mut HeatTally,
+        into_wall_start: f64,
+    ) {
+        let n = th.temperature.len();
         th.temperature.copy_from_slice(&self.temp[..n]);
         th.dq.iter_mut().for_each(|q| *q = 0.0);
         th.conductance.iter_mut().for_each(|g| *g = 0.0);
@@ -405,16 +482,6 @@ impl Network {
             }
             wt.step_in.iter_mut().for_each(|q| *q = 0.0);
         }
-        if let Some(node) = (0..nodes).find(|&k| !self.temp[k].is_finite()) {
-            return Err(Fault {
-                body: self.body(node, n, meshes),
-                capacity: 1.0 / self.inv_c[node],
-                conductance: self.g[node],
-                substeps: k as f64,
-                non_finite: true,
-            });
-        }
-        Ok(k)
     }
 
     fn body(&self, node: usize, n: usize, meshes: &[WallMesh]) -> Body {
