@@ -257,151 +257,212 @@ pub struct Inputs<'a> {
     pub overlap: &'a dyn Fn(bool, &PairCoeff, f64, f64) -> f64,
 }
 
-/// The thermal limits of a scene (see the module comment).
-pub fn predict(s: &Inputs) -> ThermalLimits {
-    let nm = s.names.len();
-    let (rmin, rmax, count) = (&s.sizes.rmin, &s.sizes.rmax, &s.sizes.count);
-    let radii = |m: usize| [rmin[m], rmax[m]];
-    let mass = |m: usize, r: f64| s.density[m] * 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
-    // conductance of a wall contact of a particle (material a, radius r) with material w
-    let wall_h = |a: usize, r: f64, w: usize| -> f64 {
-        let Some(pc) = &s.pairs[a * nm + w] else {
+impl Inputs<'_> {
+    /// The radius bounds of the particles of material `m` (m).
+    fn radii(&self, m: usize) -> [f64; 2] {
+        [self.sizes.rmin[m], self.sizes.rmax[m]]
+    }
+
+    /// The mass of a sphere of material `m` and radius `r` (kg).
+    fn mass(&self, m: usize, r: f64) -> f64 {
+        self.density[m] * 4.0 / 3.0 * std::f64::consts::PI * r * r * r
+    }
+
+    /// The coefficients of the material pair (a, b), if an `[[interaction]]` gives them.
+    fn pair(&self, a: usize, b: usize) -> Option<&PairCoeff> {
+        self.pairs[a * self.names.len() + b].as_ref()
+    }
+
+    /// The conductance of a wall contact of a particle (material `a`, radius `r`) with a
+    /// wall of material `w` at its largest impact overlap, at most `r/2` (W/K); 0 without
+    /// an interaction.
+    fn wall_h(&self, a: usize, r: f64, w: usize) -> f64 {
+        let Some(pc) = self.pair(a, w) else {
             return 0.0;
         };
-        let d = (s.overlap)(false, pc, mass(a, r), r).min(0.5 * r);
+        let d = (self.overlap)(false, pc, self.mass(a, r), r).min(0.5 * r);
         conductance(pc.lambda_eff, overlap_circle_sq_wall(r, d))
-    };
-    let thermal_walls: Vec<&WallMesh> = s.meshes.iter().filter(|m| m.thermal.is_some()).collect();
-    let mut particle: Option<ParticleLimit> = None;
-    for a in (0..nm).filter(|&a| count[a] > 0) {
-        for r in radii(a) {
-            let mut best = (0.0, 0u32, 0.0);
-            for b in (0..nm).filter(|&b| count[b] > usize::from(a == b)) {
-                let Some(pc) = &s.pairs[a * nm + b] else {
-                    continue;
-                };
-                for rb in radii(b) {
-                    let sin = rb / (r + rb);
-                    let cos = (1.0 - sin * sin).sqrt();
-                    let others = (count[b] - usize::from(a == b)) as f64;
-                    let n = (2.0 / (1.0 - cos)).floor().min(others);
-                    let (ma, mb) = (mass(a, r), mass(b, rb));
-                    let (m_star, r_star) = (ma * mb / (ma + mb), r * rb / (r + rb));
-                    let d = (s.overlap)(true, pc, m_star, r_star).min(0.5 * r.min(rb));
-                    let h =
-                        conductance(pc.lambda_eff, overlap_circle_sq_spheres(r, rb, r + rb - d));
-                    if n * h > best.0 {
-                        best = (n * h, n as u32, d);
-                    }
-                }
-            }
-            let hw = thermal_walls
-                .iter()
-                .map(|m| wall_h(a, r, m.material as usize))
-                .fold(0.0, f64::max);
-            let g = best.0 + WALL_CONTACTS * hw;
-            let c = mass(a, r) * s.capacity[a];
-            let cand = ParticleLimit {
-                material: s.names[a].clone(),
-                radius: r,
-                capacity: c,
-                conductance: g,
-                coordination: best.1,
-                overlap: best.2,
-            };
-            if g > 0.0 && particle.as_ref().is_none_or(|q| cand.limit() < q.limit()) {
-                particle = Some(cand);
-            }
-        }
     }
+
+    /// The materials that have particles.
+    fn particle_materials(&self) -> impl Iterator<Item = usize> + '_ {
+        (0..self.names.len()).filter(|&a| self.sizes.count[a] > 0)
+    }
+}
+
+/// The thermal limits of a scene (see the module comment).
+pub fn predict(s: &Inputs) -> ThermalLimits {
     let mut triangles = Vec::new();
     let mut triangles_by_particles = Vec::new();
     for (mi, m) in s.meshes.iter().enumerate() {
         let Some(tr) = m.thermal.as_ref().and_then(|t| t.tracked.as_ref()) else {
             continue;
         };
-        let w = m.material as usize;
-        // the contact classes that can touch this mesh: (conductance, spacing radius, count)
-        let classes: Vec<(f64, f64, f64)> = (0..nm)
-            .filter(|&a| count[a] > 0)
-            .flat_map(|a| radii(a).map(|r| (wall_h(a, r, w), CONTACT_SPACING * r, count[a] as f64)))
-            .filter(|c| c.0 > 0.0)
-            .collect();
-        // per triangle, the bound on its particles' conductance
-        let g_tri: Vec<f64> = m
-            .triangles
-            .iter()
-            .enumerate()
-            .map(|(t, tri)| {
-                let v = tri.map(|k| m.ref_vertices[k as usize]);
-                let perimeter = (v[1] - v[0]).norm() + (v[2] - v[1]).norm() + (v[0] - v[2]).norm();
-                let area = m.topo.area[t];
-                classes
-                    .iter()
-                    .map(|&(h, sp, n)| {
-                        let disc = std::f64::consts::PI * sp * sp;
-                        let fit = (2.0 * ((area + perimeter * sp + disc) / disc).floor()).min(n);
-                        fit * h
-                    })
-                    .fold(0.0, f64::max)
-            })
-            .collect();
-        // per node (triangle, or vertex with in-plane conduction: a third of each particle
-        // link of its triangles, the Gershgorin row of the mean-temperature coupling)
-        let (capacity, outside, _) = tr.nodes();
-        let g_part: Vec<f64> = match &tr.in_plane {
-            None => g_tri,
-            Some(ip) => {
-                let mut g = vec![0.0; ip.capacity.len()];
-                for (tri, gt) in m.triangles.iter().zip(&g_tri) {
-                    for &v in tri {
-                        g[v as usize] += gt / 3.0;
-                    }
-                }
-                g
-            }
-        };
-        let links = link_sums(tr);
-        let mut worst: Option<TriangleLimit> = None;
-        let mut worst_p: Option<TriangleLimit> = None;
-        for node in (0..capacity.len()).filter(|&k| capacity[k] > 0.0) {
-            let (t, vertex) = match tr.in_plane {
-                None => (node, None),
-                Some(_) => (thinnest_around(m, node) as usize, Some(node as u32)),
-            };
-            let out = outside.get(node).copied().unwrap_or(0.0);
-            let cand = TriangleLimit {
-                mesh: m.id.clone(),
-                mesh_index: mi,
-                triangle: t as u32,
-                vertex,
-                area: m.topo.area[t],
-                height: smallest_height(m, t),
-                capacity: capacity[node],
-                particles: g_part[node],
-                in_plane: links[node] - out,
-                outside: out,
-            };
-            if worst.as_ref().is_none_or(|w| cand.limit() < w.limit()) {
-                worst = Some(cand.clone());
-            }
-            if g_part[node] > 0.0
-                && worst_p
-                    .as_ref()
-                    .is_none_or(|w| cand.particle_limit() < w.particle_limit())
-            {
-                worst_p = Some(cand);
-            }
-        }
+        let (worst, worst_p) = mesh_limits(s, mi, m, tr);
         triangles.extend(worst.filter(|w| w.limit().is_finite()));
         triangles_by_particles.extend(worst_p);
     }
     ThermalLimits {
-        particle,
+        particle: particle_limit(s),
         triangles,
         triangles_by_particles,
         note: None,
     }
+}
+
+/// The particle size with the smallest limit: for each material and each of its radius
+/// bounds, `Σh_c` of its most conductive neighbour class at full coordination plus
+/// [`WALL_CONTACTS`] contacts with the most conductive wall that has a temperature.
+fn particle_limit(s: &Inputs) -> Option<ParticleLimit> {
+    let thermal_walls: Vec<&WallMesh> = s.meshes.iter().filter(|m| m.thermal.is_some()).collect();
+    let mut particle: Option<ParticleLimit> = None;
+    for a in s.particle_materials() {
+        for r in s.radii(a) {
+            let (h_pp, coordination, overlap) = neighbour_conductance(s, a, r);
+            let hw = thermal_walls
+                .iter()
+                .map(|m| s.wall_h(a, r, m.material as usize))
+                .fold(0.0, f64::max);
+            let g = h_pp + WALL_CONTACTS * hw;
+            let cand = ParticleLimit {
+                material: s.names[a].clone(),
+                radius: r,
+                capacity: s.mass(a, r) * s.capacity[a],
+                conductance: g,
+                coordination,
+                overlap,
+            };
+            if g > 0.0 && particle.as_ref().is_none_or(|q| cand.limit() < q.limit()) {
+                particle = Some(cand);
+            }
+        }
+    }
+    particle
+}
+
+/// The largest `N h_c` of a particle (material `a`, radius `r`) over the neighbour
+/// classes (material, radius bound): `N = ⌊2 / (1 − cos θ)⌋`, `sin θ = r_b / (r + r_b)`,
+/// at most the other particles of the class, each contact at the pair's impact overlap
+/// (at most half the smaller radius); with that `N` and overlap (m).
+fn neighbour_conductance(s: &Inputs, a: usize, r: f64) -> (f64, u32, f64) {
+    let count = &s.sizes.count;
+    let mut best = (0.0, 0u32, 0.0);
+    for b in (0..s.names.len()).filter(|&b| count[b] > usize::from(a == b)) {
+        let Some(pc) = s.pair(a, b) else {
+            continue;
+        };
+        for rb in s.radii(b) {
+            let sin = rb / (r + rb);
+            let cos = (1.0 - sin * sin).sqrt();
+            let others = (count[b] - usize::from(a == b)) as f64;
+            let n = (2.0 / (1.0 - cos)).floor().min(others);
+            let (ma, mb) = (s.mass(a, r), s.mass(b, rb));
+            let (m_star, r_star) = (ma * mb / (ma + mb), r * rb / (r + rb));
+            let d = (s.overlap)(true, pc, m_star, r_star).min(0.5 * r.min(rb));
+            let h = conductance(pc.lambda_eff, overlap_circle_sq_spheres(r, rb, r + rb - d));
+            if n * h > best.0 {
+                best = (n * h, n as u32, d);
+            }
+        }
+    }
+    best
+}
+
+/// Per triangle of mesh `m`, the bound on the conductance of the particles that can
+/// touch it: over the particle classes, `min(2 ⌊(A + P s + π s²) / (π s²)⌋, count) h`
+/// with `s` = [`CONTACT_SPACING`] `r` (see the module comment), the largest (W/K).
+fn triangle_particle_bounds(s: &Inputs, m: &WallMesh) -> Vec<f64> {
+    let w = m.material as usize;
+    // the contact classes that can touch this mesh: (conductance, spacing radius, count)
+    let classes: Vec<(f64, f64, f64)> = s
+        .particle_materials()
+        .flat_map(|a| {
+            s.radii(a).map(|r| {
+                (
+                    s.wall_h(a, r, w),
+                    CONTACT_SPACING * r,
+                    s.sizes.count[a] as f64,
+                )
+            })
+        })
+        .filter(|c| c.0 > 0.0)
+        .collect();
+    m.triangles
+        .iter()
+        .enumerate()
+        .map(|(t, tri)| {
+            let v = tri.map(|k| m.ref_vertices[k as usize]);
+            let perimeter = (v[1] - v[0]).norm() + (v[2] - v[1]).norm() + (v[0] - v[2]).norm();
+            let area = m.topo.area[t];
+            classes
+                .iter()
+                .map(|&(h, sp, n)| {
+                    let disc = std::f64::consts::PI * sp * sp;
+                    let fit = (2.0 * ((area + perimeter * sp + disc) / disc).floor()).min(n);
+                    fit * h
+                })
+                .fold(0.0, f64::max)
+        })
+        .collect()
+}
+
+/// The worst node of a tracked mesh by its limit with all links, and by its particle
+/// coupling alone. A node is a triangle, or with in-plane conduction a vertex, which gets
+/// a third of the particle bound of each of its triangles (the Gershgorin row of the
+/// mean-temperature coupling) and is named by its thinnest triangle.
+fn mesh_limits(
+    s: &Inputs,
+    mi: usize,
+    m: &WallMesh,
+    tr: &TrackedWall,
+) -> (Option<TriangleLimit>, Option<TriangleLimit>) {
+    let g_tri = triangle_particle_bounds(s, m);
+    let (capacity, outside, _) = tr.nodes();
+    let g_part: Vec<f64> = match &tr.in_plane {
+        None => g_tri,
+        Some(ip) => {
+            let mut g = vec![0.0; ip.capacity.len()];
+            for (tri, gt) in m.triangles.iter().zip(&g_tri) {
+                for &v in tri {
+                    g[v as usize] += gt / 3.0;
+                }
+            }
+            g
+        }
+    };
+    let links = link_sums(tr);
+    let mut worst: Option<TriangleLimit> = None;
+    let mut worst_p: Option<TriangleLimit> = None;
+    for node in (0..capacity.len()).filter(|&k| capacity[k] > 0.0) {
+        let (t, vertex) = match tr.in_plane {
+            None => (node, None),
+            Some(_) => (thinnest_around(m, node) as usize, Some(node as u32)),
+        };
+        let out = outside.get(node).copied().unwrap_or(0.0);
+        let cand = TriangleLimit {
+            mesh: m.id.clone(),
+            mesh_index: mi,
+            triangle: t as u32,
+            vertex,
+            area: m.topo.area[t],
+            height: smallest_height(m, t),
+            capacity: capacity[node],
+            particles: g_part[node],
+            in_plane: links[node] - out,
+            outside: out,
+        };
+        if worst.as_ref().is_none_or(|w| cand.limit() < w.limit()) {
+            worst = Some(cand.clone());
+        }
+        if g_part[node] > 0.0
+            && worst_p
+                .as_ref()
+                .is_none_or(|w| cand.particle_limit() < w.particle_limit())
+        {
+            worst_p = Some(cand);
+        }
+    }
+    (worst, worst_p)
 }
 
 impl std::fmt::Display for ThermalLimits {
