@@ -47,6 +47,29 @@ impl Builder {
             self.tri(a, c, d);
         }
     }
+
+    /// An `n × n` grid of quads with corners `point(i, j)`, `i, j = 0..=n` (the vertices
+    /// added row by row, `j` outer), each quad split along the checkerboard diagonal.
+    fn grid(&mut self, n: usize, point: impl Fn(usize, usize) -> [f64; 3]) {
+        let mut ids = vec![0u32; (n + 1) * (n + 1)];
+        for j in 0..=n {
+            for i in 0..=n {
+                ids[j * (n + 1) + i] = self.vertex(point(i, j));
+            }
+        }
+        let id = |i: usize, j: usize| ids[j * (n + 1) + i];
+        for j in 0..n {
+            for i in 0..n {
+                self.quad(
+                    id(i, j),
+                    id(i + 1, j),
+                    id(i + 1, j + 1),
+                    id(i, j + 1),
+                    (i + j) % 2 == 1,
+                );
+            }
+        }
+    }
 }
 
 /// `a + (b − a)·k/n`, exactly `a` at `k = 0` and exactly `b` at `k = n`.
@@ -88,24 +111,7 @@ pub fn flat_plate(size: f64, n: usize) -> RawMesh {
     let n = n.max(1);
     let h = 0.5 * size;
     let mut b = Builder::default();
-    let mut ids = vec![0u32; (n + 1) * (n + 1)];
-    for j in 0..=n {
-        for i in 0..=n {
-            ids[j * (n + 1) + i] = b.vertex([lerp(-h, h, i, n), lerp(-h, h, j, n), 0.0]);
-        }
-    }
-    let id = |i: usize, j: usize| ids[j * (n + 1) + i];
-    for j in 0..n {
-        for i in 0..n {
-            b.quad(
-                id(i, j),
-                id(i + 1, j),
-                id(i + 1, j + 1),
-                id(i, j + 1),
-                (i + j) % 2 == 1,
-            );
-        }
-    }
+    b.grid(n, |i, j| [lerp(-h, h, i, n), lerp(-h, h, j, n), 0.0]);
     b.mesh
 }
 
@@ -129,28 +135,13 @@ fn box_faces(min: [f64; 3], max: [f64; 3], n: usize, faces: [bool; 6]) -> RawMes
                 ((a + 2) % 3, (a + 1) % 3)
             };
             let fixed = if side == 1 { n } else { 0 };
-            let mut ids = vec![0u32; (n + 1) * (n + 1)];
-            for j in 0..=n {
-                for i in 0..=n {
-                    let mut p = [0.0; 3];
-                    p[a] = coord(a, fixed);
-                    p[u] = coord(u, i);
-                    p[v] = coord(v, j);
-                    ids[j * (n + 1) + i] = b.vertex(p);
-                }
-            }
-            let id = |i: usize, j: usize| ids[j * (n + 1) + i];
-            for j in 0..n {
-                for i in 0..n {
-                    b.quad(
-                        id(i, j),
-                        id(i + 1, j),
-                        id(i + 1, j + 1),
-                        id(i, j + 1),
-                        (i + j) % 2 == 1,
-                    );
-                }
-            }
+            b.grid(n, |i, j| {
+                let mut p = [0.0; 3];
+                p[a] = coord(a, fixed);
+                p[u] = coord(u, i);
+                p[v] = coord(v, j);
+                p
+            });
         }
     }
     b.mesh

@@ -461,146 +461,201 @@ fn parse_binary(bytes: &[u8]) -> Result<Vec<Triangle>, MeshFault> {
     Ok(out)
 }
 
+/// A word of an ASCII STL and the line it stands on (from 1).
 struct Tok<'a> {
     line: usize,
     text: &'a str,
 }
 
-/// A tolerant ASCII STL parser: case-insensitive keywords, optional solid names,
-/// any number of solids, any whitespace layout. Returns a message naming the line.
-fn parse_ascii(bytes: &[u8]) -> Result<Vec<Triangle>, MeshFault> {
-    let text = String::from_utf8_lossy(bytes);
-    let text = strip_bom(&text);
-    let mut toks = Vec::new();
-    // Lines end with `\n` or `\r\n`; old files may use a bare `\r`.
-    let lines: Vec<&str> = if text.contains('\n') {
-        text.lines().collect()
-    } else {
-        text.split('\r').collect()
-    };
-    for (i, line) in lines.iter().enumerate() {
-        for t in line.split_whitespace() {
-            toks.push(Tok {
-                line: i + 1,
-                text: t,
-            });
+/// The words of an ASCII STL with a read position `i`.
+struct AsciiReader<'a> {
+    toks: Vec<Tok<'a>>,
+    i: usize,
+    /// The line of the last word (1 for an empty text).
+    last_line: usize,
+}
+
+impl<'a> AsciiReader<'a> {
+    /// The words of `text`, whose lines end with `\n` or `\r\n` (old files may use a bare
+    /// `\r`).
+    fn new(text: &'a str) -> Self {
+        let lines: Vec<&str> = if text.contains('\n') {
+            text.lines().collect()
+        } else {
+            text.split('\r').collect()
+        };
+        let mut toks = Vec::new();
+        for (i, line) in lines.iter().enumerate() {
+            for t in line.split_whitespace() {
+                toks.push(Tok {
+                    line: i + 1,
+                    text: t,
+                });
+            }
+        }
+        let last_line = toks.last().map_or(1, |t| t.line);
+        Self {
+            toks,
+            i: 0,
+            last_line,
         }
     }
-    let kw = |t: &Tok, k: &str| t.text.eq_ignore_ascii_case(k);
-    let last_line = toks.last().map_or(1, |t| t.line);
-    let mut out: Vec<Triangle> = Vec::new();
-    let mut i = 0usize;
-    let mut solids = 0usize;
-    // Skip the name after `solid` or `endsolid` (token `i`): the rest of its line, up
-    // to a keyword that starts the next item when everything is on one line.
-    let skip_name = |i: usize, next: &[&str]| -> usize {
-        let line = toks.get(i).map_or(0, |t| t.line);
-        let mut j = i + 1;
-        while toks
-            .get(j)
-            .is_some_and(|t| t.line == line && !next.iter().any(|k| kw(t, k)))
+
+    /// The word at the read position.
+    fn current(&self) -> Option<&Tok<'a>> {
+        self.toks.get(self.i)
+    }
+
+    /// Whether the word at the read position is the keyword `k` (in any case).
+    fn at(&self, k: &str) -> bool {
+        self.current()
+            .is_some_and(|t| t.text.eq_ignore_ascii_case(k))
+    }
+
+    /// Past the `solid` or `endsolid` at the read position and its name: the rest of its
+    /// line, up to a keyword of `next` that starts the next item when everything is on
+    /// one line.
+    fn skip_name(&mut self, next: &[&str]) {
+        let line = self.current().map_or(0, |t| t.line);
+        self.i += 1;
+        while self
+            .current()
+            .is_some_and(|t| t.line == line && !next.iter().any(|k| t.text.eq_ignore_ascii_case(k)))
         {
-            j += 1;
+            self.i += 1;
         }
-        j
-    };
-    let expect = |i: usize, k: &'static str| -> Result<usize, MeshFault> {
-        match toks.get(i) {
-            Some(t) if t.text.eq_ignore_ascii_case(k) => Ok(i + 1),
+    }
+
+    /// Past the keyword `k`, which must be at the read position.
+    fn expect(&mut self, k: &'static str) -> Result<(), MeshFault> {
+        match self.current() {
+            Some(t) if t.text.eq_ignore_ascii_case(k) => {
+                self.i += 1;
+                Ok(())
+            }
             Some(t) => Err(MeshFault::Expected {
                 line: t.line,
                 expected: k,
                 found: t.text.to_string(),
             }),
             None => Err(MeshFault::EndBefore {
-                after: last_line,
+                after: self.last_line,
                 expected: k,
             }),
         }
-    };
-    while i < toks.len() {
-        let t = &toks[i];
-        if !kw(t, "solid") {
+    }
+
+    /// One `solid … endsolid`, its facets appended to `out`.
+    fn solid(&mut self, out: &mut Vec<Triangle>) -> Result<(), MeshFault> {
+        let Some(t) = self.current() else {
+            return Ok(());
+        };
+        if !t.text.eq_ignore_ascii_case("solid") {
             return Err(MeshFault::Expected {
                 line: t.line,
                 expected: "solid",
                 found: t.text.to_string(),
             });
         }
-        solids += 1;
         let solid_line = t.line;
-        i = skip_name(i, &["facet", "endsolid"]);
+        self.skip_name(&["facet", "endsolid"]);
         loop {
-            let Some(t) = toks.get(i) else {
+            let Some(t) = self.current() else {
                 return Err(MeshFault::UnclosedSolid(solid_line));
             };
-            if kw(t, "endsolid") {
-                i = skip_name(i, &["solid"]);
-                break;
+            if t.text.eq_ignore_ascii_case("endsolid") {
+                self.skip_name(&["solid"]);
+                return Ok(());
             }
-            if !kw(t, "facet") {
+            if !t.text.eq_ignore_ascii_case("facet") {
                 return Err(MeshFault::ExpectedFacet {
                     line: t.line,
                     found: t.text.to_string(),
                 });
             }
-            let facet_line = t.line;
-            i += 1;
-            if toks.get(i).is_some_and(|t| kw(t, "normal")) {
-                i += 1;
-                // The normal is recomputed from the vertices; its three numbers are skipped.
-                let mut n = 0;
-                while n < 3 && toks.get(i).is_some_and(|t| !kw(t, "outer")) {
-                    i += 1;
-                    n += 1;
-                }
-            }
-            i = expect(i, "outer")?;
-            i = expect(i, "loop")?;
-            let index = out.len();
-            let mut tri = [[0.0; 3]; 3];
-            let mut nv = 0usize;
-            while toks.get(i).is_some_and(|t| kw(t, "vertex")) {
-                let vline = toks[i].line;
-                i += 1;
-                let mut p = [0.0f64; 3];
-                for (a, slot) in p.iter_mut().enumerate() {
-                    let Some(c) = toks.get(i) else {
-                        return Err(MeshFault::ShortVertex {
-                            line: vline,
-                            found: a,
-                        });
-                    };
-                    let x: f32 = c.text.parse().map_err(|_| MeshFault::NotANumber {
-                        line: c.line,
-                        text: c.text.to_string(),
-                    })?;
-                    if !x.is_finite() {
-                        return Err(MeshFault::NonFiniteAscii {
-                            triangle: index,
-                            line: c.line,
-                            vertex: nv,
-                            text: c.text.to_string(),
-                        });
-                    }
-                    *slot = canon(x);
-                    i += 1;
-                }
-                if nv < 3 {
-                    tri[nv] = p;
-                }
-                nv += 1;
-            }
-            if nv != 3 {
-                return Err(MeshFault::NotATriangle {
-                    line: facet_line,
-                    found: nv,
-                });
-            }
-            i = expect(i, "endloop")?;
-            i = expect(i, "endfacet")?;
+            let tri = self.facet(out.len())?;
             out.push(tri);
         }
+    }
+
+    /// One `facet [normal n n n] outer loop vertex … ×3 endloop endfacet` (the read
+    /// position at `facet`), triangle number `index` of the file. The normal is
+    /// recomputed from the vertices; its three numbers are skipped.
+    fn facet(&mut self, index: usize) -> Result<Triangle, MeshFault> {
+        let facet_line = self.current().map_or(0, |t| t.line);
+        self.i += 1;
+        if self.at("normal") {
+            self.i += 1;
+            let mut n = 0;
+            while n < 3 && self.current().is_some() && !self.at("outer") {
+                self.i += 1;
+                n += 1;
+            }
+        }
+        self.expect("outer")?;
+        self.expect("loop")?;
+        let mut tri = [[0.0; 3]; 3];
+        let mut nv = 0usize;
+        while self.at("vertex") {
+            let p = self.vertex(index, nv)?;
+            if nv < 3 {
+                tri[nv] = p;
+            }
+            nv += 1;
+        }
+        if nv != 3 {
+            return Err(MeshFault::NotATriangle {
+                line: facet_line,
+                found: nv,
+            });
+        }
+        self.expect("endloop")?;
+        self.expect("endfacet")?;
+        Ok(tri)
+    }
+
+    /// One `vertex x y z` (the read position at `vertex`), vertex `nv` of triangle
+    /// `index`: three finite single-precision numbers.
+    fn vertex(&mut self, index: usize, nv: usize) -> Result<[f64; 3], MeshFault> {
+        let vline = self.current().map_or(0, |t| t.line);
+        self.i += 1;
+        let mut p = [0.0f64; 3];
+        for (a, slot) in p.iter_mut().enumerate() {
+            let Some(c) = self.current() else {
+                return Err(MeshFault::ShortVertex {
+                    line: vline,
+                    found: a,
+                });
+            };
+            let x: f32 = c.text.parse().map_err(|_| MeshFault::NotANumber {
+                line: c.line,
+                text: c.text.to_string(),
+            })?;
+            if !x.is_finite() {
+                return Err(MeshFault::NonFiniteAscii {
+                    triangle: index,
+                    line: c.line,
+                    vertex: nv,
+                    text: c.text.to_string(),
+                });
+            }
+            *slot = canon(x);
+            self.i += 1;
+        }
+        Ok(p)
+    }
+}
+
+/// A tolerant ASCII STL parser: case-insensitive keywords, optional solid names,
+/// any number of solids, any whitespace layout. Returns a message naming the line.
+fn parse_ascii(bytes: &[u8]) -> Result<Vec<Triangle>, MeshFault> {
+    let text = String::from_utf8_lossy(bytes);
+    let mut r = AsciiReader::new(strip_bom(&text));
+    let mut out: Vec<Triangle> = Vec::new();
+    let mut solids = 0usize;
+    while r.current().is_some() {
+        solids += 1;
+        r.solid(&mut out)?;
     }
     if solids == 0 || out.is_empty() {
         return Err(MeshFault::NoFacets(solids));
@@ -872,40 +927,8 @@ pub fn doctor(
     triangles: &[Triangle],
     weld_tolerance: Option<f64>,
 ) -> Result<(RawMesh, DoctorReport), MeshFault> {
-    if triangles.is_empty() {
-        return Err(MeshFault::Empty);
-    }
-    if triangles.len() > (u32::MAX / 3) as usize {
-        return Err(MeshFault::TooMany(triangles.len()));
-    }
-    for (i, t) in triangles.iter().enumerate() {
-        if t.iter().flatten().any(|x| !x.is_finite()) {
-            return Err(MeshFault::NonFinite {
-                triangle: i,
-                corners: *t,
-            });
-        }
-    }
-    let Some((lo, hi)) = bounding_box(triangles.iter().flatten().copied()) else {
-        return Err(MeshFault::Empty);
-    };
-    let tol = match weld_tolerance {
-        None => RELATIVE_WELD_TOLERANCE * norm(sub(hi, lo)),
-        Some(t) if t.is_finite() && t >= 0.0 => t,
-        Some(t) => return Err(MeshFault::WeldTolerance(t)),
-    };
-
-    // Weld.
-    let mut welder = Welder::new(tol);
-    let mut indexed: Vec<[u32; 3]> = Vec::with_capacity(triangles.len());
-    for t in triangles {
-        indexed.push([
-            welder.insert(t[0]),
-            welder.insert(t[1]),
-            welder.insert(t[2]),
-        ]);
-    }
-    let welded = welder.points;
+    let tol = soup_tolerance(triangles, weld_tolerance)?;
+    let (indexed, welded) = weld(triangles, tol);
     let vertices_before_weld = {
         let mut exact = HashSet::with_capacity(triangles.len());
         for p in triangles.iter().flatten() {
@@ -913,51 +936,14 @@ pub fn doctor(
         }
         exact.len()
     };
-
-    // Drop zero-area and duplicate triangles.
-    let mut zero_area = 0usize;
-    let mut duplicates = 0usize;
-    let mut seen: HashSet<[u32; 3]> = HashSet::with_capacity(indexed.len());
-    let mut kept: Vec<[u32; 3]> = Vec::with_capacity(indexed.len());
-    for t in indexed {
-        let [a, b, c] = t;
-        let degenerate = a == b || b == c || a == c || {
-            let p = |i: u32| welded.get(i as usize).copied().unwrap_or([0.0; 3]);
-            triangle_area(p(a), p(b), p(c)) <= tol * tol
-        };
-        if degenerate {
-            zero_area += 1;
-            continue;
-        }
-        let mut key = t;
-        key.sort_unstable();
-        if !seen.insert(key) {
-            duplicates += 1;
-            continue;
-        }
-        kept.push(t);
-    }
+    let (mut kept, zero_area, duplicates) = drop_bad_triangles(indexed, &welded, tol);
     if kept.is_empty() {
         return Err(MeshFault::AllZeroArea {
             count: triangles.len(),
             tolerance: tol,
         });
     }
-
-    // Compact the vertices (first-occurrence order among the kept triangles).
-    let mut remap = vec![u32::MAX; welded.len()];
-    let mut vertices = Vec::new();
-    for t in kept.iter_mut() {
-        for i in t.iter_mut() {
-            // every index is one the welder returned, below welded.len()
-            let slot = &mut remap[*i as usize];
-            if *slot == u32::MAX {
-                *slot = vertices.len() as u32;
-                vertices.push(welded[*i as usize]);
-            }
-            *i = *slot;
-        }
-    }
+    let vertices = compact_vertices(&mut kept, &welded);
     let stats = edge_stats(&kept);
     let (bmin, bmax) = bounding_box(vertices.iter().copied()).unwrap_or(([0.0; 3], [0.0; 3]));
 
@@ -985,6 +971,101 @@ pub fn doctor(
         },
         report,
     ))
+}
+
+/// The weld tolerance of a soup (m), after checking it: some triangles, not more than
+/// `u32::MAX` corners, every coordinate finite, and a given tolerance finite and ≥ 0
+/// (`None`: [`RELATIVE_WELD_TOLERANCE`] × bounding-box diagonal).
+fn soup_tolerance(triangles: &[Triangle], weld_tolerance: Option<f64>) -> Result<f64, MeshFault> {
+    if triangles.is_empty() {
+        return Err(MeshFault::Empty);
+    }
+    if triangles.len() > (u32::MAX / 3) as usize {
+        return Err(MeshFault::TooMany(triangles.len()));
+    }
+    for (i, t) in triangles.iter().enumerate() {
+        if t.iter().flatten().any(|x| !x.is_finite()) {
+            return Err(MeshFault::NonFinite {
+                triangle: i,
+                corners: *t,
+            });
+        }
+    }
+    let Some((lo, hi)) = bounding_box(triangles.iter().flatten().copied()) else {
+        return Err(MeshFault::Empty);
+    };
+    match weld_tolerance {
+        None => Ok(RELATIVE_WELD_TOLERANCE * norm(sub(hi, lo))),
+        Some(t) if t.is_finite() && t >= 0.0 => Ok(t),
+        Some(t) => Err(MeshFault::WeldTolerance(t)),
+    }
+}
+
+/// The corners welded within `tol`: the triangles as indices into the welded points,
+/// and the points (each the first corner of its group).
+fn weld(triangles: &[Triangle], tol: f64) -> (Vec<[u32; 3]>, Vec<[f64; 3]>) {
+    let mut welder = Welder::new(tol);
+    let mut indexed: Vec<[u32; 3]> = Vec::with_capacity(triangles.len());
+    for t in triangles {
+        indexed.push([
+            welder.insert(t[0]),
+            welder.insert(t[1]),
+            welder.insert(t[2]),
+        ]);
+    }
+    (indexed, welder.points)
+}
+
+/// The welded triangles without the zero-area ones (two corners welded together, or
+/// area ≤ `tol²`) and the duplicates (the same three vertices in any order; the first is
+/// kept); with the counts of both dropped.
+fn drop_bad_triangles(
+    indexed: Vec<[u32; 3]>,
+    welded: &[[f64; 3]],
+    tol: f64,
+) -> (Vec<[u32; 3]>, usize, usize) {
+    let mut zero_area = 0usize;
+    let mut duplicates = 0usize;
+    let mut seen: HashSet<[u32; 3]> = HashSet::with_capacity(indexed.len());
+    let mut kept: Vec<[u32; 3]> = Vec::with_capacity(indexed.len());
+    for t in indexed {
+        let [a, b, c] = t;
+        let degenerate = a == b || b == c || a == c || {
+            let p = |i: u32| welded.get(i as usize).copied().unwrap_or([0.0; 3]);
+            triangle_area(p(a), p(b), p(c)) <= tol * tol
+        };
+        if degenerate {
+            zero_area += 1;
+            continue;
+        }
+        let mut key = t;
+        key.sort_unstable();
+        if !seen.insert(key) {
+            duplicates += 1;
+            continue;
+        }
+        kept.push(t);
+    }
+    (kept, zero_area, duplicates)
+}
+
+/// The vertices the kept triangles use, in their first-occurrence order, the triangles'
+/// indices renumbered to them.
+fn compact_vertices(kept: &mut [[u32; 3]], welded: &[[f64; 3]]) -> Vec<[f64; 3]> {
+    let mut remap = vec![u32::MAX; welded.len()];
+    let mut vertices = Vec::new();
+    for t in kept.iter_mut() {
+        for i in t.iter_mut() {
+            // every index is one the welder returned, below welded.len()
+            let slot = &mut remap[*i as usize];
+            if *slot == u32::MAX {
+                *slot = vertices.len() as u32;
+                vertices.push(welded[*i as usize]);
+            }
+            *i = *slot;
+        }
+    }
+    vertices
 }
 
 fn warnings(r: &DoctorReport) -> Vec<String> {

@@ -50,121 +50,19 @@ impl Topology {
     /// `coplanar_deg`: normals within this angle (either orientation) are coplanar.
     pub fn build(vertices: &[V3], triangles: &[[u32; 3]], coplanar_deg: f64) -> Topology {
         let nt = triangles.len();
-        let cos_tol = coplanar_deg.to_radians().cos();
-        let mut normal = Vec::with_capacity(nt);
-        let mut area = Vec::with_capacity(nt);
-        let mut centroid = Vec::with_capacity(nt);
-        let mut bound_radius = Vec::with_capacity(nt);
-        for t in triangles {
-            let (a, b, c) = (
-                vertices[t[0] as usize],
-                vertices[t[1] as usize],
-                vertices[t[2] as usize],
-            );
-            let cr = (b - a).cross(&(c - a));
-            let len = cr.norm();
-            area.push(0.5 * len);
-            normal.push(if len > 0.0 { cr / len } else { V3::zeros() });
-            let m = (a + b + c) / 3.0;
-            centroid.push(m);
-            // widened by a relative 1e-12 so that rounding never rejects a point inside
-            bound_radius
-                .push((a - m).norm().max((b - m).norm()).max((c - m).norm()) * (1.0 + 1e-12));
-        }
-        // edges: (min, max) vertex → (triangle, local edge)
-        let mut edges: HashMap<(u32, u32), Vec<(u32, u8)>> = HashMap::with_capacity(nt * 2);
-        for (ti, t) in triangles.iter().enumerate() {
-            for k in 0..3 {
-                let (a, b) = (t[k], t[(k + 1) % 3]);
-                edges
-                    .entry((a.min(b), a.max(b)))
-                    .or_default()
-                    .push((ti as u32, k as u8));
-            }
-        }
-        let coplanar =
-            |a: u32, b: u32| normal[a as usize].dot(&normal[b as usize]).abs() >= cos_tol;
-        let mut edge_neighbor = vec![[None; 3]; nt];
-        let mut edge_active = vec![[false; 3]; nt];
-        // edge_flat[t][k]: every triangle on this edge is coplanar with t
-        let mut edge_flat = vec![[false; 3]; nt];
-        let mut parent: Vec<u32> = (0..nt as u32).collect();
-        let mut keys: Vec<&(u32, u32)> = edges.keys().collect();
-        keys.sort_unstable();
-        for key in keys {
-            let list = &edges[key];
-            if list.len() == 2 {
-                let ((t0, k0), (t1, k1)) = (list[0], list[1]);
-                edge_neighbor[t0 as usize][k0 as usize] = Some(t1);
-                edge_neighbor[t1 as usize][k1 as usize] = Some(t0);
-            }
-            let all_flat = list.len() >= 2 && list.iter().all(|&(t, _)| coplanar(t, list[0].0));
-            if all_flat {
-                for &(t, k) in list {
-                    edge_flat[t as usize][k as usize] = true;
-                    let (ra, rb) = (find(&mut parent, t), find(&mut parent, list[0].0));
-                    if ra != rb {
-                        let (lo, hi) = (ra.min(rb), ra.max(rb));
-                        parent[hi as usize] = lo;
-                    }
-                }
-            } else {
-                let &(owner, k) = list.iter().min().expect("edge has a triangle");
-                edge_active[owner as usize][k as usize] = true;
-            }
-        }
+        let g = TriangleGeometry::of(vertices, triangles);
+        let edges = EdgeClasses::of(triangles, &g.normal, coplanar_deg.to_radians().cos());
+        let (vertex_tris_start, vertex_tris) = vertex_fans(vertices.len(), triangles);
+        let vertex_active = vertex_owners(triangles, &edges.flat, &vertex_tris_start, &vertex_tris);
+        let mut parent = edges.parent;
         let patch: Vec<u32> = (0..nt as u32).map(|t| find(&mut parent, t)).collect();
-        // vertex fans
-        let nv = vertices.len();
-        let mut count = vec![0u32; nv + 1];
-        for t in triangles {
-            for &v in t {
-                count[v as usize + 1] += 1;
-            }
-        }
-        for i in 0..nv {
-            count[i + 1] += count[i];
-        }
-        let vertex_tris_start = count.clone();
-        let mut fill = count;
-        let mut vertex_tris = vec![0u32; 3 * nt];
-        for (ti, t) in triangles.iter().enumerate() {
-            for &v in t {
-                vertex_tris[fill[v as usize] as usize] = ti as u32;
-                fill[v as usize] += 1;
-            }
-        }
-        let mut vertex_active = vec![[false; 3]; nt];
-        for v in 0..nv {
-            let fan =
-                &vertex_tris[vertex_tris_start[v] as usize..vertex_tris_start[v + 1] as usize];
-            if fan.is_empty() {
-                continue;
-            }
-            let sharp = fan.iter().any(|&t| {
-                let tri = &triangles[t as usize];
-                (0..3).any(|k| {
-                    let touches = tri[k] as usize == v || tri[(k + 1) % 3] as usize == v;
-                    touches && !edge_flat[t as usize][k]
-                })
-            });
-            if sharp {
-                let owner = *fan.iter().min().expect("non-empty fan");
-                let tri = &triangles[owner as usize];
-                for k in 0..3 {
-                    if tri[k] as usize == v {
-                        vertex_active[owner as usize][k] = true;
-                    }
-                }
-            }
-        }
         Topology {
-            normal,
-            area,
-            centroid,
-            bound_radius,
-            edge_neighbor,
-            edge_active,
+            normal: g.normal,
+            area: g.area,
+            centroid: g.centroid,
+            bound_radius: g.bound_radius,
+            edge_neighbor: edges.neighbor,
+            edge_active: edges.active,
             vertex_active,
             patch,
             vertex_tris_start,
@@ -186,6 +84,168 @@ impl Topology {
         p.dedup();
         p.len()
     }
+}
+
+/// Per triangle: unit normal (zero for a degenerate one), area, centroid and the radius
+/// of the sphere about the centroid that holds it.
+struct TriangleGeometry {
+    normal: Vec<V3>,
+    area: Vec<f64>,
+    centroid: Vec<V3>,
+    bound_radius: Vec<f64>,
+}
+
+impl TriangleGeometry {
+    fn of(vertices: &[V3], triangles: &[[u32; 3]]) -> Self {
+        let nt = triangles.len();
+        let mut g = TriangleGeometry {
+            normal: Vec::with_capacity(nt),
+            area: Vec::with_capacity(nt),
+            centroid: Vec::with_capacity(nt),
+            bound_radius: Vec::with_capacity(nt),
+        };
+        for t in triangles {
+            let (a, b, c) = (
+                vertices[t[0] as usize],
+                vertices[t[1] as usize],
+                vertices[t[2] as usize],
+            );
+            let cr = (b - a).cross(&(c - a));
+            let len = cr.norm();
+            g.area.push(0.5 * len);
+            g.normal
+                .push(if len > 0.0 { cr / len } else { V3::zeros() });
+            let m = (a + b + c) / 3.0;
+            g.centroid.push(m);
+            // widened by a relative 1e-12 so that rounding never rejects a point inside
+            g.bound_radius
+                .push((a - m).norm().max((b - m).norm()).max((c - m).norm()) * (1.0 + 1e-12));
+        }
+        g
+    }
+}
+
+/// What the edges say, per triangle and local edge `k` (from corner `k` to `k + 1`).
+struct EdgeClasses {
+    /// The other triangle of a manifold edge.
+    neighbor: Vec<[Option<u32>; 3]>,
+    /// The edge is a feature (open, non-manifold or not flat) and this triangle, the
+    /// lowest on it, owns it.
+    active: Vec<[bool; 3]>,
+    /// Every triangle on the edge is coplanar with this one.
+    flat: Vec<[bool; 3]>,
+    /// Union-find over the triangles joined by flat edges (the patches).
+    parent: Vec<u32>,
+}
+
+impl EdgeClasses {
+    /// The edges in (min, max) vertex order, each classified once: flat when every
+    /// triangle on it has `|n · n_0| ≥ cos_tol`, else owned by its lowest triangle.
+    fn of(triangles: &[[u32; 3]], normal: &[V3], cos_tol: f64) -> Self {
+        let nt = triangles.len();
+        // edges: (min, max) vertex → (triangle, local edge)
+        let mut edges: HashMap<(u32, u32), Vec<(u32, u8)>> = HashMap::with_capacity(nt * 2);
+        for (ti, t) in triangles.iter().enumerate() {
+            for k in 0..3 {
+                let (a, b) = (t[k], t[(k + 1) % 3]);
+                edges
+                    .entry((a.min(b), a.max(b)))
+                    .or_default()
+                    .push((ti as u32, k as u8));
+            }
+        }
+        let coplanar =
+            |a: u32, b: u32| normal[a as usize].dot(&normal[b as usize]).abs() >= cos_tol;
+        let mut c = EdgeClasses {
+            neighbor: vec![[None; 3]; nt],
+            active: vec![[false; 3]; nt],
+            flat: vec![[false; 3]; nt],
+            parent: (0..nt as u32).collect(),
+        };
+        let mut keys: Vec<&(u32, u32)> = edges.keys().collect();
+        keys.sort_unstable();
+        for key in keys {
+            let list = &edges[key];
+            if list.len() == 2 {
+                let ((t0, k0), (t1, k1)) = (list[0], list[1]);
+                c.neighbor[t0 as usize][k0 as usize] = Some(t1);
+                c.neighbor[t1 as usize][k1 as usize] = Some(t0);
+            }
+            let all_flat = list.len() >= 2 && list.iter().all(|&(t, _)| coplanar(t, list[0].0));
+            if all_flat {
+                for &(t, k) in list {
+                    c.flat[t as usize][k as usize] = true;
+                    let (ra, rb) = (find(&mut c.parent, t), find(&mut c.parent, list[0].0));
+                    if ra != rb {
+                        let (lo, hi) = (ra.min(rb), ra.max(rb));
+                        c.parent[hi as usize] = lo;
+                    }
+                }
+            } else {
+                let &(owner, k) = list.iter().min().expect("edge has a triangle");
+                c.active[owner as usize][k as usize] = true;
+            }
+        }
+        c
+    }
+}
+
+/// The triangles around each vertex, in triangle order: vertex `v`'s fan is
+/// `tris[start[v]..start[v + 1]]`.
+fn vertex_fans(nv: usize, triangles: &[[u32; 3]]) -> (Vec<u32>, Vec<u32>) {
+    let mut count = vec![0u32; nv + 1];
+    for t in triangles {
+        for &v in t {
+            count[v as usize + 1] += 1;
+        }
+    }
+    for i in 0..nv {
+        count[i + 1] += count[i];
+    }
+    let start = count.clone();
+    let mut fill = count;
+    let mut tris = vec![0u32; 3 * triangles.len()];
+    for (ti, t) in triangles.iter().enumerate() {
+        for &v in t {
+            tris[fill[v as usize] as usize] = ti as u32;
+            fill[v as usize] += 1;
+        }
+    }
+    (start, tris)
+}
+
+/// Per triangle and corner, whether it owns the vertex as a feature: a vertex with a
+/// non-flat edge in its fan is owned once, by the lowest triangle around it.
+fn vertex_owners(
+    triangles: &[[u32; 3]],
+    edge_flat: &[[bool; 3]],
+    start: &[u32],
+    tris: &[u32],
+) -> Vec<[bool; 3]> {
+    let mut vertex_active = vec![[false; 3]; triangles.len()];
+    for v in 0..start.len() - 1 {
+        let fan = &tris[start[v] as usize..start[v + 1] as usize];
+        if fan.is_empty() {
+            continue;
+        }
+        let sharp = fan.iter().any(|&t| {
+            let tri = &triangles[t as usize];
+            (0..3).any(|k| {
+                let touches = tri[k] as usize == v || tri[(k + 1) % 3] as usize == v;
+                touches && !edge_flat[t as usize][k]
+            })
+        });
+        if sharp {
+            let owner = *fan.iter().min().expect("non-empty fan");
+            let tri = &triangles[owner as usize];
+            for k in 0..3 {
+                if tri[k] as usize == v {
+                    vertex_active[owner as usize][k] = true;
+                }
+            }
+        }
+    }
+    vertex_active
 }
 
 #[cfg(test)]
