@@ -101,6 +101,62 @@ impl Shape {
     }
 }
 
+impl Shape {
+    /// A uniform random centre for a sphere of radius `r` wholly inside the region (in a
+    /// cylinder: uniform in the disc by rejection, then along the axis); None when the
+    /// region is smaller than the sphere.
+    fn sample_centre(&self, r: f64, rng: &mut Pcg64) -> Option<V3> {
+        match self {
+            Shape::Box { lo, hi } => {
+                let mut p = V3::zeros();
+                for a in 0..3 {
+                    let (l, u) = (lo[a] + r, hi[a] - r);
+                    if u < l {
+                        return None;
+                    }
+                    p[a] = if u > l { rng.gen_range(l..u) } else { l };
+                }
+                Some(p)
+            }
+            Shape::Cyl {
+                axis,
+                c,
+                r: rc,
+                lo,
+                hi,
+            } => {
+                let (rr, l, u) = (rc - r, lo + r, hi - r);
+                if rr < 0.0 || u < l {
+                    return None;
+                }
+                let (a, b) = loop {
+                    let a: f64 = rng.gen_range(-1.0..1.0);
+                    let b: f64 = rng.gen_range(-1.0..1.0);
+                    if a * a + b * b <= 1.0 {
+                        break (a * rr, b * rr);
+                    }
+                };
+                let z = if u > l { rng.gen_range(l..u) } else { l };
+                let (i1, i2) = other_axes(*axis);
+                let mut p = V3::zeros();
+                p[*axis] = z;
+                p[i1] = c[0] + a;
+                p[i2] = c[1] + b;
+                Some(p)
+            }
+        }
+    }
+
+    /// The case key of the region and the start of the message when a sphere does not
+    /// fit into it.
+    fn too_small(&self) -> (&'static str, &'static str) {
+        match self {
+            Shape::Box { .. } => ("region.box", "the box is thinner than"),
+            Shape::Cyl { .. } => ("region.cylinder", "the cylinder is smaller than"),
+        }
+    }
+}
+
 /// The two axes other than `axis`, in increasing order.
 fn other_axes(axis: usize) -> (usize, usize) {
     match axis {
@@ -266,7 +322,31 @@ struct Occupied<'a> {
     meshes: &'a [WallMesh],
 }
 
-impl Occupied<'_> {
+impl<'a> Occupied<'a> {
+    /// The existing particles near `shape` (within a cell of `2 r_big`: a particle farther
+    /// from the region cannot touch a sphere inside it) and the meshes, with room for
+    /// `count` more particles.
+    fn near(
+        shape: &Shape,
+        r_big: f64,
+        count: usize,
+        existing: &Particles,
+        meshes: &'a [WallMesh],
+    ) -> Self {
+        let (blo, bhi) = shape.bounds();
+        let mut occupied = Occupied {
+            grid: CellGrid::new(blo, bhi, 2.0 * r_big, count + existing.len()),
+            all: Vec::with_capacity(existing.len() + count),
+            meshes,
+        };
+        for i in 0..existing.len() {
+            if occupied.grid.covers(&existing.x[i]) {
+                occupied.add(existing.x[i], existing.radius[i]);
+            }
+        }
+        occupied
+    }
+
     /// A sphere at `x` of radius `r` overlaps a particle or a mesh (`cands`: scratch).
     fn touches(&self, x: &V3, r: f64, cands: &mut Vec<u32>) -> bool {
         self.grid.any_near(x, |o| {
@@ -467,18 +547,7 @@ pub fn insert(
         )));
     }
     refuse_early(ins, k, file, &shape)?;
-    let (blo, bhi) = shape.bounds();
-    let mut occupied = Occupied {
-        grid: CellGrid::new(blo, bhi, 2.0 * r_big, ins.count + existing.len()),
-        all: Vec::with_capacity(existing.len() + ins.count),
-        meshes,
-    };
-    for i in 0..existing.len() {
-        // a particle farther than a cell from the region cannot touch a sphere inside it
-        if occupied.grid.covers(&existing.x[i]) {
-            occupied.add(existing.x[i], existing.radius[i]);
-        }
-    }
+    let occupied = Occupied::near(&shape, r_big, ins.count, existing, meshes);
     let mut rng = Pcg64::seed_from_u64(ins.seed.unwrap_or(1));
     if ins.fill == Some(Fill::Lattice) {
         let fit = |placed: usize, spacing: f64| {
@@ -490,6 +559,22 @@ pub fn insert(
         };
         return lattice(ins, &shape, r_max, &occupied, up, &mut rng, fit);
     }
+    random_fill(ins, k, file, &shape, occupied, &mut rng)
+}
+
+/// Random sequential addition: spheres of the radius distribution at uniform random
+/// centres in `shape`, each kept when it touches nothing in `occupied`, until `ins.count`
+/// are placed; refused when the attempts run out
+/// ([`ATTEMPTS_PER_PARTICLE`] per particle, or [`STALL_ATTEMPTS`] in a row).
+fn random_fill(
+    ins: &Insertion,
+    k: usize,
+    file: &Path,
+    shape: &Shape,
+    mut occupied: Occupied,
+    rng: &mut Pcg64,
+) -> Result<Vec<(V3, f64)>> {
+    let key = |s: &str| format!("insertion[{k}].{s}");
     let mut placed = Vec::with_capacity(ins.count);
     let mut cands = Vec::new();
     let (mut attempts, mut last_placed) = (0usize, 0usize);
@@ -504,60 +589,14 @@ pub fn insert(
             )));
         }
         attempts += 1;
-        let r = sample_radius(&ins.radius, &mut rng);
-        let x = match &shape {
-            Shape::Box { lo, hi } => {
-                let mut p = V3::zeros();
-                for a in 0..3 {
-                    let (l, u) = (lo[a] + r, hi[a] - r);
-                    if u < l {
-                        return Err(Error::Case(CaseError::invalid(
-                            file,
-                            key("region.box"),
-                            format!(
-                                "the box is thinner than a particle diameter {:.3e} m",
-                                2.0 * r
-                            ),
-                        )));
-                    }
-                    p[a] = if u > l { rng.gen_range(l..u) } else { l };
-                }
-                p
-            }
-            Shape::Cyl {
-                axis,
-                c,
-                r: rc,
-                lo,
-                hi,
-            } => {
-                let (rr, l, u) = (rc - r, lo + r, hi - r);
-                if rr < 0.0 || u < l {
-                    return Err(Error::Case(CaseError::invalid(
-                        file,
-                        key("region.cylinder"),
-                        format!(
-                            "the cylinder is smaller than a particle diameter {:.3e} m",
-                            2.0 * r
-                        ),
-                    )));
-                }
-                // uniform in the disc by rejection
-                let (a, b) = loop {
-                    let a: f64 = rng.gen_range(-1.0..1.0);
-                    let b: f64 = rng.gen_range(-1.0..1.0);
-                    if a * a + b * b <= 1.0 {
-                        break (a * rr, b * rr);
-                    }
-                };
-                let z = if u > l { rng.gen_range(l..u) } else { l };
-                let (i1, i2) = other_axes(*axis);
-                let mut p = V3::zeros();
-                p[*axis] = z;
-                p[i1] = c[0] + a;
-                p[i2] = c[1] + b;
-                p
-            }
+        let r = sample_radius(&ins.radius, rng);
+        let Some(x) = shape.sample_centre(r, rng) else {
+            let (region, too_small) = shape.too_small();
+            return Err(Error::Case(CaseError::invalid(
+                file,
+                key(region),
+                format!("{too_small} a particle diameter {:.3e} m", 2.0 * r),
+            )));
         };
         if occupied.touches(&x, r, &mut cands) {
             continue;
