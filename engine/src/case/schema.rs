@@ -99,15 +99,18 @@ pub struct Simulation {
     pub coplanar_tolerance: Option<f64>,
 }
 
-/// `simulation.domain`: the box particles must stay in (m).
+/// An axis-aligned box given by two corners (m): `simulation.domain`, `region.box`.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct Domain {
+pub struct Corners {
     /// Lower corner (m), finite, below `max` in every coordinate.
     pub min: [f64; 3],
     /// Upper corner (m).
     pub max: [f64; 3],
 }
+
+/// `simulation.domain`: the box particles must stay in (m).
+pub type Domain = Corners;
 
 /// `[[material]]`: the elastic, mass and thermal properties of a material (cases/README.md, `[[material]]`).
 #[derive(Debug, Clone, Deserialize)]
@@ -397,14 +400,7 @@ pub struct Region {
 }
 
 /// `region.box` (m).
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct BoxRegion {
-    /// Lower corner (m), below `max` in every coordinate.
-    pub min: [f64; 3],
-    /// Upper corner (m).
-    pub max: [f64; 3],
-}
+pub type BoxRegion = Corners;
 
 /// `region.cylinder` (m).
 #[derive(Debug, Clone, Deserialize)]

@@ -529,22 +529,35 @@ impl Checker<'_> {
         Ok(())
     }
 
+    /// The `field` of entry `i` of the list `section` (`material[i].name`, `mesh[i].id`):
+    /// a non-empty name, not that of an earlier entry (`seen`: the names so far).
+    fn unique_name<'a>(
+        &self,
+        seen: &mut HashMap<&'a str, usize>,
+        (section, field): (&str, &str),
+        i: usize,
+        name: &'a str,
+    ) -> R {
+        let key = format!("{section}[{i}].{field}");
+        if name.trim().is_empty() {
+            return Err(self.err(key, "must be a non-empty name"));
+        }
+        if let Some(j) = seen.insert(name, i) {
+            return Err(self.err(
+                key,
+                format!(
+                    "{section} {field}s must be unique, but \"{name}\" is also the {field} of {section}[{j}]"
+                ),
+            ));
+        }
+        Ok(())
+    }
+
     fn materials(&self, file: &CaseFile) -> R {
         let mut seen: HashMap<&str, usize> = HashMap::new();
         for (i, m) in file.material.iter().enumerate() {
             let k = |f: &str| format!("material[{i}].{f}");
-            if m.name.trim().is_empty() {
-                return Err(self.err(k("name"), "must be a non-empty name"));
-            }
-            if let Some(j) = seen.insert(m.name.as_str(), i) {
-                return Err(self.err(
-                    k("name"),
-                    format!(
-                        "material names must be unique, but \"{}\" is also the name of material[{j}]",
-                        m.name
-                    ),
-                ));
-            }
+            self.unique_name(&mut seen, ("material", "name"), i, &m.name)?;
             self.positive(&k("youngsModulus"), m.youngs_modulus)?;
             self.opt(
                 &k("youngsModulusOriginal"),
@@ -883,109 +896,139 @@ impl Checker<'_> {
         Ok(())
     }
 
+    /// Both contact models: each model's own keys and settings, then the per-interaction
+    /// keys the models' choices call for (rolling coefficients, restitution tables).
     fn contact_models(&self, file: &CaseFile) -> R {
         for (section, model) in [
             ("particle_contact_model", &file.particle_contact_model),
             ("wall_contact_model", &file.wall_contact_model),
         ] {
             let Some(m) = model else { continue };
-            let normal = m.normal.unwrap_or_default();
-            let tangential = m.tangential.unwrap_or_default();
-            self.temperature_friction(file, section, m)?;
-            if m.tangential_spring.is_some() && !tangential.has_history() {
-                return Err(self.err(
-                    format!("{section}.tangential_spring"),
-                    format!(
-                        "has no effect without a tangential spring: tangential = \"{}\" keeps none; use a history law (e.g. tangential = \"history\") or remove `tangential_spring`",
-                        tangential.name()
-                    ),
-                ));
-            }
-            self.attrition(file, section, m)?;
-            self.fragmentation(file, section, m)?;
-            let mut settings = heating_settings();
-            settings.extend(WEAR_SETTINGS);
-            settings.push(FRAGMENTATION_SETTING);
-            for (key, value) in &m.settings {
-                let full = format!("{section}.settings.{key}");
-                if WEAR_SETTINGS.contains(&key.as_str()) || key == FRAGMENTATION_SETTING {
-                    // checked with the law's parameters
-                    continue;
-                }
-                if !settings.contains(&key.as_str()) {
-                    let hint = match nearest(key, &settings) {
-                        Some(n) => format!("; did you mean `{n}`?"),
-                        None => String::new(),
-                    };
-                    return Err(self.err(
-                        full,
-                        format!(
-                            "unknown setting `{key}`; the settings are {}{hint}",
-                            settings
-                                .iter()
-                                .map(|s| format!("`{s}`"))
-                                .collect::<Vec<_>>()
-                                .join(", ")
-                        ),
-                    ));
-                }
-                if value != "on" && value != "off" {
-                    return Err(self.err(
-                        full,
-                        format!("must be \"on\" or \"off\" (found \"{value}\")"),
-                    ));
-                }
-                if key == RollingModel::HEATING_KEY {
-                    if m.rolling_friction.unwrap_or_default() == RollingModel::Off {
-                        return Err(self.err(
-                            full,
-                            format!(
-                                "`{key}` heats with the rolling-resistance dissipation, but this model has no rolling friction: set `rolling_friction` = \"cdt\" or \"epsd2\" in `{section}`, or remove `{key}`"
-                            ),
-                        ));
-                    }
-                } else {
-                    // the law the key belongs to: this model's, or the one that has the key
-                    let (belongs, model_key, current, owner) =
-                        if NormalModel::TABLE.iter().any(|e| e.0.heating_key() == key) {
-                            let owner = NormalModel::TABLE
-                                .iter()
-                                .find(|e| e.0.heating_key() == key)
-                                .map_or("", |e| e.1);
-                            (normal.heating_key() == key, "normal", normal.name(), owner)
-                        } else {
-                            let owner = TangentialModel::TABLE
-                                .iter()
-                                .find(|e| e.0.heating_key() == Some(key.as_str()))
-                                .map_or("", |e| e.1);
-                            (
-                                tangential.heating_key() == Some(key.as_str()),
-                                "tangential",
-                                tangential.name(),
-                                owner,
-                            )
-                        };
-                    if !belongs {
-                        return Err(self.err(
-                        full,
-                        format!(
-                            "`{key}` belongs to the {model_key} model \"{owner}\", but this model has {model_key} = \"{current}\"; remove `{key}` or set {model_key} = \"{owner}\""
-                        ),
-                    ));
-                    }
-                }
-                if value == "on" && file.enable_surface_heating.is_none() {
-                    return Err(self.err(
-                        full,
-                        format!(
-                            "`{key}` = \"on\" needs surface heating: add an `[enable_surface_heating]` section (which also needs `[enable_heat_transfer]`), or set it to \"off\""
-                        ),
-                    ));
-                }
-            }
+            self.contact_model(file, section, m)?;
         }
         self.rolling_coefficients(file)?;
         self.cor_tables(file)?;
+        Ok(())
+    }
+
+    /// One contact model: its laws' parameters, a `tangential_spring` only with a history
+    /// law, and every entry of its `settings`.
+    fn contact_model(&self, file: &CaseFile, section: &str, m: &ContactModel) -> R {
+        let tangential = m.tangential.unwrap_or_default();
+        self.temperature_friction(file, section, m)?;
+        if m.tangential_spring.is_some() && !tangential.has_history() {
+            return Err(self.err(
+                format!("{section}.tangential_spring"),
+                format!(
+                    "has no effect without a tangential spring: tangential = \"{}\" keeps none; use a history law (e.g. tangential = \"history\") or remove `tangential_spring`",
+                    tangential.name()
+                ),
+            ));
+        }
+        self.attrition(file, section, m)?;
+        self.fragmentation(file, section, m)?;
+        let mut settings = heating_settings();
+        settings.extend(WEAR_SETTINGS);
+        settings.push(FRAGMENTATION_SETTING);
+        for (key, value) in &m.settings {
+            if WEAR_SETTINGS.contains(&key.as_str()) || key == FRAGMENTATION_SETTING {
+                // checked with the law's parameters
+                continue;
+            }
+            self.heating_setting(file, section, m, (key, value), &settings)?;
+        }
+        Ok(())
+    }
+
+    /// A heating setting of a contact model: a known key, "on" or "off", belonging to a
+    /// law (or the rolling friction) the model has, and "on" only with surface heating.
+    fn heating_setting(
+        &self,
+        file: &CaseFile,
+        section: &str,
+        m: &ContactModel,
+        (key, value): (&str, &str),
+        settings: &[&str],
+    ) -> R {
+        let full = format!("{section}.settings.{key}");
+        if !settings.contains(&key) {
+            let hint = match nearest(key, settings) {
+                Some(n) => format!("; did you mean `{n}`?"),
+                None => String::new(),
+            };
+            return Err(self.err(
+                full,
+                format!(
+                    "unknown setting `{key}`; the settings are {}{hint}",
+                    settings
+                        .iter()
+                        .map(|s| format!("`{s}`"))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            ));
+        }
+        if value != "on" && value != "off" {
+            return Err(self.err(
+                full,
+                format!("must be \"on\" or \"off\" (found \"{value}\")"),
+            ));
+        }
+        if key == RollingModel::HEATING_KEY {
+            if m.rolling_friction.unwrap_or_default() == RollingModel::Off {
+                return Err(self.err(
+                    full,
+                    format!(
+                        "`{key}` heats with the rolling-resistance dissipation, but this model has no rolling friction: set `rolling_friction` = \"cdt\" or \"epsd2\" in `{section}`, or remove `{key}`"
+                    ),
+                ));
+            }
+        } else {
+            self.heating_law(m, key, &full)?;
+        }
+        if value == "on" && file.enable_surface_heating.is_none() {
+            return Err(self.err(
+                full,
+                format!(
+                    "`{key}` = \"on\" needs surface heating: add an `[enable_surface_heating]` section (which also needs `[enable_heat_transfer]`), or set it to \"off\""
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// A law's heating key (`full` in the file) only in a model that has that law: the
+    /// normal law's key with its normal law, the tangential law's with its tangential law.
+    fn heating_law(&self, m: &ContactModel, key: &str, full: &str) -> R {
+        let normal = m.normal.unwrap_or_default();
+        let tangential = m.tangential.unwrap_or_default();
+        let (belongs, model_key, current, owner) =
+            if NormalModel::TABLE.iter().any(|e| e.0.heating_key() == key) {
+                let owner = NormalModel::TABLE
+                    .iter()
+                    .find(|e| e.0.heating_key() == key)
+                    .map_or("", |e| e.1);
+                (normal.heating_key() == key, "normal", normal.name(), owner)
+            } else {
+                let owner = TangentialModel::TABLE
+                    .iter()
+                    .find(|e| e.0.heating_key() == Some(key))
+                    .map_or("", |e| e.1);
+                (
+                    tangential.heating_key() == Some(key),
+                    "tangential",
+                    tangential.name(),
+                    owner,
+                )
+            };
+        if !belongs {
+            return Err(self.err(
+                full,
+                format!(
+                    "`{key}` belongs to the {model_key} model \"{owner}\", but this model has {model_key} = \"{current}\"; remove `{key}` or set {model_key} = \"{owner}\""
+                ),
+            ));
+        }
         Ok(())
     }
 
@@ -1315,18 +1358,7 @@ impl Checker<'_> {
         let mut seen: HashMap<&str, usize> = HashMap::new();
         for (i, m) in file.mesh.iter().enumerate() {
             let k = |f: &str| format!("mesh[{i}].{f}");
-            if m.id.trim().is_empty() {
-                return Err(self.err(k("id"), "must be a non-empty name"));
-            }
-            if let Some(j) = seen.insert(m.id.as_str(), i) {
-                return Err(self.err(
-                    k("id"),
-                    format!(
-                        "mesh ids must be unique, but \"{}\" is also the id of mesh[{j}]",
-                        m.id
-                    ),
-                ));
-            }
+            self.unique_name(&mut seen, ("mesh", "id"), i, &m.id)?;
             if m.file.trim().is_empty() {
                 return Err(self.err(
                     k("file"),
@@ -1638,6 +1670,8 @@ impl Checker<'_> {
         Ok(())
     }
 
+    /// The `[output]` section: a non-empty directory, positive intervals, the status
+    /// quantities and the probes.
     fn output(&self, file: &CaseFile) -> R {
         let Some(o) = &file.output else {
             return Ok(());
@@ -1654,127 +1688,137 @@ impl Checker<'_> {
             o.checkpoint_every,
             Self::positive,
         )?;
-        let heat = file.enable_heat_transfer.is_some();
-        let surf = file.enable_surface_heating.as_ref();
-        let tracked = surf.and_then(|s| s.track_heating.as_deref()) == Some("yes");
         let mut seen = BTreeSet::new();
         for (i, q) in o.status.iter().flatten().enumerate() {
             let key = format!("output.status[{i}]");
-            if let Some(rest) = q.strip_prefix("mesh:") {
-                let Some((id, what)) = rest.rsplit_once(':') else {
-                    return Err(self.err(
-                        key,
-                        format!("\"{q}\": a mesh quantity is `mesh:<id>:<quantity>`, e.g. \"mesh:hopper:heat\""),
-                    ));
-                };
-                let Some(mesh) = file.mesh.iter().find(|m| m.id == id) else {
-                    let ids: Vec<&str> = file.mesh.iter().map(|m| m.id.as_str()).collect();
-                    return Err(self.err(
-                        key,
-                        format!(
-                            "\"{q}\": no [[mesh]] has the id \"{id}\" (the ids are {}){}",
-                            quoted_list(&ids),
-                            did_you_mean(id, &ids)
-                        ),
-                    ));
-                };
-                if what == "torque"
-                    && mesh
-                        .motion
-                        .as_ref()
-                        .and_then(|m| m.rotation.as_ref())
-                        .is_none()
-                {
-                    return Err(self.err(
-                        key,
-                        format!(
-                            "\"{q}\": the torque is taken about the mesh's rotation axis through its rotation origin, and mesh \"{id}\" has no `motion = {{ rotation = ... }}`; give it one (angular_velocity = 0.0 holds it still) or ask for mesh:{id}:force_x|_y|_z"
-                        ),
-                    ));
-                }
-                if !MESH_QUANTITIES.contains(&what) {
-                    return Err(self.err(
-                        key,
-                        format!(
-                            "\"{q}\": unknown mesh quantity \"{what}\" (known: {}){}",
-                            MESH_QUANTITIES.join(", "),
-                            did_you_mean(what, MESH_QUANTITIES)
-                        ),
-                    ));
-                }
-                if what == "heat" && !heat {
-                    return Err(self.err(
-                        key,
-                        format!(
-                            "\"{q}\" needs heat transfer: add an `[enable_heat_transfer]` section"
-                        ),
-                    ));
-                }
-                if !seen.insert(q.as_str()) {
-                    return Err(self.err(key, format!("\"{q}\" is listed twice")));
-                }
-                continue;
-            }
-            if !STATUS_QUANTITIES.contains(&q.as_str()) {
-                return Err(self.err(
-                    key,
-                    format!(
-                        "unknown status quantity \"{q}\"; the quantities are {} and per mesh mesh:<id>:{}{}",
-                        STATUS_QUANTITIES.join(", "),
-                        MESH_QUANTITIES.join("|"),
-                        did_you_mean(q, STATUS_QUANTITIES)
-                    ),
-                ));
+            let mesh = q.strip_prefix("mesh:");
+            match mesh {
+                Some(rest) => self.mesh_quantity(file, &key, q, rest)?,
+                None => self.status_quantity(&key, q)?,
             }
             if !seen.insert(q.as_str()) {
                 return Err(self.err(key, format!("\"{q}\" is listed twice")));
             }
-            let needs = if q.starts_with("surfaceHeating_") {
-                (!tracked).then_some(
-                    "needs tracked surface heating: add `[enable_surface_heating]` with track_heating = \"yes\"",
-                )
-            } else if q.starts_with("heat_") {
-                surf.is_none()
-                    .then_some("needs surface heating: add an `[enable_surface_heating]` section")
-            } else if q == "mean_temperature" || q == "max_temperature" || q == "wall_heat" {
-                (!heat).then_some("needs heat transfer: add an `[enable_heat_transfer]` section")
-            } else {
-                None
-            };
-            if let Some(n) = needs {
-                return Err(self.err(key, format!("\"{q}\" {n}")));
+            if mesh.is_none() {
+                self.status_needs(file, &key, q)?;
             }
         }
+        self.probes(file, &o.probes)
+    }
+
+    /// A status quantity `mesh:<id>:<quantity>` (`rest` after `mesh:`), listed as `key`:
+    /// an existing mesh, a known quantity, the torque only of a mesh with a rotation, the
+    /// heat only with heat transfer.
+    fn mesh_quantity(&self, file: &CaseFile, key: &str, q: &str, rest: &str) -> R {
+        let Some((id, what)) = rest.rsplit_once(':') else {
+            return Err(self.err(
+                key,
+                format!(
+                    "\"{q}\": a mesh quantity is `mesh:<id>:<quantity>`, e.g. \"mesh:hopper:heat\""
+                ),
+            ));
+        };
+        let Some(mesh) = file.mesh.iter().find(|m| m.id == id) else {
+            let ids: Vec<&str> = file.mesh.iter().map(|m| m.id.as_str()).collect();
+            return Err(self.err(
+                key,
+                format!(
+                    "\"{q}\": no [[mesh]] has the id \"{id}\" (the ids are {}){}",
+                    quoted_list(&ids),
+                    did_you_mean(id, &ids)
+                ),
+            ));
+        };
+        if what == "torque"
+            && mesh
+                .motion
+                .as_ref()
+                .and_then(|m| m.rotation.as_ref())
+                .is_none()
+        {
+            return Err(self.err(
+                key,
+                format!(
+                    "\"{q}\": the torque is taken about the mesh's rotation axis through its rotation origin, and mesh \"{id}\" has no `motion = {{ rotation = ... }}`; give it one (angular_velocity = 0.0 holds it still) or ask for mesh:{id}:force_x|_y|_z"
+                ),
+            ));
+        }
+        if !MESH_QUANTITIES.contains(&what) {
+            return Err(self.err(
+                key,
+                format!(
+                    "\"{q}\": unknown mesh quantity \"{what}\" (known: {}){}",
+                    MESH_QUANTITIES.join(", "),
+                    did_you_mean(what, MESH_QUANTITIES)
+                ),
+            ));
+        }
+        if what == "heat" && file.enable_heat_transfer.is_none() {
+            return Err(self.err(
+                key,
+                format!("\"{q}\" needs heat transfer: add an `[enable_heat_transfer]` section"),
+            ));
+        }
+        Ok(())
+    }
+
+    /// A status quantity other than a mesh's, listed as `key`: one of
+    /// [`STATUS_QUANTITIES`].
+    fn status_quantity(&self, key: &str, q: &str) -> R {
+        if !STATUS_QUANTITIES.contains(&q) {
+            return Err(self.err(
+                key,
+                format!(
+                    "unknown status quantity \"{q}\"; the quantities are {} and per mesh mesh:<id>:{}{}",
+                    STATUS_QUANTITIES.join(", "),
+                    MESH_QUANTITIES.join("|"),
+                    did_you_mean(q, STATUS_QUANTITIES)
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The effect a status quantity needs: tracked surface heating for the
+    /// `surfaceHeating_*` energies, surface heating for `heat_*`, heat transfer for the
+    /// temperatures and `wall_heat`.
+    fn status_needs(&self, file: &CaseFile, key: &str, q: &str) -> R {
+        let heat = file.enable_heat_transfer.is_some();
+        let surf = file.enable_surface_heating.as_ref();
+        let tracked = surf.and_then(|s| s.track_heating.as_deref()) == Some("yes");
+        let needs = if q.starts_with("surfaceHeating_") {
+            (!tracked).then_some(
+                "needs tracked surface heating: add `[enable_surface_heating]` with track_heating = \"yes\"",
+            )
+        } else if q.starts_with("heat_") {
+            surf.is_none()
+                .then_some("needs surface heating: add an `[enable_surface_heating]` section")
+        } else if q == "mean_temperature" || q == "max_temperature" || q == "wall_heat" {
+            (!heat).then_some("needs heat transfer: add an `[enable_heat_transfer]` section")
+        } else {
+            None
+        };
+        match needs {
+            Some(n) => Err(self.err(key, format!("\"{q}\" {n}"))),
+            None => Ok(()),
+        }
+    }
+
+    /// `output.probes`: ids that a particle of the case has, each once.
+    fn probes(&self, file: &CaseFile, probes: &[u64]) -> R {
         let explicit = explicit_particle_ids(file);
         let inserted = inserted_particle_ids(file);
         let mut seen = BTreeSet::new();
-        for (i, id) in o.probes.iter().enumerate() {
+        for (i, id) in probes.iter().enumerate() {
             let key = format!("output.probes[{i}]");
             if !explicit.contains(id) && !inserted.contains(id) {
-                let mut have = Vec::new();
-                if !explicit.is_empty() {
-                    let mut e = explicit.clone();
-                    e.sort_unstable();
-                    let list: Vec<String> = e.iter().take(10).map(|x| x.to_string()).collect();
-                    let more = if e.len() > 10 { ", …" } else { "" };
-                    have.push(format!(
-                        "the [[particle]] ids are {}{more}",
-                        list.join(", ")
-                    ));
-                }
-                if !inserted.is_empty() {
-                    have.push(format!(
-                        "inserted particles get ids {} to {}",
-                        inserted.start(),
-                        inserted.end()
-                    ));
-                }
-                let have = if have.is_empty() {
-                    "the case has no particles".to_string()
-                } else {
-                    have.join(" and ")
-                };
-                return Err(self.err(key, format!("no particle has id {id}: {have}")));
+                return Err(self.err(
+                    key,
+                    format!(
+                        "no particle has id {id}: {}",
+                        particle_ids(&explicit, &inserted)
+                    ),
+                ));
             }
             if !seen.insert(*id) {
                 return Err(self.err(key, format!("particle {id} is probed twice")));
@@ -1784,9 +1828,66 @@ impl Checker<'_> {
     }
 }
 
+/// The ids the particles of a case have, for a message: the first ten `[[particle]]` ids
+/// and the range of the inserted ones.
+fn particle_ids(explicit: &[u64], inserted: &std::ops::RangeInclusive<u64>) -> String {
+    let mut have = Vec::new();
+    if !explicit.is_empty() {
+        let mut e = explicit.to_vec();
+        e.sort_unstable();
+        let list: Vec<String> = e.iter().take(10).map(|x| x.to_string()).collect();
+        let more = if e.len() > 10 { ", …" } else { "" };
+        have.push(format!(
+            "the [[particle]] ids are {}{more}",
+            list.join(", ")
+        ));
+    }
+    if !inserted.is_empty() {
+        have.push(format!(
+            "inserted particles get ids {} to {}",
+            inserted.start(),
+            inserted.end()
+        ));
+    }
+    if have.is_empty() {
+        "the case has no particles".to_string()
+    } else {
+        have.join(" and ")
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::output::OUTPUT_DOC;
+
+    /// Every status quantity has a row (unit, meaning, source) in the status table of
+    /// `docs/output.md`.
+    #[test]
+    fn every_status_quantity_has_a_row_in_docs_output_md() {
+        let rows: Vec<&str> = OUTPUT_DOC
+            .lines()
+            .filter(|l| l.starts_with("| `"))
+            .collect();
+        let has_row = |q: &str| {
+            let cell = format!("`{q}`");
+            rows.iter().any(|r| {
+                let first = r.split(" | ").next().unwrap_or("");
+                let cols = r.matches(" | ").count();
+                cols >= 3
+                    && first
+                        .split(", ")
+                        .any(|c| c.trim_start_matches("| ") == cell)
+            })
+        };
+        let mut names: Vec<String> = STATUS_QUANTITIES.iter().map(|q| q.to_string()).collect();
+        names.extend(MESH_QUANTITIES.iter().map(|q| format!("mesh:<id>:{q}")));
+        let missing: Vec<&String> = names.iter().filter(|q| !has_row(q)).collect();
+        assert!(
+            missing.is_empty(),
+            "status quantities without a row in docs/output.md: {missing:?}"
+        );
+    }
 
     #[test]
     fn nearest_basics() {

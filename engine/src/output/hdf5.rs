@@ -239,6 +239,88 @@ fn stage_items(g: &mut StagedGroup<'_>, items: &[Item], compression: Option<u32>
     }
 }
 
+/// The datasets of a particle frame: the kinematics and radius always, each effect's
+/// fields when the frame has them (see `docs/output.md`).
+fn particle_items<'a>(particles: &ParticleFrame<'a>) -> Vec<Item<'a>> {
+    let n = particles.ids.len();
+    let mut items = vec![
+        item("id", Payload::U64(particles.ids), &[n], "1"),
+        item(
+            "position",
+            Payload::F64(particles.position.as_flattened()),
+            &[n, 3],
+            "m",
+        ),
+        item(
+            "velocity",
+            Payload::F64(particles.velocity.as_flattened()),
+            &[n, 3],
+            "m/s",
+        ),
+        item(
+            "omega",
+            Payload::F64(particles.omega.as_flattened()),
+            &[n, 3],
+            "rad/s",
+        ),
+        item("radius", Payload::F64(particles.radius), &[n], "m"),
+        item(
+            "index",
+            Payload::OwnedU64((0..n as u64).collect()),
+            &[n],
+            "1",
+        ),
+    ];
+    if let Some(t) = particles.temperature {
+        items.push(item("temperature", Payload::F64(t), &[n], "K"));
+    }
+    if let Some(h) = particles.surface_heating {
+        for (col, name) in SURFACE_HEATING_NAMES.iter().enumerate() {
+            items.push(item(name, Payload::OwnedF64(column(h, col)), &[n], "J"));
+        }
+    }
+    if let Some(w) = particles.removed_mass_attrition {
+        items.push(item(REMOVED_MASS_ATTRITION, Payload::F64(w), &[n], "kg"));
+    }
+    if let Some(a) = particles.compaction {
+        items.push(item(COMPACTION, Payload::F64(a), &[n], "1"));
+    }
+    if let Some(b) = particles.breakage {
+        let units = ["J/kg", "1", "%", "1"];
+        for (c, (name, unit)) in BREAKAGE_NAMES.iter().zip(units).enumerate() {
+            let col = b.iter().map(|s| s.columns()[c]).collect();
+            items.push(item(name, Payload::OwnedF64(col), &[n], unit));
+        }
+    }
+    items
+}
+
+/// The datasets of one wall's frame: the vertices and the per-triangle fields.
+fn wall_items<'a>(w: &WallFrame<'a>) -> Vec<Item<'a>> {
+    let (nv, nt) = (w.vertices.len(), w.temperature.len());
+    let mut items = vec![
+        item(
+            "vertices",
+            Payload::F64(w.vertices.as_flattened()),
+            &[nv, 3],
+            "m",
+        ),
+        item("temperature", Payload::F64(w.temperature), &[nt], "K"),
+        item("conduction", Payload::F64(w.conduction), &[nt], "J"),
+        item("heat_flux", Payload::F64(w.heat_flux), &[nt], "W/m^2"),
+        item("normal_load", Payload::F64(w.normal_load), &[nt], "N"),
+    ];
+    for (col, name) in HEAT_RECEIVED_NAMES.iter().enumerate() {
+        items.push(item(
+            name,
+            Payload::OwnedF64(column(w.heat_received, col)),
+            &[nt],
+            "J",
+        ));
+    }
+    items
+}
+
 // ---------------------------------------------------------------------------------
 // writer
 
@@ -473,56 +555,7 @@ impl ResultWriter {
         let n = particles.ids.len();
         let name = frame_name(self.next_frame);
         let c = self.compression;
-
-        let mut items = vec![
-            item("id", Payload::U64(particles.ids), &[n], "1"),
-            item(
-                "position",
-                Payload::F64(particles.position.as_flattened()),
-                &[n, 3],
-                "m",
-            ),
-            item(
-                "velocity",
-                Payload::F64(particles.velocity.as_flattened()),
-                &[n, 3],
-                "m/s",
-            ),
-            item(
-                "omega",
-                Payload::F64(particles.omega.as_flattened()),
-                &[n, 3],
-                "rad/s",
-            ),
-            item("radius", Payload::F64(particles.radius), &[n], "m"),
-            item(
-                "index",
-                Payload::OwnedU64((0..n as u64).collect()),
-                &[n],
-                "1",
-            ),
-        ];
-        if let Some(t) = particles.temperature {
-            items.push(item("temperature", Payload::F64(t), &[n], "K"));
-        }
-        if let Some(h) = particles.surface_heating {
-            for (col, name) in SURFACE_HEATING_NAMES.iter().enumerate() {
-                items.push(item(name, Payload::OwnedF64(column(h, col)), &[n], "J"));
-            }
-        }
-        if let Some(w) = particles.removed_mass_attrition {
-            items.push(item(REMOVED_MASS_ATTRITION, Payload::F64(w), &[n], "kg"));
-        }
-        if let Some(a) = particles.compaction {
-            items.push(item(COMPACTION, Payload::F64(a), &[n], "1"));
-        }
-        if let Some(b) = particles.breakage {
-            let units = ["J/kg", "1", "%", "1"];
-            for (c, (name, unit)) in BREAKAGE_NAMES.iter().zip(units).enumerate() {
-                let col = b.iter().map(|s| s.columns()[c]).collect();
-                items.push(item(name, Payload::OwnedF64(col), &[n], unit));
-            }
-        }
+        let items = particle_items(particles);
 
         let file = self.file();
         let root = file.root();
@@ -536,27 +569,7 @@ impl ResultWriter {
 
         let mut wall_records = Vec::with_capacity(walls.len());
         for w in walls {
-            let (nv, nt) = (w.vertices.len(), w.temperature.len());
-            let mut items = vec![
-                item(
-                    "vertices",
-                    Payload::F64(w.vertices.as_flattened()),
-                    &[nv, 3],
-                    "m",
-                ),
-                item("temperature", Payload::F64(w.temperature), &[nt], "K"),
-                item("conduction", Payload::F64(w.conduction), &[nt], "J"),
-                item("heat_flux", Payload::F64(w.heat_flux), &[nt], "W/m^2"),
-                item("normal_load", Payload::F64(w.normal_load), &[nt], "N"),
-            ];
-            for (col, name) in HEAT_RECEIVED_NAMES.iter().enumerate() {
-                items.push(item(
-                    name,
-                    Payload::OwnedF64(column(w.heat_received, col)),
-                    &[nt],
-                    "J",
-                ));
-            }
+            let items = wall_items(w);
             root.create_group_with(&format!("walls/{}/frames/{name}", w.id), |g| {
                 g.set_attr("time", AttrValue::F64(time));
                 g.set_attr("step", AttrValue::U64(step));
@@ -1122,6 +1135,51 @@ pub fn read_wall_frame(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::output::{has_word, OUTPUT_DOC};
+
+    /// Every dataset a frame can hold (all effects on) is described in the `result.h5`
+    /// layout of `docs/output.md`.
+    #[test]
+    fn every_frame_dataset_is_in_docs_output_md() {
+        let start = OUTPUT_DOC
+            .find("## `result.h5` layout")
+            .expect("the layout section");
+        let layout = &OUTPUT_DOC[start..];
+        let layout = &layout[..layout[3..].find("\n## ").map_or(layout.len(), |e| e + 3)];
+        let (one, three) = ([0.0], [[0.0; 3]]);
+        let (ids, six) = ([7u64], [[0.0; 6]]);
+        let breakage = [crate::laws::fragmentation::BreakState::default()];
+        let particles = ParticleFrame {
+            ids: &ids,
+            position: &three,
+            velocity: &three,
+            omega: &three,
+            radius: &one,
+            temperature: Some(&one),
+            surface_heating: Some(&six),
+            removed_mass_attrition: Some(&one),
+            compaction: Some(&one),
+            breakage: Some(&breakage),
+        };
+        let wall = WallFrame {
+            id: "w",
+            vertices: &three,
+            temperature: &one,
+            heat_received: &three,
+            conduction: &one,
+            heat_flux: &one,
+            normal_load: &one,
+        };
+        let mut names: Vec<&str> = particle_items(&particles).iter().map(|i| i.name).collect();
+        names.extend(wall_items(&wall).iter().map(|i| i.name));
+        names.extend(["triangles", "vertices"]);
+        assert!(names.len() > 20, "{names:?}");
+        let missing: Vec<&&str> = names.iter().filter(|n| !has_word(layout, n)).collect();
+        assert!(
+            missing.is_empty(),
+            "datasets not in docs/output.md: {missing:?}"
+        );
+    }
 
     fn scratch(name: &str) -> PathBuf {
         let d = std::env::temp_dir().join(format!("thermogran-{name}-{}", std::process::id()));

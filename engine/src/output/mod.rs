@@ -34,3 +34,18 @@ pub fn wall_quantity_unit(quantity: &str) -> &'static str {
 }
 
 pub mod csv;
+
+/// The text of `docs/output.md`, for the tests that keep it complete.
+#[cfg(test)]
+pub(crate) const OUTPUT_DOC: &str = include_str!("../../../docs/output.md");
+
+/// Whether `text` holds `name` as a whole word (not as part of a longer identifier).
+#[cfg(test)]
+pub(crate) fn has_word(text: &str, name: &str) -> bool {
+    let ident = |c: char| c.is_ascii_alphanumeric() || c == '_';
+    text.match_indices(name).any(|(i, _)| {
+        let before = text[..i].chars().next_back();
+        let after = text[i + name.len()..].chars().next();
+        !before.is_some_and(ident) && !after.is_some_and(ident)
+    })
+}
