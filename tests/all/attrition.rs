@@ -29,23 +29,29 @@ fn mat(name: &str, y: f64) -> String {
     )
 }
 
-/// A case with one glass sphere against steel plates (`plates`: the heights of flat
-/// plates, written as STL files in `dir`), the wall contact model `model` (its lines
-/// before the settings) and `settings` beyond the heating keys.
-#[allow(clippy::too_many_arguments)] // the scene's parameters
-fn case(
-    dir: &std::path::Path,
-    plates: &[f64],
+/// The scene of [`case`]: the heights of flat steel plates (m), gravity along z
+/// (m/s²), the restitution and friction of both interactions.
+struct Plates<'a> {
+    heights: &'a [f64],
     g: f64,
     e: f64,
     mu: f64,
+}
+
+/// A case with one glass sphere (`particle`: its position and velocity lines) against
+/// the steel `plates` (written as STL files in `dir`), the wall contact model `model`
+/// (its lines before the settings) and `settings` beyond the heating keys.
+fn case(
+    dir: &std::path::Path,
+    plates: &Plates,
     model: &str,
     settings: &str,
     particle: &str,
 ) -> String {
+    let Plates { heights, g, e, mu } = *plates;
     let plate = thermogran::mesh::generate::flat_plate(0.4, 8);
     thermogran::mesh::import::write_binary_stl(&dir.join("plate.stl"), &plate, "plate").unwrap();
-    let meshes: String = plates
+    let meshes: String = heights
         .iter()
         .enumerate()
         .map(|(k, z)| {
@@ -79,10 +85,12 @@ fn slide(v0: f64, mu: f64, model: &str, settings: &str, tag: &str) -> (Simulatio
     let d0 = static_overlap();
     let text = case(
         &dir,
-        &[0.0],
-        -G,
-        0.5,
-        mu,
+        &Plates {
+            heights: &[0.0],
+            g: -G,
+            e: 0.5,
+            mu,
+        },
         model,
         settings,
         &format!(
@@ -184,10 +192,12 @@ fn repeated_impacts_wear_off_the_erosive_severity_times_the_damping_energy() {
     let h = 0.03;
     let text = case(
         &dir,
-        &[0.0, h],
-        0.0,
-        e,
-        0.3,
+        &Plates {
+            heights: &[0.0, h],
+            g: 0.0,
+            e,
+            mu: 0.3,
+        },
         &format!("normal = \"hertz\"\ntangential = \"history attrition\"\nerosiveWearSeverity = {ke:e}\n"),
         "",
         &format!("position = [0.0, 0.0, {:e}]\nvelocity = [0.0, 0.0, {}]\n", 0.5 * h, -v0),

@@ -19,18 +19,19 @@ fn hertz_closed_form(e_star: f64, r_star: f64, m_star: f64, v: f64) -> (f64, f64
     (d, f, t)
 }
 
-/// Two spheres of radius r at ±v along x. Returns the measured impact.
-#[allow(clippy::too_many_arguments)] // the material, the impact and the resolution of one test
-fn pp_impact(
+/// The spheres of a test: Young's modulus (Pa), Poisson's ratio, density (kg/m³) and
+/// radius (m).
+struct Sphere {
     e: f64,
     nu: f64,
     rho: f64,
     r: f64,
-    v: f64,
-    rest: f64,
-    steps_per_contact: f64,
-    t_c: f64,
-) -> Impact {
+}
+
+/// Two spheres of radius r at ±v along x (restitution `rest`, `steps_per_contact` steps of
+/// the contact time `t_c`). Returns the measured impact.
+fn pp_impact(sphere: &Sphere, v: f64, rest: f64, steps_per_contact: f64, t_c: f64) -> Impact {
+    let Sphere { e, nu, rho, r } = *sphere;
     let dir = scratch(&format!("pp-{e}-{rest}"));
     let dt = t_c / steps_per_contact;
     let text = format!(
@@ -54,17 +55,9 @@ fn pp_impact(
 }
 
 /// A sphere falling at v onto a mesh wall (plane z = 0 of many triangles), rigid wall.
-#[allow(clippy::too_many_arguments)] // the material, the impact and the resolution of one test
-fn wall_impact(
-    e: f64,
-    nu: f64,
-    rho: f64,
-    r: f64,
-    v: f64,
-    rest: f64,
-    steps_per_contact: f64,
-    t_c: f64,
-) -> Impact {
+/// Restitution `rest`, `steps_per_contact` steps of the contact time `t_c`.
+fn wall_impact(sphere: &Sphere, v: f64, rest: f64, steps_per_contact: f64, t_c: f64) -> Impact {
+    let Sphere { e, nu, rho, r } = *sphere;
     let dir = scratch(&format!("wall-{e}-{rest}"));
     let plate = thermogran::mesh::generate::flat_plate(4.0 * r, 6);
     thermogran::mesh::import::write_binary_stl(&dir.join("plate.stl"), &plate, "plate").unwrap();
@@ -142,7 +135,7 @@ fn test1_two_spheres_glass_and_limestone() {
         close("closed-form δmax vs published", d, dm, 2e-3);
         close("closed-form Fmax vs published", f, fm, 2e-3);
         close("closed-form t_c vs published", t, tc, 2e-3);
-        let got = pp_impact(e, nu, rho, r, 10.0, 1.0, 200.0, t);
+        let got = pp_impact(&Sphere { e, nu, rho, r }, 10.0, 1.0, 200.0, t);
         close("δmax", got.delta_max, d, 0.01);
         close("Fmax", got.f_max, f, 0.01);
         close("t_c", got.t_c, t, 0.01);
@@ -164,7 +157,7 @@ fn test2_sphere_on_rigid_mesh_wall() {
         close("closed-form δmax vs published", d, dm, 2e-3);
         close("closed-form Fmax vs published", f, fm, 2e-3);
         close("closed-form t_c vs published", t, tc, 2e-3);
-        let got = wall_impact(e, nu, rho, r, 0.2, 1.0, 200.0, t);
+        let got = wall_impact(&Sphere { e, nu, rho, r }, 0.2, 1.0, 200.0, t);
         close("δmax", got.delta_max, d, 0.01);
         close("Fmax", got.f_max, f, 0.01);
         close("t_c", got.t_c, t, 0.01);
@@ -184,14 +177,14 @@ fn test3_restitution_pp_and_wall() {
         // error of the contact's end is 0.9 % at 200 steps per contact (the same in an
         // independent velocity-Verlet script); 1000 steps bring it to 0.2 %.
         for (rest, spc) in [(0.1, 1000.0), (0.5, 200.0), (0.9, 200.0)] {
-            let w = wall_impact(e, nu, rho, r, 3.9, rest, spc, t_wall);
+            let w = wall_impact(&Sphere { e, nu, rho, r }, 3.9, rest, spc, t_wall);
             close(
                 &format!("wall restitution e = {rest}"),
                 w.restitution,
                 rest,
                 0.005,
             );
-            let p = pp_impact(e, nu, rho, r, 3.9, rest, spc, t_pp);
+            let p = pp_impact(&Sphere { e, nu, rho, r }, 3.9, rest, spc, t_pp);
             close(
                 &format!("pp restitution e = {rest}"),
                 p.restitution,

@@ -21,21 +21,40 @@ fn mat(name: &str, extra: &str) -> String {
     )
 }
 
-/// A case with the spheres `particles` (their `[[particle]]` tables), a steel plate at
-/// z = 0, both contact models `hertz/fragmentation/bruchmueller` + history with `settings`,
-/// restitution `e`, gravity `g`, the glass's breakage keys `breakage`; with heat transfer
-/// and surface heating when `heat`.
-#[allow(clippy::too_many_arguments)] // the scene's parameters
-fn case(
-    dir: &std::path::Path,
-    particles: &str,
-    settings: &str,
+/// What the cases of these tests vary: the spheres `particles` (their `[[particle]]`
+/// tables), the contact models' extra `settings`, the restitution `e`, the glass's
+/// breakage keys `breakage`, and heat transfer with surface heating when `heat`.
+struct Scene<'a> {
+    particles: &'a str,
+    settings: &'a str,
     e: f64,
-    g: f64,
-    breakage: &str,
+    breakage: String,
     heat: bool,
-    end: f64,
-) -> String {
+}
+
+impl<'a> Scene<'a> {
+    /// Unresolved breakage (the broken particles stay) with restitution `e`.
+    fn unresolved(particles: &'a str, e: f64, breakage: String, heat: bool) -> Self {
+        Scene {
+            particles,
+            settings: "unresolved_fragmentation = \"on\"",
+            e,
+            breakage,
+            heat,
+        }
+    }
+}
+
+/// A case of `scene`: a steel plate at z = 0, both contact models
+/// `hertz/fragmentation/bruchmueller` + history, no gravity, 1 s.
+fn case(dir: &std::path::Path, scene: &Scene) -> String {
+    let Scene {
+        particles,
+        settings,
+        e,
+        ref breakage,
+        heat,
+    } = *scene;
     let plate = thermogran::mesh::generate::flat_plate(1.0, 8);
     thermogran::mesh::import::write_binary_stl(&dir.join("plate.stl"), &plate, "plate").unwrap();
     let (heat_keys, heat_settings) = if heat {
@@ -55,7 +74,7 @@ fn case(
         all.join(", ")
     );
     format!(
-        "version = 1\n[simulation]\nend_time = {end}\ntimestep = 1e-5\nallow_unsafe_timestep = true\ngravity = [0.0, 0.0, {g}]\ndomain = {{ min = [-1.0, -1.0, -1.0], max = [1.0, 1.0, 1.0] }}\n\
+        "version = 1\n[simulation]\nend_time = 1.0\ntimestep = 1e-5\nallow_unsafe_timestep = true\ngravity = [0.0, 0.0, 0.0]\ndomain = {{ min = [-1.0, -1.0, -1.0], max = [1.0, 1.0, 1.0] }}\n\
          {mg}{ms}[[interaction]]\nmaterials = [\"glass\", \"steel\"]\ncoefficientRestitution = {e}\ncoefficientFriction = 0.3\n\
          [[interaction]]\nmaterials = [\"glass\", \"glass\"]\ncoefficientRestitution = {e}\ncoefficientFriction = 0.3\n\
          {heat_keys}[particle_contact_model]\n{model}[wall_contact_model]\n{model}\
@@ -105,13 +124,7 @@ fn the_fraction_broken_by_one_impact_is_the_breakage_probability() {
     }
     let text = case(
         &dir,
-        &ps,
-        "unresolved_fragmentation = \"on\"",
-        0.4,
-        0.0,
-        &breakage_keys(40.0, 0.0),
-        false,
-        1.0,
+        &Scene::unresolved(&ps, 0.4, breakage_keys(40.0, 0.0), false),
     );
     let mut sim = sim_in(&dir, &text);
     sim.run_steps(200).unwrap();
@@ -194,17 +207,11 @@ fn a_resolved_breakage_keeps_mass_momentum_angular_momentum_and_heat() {
         let ps = particle(1, [0.0, 0.0, R + 1e-4], [0.7, -0.3, -6.0], R)
             + "omega = [40.0, -25.0, 60.0]\n";
         let text = case(
-            &dir,
-            &ps,
-            "",
-            0.5,
-            0.0,
-            &format!(
+&dir,
+&Scene { particles: &ps, settings: "", e: 0.5, breakage: format!(
                 "breakageE0timesD = {E0D}\nbreakageProbabilityParam = 1000.0\nbreakageSizeParam = {t10_max}\n"
-            ),
-            true,
-            1.0,
-        );
+            ), heat: true },
+);
         let mut sim = sim_in(&dir, &text);
         for _ in 0..200 {
             sim.step().unwrap();
@@ -299,17 +306,11 @@ fn breaking_impact_budget(unresolved: bool, dt: f64) -> (f64, usize) {
         ""
     };
     let text = case(
-        &dir,
-        &ps,
-        setting,
-        0.5,
-        0.0,
-        &format!(
+&dir,
+&Scene { particles: &ps, settings: setting, e: 0.5, breakage: format!(
             "breakageE0timesD = {E0D}\nbreakageProbabilityParam = 1000.0\nbreakageSizeParam = 30.0\nenergyDissipationCoeff = 0.3\n"
-        ),
-        true,
-        1.0,
-    );
+        ), heat: true },
+);
     let text = text.replace("timestep = 1e-5", &format!("timestep = {dt:e}"));
     let mut sim = sim_in(&dir, &text);
     let mech = |s: &Simulation| s.kinetic_energy() + s.potential_energy() + s.elastic_energy();
@@ -367,13 +368,7 @@ fn the_fracture_energy_is_capped_by_the_impact_s_dissipation() {
         + &particle(2, [R + 1e-4, 0.0, 0.5], [-0.5 * v, 0.0, 0.0], R);
     let text = case(
         &dir,
-        &ps,
-        "unresolved_fragmentation = \"on\"",
-        0.9,
-        0.0,
-        &breakage_keys(20.0, 1.0),
-        true,
-        1.0,
+        &Scene::unresolved(&ps, 0.9, breakage_keys(20.0, 1.0), true),
     );
     let mut sim = sim_in(&dir, &text);
     sim.run_steps(300).unwrap();
@@ -408,17 +403,11 @@ fn crowd_case(dir: &std::path::Path) -> String {
         }
     }
     case(
-        dir,
-        &ps,
-        "",
-        0.5,
-        0.0,
-        &format!(
+dir,
+&Scene { particles: &ps, settings: "", e: 0.5, breakage: format!(
             "breakageE0timesD = {E0D}\nbreakageProbabilityParam = {FMAT}\nbreakageSizeParam = 30.0\nenergyDissipationCoeff = 0.1\n"
-        ),
-        true,
-        1.0,
-    )
+        ), heat: true },
+)
 }
 
 fn fingerprint(sim: &Simulation) -> (Vec<u64>, Vec<u64>, String) {

@@ -580,25 +580,31 @@ impl FeatureRun {
     }
 }
 
-/// A frictionless sphere (R = 5 mm, e = 0.5) on `raw` from `x0` at `v0`, under gravity,
-/// for at most `steps` steps. At every step the wall force of the simulation must be, to
+/// Where a sphere starts (m), at what velocity (m/s), and for at most how many steps.
+#[derive(Debug, Clone, Copy)]
+struct Shot {
+    x0: [f64; 3],
+    v0: [f64; 3],
+    steps: usize,
+}
+
+/// A frictionless sphere (R = 5 mm, e = 0.5) on `raw` from `shot.x0` at `shot.v0`, under
+/// gravity, for at most `shot.steps` steps. At every step the wall force of the simulation must be, to
 /// 1e-8 of the force (rounding), the Hertz force of the analytic closest point
 /// (`closest(mesh, x)`, from the geometry, not from the code under test) with the
 /// half-step velocity; so must its change from the step before (no jump that the smooth
 /// motion does not imply); and the number of wall contacts must be 1 when that point is
 /// within R and 0 otherwise. The run ends when the sphere leaves |x|, |y| < `bound` or
 /// falls below the mesh.
-#[allow(clippy::too_many_arguments)]
 fn feature_run(
     tag: &str,
     raw: &RawMesh,
     half: f64,
     bound: f64,
-    x0: [f64; 3],
-    v0: [f64; 3],
-    steps: usize,
+    shot: Shot,
     closest: impl Fn(&RawMesh, &V3) -> V3,
 ) -> FeatureRun {
+    let Shot { x0, v0, steps } = shot;
     let (r, rho, e_p, e_w, rest, g) = (0.005, 2500.0, 1e7, 2e8, 0.5, 9.81);
     let dir = scratch(&format!("hard-feature-{tag}"));
     // STL stores f32: the reference surface is the one the simulation reads
@@ -720,9 +726,11 @@ fn vertex_of_a_32_triangle_fan_one_contact_and_continuous_force() {
             &mesh,
             0.06,
             1.0,
-            [0.0, 0.0, r + 1e-6],
-            [0.0; 3],
-            3000,
+            Shot {
+                x0: [0.0, 0.0, r + 1e-6],
+                v0: [0.0; 3],
+                steps: 3000,
+            },
             closest_on,
         );
         run.met(&format!("apex-{slope}"), &["vertex"], 2900, 1);
@@ -740,9 +748,11 @@ fn vertex_of_a_32_triangle_fan_one_contact_and_continuous_force() {
             &mesh,
             0.06,
             1.0,
-            [o * f64::cos(angle), o * f64::sin(angle), r + 1e-6],
-            [0.0; 3],
-            20_000,
+            Shot {
+                x0: [o * f64::cos(angle), o * f64::sin(angle), r + 1e-6],
+                v0: [0.0; 3],
+                steps: 20_000,
+            },
             closest_on,
         );
         run.met(tag, want, 1000, 1);
@@ -767,9 +777,11 @@ fn sliding_along_and_off_a_ridge_one_contact_and_continuous_force() {
             &mesh,
             0.08,
             1.0,
-            [-0.045, y0, r + 1e-6],
-            [0.3, 0.0, 0.0],
-            6000,
+            Shot {
+                x0: [-0.045, y0, r + 1e-6],
+                v0: [0.3, 0.0, 0.0],
+                steps: 6000,
+            },
             closest_on,
         );
         run.met(&tag, want, 1000, 8);
@@ -789,9 +801,11 @@ fn grazing_across_a_fine_mesh_one_contact_and_continuous_force() {
         &mesh,
         0.12,
         0.1 - 0.005,
-        [-0.09, 0.0, r + 3e-4],
-        [s * a.cos(), s * a.sin(), -s * 3f64.to_radians().tan()],
-        100_000,
+        Shot {
+            x0: [-0.09, 0.0, r + 3e-4],
+            v0: [s * a.cos(), s * a.sin(), -s * 3f64.to_radians().tan()],
+            steps: 100_000,
+        },
         |_, c| V3::new(c.x, c.y, 0.0),
     );
     run.met("grazing", &["face"], 1000, 40);

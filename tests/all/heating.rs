@@ -524,20 +524,44 @@ fn stacked_spheres_relax_as_the_exact_exponential() {
     eprintln!("stacked pair: d = {d:.6e} m, a = {:.4e} m, h_c = {h_c:.4e} W/K, τ = {tau:.4e} s: worst relative error over 2τ {worst:.3e}", a2.sqrt());
 }
 
-/// 300 (or `count`) spheres thrown into an open steel box, friction 0.5, all heating on.
-#[allow(clippy::too_many_arguments)] // the scene's knobs, named at each call
-fn pile(
-    tag: &str,
+/// The knobs of [`pile`]; the default is the standard pile.
+struct Pile<'a> {
     count: usize,
     end: f64,
     dt: f64,
+    /// The box has a tracked temperature field.
     tracked: bool,
     wall_lambda: f64,
     wall_c: f64,
+    /// Initial temperature of the particles and the box (K).
     t0: f64,
-) -> Simulation {
-    pile_mu(
-        tag,
+    mu: f64,
+    rest: f64,
+    normal: &'a str,
+    wall_rho_e: f64,
+}
+
+impl Default for Pile<'_> {
+    fn default() -> Self {
+        Pile {
+            count: 300,
+            end: 0.08,
+            dt: PILE_DT,
+            tracked: true,
+            wall_lambda: 45.0,
+            wall_c: 470.0,
+            t0: 293.15,
+            mu: 0.5,
+            rest: 0.6,
+            normal: "hertz",
+            wall_rho_e: 1.7e-7,
+        }
+    }
+}
+
+/// `count` spheres thrown into an open steel box, all heating on.
+fn pile(tag: &str, knobs: &Pile) -> Simulation {
+    let Pile {
         count,
         end,
         dt,
@@ -545,28 +569,11 @@ fn pile(
         wall_lambda,
         wall_c,
         t0,
-        0.5,
-        0.6,
-        "hertz",
-        1.7e-7,
-    )
-}
-
-#[allow(clippy::too_many_arguments)]
-fn pile_mu(
-    tag: &str,
-    count: usize,
-    end: f64,
-    dt: f64,
-    tracked: bool,
-    wall_lambda: f64,
-    wall_c: f64,
-    t0: f64,
-    mu: f64,
-    rest: f64,
-    normal: &str,
-    wall_rho_e: f64,
-) -> Simulation {
+        mu,
+        rest,
+        normal,
+        wall_rho_e,
+    } = *knobs;
     let dir = scratch(&format!("heat-pile-{tag}"));
     let bx = thermogran::mesh::generate::box_open_top([-0.03, -0.03, 0.0], [0.03, 0.03, 0.04], 4);
     thermogran::mesh::import::write_binary_stl(&dir.join("box.stl"), &bx, "box").unwrap();
@@ -605,7 +612,7 @@ fn shares(sim: &Simulation) -> (f64, f64) {
 
 #[test]
 fn particle_and_triangle_shares_sum_to_generated() {
-    let mut sim = pile("identity", 300, 0.08, PILE_DT, true, 45.0, 470.0, 293.15);
+    let mut sim = pile("identity", &Pile::default());
     assert_eq!(sim.particles().len(), 300);
     while sim.time() < sim.end_time() {
         sim.step().unwrap();
@@ -645,8 +652,14 @@ fn particle_and_triangle_shares_sum_to_generated() {
 /// Largest |KE + PE + elastic + heat − initial| over the run, and the initial kinetic
 /// energy (the budget must close to 0.5 % of it).
 fn budget(dt: f64, tag: &str, mu: f64, normal: &str) -> (f64, f64) {
-    let mut sim = pile_mu(
-        tag, 300, 0.08, dt, true, 45.0, 470.0, 293.15, mu, 0.6, normal, 1.7e-7,
+    let mut sim = pile(
+        tag,
+        &Pile {
+            dt,
+            mu,
+            normal,
+            ..Pile::default()
+        },
     );
     // the energy the tangential stiffness change put in is reported, not hidden (docs/physics.md#stiffness-work)
     sim.track_stiffness_work();
@@ -729,19 +742,17 @@ fn tracked_wall_temperature_is_received_energy_over_capacity() {
     let (rho_w, c_w, thick, t0) = (7800.0, 1.0, 0.002, 1e-30);
     let run = |tracked: bool| {
         // wall resistivity = the particles': the wall takes β_w = ¼ of the heat
-        let mut s = pile_mu(
+        let mut s = pile(
             &format!("tracked-{tracked}"),
-            300,
-            0.06,
-            PILE_DT,
-            tracked,
-            0.0,
-            c_w,
-            t0,
-            0.5,
-            0.6,
-            "hertz",
-            1e3,
+            &Pile {
+                end: 0.06,
+                tracked,
+                wall_lambda: 0.0,
+                wall_c: c_w,
+                t0,
+                wall_rho_e: 1e3,
+                ..Pile::default()
+            },
         );
         while s.time() < s.end_time() {
             s.step().unwrap();
@@ -842,13 +853,11 @@ fn heated_run_is_bitwise_identical_on_1_and_2_threads() {
             .install(|| {
                 let mut s = pile(
                     &format!("det-{threads}"),
-                    600,
-                    0.04,
-                    PILE_DT,
-                    true,
-                    45.0,
-                    470.0,
-                    293.15,
+                    &Pile {
+                        count: 600,
+                        end: 0.04,
+                        ..Pile::default()
+                    },
                 );
                 while s.time() < s.end_time() {
                     s.step().unwrap();

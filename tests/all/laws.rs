@@ -233,17 +233,40 @@ struct Slide {
 
 const R: f64 = 0.005;
 
-#[allow(clippy::too_many_arguments)] // the scene's parameters
-fn slide(
+/// A glass sphere launched sliding on a steel plate: speed `v0` (m/s), friction `mu0` of
+/// the interaction, the plate's and the sphere's temperatures (K) and the sphere's heat
+/// capacity `c_p` (J/(kg K)).
+#[derive(Debug, Clone, Copy)]
+struct Launch {
     v0: f64,
     mu0: f64,
     t_plate: f64,
     t_particle: f64,
     c_p: f64,
-    model: &str,
-    extra: &str,
-    tag: &str,
-) -> Slide {
+}
+
+impl Default for Launch {
+    fn default() -> Self {
+        Launch {
+            v0: 0.5,
+            mu0: 0.2,
+            t_plate: 293.15,
+            t_particle: 293.15,
+            c_p: 840.0,
+        }
+    }
+}
+
+/// The sphere of `launch` sliding with the wall model `model` (`extra`: more interaction
+/// keys), resting at its static overlap.
+fn slide(launch: &Launch, model: &str, extra: &str, tag: &str) -> Slide {
+    let Launch {
+        v0,
+        mu0,
+        t_plate,
+        t_particle,
+        c_p,
+    } = *launch;
     let m = 2500.0 * 4.0 / 3.0 * PI * R * R * R;
     let y_star = 1e7 / (2.0 * (1.0 - 0.09));
     let delta0 = (3.0 * m * G / (4.0 * y_star * R.sqrt())).powf(2.0 / 3.0);
@@ -326,11 +349,7 @@ const PLAIN: &str = "normal = \"hertz\"\ntangential = \"history/time_dependent\"
 fn time_dependent_friction_rolls_after_two_v0_over_seven_mu_g() {
     // a number: μ = 1.5 μ₀
     let mut s = slide(
-        0.5,
-        0.2,
-        293.15,
-        293.15,
-        840.0,
+        &Launch::default(),
         PLAIN,
         "coefficientFrictionModifier = 1.5\n",
         "td-num",
@@ -340,7 +359,12 @@ fn time_dependent_friction_rolls_after_two_v0_over_seven_mu_g() {
     // μ₀ g (t + t²/(2 T₁)) = 2 v₀ / 7
     let (mu0, t1, v0) = (0.3, 0.05, 0.5);
     let ramp = format!("coefficientFrictionModifier = [[0.0, 1.0], [{t1}, 2.0]]\n");
-    let mut s = slide(v0, mu0, 293.15, 293.15, 840.0, PLAIN, &ramp, "td-ramp");
+    let launch = Launch {
+        v0,
+        mu0,
+        ..Launch::default()
+    };
+    let mut s = slide(&launch, PLAIN, &ramp, "td-ramp");
     let q = 2.0 * v0 / (7.0 * mu0 * G);
     let want = (-1.0 + (1.0 + 2.0 * q / t1).sqrt()) * t1;
     assert!(want < t1);
@@ -355,16 +379,14 @@ fn tempdep_friction_at_a_hot_and_a_cold_plate() {
     // by its share of the slip, which a large capacity makes negligible
     let mu0 = 0.2;
     for (t_plate, dmu) in [(300.0, 0.0), (500.0, 0.3), (400.0, 0.15)] {
-        let mut s = slide(
-            0.5,
+        let launch = Launch {
             mu0,
             t_plate,
-            300.0,
-            1e6,
-            TEMPDEP,
-            "",
-            &format!("temp-{t_plate}"),
-        );
+            t_particle: 300.0,
+            c_p: 1e6,
+            ..Launch::default()
+        };
+        let mut s = slide(&launch, TEMPDEP, "", &format!("temp-{t_plate}"));
         check_rolling(&mut s, mu0 + dmu, &format!("plate at {t_plate} K"));
     }
 }
@@ -372,18 +394,16 @@ fn tempdep_friction_at_a_hot_and_a_cold_plate() {
 /// The slide with its own heat feeding back, integrated here (RK4) from the rigid-body
 /// equations: `dv/dt = −μ g`, `d(ω c)/dt = (5/2) μ g c²/R²`, the particle's share of the
 /// slip power `m c_p dT/dt = β μ m g (v − ω c)` with β the Nguyen share, and
-/// `μ = μ₀ + Δμ((T + T_w)/2)`; until `v = ω c`. The time and temperature rise at rolling.
-#[allow(clippy::too_many_arguments)] // the equations' parameters
-fn coupled(
-    v0: f64,
-    mu0: f64,
-    t_w: f64,
-    t0: f64,
-    beta: f64,
-    c_p: f64,
-    lever: f64,
-    lut: &dyn Fn(f64) -> f64,
-) -> (f64, f64) {
+/// `μ = μ₀ + Δμ((T + T_w)/2)` (T_w the plate's temperature, `lever` = c); until `v = ω c`.
+/// The time and temperature rise at rolling.
+fn coupled(launch: &Launch, beta: f64, lever: f64, lut: &dyn Fn(f64) -> f64) -> (f64, f64) {
+    let Launch {
+        v0,
+        mu0,
+        t_plate: t_w,
+        t_particle: t0,
+        c_p,
+    } = *launch;
     let mu = |t: f64| mu0 + lut(0.5 * (t + t_w));
     let f = |y: [f64; 3]| {
         let m = mu(y[2]);
@@ -422,10 +442,17 @@ fn tempdep_slide_heated_by_its_own_slip_follows_the_coupled_equations() {
     // for the slip to heat the particle by about 100 K, which raises μ by about 0.15
     let (v0, mu0, t_w, t0, c_p) = (1.0, 0.2, 293.15, 293.15, 4e-4);
     let beta = 0.5 * (0.5 + 0.0);
-    let mut s = slide(v0, mu0, t_w, t0, c_p, TEMPDEP, "", "feedback");
+    let launch = Launch {
+        v0,
+        mu0,
+        t_plate: t_w,
+        t_particle: t0,
+        c_p,
+    };
+    let mut s = slide(&launch, TEMPDEP, "", "feedback");
     let lever = s.lever;
     let lut = |t: f64| (0.3 * (t - 300.0) / 100.0).clamp(0.0, 0.3);
-    let (t_want, dt_want) = coupled(v0, mu0, t_w, t0, beta, c_p, lever, &lut);
+    let (t_want, dt_want) = coupled(&launch, beta, lever, &lut);
     let (ke0, el0) = (s.sim.kinetic_energy(), s.sim.elastic_energy());
     let t = s.time_to_rolling();
     let temp = s.sim.particles().thermal.as_ref().unwrap().temperature[0] - t0;
