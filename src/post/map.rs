@@ -256,7 +256,61 @@ pub fn colormap(t: f64) -> [u8; 3] {
 pub fn render_map(req: &MapRequest, out: &Path) -> Result<MapInfo, MapError> {
     let path = || out.to_path_buf();
     validate(req, out)?;
+    let (min, max, bar_range) = colour_range(req, out)?;
+    let geom = Geometry::new(req.vertices, req.triangles);
+    let proj = projection(req, &geom, out)?;
+    let (polys, hidden, edge_on) = polygons(req, &geom, &proj);
+    if polys.is_empty() {
+        return Err(MapError::NothingToDraw {
+            path: path(),
+            reason: format!(
+                "all {} triangles are end caps (normals along the unrolling axis)",
+                req.triangles.len()
+            ),
+        });
+    }
+    let (xr, yr) = map_ranges(&polys, matches!(proj, Projection::Unrolled { .. }));
+    let ctx = DrawCtx {
+        req,
+        proj: &proj,
+        polys: &polys,
+        bar_range,
+        xr,
+        yr,
+        hidden,
+        edge_on,
+    };
+    let drawn = ctx.draw(out).map_err(|message| MapError::Render {
+        path: path(),
+        message,
+    })?;
 
+    Ok(MapInfo {
+        min,
+        max,
+        bar_range,
+        view_used: proj.describe(),
+        view: proj.view(),
+        colormap,
+        x_range: drawn.xr,
+        y_range: drawn.yr,
+        plot_area: drawn.plot_area,
+        bar_area: drawn.bar_area,
+        hidden_triangles: hidden,
+        edge_on_triangles: edge_on,
+        px_x: drawn.px_x,
+        px_y: drawn.px_y,
+        proj,
+    })
+}
+
+/// A triangle's index and its outline in map coordinates.
+type MapPolygon = (usize, Vec<(f64, f64)>);
+
+/// The values' range and the colour bar's: the given `range` (finite, lo ≤ hi) or the
+/// values', widened where it is empty.
+fn colour_range(req: &MapRequest, out: &Path) -> Result<(f64, f64, (f64, f64)), MapError> {
+    let path = || out.to_path_buf();
     let (min, max) = req
         .values
         .iter()
@@ -277,9 +331,15 @@ pub fn render_map(req: &MapRequest, out: &Path) -> Result<MapInfo, MapError> {
         None => widen(min, max),
     };
 
-    let geom = Geometry::new(req.vertices, req.triangles);
-    let proj = match req.view {
-        View::Auto => detect(&geom),
+    Ok((min, max, bar_range))
+}
+
+/// The projection of `req.view` (`auto`: detected from the geometry), its axis or normal
+/// checked.
+fn projection(req: &MapRequest, geom: &Geometry, out: &Path) -> Result<Projection, MapError> {
+    let path = || out.to_path_buf();
+    Ok(match req.view {
+        View::Auto => detect(geom),
         View::Unrolled { axis, origin } => {
             let a = unit(axis).ok_or_else(|| MapError::BadView {
                 path: path(),
@@ -312,20 +372,29 @@ pub fn render_map(req: &MapRequest, out: &Path) -> Result<MapInfo, MapError> {
             }
             Projection::Unfolded { lo, hi }
         }
-    };
+    })
+}
 
-    // Polygons in map coordinates, with the triangle index, in drawing order.
-    let mut polys: Vec<(usize, Vec<(f64, f64)>)> = Vec::with_capacity(req.triangles.len());
+/// The triangles as polygons in map coordinates, with the triangle index, in drawing
+/// order (unrolled: end caps left out and triangles across the seam drawn on both sides;
+/// projections: far to near); with the counts of hidden end caps and edge-on triangles.
+/// Polygons clipped to fewer than three points are dropped.
+fn polygons(
+    req: &MapRequest,
+    geom: &Geometry,
+    proj: &Projection,
+) -> (Vec<MapPolygon>, usize, usize) {
+    let mut polys: Vec<MapPolygon> = Vec::with_capacity(req.triangles.len());
     let mut hidden = 0usize;
     let mut edge_on = 0usize;
-    match &proj {
+    match proj {
         Projection::Unrolled { a, .. } => {
             for t in 0..req.triangles.len() {
                 if geom.normals[t].dot(a).abs() >= CAP_COS {
                     hidden += 1;
                     continue;
                 }
-                let pts = unrolled_triangle(&proj, &geom, t);
+                let pts = unrolled_triangle(proj, geom, t);
                 let lo = pts.iter().map(|p| p.0).fold(f64::INFINITY, f64::min);
                 let hi = pts.iter().map(|p| p.0).fold(f64::NEG_INFINITY, f64::max);
                 if hi > 180.0 {
@@ -360,7 +429,7 @@ pub fn render_map(req: &MapRequest, out: &Path) -> Result<MapInfo, MapError> {
         }
         Projection::Unfolded { .. } => {
             for t in 0..req.triangles.len() {
-                let face = proj.face_of(&geom, t);
+                let face = proj.face_of(geom, t);
                 let pts = geom.verts[t]
                     .iter()
                     .map(|&v| {
@@ -373,20 +442,15 @@ pub fn render_map(req: &MapRequest, out: &Path) -> Result<MapInfo, MapError> {
         }
     }
     polys.retain(|(_, p)| p.len() >= 3);
-    if polys.is_empty() {
-        return Err(MapError::NothingToDraw {
-            path: path(),
-            reason: format!(
-                "all {} triangles are end caps (normals along the unrolling axis)",
-                req.triangles.len()
-            ),
-        });
-    }
+    (polys, hidden, edge_on)
+}
 
-    // Data ranges.
+/// The map's x and y ranges: unrolled, the full turn −180..180° and the axial extent;
+/// otherwise the polygons' extent padded by 3 %.
+fn map_ranges(polys: &[MapPolygon], unrolled: bool) -> ((f64, f64), (f64, f64)) {
     let (mut ylo, mut yhi) = (f64::INFINITY, f64::NEG_INFINITY);
     let (mut xlo, mut xhi) = (f64::INFINITY, f64::NEG_INFINITY);
-    for (_, p) in &polys {
+    for (_, p) in polys {
         for &(x, y) in p {
             xlo = xlo.min(x);
             xhi = xhi.max(x);
@@ -394,45 +458,11 @@ pub fn render_map(req: &MapRequest, out: &Path) -> Result<MapInfo, MapError> {
             yhi = yhi.max(y);
         }
     }
-    let unrolled = matches!(proj, Projection::Unrolled { .. });
-    let (xr, yr) = if unrolled {
+    if unrolled {
         ((-180.0, 180.0), pad_range(ylo, yhi, 0.0))
     } else {
         (pad_range(xlo, xhi, 0.03), pad_range(ylo, yhi, 0.03))
-    };
-
-    let ctx = DrawCtx {
-        req,
-        proj: &proj,
-        polys: &polys,
-        bar_range,
-        xr,
-        yr,
-        hidden,
-        edge_on,
-    };
-    let drawn = ctx.draw(out).map_err(|message| MapError::Render {
-        path: path(),
-        message,
-    })?;
-
-    Ok(MapInfo {
-        min,
-        max,
-        bar_range,
-        view_used: proj.describe(),
-        view: proj.view(),
-        colormap,
-        x_range: drawn.xr,
-        y_range: drawn.yr,
-        plot_area: drawn.plot_area,
-        bar_area: drawn.bar_area,
-        hidden_triangles: hidden,
-        edge_on_triangles: edge_on,
-        px_x: drawn.px_x,
-        px_y: drawn.px_y,
-        proj,
-    })
+    }
 }
 
 fn validate(req: &MapRequest, out: &Path) -> Result<(), MapError> {
