@@ -1,38 +1,30 @@
-//! The particle–particle contact kernel, evaluated over batches of contacts laid out as
-//! lanes (structure of arrays) so that the compiler evaluates several contacts per
-//! instruction (the kernel's chained square roots and divisions dominate a scalar loop).
-//!
-//! [`pair_contact`] is the kernel of one contact, a pure function; [`Lanes::eval`] applies
-//! it to every filled lane. Results are the same to the bit as one contact at a time: each
-//! lane runs the same operations in the same order, rustc never contracts `a * b + c` into
-//! a fused multiply–add, and IEEE division and square root are correctly rounded in every
-//! instruction set. On x86-64 the loop is compiled a second time with AVX2 and chosen at run
-//! time when the processor has it; there is no AVX-512 build: it does not make this loop
-//! faster.
+//! The particle–particle contacts of a batch: their geometry from the two spheres, then
+//! the laws of [`super::kernel`], in lanes (structure of arrays) so that the compiler
+//! evaluates several contacts per instruction (the kernel's chained square roots and
+//! divisions dominate a scalar loop).
 //!
 //! The lanes pay only because the pair stage fills them without a branch per listed pair:
 //! it first tests a batch of listed pairs for overlap without branching on the outcome,
 //! then packs the touching ones into the lanes. With the overlap test's branch inside the
 //! filling, its misprediction per listed pair, not the arithmetic, would be the cost.
 
-pub use super::kernel::KernelCtx;
-use super::kernel::{contact, Geometry};
+use super::kernel::{eval, get3, put3, row, Batch, Sides};
+pub use super::kernel::{KernelCtx, LANES};
 use crate::heat::HeatMode;
 use crate::laws::conduction::overlap_circle_sq_spheres;
 use crate::laws::normal::NormalLaw;
 use crate::laws::pair::PairCoeff;
 use crate::laws::rolling::RollingMode;
-use crate::laws::state::ContactState;
 use crate::laws::tangential::TangentialLaw;
 use crate::laws::tempdep::TempFriction;
 use crate::laws::V3;
 
-use super::pair_stage::{HeatRecords, PairHeat, HEAT_ROWS};
+use super::pair_stage::{rec, HeatRecords, HEAT_ROWS};
 
 /// One pair (i, j) in contact, as the kernel sees it.
 #[derive(Debug, Clone, Copy)]
 pub struct PairIn {
-    /// `d = x_i − x_j` (m) and `|d|²`.
+    /// `d = x_i − x_j` (m).
     pub d: V3,
     /// Squared distance `|d|²` (m²).
     pub r2: f64,
@@ -52,7 +44,7 @@ pub struct PairIn {
     pub wj: V3,
     /// Spring of the previous step (history only).
     pub s: V3,
-    /// Temperatures of the start of the step (conduction only).
+    /// Temperature of i at the start of the step (K; conduction only).
     pub ti: f64,
     /// Temperature of j at the start of the step (K; conduction only).
     pub tj: f64,
@@ -75,16 +67,11 @@ pub struct PairOut {
     pub cj: f64,
     /// Spring to keep (history only).
     pub s: V3,
-    /// The heat pass's record (surface heating only).
-    pub heat: PairHeat,
-    /// Heat conducted into i this step (J) and the conductance (W/K) (conduction only).
+    /// Heat conducted into i this step (J; conduction only).
     pub dq: f64,
     /// Conductance of the contact (W/K; conduction only).
     pub hc: f64,
-    /// Energy the tangential spring's stiffness change put in this step (J).
-    pub stiff: f64,
-    /// Rolling torque on i (N m), rolling spring to keep, rolling dissipation (J) (rolling
-    /// only).
+    /// Rolling torque on i (N m; rolling only).
     pub m_r: V3,
     /// Rolling spring to keep (rad; rolling only).
     pub roll: V3,
@@ -94,81 +81,7 @@ pub struct PairOut {
     pub ns: f64,
 }
 
-/// One particle–particle contact, overlap `δ = R_i + R_j − |d| > 0`: its geometry
-/// - `n = d/|d|`, `R* = R_i R_j/(R_i + R_j)`, `m* = m_i m_j/(m_i + m_j)`, lever arms
-///   `c = R − δ/2`;
-/// - contact velocity `v_n = (v_i − v_j)·n`,
-///   `v_t = (v_i − v_j) − v_n n − (c_i ω_i + c_j ω_j) × n`;
-/// - the overlap circle of the two spheres,
-///
-/// then the laws of [`contact`]; torque on i `c_i (−n × F_t)`, on j `c_j (−n × F_t)`;
-/// conduction `dQ_i = h_c (T_j − T_i) dt`.
-#[inline(always)]
-pub fn pair_contact<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode>(
-    k: &KernelCtx<N>,
-    pc: &PairCoeff,
-    p: &PairIn,
-) -> PairOut {
-    let rs = p.ri + p.rj;
-    let r = p.r2.sqrt();
-    let n = p.d / r;
-    let delta = rs - r;
-    let (ci, cj) = (p.ri - 0.5 * delta, p.rj - 0.5 * delta);
-    let vn = p.vr.dot(&n);
-    let g = Geometry {
-        n,
-        delta,
-        r_star: p.ri * p.rj / rs,
-        m_star: p.mi * p.mj / (p.mi + p.mj),
-        vn,
-        vt: (p.vr - n * vn) - (p.wi * ci + p.wj * cj).cross(&n),
-        a2: if H::CONDUCTION {
-            overlap_circle_sq_spheres(p.ri, p.rj, r)
-        } else {
-            0.0
-        },
-        wr: p.wi - p.wj,
-    };
-    let (o, ns) = contact::<N, T, H, R>(k, pc, &g, p.s, p.roll, N::State::get(&[p.ns]));
-    let mut ns_flat = [0.0];
-    ns.put(&mut ns_flat);
-    PairOut {
-        f: o.f,
-        t: o.t,
-        ci,
-        cj,
-        s: o.s,
-        heat: if H::HEATING {
-            PairHeat {
-                n,
-                ci,
-                cj,
-                f_nd: o.f_nd,
-                f_td: o.f_td,
-                e_slip: o.e_slip,
-                beta: pc.beta_i,
-            }
-        } else {
-            PairHeat::default()
-        },
-        dq: if H::CONDUCTION {
-            o.hc * (p.tj - p.ti) * k.dt
-        } else {
-            0.0
-        },
-        hc: o.hc,
-        stiff: o.stiff,
-        m_r: o.m_r,
-        roll: o.roll,
-        e_roll: o.e_roll,
-        ns: ns_flat[0],
-    }
-}
-
-/// Contacts per batch.
-pub const LANES: usize = 32;
-
-// input rows
+// the pair's own input rows
 const DX: usize = 0;
 const R2: usize = 3;
 const RI: usize = 4;
@@ -178,81 +91,125 @@ const MJ: usize = 7;
 const VX: usize = 8;
 const WIX: usize = 11;
 const WJX: usize = 14;
-const SX: usize = 17;
-const TI: usize = 20;
-const TJ: usize = 21;
-const ROLLX: usize = 22;
-const NSI: usize = 25;
-const PC: usize = 26;
-const N_IN: usize = PC + 11;
-// output rows
-const FX: usize = 0;
-const TX: usize = 3;
-const CI: usize = 6;
-const CJ: usize = 7;
-const OSX: usize = 8;
-const NX: usize = 11;
-const FND: usize = 14;
-const FTDX: usize = 15;
-const ESLIP: usize = 18;
-const DQ: usize = 19;
-const HC: usize = 20;
-const STIFF: usize = 21;
-const MRX: usize = 22;
-const OROLLX: usize = 25;
-const EROLL: usize = 28;
-const NSO: usize = 29;
-const N_OUT: usize = 30;
+const TI: usize = 17;
+const TJ: usize = 18;
+const N_IN: usize = 19;
+// the pair's own output rows
+const CI: usize = 0;
+const CJ: usize = 1;
+const DQ: usize = 2;
+const N_OUT: usize = 3;
 
-/// A batch of up to [`LANES`] contacts: what each needs, row by row (one row per scalar),
-/// and what each gives.
-pub struct Lanes {
-    /// Number of lanes filled.
-    pub len: usize,
-    /// The pair of each lane and its first body's index in the block.
-    pub k: [u32; LANES],
-    /// Index of each lane's first body within the block.
-    pub li: [u32; LANES],
+/// The rows of a batch of pairs that the kernel does not have: the two spheres, and the
+/// lever arms and conduction derived from them.
+struct PairRows {
     inp: [[f64; LANES]; N_IN],
     out: [[f64; LANES]; N_OUT],
 }
 
-#[inline(always)]
-fn put3(rows: &mut [[f64; LANES]], row: usize, l: usize, v: &V3) {
-    rows[row][l] = v.x;
-    rows[row + 1][l] = v.y;
-    rows[row + 2][l] = v.z;
+impl Sides for PairRows {
+    /// The geometry of each pair, overlap `δ = R_i + R_j − |d| > 0`:
+    /// - `n = d/|d|`, `R* = R_i R_j/(R_i + R_j)`, `m* = m_i m_j/(m_i + m_j)`, lever arms
+    ///   `c = R − δ/2`;
+    /// - contact velocity `v_n = (v_i − v_j)·n`,
+    ///   `v_t = (v_i − v_j) − v_n n − (c_i ω_i + c_j ω_j) × n`;
+    /// - the overlap circle of the two spheres (heat transfer), `ω_r = ω_i − ω_j`
+    ///   (rolling).
+    #[inline(always)]
+    fn before<H: HeatMode, R: RollingMode>(&mut self, b: &mut Batch) {
+        let (p, r) = (&self.inp, &mut b.r);
+        for l in 0..b.len.min(LANES) {
+            let (ri, rj) = (p[RI][l], p[RJ][l]);
+            let rs = ri + rj;
+            let d = p[R2][l].sqrt();
+            let n = get3(p, DX, l) / d;
+            let delta = rs - d;
+            let (ci, cj) = (ri - 0.5 * delta, rj - 0.5 * delta);
+            let vr = get3(p, VX, l);
+            let vn = vr.dot(&n);
+            let (wi, wj) = (get3(p, WIX, l), get3(p, WJX, l));
+            let vt = (vr - n * vn) - (wi * ci + wj * cj).cross(&n);
+            put3(r, row::N, l, &n);
+            r[row::DELTA][l] = delta;
+            r[row::R_STAR][l] = ri * rj / rs;
+            r[row::M_STAR][l] = p[MI][l] * p[MJ][l] / (p[MI][l] + p[MJ][l]);
+            r[row::VN][l] = vn;
+            put3(r, row::VT, l, &vt);
+            if H::CONDUCTION {
+                r[row::A2][l] = overlap_circle_sq_spheres(ri, rj, d);
+            }
+            if R::ON {
+                put3(r, row::WR, l, &(wi - wj));
+            }
+            self.out[CI][l] = ci;
+            self.out[CJ][l] = cj;
+        }
+    }
+
+    /// Conduction into i, `dQ_i = h_c (T_j − T_i) dt`.
+    #[inline(always)]
+    fn after<H: HeatMode>(&mut self, b: &Batch, dt: f64) {
+        if H::CONDUCTION {
+            for l in 0..b.len.min(LANES) {
+                let dt_ij = self.inp[TJ][l] - self.inp[TI][l];
+                self.out[DQ][l] = b.r[row::HC][l] * dt_ij * dt;
+            }
+        }
+    }
 }
 
-#[inline(always)]
-fn get3(rows: &[[f64; LANES]], row: usize, l: usize) -> V3 {
-    V3::new(rows[row][l], rows[row + 1][l], rows[row + 2][l])
+/// A batch of up to [`LANES`] pair contacts: what each needs, row by row (one row per
+/// scalar), and what each gives.
+pub struct Lanes {
+    /// The pair of each lane (its index in the neighbour list).
+    pub k: [u32; LANES],
+    /// Index of each lane's first body within the block.
+    pub li: [u32; LANES],
+    pair: PairRows,
+    batch: Batch,
 }
 
 impl Lanes {
     /// An empty batch.
     pub fn new() -> Self {
         Lanes {
-            len: 0,
             k: [0; LANES],
             li: [0; LANES],
-            inp: [[0.0; LANES]; N_IN],
-            out: [[0.0; LANES]; N_OUT],
+            pair: PairRows {
+                inp: [[0.0; LANES]; N_IN],
+                out: [[0.0; LANES]; N_OUT],
+            },
+            batch: Batch::new(),
         }
+    }
+
+    /// Number of lanes filled.
+    pub fn len(&self) -> usize {
+        self.batch.len
+    }
+
+    /// Whether no lane is filled.
+    pub fn is_empty(&self) -> bool {
+        self.batch.len == 0
+    }
+
+    /// Empty the batch (the rows keep their values until overwritten).
+    pub fn clear(&mut self) {
+        self.batch.len = 0;
     }
 
     /// Whether every lane is filled.
     pub fn is_full(&self) -> bool {
-        self.len == LANES
+        self.batch.is_full()
     }
 
     /// Fill the next lane (`is_full` must be false).
     #[inline(always)]
     pub fn push(&mut self, k: usize, li: usize, p: &PairIn, pc: &PairCoeff) {
-        let l = self.len;
+        let l = self.batch.len;
         self.k[l] = k as u32;
         self.li[l] = li as u32;
-        let r = &mut self.inp;
+        let r = &mut self.pair.inp;
         put3(r, DX, l, &p.d);
         r[R2][l] = p.r2;
         r[RI][l] = p.ri;
@@ -262,196 +219,94 @@ impl Lanes {
         put3(r, VX, l, &p.vr);
         put3(r, WIX, l, &p.wi);
         put3(r, WJX, l, &p.wj);
-        put3(r, SX, l, &p.s);
         r[TI][l] = p.ti;
         r[TJ][l] = p.tj;
-        put3(r, ROLLX, l, &p.roll);
-        r[NSI][l] = p.ns;
-        let c = [
-            pc.y_star,
-            pc.g_star,
-            pc.beta_e,
-            pc.e,
-            pc.mu,
-            pc.beta_i,
-            pc.lambda_eff,
-            pc.sqrt_2y,
-            pc.sqrt_8g,
-            pc.mu_r,
-            pc.cor as f64,
-        ];
-        for (q, v) in c.into_iter().enumerate() {
-            r[PC + q][l] = v;
-        }
-        self.len = l + 1;
+        self.batch.push_state(l, p.s, p.roll, p.ns, pc);
+        self.batch.len = l + 1;
     }
 
     /// Replace each filled lane's friction coefficient μ₀ by the temperature-dependent μ
     /// of `history/tempdep` at the lane's two temperatures.
     pub fn temperature_friction(&mut self, tf: &TempFriction) {
-        let (ti, tj) = (self.inp[TI], self.inp[TJ]);
-        let mu = self.inp[PC + 4].iter_mut().zip(ti.iter().zip(&tj));
-        for (m, (a, b)) in mu.take(self.len) {
-            *m = tf.mu(*m, *a, *b);
-        }
+        let (ti, tj) = (&self.pair.inp[TI], &self.pair.inp[TJ]);
+        self.batch.map_friction(|l, mu| tf.mu(mu, ti[l], tj[l]));
     }
 
     /// Multiply each filled lane's friction coefficient by `f(k)` of the lane's pair `k`
     /// (`history/powder`: the particles' compaction).
     pub fn scale_friction(&mut self, f: impl Fn(usize) -> f64) {
-        for l in 0..self.len {
-            self.inp[PC + 4][l] *= f(self.k[l] as usize);
-        }
+        let k = &self.k;
+        self.batch.map_friction(|l, mu| mu * f(k[l] as usize));
     }
 
     /// The result of lane `l` (after [`Lanes::eval`]).
     #[inline(always)]
     pub fn result(&self, l: usize) -> PairOut {
-        let o = &self.out;
+        let (o, r) = (&self.pair.out, &self.batch.r);
         PairOut {
-            f: get3(o, FX, l),
-            t: get3(o, TX, l),
+            f: get3(r, row::F, l),
+            t: get3(r, row::T, l),
             ci: o[CI][l],
             cj: o[CJ][l],
-            s: get3(o, OSX, l),
-            heat: self.heat(l),
+            s: get3(r, row::S, l),
             dq: o[DQ][l],
-            hc: o[HC][l],
-            stiff: o[STIFF][l],
-            m_r: get3(o, MRX, l),
-            roll: get3(o, OROLLX, l),
-            e_roll: o[EROLL][l],
-            ns: o[NSO][l],
+            hc: r[row::HC][l],
+            m_r: get3(r, row::M_R, l),
+            roll: get3(r, row::ROLL, l),
+            e_roll: r[row::E_ROLL][l],
+            ns: r[row::NS][l],
         }
+    }
+
+    /// Body i's share β_ij of the partition of lane `l`.
+    #[inline(always)]
+    pub fn beta(&self, l: usize) -> f64 {
+        self.batch.r[row::BETA][l]
+    }
+
+    /// Adds the stiffness work of each lane, in lane order, to `w` (nothing unless asked
+    /// for; after [`Lanes::eval`]).
+    #[inline(always)]
+    pub fn add_stiffness_work<N>(&self, k: &KernelCtx<N>, w: &mut f64) {
+        self.batch.add_stiffness_work(k, w);
     }
 
     /// Append the heat record of every filled lane, with its pair, to `out` (after
     /// [`Lanes::eval`] with surface heating), row by row.
     #[inline(always)]
     pub fn heat_records(&self, out: &mut HeatRecords) {
-        let len = self.len.min(LANES);
+        let len = self.batch.len.min(LANES);
         out.pair.extend_from_slice(&self.k[..len]);
-        // the rows of `HeatRecords::record`, in its order
-        let src: [&[f64; LANES]; HEAT_ROWS] = [
-            &self.out[NX],
-            &self.out[NX + 1],
-            &self.out[NX + 2],
-            &self.out[CI],
-            &self.out[CJ],
-            &self.out[FND],
-            &self.out[FTDX],
-            &self.out[FTDX + 1],
-            &self.out[FTDX + 2],
-            &self.out[ESLIP],
-            &self.inp[PC + 5],
-        ];
+        let (b, o) = (&self.batch.r, &self.pair.out);
+        let mut src: [&[f64; LANES]; HEAT_ROWS] = [&o[CI]; HEAT_ROWS];
+        for c in 0..3 {
+            src[rec::N + c] = &b[row::N + c];
+            src[rec::F_TD + c] = &b[row::F_TD + c];
+        }
+        src[rec::CI] = &o[CI];
+        src[rec::CJ] = &o[CJ];
+        src[rec::F_ND] = &b[row::F_ND];
+        src[rec::E_SLIP] = &b[row::E_SLIP];
+        src[rec::BETA] = &b[row::BETA];
         for (row, s) in out.rows.iter_mut().zip(src) {
             row.extend_from_slice(&s[..len]);
         }
     }
 
-    /// The heat record of lane `l` (after [`Lanes::eval`] with surface heating).
-    #[inline(always)]
-    fn heat(&self, l: usize) -> PairHeat {
-        let o = &self.out;
-        PairHeat {
-            n: get3(o, NX, l),
-            ci: o[CI][l],
-            cj: o[CJ][l],
-            f_nd: o[FND][l],
-            f_td: get3(o, FTDX, l),
-            e_slip: o[ESLIP][l],
-            beta: self.inp[PC + 5][l],
-        }
-    }
-
-    /// Evaluate [`pair_contact`] on every filled lane.
+    /// Evaluate the geometry and the laws of every filled lane.
     pub fn eval<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode>(
         &mut self,
         k: &KernelCtx<N>,
     ) {
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the processor has AVX2 (checked just above).
-            unsafe { self.eval_avx2::<N, T, H, R>(k) };
-            return;
-        }
-        self.eval_lanes::<N, T, H, R>(k);
+        eval::<N, T, H, R, PairRows>(&mut self.batch, &mut self.pair, k);
     }
 
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    fn eval_avx2<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode>(
+    #[cfg(test)]
+    fn eval_baseline<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode>(
         &mut self,
         k: &KernelCtx<N>,
     ) {
-        self.eval_lanes::<N, T, H, R>(k);
-    }
-
-    #[inline(always)]
-    fn eval_lanes<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode>(
-        &mut self,
-        k: &KernelCtx<N>,
-    ) {
-        let (inp, out) = (&self.inp, &mut self.out);
-        for l in 0..self.len.min(LANES) {
-            let p = PairIn {
-                d: get3(inp, DX, l),
-                r2: inp[R2][l],
-                ri: inp[RI][l],
-                rj: inp[RJ][l],
-                mi: inp[MI][l],
-                mj: inp[MJ][l],
-                vr: get3(inp, VX, l),
-                wi: get3(inp, WIX, l),
-                wj: get3(inp, WJX, l),
-                s: get3(inp, SX, l),
-                ti: inp[TI][l],
-                tj: inp[TJ][l],
-                roll: get3(inp, ROLLX, l),
-                ns: inp[NSI][l],
-            };
-            let pc = PairCoeff {
-                y_star: inp[PC][l],
-                g_star: inp[PC + 1][l],
-                beta_e: inp[PC + 2][l],
-                e: inp[PC + 3][l],
-                mu: inp[PC + 4][l],
-                beta_i: inp[PC + 5][l],
-                lambda_eff: inp[PC + 6][l],
-                sqrt_2y: inp[PC + 7][l],
-                sqrt_8g: inp[PC + 8][l],
-                mu_r: inp[PC + 9][l],
-                cor: inp[PC + 10][l] as u32,
-            };
-            let o = pair_contact::<N, T, H, R>(k, &pc, &p);
-            put3(out, FX, l, &o.f);
-            put3(out, TX, l, &o.t);
-            out[CI][l] = o.ci;
-            out[CJ][l] = o.cj;
-            if T::HISTORY {
-                put3(out, OSX, l, &o.s);
-            }
-            if H::HEATING {
-                put3(out, NX, l, &o.heat.n);
-                out[FND][l] = o.heat.f_nd;
-                put3(out, FTDX, l, &o.heat.f_td);
-                out[ESLIP][l] = o.heat.e_slip;
-            }
-            if H::CONDUCTION {
-                out[DQ][l] = o.dq;
-                out[HC][l] = o.hc;
-            }
-            out[STIFF][l] = o.stiff;
-            if R::ON {
-                put3(out, MRX, l, &o.m_r);
-                put3(out, OROLLX, l, &o.roll);
-                out[EROLL][l] = o.e_roll;
-            }
-            if N::State::LEN > 0 {
-                out[NSO][l] = o.ns;
-            }
-        }
+        super::kernel::eval_baseline::<N, T, H, R, PairRows>(&mut self.batch, &mut self.pair, k);
     }
 }
 
@@ -465,10 +320,91 @@ impl Default for Lanes {
 mod tests {
     use super::*;
     use crate::heat::Heated;
-    use crate::laws::normal::{AnyNormal, Hertz, Hooke};
+    use crate::laws::conduction::conductance;
+    use crate::laws::normal::{normal_force, AnyNormal, Hertz, Hooke};
     use crate::laws::registry::RollingModel;
-    use crate::laws::rolling::{NoRolling, Rolling};
-    use crate::laws::tangential::{History, NoHistory};
+    use crate::laws::rolling::{rolling_step, NoRolling, Rolling};
+    use crate::laws::state::ContactState;
+    use crate::laws::tangential::{
+        history_step, mindlin_rescale, no_history_force, History, NoHistory, TangentialCap,
+        TangentialSpring,
+    };
+
+    /// One pair contact written out in one piece, every setting tested where it acts: the
+    /// independent statement of the laws the batch's phases must reproduce to the bit.
+    /// Returns the contact's output and its heat record (n, c_i, c_j, F_nd, F_td, e_slip,
+    /// β), its stiffness work.
+    fn one_contact<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode>(
+        k: &KernelCtx<N>,
+        pc: &PairCoeff,
+        p: &PairIn,
+    ) -> (PairOut, [f64; 11], f64) {
+        let rs = p.ri + p.rj;
+        let r = p.r2.sqrt();
+        let n = p.d / r;
+        let delta = rs - r;
+        let (ci, cj) = (p.ri - 0.5 * delta, p.rj - 0.5 * delta);
+        let vn = p.vr.dot(&n);
+        let vt = (p.vr - n * vn) - (p.wi * ci + p.wj * cj).cross(&n);
+        let r_star = p.ri * p.rj / rs;
+        let m_star = p.mi * p.mj / (p.mi + p.mj);
+        let ns = k.law.advance(N::State::get(&[p.ns]), vn);
+        let c = k.law.coeffs_in(pc, delta, r_star, m_star, &ns);
+        let f_n = normal_force(&c, vn, k.f_n_min);
+        let mut o = PairOut {
+            ci,
+            cj,
+            ..Default::default()
+        };
+        let mut stiff = 0.0;
+        let (f_t, f_td, e_slip) = if T::HISTORY {
+            if k.stiffness_work {
+                stiff = 0.5 * p.s.norm_squared() * k.law.dkt_ddelta(&c, delta) * (-vn * k.dt);
+            }
+            let (s_in, e_rescale) = match k.spring {
+                TangentialSpring::Mindlin => (p.s, 0.0),
+                TangentialSpring::MindlinRescale => {
+                    mindlin_rescale(p.s, delta, delta + vn * k.dt, c.k_t)
+                }
+            };
+            let st = history_step(s_in, n, vt, k.dt, c.k_t, c.gamma_t, pc.mu, f_n, k.cap);
+            o.s = st.spring;
+            (st.f_t, st.f_damp, st.e_slip + e_rescale)
+        } else {
+            let f = no_history_force(vt, c.gamma_t, pc.mu, f_n, k.cap);
+            (f, f, 0.0)
+        };
+        if R::ON {
+            let st = rolling_step(
+                k.rolling,
+                p.roll,
+                n,
+                p.wi - p.wj,
+                k.dt,
+                c.f_elastic / delta,
+                f_n,
+                r_star,
+                pc.mu_r,
+            );
+            (o.m_r, o.roll, o.e_roll) = (st.torque, st.spring, st.dissipated);
+        }
+        if H::CONDUCTION {
+            o.hc = conductance(pc.lambda_eff, overlap_circle_sq_spheres(p.ri, p.rj, r));
+            o.dq = o.hc * (p.tj - p.ti) * k.dt;
+        }
+        if N::State::LEN > 0 {
+            let mut f = [0.0];
+            ns.put(&mut f);
+            o.ns = f[0];
+        }
+        o.f = n * f_n + f_t;
+        o.t = -n.cross(&f_t);
+        let f_nd = f_n - c.f_elastic;
+        let rec = [
+            n.x, n.y, n.z, ci, cj, f_nd, f_td.x, f_td.y, f_td.z, e_slip, pc.beta_i,
+        ];
+        (o, rec, stiff)
+    }
 
     /// A reproducible scatter of contacts: overlaps from tiny to 5 %, sticking and slipping
     /// springs, two materials (xorshift generator, fixed seed).
@@ -518,20 +454,23 @@ mod tests {
             .collect()
     }
 
-    /// Lanes give bit for bit what the scalar kernel gives one contact at a time, on the
-    /// dispatched path (AVX2 where the processor has it) and on the baseline one, for a
-    /// batch that is full and one that is not.
+    /// The batch gives bit for bit what one contact at a time gives, on the dispatched
+    /// path (AVX2 where the processor has it) and on the baseline one, for a batch that is
+    /// full and one that is not, with the settings given.
     fn lanes_equal_scalar<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode>(
         law: N,
         rolling: RollingModel,
+        cap: TangentialCap,
+        spring: TangentialSpring,
+        stiffness_work: bool,
     ) {
         let k = KernelCtx {
             law,
             dt: 1e-5,
             f_n_min: f64::NEG_INFINITY,
-            stiffness_work: true,
-            cap: Default::default(),
-            spring: Default::default(),
+            stiffness_work,
+            cap,
+            spring,
             rolling,
         };
         let all = contacts(LANES + 7);
@@ -545,26 +484,41 @@ mod tests {
                 if dispatched {
                     lanes.eval::<N, T, H, R>(&k);
                 } else {
-                    lanes.eval_lanes::<N, T, H, R>(&k);
+                    lanes.eval_baseline::<N, T, H, R>(&k);
                 }
+                let mut recs = HeatRecords::default();
+                lanes.heat_records(&mut recs);
+                let (mut w_got, mut w_want) = (0.0, 0.0);
+                lanes.add_stiffness_work(&k, &mut w_got);
                 for (l, (p, pc)) in chunk.iter().enumerate() {
-                    let want = pair_contact::<N, T, H, R>(&k, pc, p);
+                    let (want, rec, stiff) = one_contact::<N, T, H, R>(&k, pc, p);
+                    w_want += stiff;
                     let got = lanes.result(l);
                     let bits = |o: &PairOut| {
-                        let mut v = vec![o.ci, o.cj, o.dq, o.hc, o.stiff, o.e_roll, o.ns];
-                        for w in [o.f, o.t, o.s, o.heat.n, o.heat.f_td, o.m_r, o.roll] {
+                        let mut v = vec![o.ci, o.cj, o.dq, o.hc, o.e_roll, o.ns];
+                        for w in [o.f, o.t, o.s, o.m_r, o.roll] {
                             v.extend(w.iter());
                         }
-                        v.extend([o.heat.f_nd, o.heat.e_slip, o.heat.beta]);
                         v.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
                     };
                     assert_eq!(bits(&got), bits(&want), "lane {l}, dispatched {dispatched}");
-                    if want.heat.e_slip > 0.0 {
+                    if H::HEATING {
+                        let (pair, h) = recs.record(l);
+                        assert_eq!(pair, l as u32);
+                        let flat = [
+                            h.n.x, h.n.y, h.n.z, h.ci, h.cj, h.f_nd, h.f_td.x, h.f_td.y, h.f_td.z,
+                            h.e_slip, h.beta,
+                        ];
+                        let b = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                        assert_eq!(b(&flat), b(&rec), "record of lane {l}");
+                    }
+                    if rec[9] > 0.0 {
                         slip += 1;
                     } else {
                         stick += 1;
                     }
                 }
+                assert_eq!(w_got.to_bits(), w_want.to_bits(), "stiffness work");
             }
         }
         if T::HISTORY {
@@ -576,18 +530,45 @@ mod tests {
     }
 
     #[test]
-    fn lanes_are_bitwise_the_scalar_kernel() {
-        lanes_equal_scalar::<Hertz, History, Heated<true>, NoRolling>(Hertz, RollingModel::Off);
-        lanes_equal_scalar::<Hertz, NoHistory, Heated<false>, Rolling>(Hertz, RollingModel::Cdt);
+    fn lanes_are_bitwise_one_contact_at_a_time() {
+        use TangentialCap::{Coulomb, Liggghts};
+        use TangentialSpring::{Mindlin, MindlinRescale};
+        lanes_equal_scalar::<Hertz, History, Heated<true>, NoRolling>(
+            Hertz,
+            RollingModel::Off,
+            Coulomb,
+            Mindlin,
+            true,
+        );
+        lanes_equal_scalar::<Hertz, History, Heated<false>, NoRolling>(
+            Hertz,
+            RollingModel::Off,
+            Liggghts,
+            MindlinRescale,
+            false,
+        );
+        lanes_equal_scalar::<Hertz, NoHistory, Heated<false>, Rolling>(
+            Hertz,
+            RollingModel::Cdt,
+            Liggghts,
+            Mindlin,
+            true,
+        );
         lanes_equal_scalar::<Hooke, History, Heated<true>, Rolling>(
             Hooke {
                 characteristic_velocity: 1.0,
             },
             RollingModel::Epsd2,
+            Coulomb,
+            MindlinRescale,
+            true,
         );
         lanes_equal_scalar::<AnyNormal, History, Heated<true>, NoRolling>(
             AnyNormal::Hertz(Hertz),
             RollingModel::Off,
+            Liggghts,
+            Mindlin,
+            true,
         );
     }
 }

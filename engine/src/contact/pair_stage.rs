@@ -29,12 +29,12 @@
 //! which the next sweep adds with the temperature update.
 
 use super::history::{IdIndex, Layout, PairEntry, PairTable};
-use super::pair_lanes::{KernelCtx, Lanes, PairIn, LANES};
+use super::pair_lanes::{KernelCtx, Lanes, PairIn, PairOut, LANES};
 use crate::heat::{
     add_modes, dissipated, heat_view, split, with_heating_modes, HeatMode, ModeEnergies, MODES,
 };
 use crate::laws::attrition::wear_energies;
-use crate::laws::normal::{normal_force_min, NormalLaw};
+use crate::laws::normal::NormalLaw;
 use crate::laws::pair::PairCoeff;
 use crate::laws::powder::{pair_factor, Powder};
 use crate::laws::registry::RollingModel;
@@ -159,13 +159,31 @@ pub struct PairHeat {
 pub struct HeatRecords {
     /// The pair (its index in the neighbour list) of each record.
     pub pair: Vec<u32>,
-    /// The rows, in the order of [`HeatRecords::record`]: `n` (3), `c_i`, `c_j`, `F_nd`,
-    /// `F_td` (3), `e_slip`, `β_ij`.
+    /// The rows, indexed by [`rec`].
     pub rows: [Vec<f64>; HEAT_ROWS],
 }
 
 /// Scalars of a [`PairHeat`] record.
 pub const HEAT_ROWS: usize = 11;
+
+/// The rows of [`HeatRecords`], by the scalar of [`PairHeat`] each holds (a vector takes
+/// three rows from its first).
+pub mod rec {
+    /// The unit normal n (3 rows).
+    pub const N: usize = 0;
+    /// Lever arm c_i.
+    pub const CI: usize = 3;
+    /// Lever arm c_j.
+    pub const CJ: usize = 4;
+    /// Normal damping force F_nd.
+    pub const F_ND: usize = 5;
+    /// Tangential damping force F_td (3 rows).
+    pub const F_TD: usize = 6;
+    /// Slip energy e_slip.
+    pub const E_SLIP: usize = 9;
+    /// Body i's share β_ij.
+    pub const BETA: usize = 10;
+}
 
 impl HeatRecords {
     /// Number of records.
@@ -192,13 +210,13 @@ impl HeatRecords {
         let r = &self.rows;
         let v3 = |q: usize| V3::new(r[q][m], r[q + 1][m], r[q + 2][m]);
         let h = PairHeat {
-            n: v3(0),
-            ci: r[3][m],
-            cj: r[4][m],
-            f_nd: r[5][m],
-            f_td: v3(6),
-            e_slip: r[9][m],
-            beta: r[10][m],
+            n: v3(rec::N),
+            ci: r[rec::CI][m],
+            cj: r[rec::CJ][m],
+            f_nd: r[rec::F_ND][m],
+            f_td: v3(rec::F_TD),
+            e_slip: r[rec::E_SLIP][m],
+            beta: r[rec::BETA][m],
         };
         (self.pair[m], h)
     }
@@ -444,21 +462,44 @@ struct Block<'a, A, B, C> {
     heat: Option<&'a mut HeatRecords>,
 }
 
-/// Split the particle arrays and the pair arrays into blocks of `BLOCK` particles and their
+/// The particles' sums the force pass adds to: force, torque, and with heat transfer the
+/// heat `dq` and conductance `g` (empty slices without).
+struct Sums<'a> {
+    force: &'a mut [V3],
+    torque: &'a mut [V3],
+    dq: &'a mut [f64],
+    g: &'a mut [f64],
+}
+
+/// The stage's per-pair arrays, by pair of the list, and its heat records by block.
+struct PairArrays<'a, A, B, C> {
+    touch: &'a mut [u8],
+    spring: &'a mut [A],
+    roll: &'a mut [B],
+    nstate: &'a mut [C],
+    heat: &'a mut [HeatRecords],
+}
+
+/// Split the particle sums and the pair arrays into blocks of `BLOCK` particles and their
 /// own pairs. Empty `dq`/`heat` (effect off) give empty slices.
-#[allow(clippy::too_many_arguments)]
 fn blocks<'a, A, B, C>(
     nl: &NeighborList,
-    mut force: &'a mut [V3],
-    mut torque: &'a mut [V3],
-    mut dq: &'a mut [f64],
-    mut g: &'a mut [f64],
-    mut touch: &'a mut [u8],
-    mut spring: &'a mut [A],
-    mut roll: &'a mut [B],
-    mut nstate: &'a mut [C],
-    heat: &'a mut [HeatRecords],
+    sums: Sums<'a>,
+    pairs: PairArrays<'a, A, B, C>,
 ) -> Vec<Block<'a, A, B, C>> {
+    let Sums {
+        mut force,
+        mut torque,
+        mut dq,
+        mut g,
+    } = sums;
+    let PairArrays {
+        mut touch,
+        mut spring,
+        mut roll,
+        mut nstate,
+        heat,
+    } = pairs;
     let mut heat = heat.iter_mut();
     let n = force.len();
     let mut out = Vec::with_capacity(n.div_ceil(BLOCK));
@@ -490,16 +531,311 @@ fn blocks<'a, A, B, C>(
     out
 }
 
-impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> PairStageDyn
-    for PairStage<N, T, H, R>
-{
-    fn forces(&mut self, ctx: &StepCtx, p: &mut Particles, nl: &NeighborList) -> (f64, f64) {
+/// The particles' state the force pass reads (a ghost's from the ghost layer).
+struct Bodies<'a> {
+    x: &'a [V3],
+    v: &'a [V3],
+    omega: &'a [V3],
+    radius: &'a [f64],
+    mass: &'a [f64],
+    material: &'a [u16],
+    /// Temperatures of the start of the step (empty without heat transfer).
+    temps: &'a [f64],
+    /// The compaction states of `history/powder` (with the law only).
+    compaction: Option<&'a [f64]>,
+}
+
+/// The reverse slots the force pass writes body j's shares to.
+#[derive(Clone, Copy)]
+struct Slots {
+    out: SlotWriter<RevOut>,
+    cond: SlotWriter<RevConduction>,
+    heat: SlotWriter<ModeEnergies>,
+}
+
+/// What the force pass reads, the same for every block: the step, the list, the bodies,
+/// the kernel's settings, the reverse slots.
+struct ForcePass<'a, N, T, H, R> {
+    ctx: &'a StepCtx,
+    nl: &'a NeighborList,
+    bodies: Bodies<'a>,
+    kc: KernelCtx<N>,
+    powder: Option<&'a Powder>,
+    slots: Slots,
+    /// `heating_rolling` (only with rolling and surface heating).
+    heat_rolling: bool,
+    _m: PhantomData<(T, H, R)>,
+}
+
+/// A block's running sums in the force pass: stiffness work and rolling dissipation of its
+/// contacts, and its particles' own conduction sums (from zero, added at the end).
+struct BlockSums {
+    work: f64,
+    rolled: f64,
+    q: [f64; BLOCK],
+    g: [f64; BLOCK],
+}
+
+type BlockOf<'a, N, T, R> =
+    Block<'a, <T as TangentialLaw>::State, <R as RollingMode>::State, <N as NormalLaw>::State>;
+
+impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> ForcePass<'_, N, T, H, R> {
+    /// The block's pairs (see [`PairStageDyn::forces`]): batches of up to `HITS` listed
+    /// pairs tested for overlap ([`ForcePass::overlaps`]), the touching ones evaluated in
+    /// lanes of `LANES` and added in list order ([`ForcePass::apply`]). Returns the block's
+    /// stiffness work and rolling dissipation, and the thread that ran it.
+    fn block(&self, mut b: BlockOf<'_, N, T, R>) -> (f64, f64, u8) {
+        if let Some(hl) = b.heat.as_deref_mut() {
+            hl.clear();
+        }
+        let mut sums = BlockSums {
+            work: 0.0,
+            rolled: 0.0,
+            q: [0.0; BLOCK],
+            g: [0.0; BLOCK],
+        };
+        let mut hits = [0u32; HITS];
+        let mut lanes = Lanes::new();
+        let (mut k, k1) = (b.k0, b.k0 + b.touch.len());
+        while k < k1 {
+            let kend = (k + HITS).min(k1);
+            let nh = self.overlaps(&mut b, k..kend, &mut hits);
+            for batch in hits[..nh].chunks(LANES) {
+                self.fill(&b, batch, &mut lanes);
+                lanes.eval::<N, T, H, R>(&self.kc);
+                // the heat records in a loop of their own: copied row by row from the
+                // lanes, they do not add to the live values of the force loop
+                if H::HEATING {
+                    if let Some(hl) = b.heat.as_deref_mut() {
+                        lanes.heat_records(hl);
+                    }
+                }
+                lanes.add_stiffness_work(&self.kc, &mut sums.work);
+                if self.heat_rolling {
+                    self.apply::<true>(&mut b, &lanes, &mut sums);
+                } else {
+                    self.apply::<false>(&mut b, &lanes, &mut sums);
+                }
+            }
+            k = kend;
+        }
+        if H::CONDUCTION {
+            for (li, (dq, g)) in b.dq.iter_mut().zip(b.g.iter_mut()).enumerate() {
+                *dq += sums.q[li];
+                *g += sums.g[li];
+            }
+        }
+        let thread = rayon::current_thread_index().unwrap_or(0) as u8;
+        (sums.work, sums.rolled, thread)
+    }
+
+    /// The overlap test of the listed pairs `ks` with no branch on its outcome (about half
+    /// the listed pairs touch, in an order no predictor learns: a mispredicted branch per
+    /// pair cost more than the laws of the pairs that touch): the touching pairs written to
+    /// `hits` in list order, their number returned. A contact that ended (rare: one
+    /// predictable test) resets its history and reverse share ([`ForcePass::end`]).
+    #[inline(always)]
+    fn overlaps(
+        &self,
+        b: &mut BlockOf<'_, N, T, R>,
+        ks: std::ops::Range<usize>,
+        hits: &mut [u32; HITS],
+    ) -> usize {
+        let (nl, bd) = (self.nl, &self.bodies);
+        let gh = &nl.ghosts;
+        let mut nh = 0;
+        for kk in ks {
+            let [i, j] = nl.pairs[kk];
+            let (i, j) = (i as usize, j as usize);
+            let r2 = (bd.x[i] - body(bd.x, &gh.x, j)).norm_squared();
+            let rs = bd.radius[i] + body(bd.radius, &gh.radius, j);
+            // NaN counts as touching: a non-finite position gives non-finite forces, which
+            // stop the run
+            #[allow(clippy::neg_cmp_op_on_partial_ord)]
+            let touching = u8::from(!(r2 >= rs * rs));
+            hits[nh] = kk as u32;
+            nh += usize::from(touching);
+            let lk = kk - b.k0;
+            if b.touch[lk] > touching {
+                self.end(b, kk);
+            }
+            b.touch[lk] = touching;
+        }
+        nh
+    }
+
+    /// A contact that ended: its history reset and its reverse share zeroed (a
+    /// non-contact's reverse slot holds zeros).
+    fn end(&self, b: &mut BlockOf<'_, N, T, R>, kk: usize) {
+        let lk = kk - b.k0;
+        b.spring[lk] = Default::default();
+        b.roll[lk] = Default::default();
+        b.nstate[lk] = Default::default();
+        let slot = self.nl.rev_pos[kk];
+        if slot != NO_SLOT {
+            let slot = slot as usize;
+            // SAFETY: see `SlotWriter`; slot < rev.len().
+            if H::CONDUCTION {
+                unsafe { self.slots.cond.put(slot, RevConduction::default()) };
+            } else {
+                unsafe { self.slots.out.put(slot, RevOut::default()) };
+            }
+            if H::HEATING {
+                unsafe { self.slots.heat.put(slot, [0.0; 3]) };
+            }
+        }
+    }
+
+    /// The lanes filled with the touching pairs `batch` (list order): the two bodies, the
+    /// contact's states and coefficients; with `history/tempdep` μ from the two
+    /// temperatures, with `history/powder` from the two compaction states (a ghost's is its
+    /// owner's), each once per batch.
+    #[inline(always)]
+    fn fill(&self, b: &BlockOf<'_, N, T, R>, batch: &[u32], lanes: &mut Lanes) {
+        let (nl, bd, ctx) = (self.nl, &self.bodies, self.ctx);
+        let gh = &nl.ghosts;
+        lanes.clear();
+        for &kk in batch {
+            let kk = kk as usize;
+            let [i, j] = nl.pairs[kk];
+            let (i, j) = (i as usize, j as usize);
+            let d = bd.x[i] - body(bd.x, &gh.x, j);
+            let input = PairIn {
+                d,
+                r2: d.norm_squared(),
+                ri: bd.radius[i],
+                rj: body(bd.radius, &gh.radius, j),
+                mi: bd.mass[i],
+                mj: body(bd.mass, &gh.mass, j),
+                vr: bd.v[i] - body(bd.v, &gh.v, j),
+                wi: bd.omega[i],
+                wj: body(bd.omega, &gh.omega, j),
+                s: b.spring[kk - b.k0].spring(),
+                ti: if H::CONDUCTION { bd.temps[i] } else { 0.0 },
+                tj: if H::CONDUCTION {
+                    body(bd.temps, &gh.temperature, j)
+                } else {
+                    0.0
+                },
+                roll: b.roll[kk - b.k0].spring(),
+                ns: {
+                    let mut f = [0.0];
+                    b.nstate[kk - b.k0].put(&mut f);
+                    f[0]
+                },
+            };
+            let pc = ctx.pair(bd.material[i], body(bd.material, &gh.material, j));
+            lanes.push(kk, i - b.i0, &input, pc);
+        }
+        if let Some(tf) = &ctx.pair_friction {
+            lanes.temperature_friction(tf);
+        }
+        if let (Some(pw), Some(alpha)) = (self.powder, bd.compaction) {
+            let m = bd.material;
+            lanes.scale_friction(|kk| {
+                let [i, j] = nl.pairs[kk];
+                let (i, j) = (i as usize, nl.owner_of(j as usize));
+                pair_factor(pw.level(m[i], alpha[i]), pw.level(m[j], alpha[j]))
+            });
+        }
+    }
+
+    /// The lanes' results added in list order: the states kept; i's force, torque (and
+    /// conduction) summed in place; j's share in place too when j is in the block, else
+    /// written to the pair's reverse slot ([`ForcePass::give_reverse`]). With `HEAT_ROLL`
+    /// (`heating_rolling`) the rolling dissipation is split by the partition into the two
+    /// bodies' heat.
+    #[inline(always)]
+    fn apply<const HEAT_ROLL: bool>(
+        &self,
+        b: &mut BlockOf<'_, N, T, R>,
+        lanes: &Lanes,
+        sums: &mut BlockSums,
+    ) {
+        for l in 0..lanes.len() {
+            let (kk, li) = (lanes.k[l] as usize, lanes.li[l] as usize);
+            let o = lanes.result(l);
+            b.spring[kk - b.k0] = T::State::keep(o.s);
+            b.roll[kk - b.k0] = R::State::keep(o.roll);
+            b.nstate[kk - b.k0] = N::State::get(&[o.ns]);
+            if R::ON {
+                sums.rolled += o.e_roll;
+            }
+            // the rolling heat's shares, i's and j's
+            let (roll_i, roll_j) = if HEAT_ROLL {
+                let e_i = o.e_roll * lanes.beta(l);
+                (e_i, o.e_roll - e_i)
+            } else {
+                (0.0, 0.0)
+            };
+            b.force[li] += o.f;
+            b.torque[li] += o.t * o.ci;
+            if R::ON {
+                b.torque[li] += o.m_r;
+            }
+            if H::CONDUCTION {
+                sums.q[li] += o.dq;
+                sums.g[li] += o.hc;
+            }
+            if HEAT_ROLL {
+                sums.q[li] += roll_i;
+            }
+            let slot = self.nl.rev_pos[kk];
+            if slot == NO_SLOT {
+                // j later in this block: its share added in place
+                let lj = self.nl.pairs[kk][1] as usize - b.i0;
+                b.force[lj] += -o.f;
+                b.torque[lj] += o.t * o.cj;
+                if R::ON {
+                    b.torque[lj] += -o.m_r;
+                }
+                if H::CONDUCTION {
+                    b.dq[lj] += -o.dq;
+                    b.g[lj] += o.hc;
+                }
+                if HEAT_ROLL {
+                    b.dq[lj] += roll_j;
+                }
+            } else {
+                self.give_reverse::<HEAT_ROLL>(slot as usize, &o, roll_j);
+            }
+        }
+    }
+
+    /// Body j's share of a pair into its reverse slot: `−F`, `c_j (−n × F_t) − M_r`, and
+    /// with heat transfer `−dQ` (plus j's rolling heat `roll_j` with `HEAT_ROLL`) and the
+    /// conductance.
+    #[inline(always)]
+    fn give_reverse<const HEAT_ROLL: bool>(&self, slot: usize, o: &PairOut, roll_j: f64) {
+        let (f, t) = (
+            -o.f,
+            if R::ON {
+                o.t * o.cj - o.m_r
+            } else {
+                o.t * o.cj
+            },
+        );
+        // SAFETY: see `SlotWriter`; slot < rev.len() = rev_out.len() (without heat
+        // transfer) = rev_cond.len() (with it).
+        if H::CONDUCTION {
+            let dq = if HEAT_ROLL { -o.dq + roll_j } else { -o.dq };
+            let h = o.hc;
+            unsafe { self.slots.cond.put(slot, RevConduction { f, t, dq, h }) };
+        } else {
+            unsafe { self.slots.out.put(slot, RevOut { f, t }) };
+        }
+    }
+}
+
+impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> PairStage<N, T, H, R> {
+    /// The stage's arrays sized for the list `nl` and `n` particles (the states
+    /// zero-sized for a law without state: no memory).
+    fn size_for(&mut self, nl: &NeighborList, n: usize) {
         let (np, nr) = (nl.pairs.len(), nl.rev.len());
         self.touch.resize(np, 0);
         if !H::CONDUCTION {
             self.rev_out.resize(nr, RevOut::default());
         }
-        // zero-sized for a law without state: no memory
         self.spring.resize(np, Default::default());
         self.roll.resize(np, Default::default());
         self.nstate.resize(np, Default::default());
@@ -508,13 +844,18 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> PairStageDyn
         }
         if H::HEATING {
             self.heat
-                .resize_with(p.len().div_ceil(BLOCK), HeatRecords::default);
+                .resize_with(n.div_ceil(BLOCK), HeatRecords::default);
             self.rev_heat.resize(nr, [0.0; 3]);
         }
-        let law = self.law;
-        let dt = ctx.dt;
-        // heating_rolling (compiled only into the stages with rolling and surface heating)
-        let heat_rolling = R::ON && H::HEATING && self.heat_rolling;
+        debug_assert_eq!(nl.rev_pos.len(), np);
+    }
+}
+
+impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> PairStageDyn
+    for PairStage<N, T, H, R>
+{
+    fn forces(&mut self, ctx: &StepCtx, p: &mut Particles, nl: &NeighborList) -> (f64, f64) {
+        self.size_for(nl, p.len());
         let Particles {
             x,
             v,
@@ -528,248 +869,55 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> PairStageDyn
             compaction,
             ..
         } = p;
-        let (x, v, omega, radius, mass, material) =
-            (&*x, &*v, &*omega, &*radius, &*mass, &*material);
-        let powder = ctx.powder.as_ref().filter(|pw| pw.pair);
-        let compaction = compaction.as_deref();
-        // the second body of a pair may be a ghost (gathered from its owner this step)
-        let gh = &nl.ghosts;
         // the temperatures are read only with conduction (empty otherwise)
         let (temps, dq, g) = match thermal.as_mut() {
             Some(t) => (&t.temperature[..], &mut t.dq[..], &mut t.conductance[..]),
             None => (&[][..], &mut [][..], &mut [][..]),
         };
-        let slots = SlotWriter::new(&mut self.rev_out);
-        let cond_slots = SlotWriter::new(&mut self.rev_cond);
-        let heat_slots = SlotWriter::new(&mut self.rev_heat);
-        debug_assert_eq!(nl.rev_pos.len(), np);
-        let kc = KernelCtx {
-            law,
-            dt,
-            f_n_min: normal_force_min(ctx.clip),
-            stiffness_work: ctx.stiffness_work,
-            cap: self.cap,
-            spring: self.spring_model,
-            rolling: self.rolling,
-        };
-        // pass 1, per block of particles: the block's pairs in batches (a, b below); the
-        // stiffness work summed per block, then over the blocks in order (the same sum for
-        // any thread count)
-        let block_work: Vec<(f64, f64, u8)> = blocks(
+        let pass = ForcePass::<N, T, H, R> {
+            ctx,
             nl,
+            bodies: Bodies {
+                x,
+                v,
+                omega,
+                radius,
+                mass,
+                material,
+                temps,
+                compaction: compaction.as_deref(),
+            },
+            kc: KernelCtx::of(self.law, ctx, self.cap, self.spring_model, self.rolling),
+            powder: ctx.powder.as_ref().filter(|pw| pw.pair),
+            slots: Slots {
+                out: SlotWriter::new(&mut self.rev_out),
+                cond: SlotWriter::new(&mut self.rev_cond),
+                heat: SlotWriter::new(&mut self.rev_heat),
+            },
+            heat_rolling: R::ON && H::HEATING && self.heat_rolling,
+            _m: PhantomData,
+        };
+        let sums = Sums {
             force,
             torque,
             dq,
             g,
-            &mut self.touch,
-            &mut self.spring,
-            &mut self.roll,
-            &mut self.nstate,
-            &mut self.heat,
-        )
-        .into_par_iter()
-        // one block per task: see "Task size" in `crate::pool`
-        .with_max_len(1)
-        .map(|b| {
-            let (w, wc, wh) = (slots, cond_slots, heat_slots);
-            let (mut work, mut rolled) = (0.0, 0.0);
-            let mut heat_out = b.heat;
-            if let Some(hl) = heat_out.as_deref_mut() {
-                hl.clear();
-            }
-            let k1 = b.k0 + b.touch.len();
-            // the block's own conduction sums, from zero, added at the end
-            let (mut q_acc, mut g_acc) = ([0.0; BLOCK], [0.0; BLOCK]);
-            let mut hits = [0u32; HITS];
-            let mut lanes = Lanes::new();
-            let mut k = b.k0;
-            while k < k1 {
-                let kend = (k + HITS).min(k1);
-                // a: the overlap test of up to `HITS` listed pairs with no branch on its
-                // outcome (about half the listed pairs touch, in an order no predictor
-                // learns: a mispredicted branch per pair cost more than the laws of the
-                // pairs that touch), the touching pairs kept in list order; a contact that
-                // ended (rare: one predictable test) resets its history and reverse share
-                let mut nh = 0;
-                for kk in k..kend {
-                    let [i, j] = nl.pairs[kk];
-                    let (i, j) = (i as usize, j as usize);
-                    let r2 = (x[i] - body(x, &gh.x, j)).norm_squared();
-                    let rs = radius[i] + body(radius, &gh.radius, j);
-                    // NaN counts as touching: a non-finite position gives non-finite
-                    // forces, which stop the run
-                    #[allow(clippy::neg_cmp_op_on_partial_ord)]
-                    let touching = u8::from(!(r2 >= rs * rs));
-                    hits[nh] = kk as u32;
-                    nh += usize::from(touching);
-                    let lk = kk - b.k0;
-                    if b.touch[lk] > touching {
-                        // the contact ended: its history and reverse share are reset (a
-                        // non-contact's reverse slot holds zeros)
-                        b.spring[lk] = Default::default();
-                        b.roll[lk] = Default::default();
-                        b.nstate[lk] = Default::default();
-                        let slot = nl.rev_pos[kk];
-                        if slot != NO_SLOT {
-                            let slot = slot as usize;
-                            // SAFETY: see `SlotWriter`; slot < rev.len().
-                            if H::CONDUCTION {
-                                unsafe { wc.put(slot, RevConduction::default()) };
-                            } else {
-                                unsafe { w.put(slot, RevOut::default()) };
-                            }
-                            if H::HEATING {
-                                unsafe { wh.put(slot, [0.0; 3]) };
-                            }
-                        }
-                    }
-                    b.touch[lk] = touching;
-                }
-                // b: the laws for the touching pairs in list order, evaluated in lanes of
-                // `LANES` contacts (`pair_lanes`); each particle's sum is its start value,
-                // the shares of its pairs with earlier particles of the block, then its own
-                // pairs in list order (the same for any thread count: the blocks are fixed)
-                for batch in hits[..nh].chunks(LANES) {
-                    lanes.len = 0;
-                    for &kk in batch {
-                        let kk = kk as usize;
-                        let [i, j] = nl.pairs[kk];
-                        let (i, j) = (i as usize, j as usize);
-                        let d = x[i] - body(x, &gh.x, j);
-                        let input = PairIn {
-                            d,
-                            r2: d.norm_squared(),
-                            ri: radius[i],
-                            rj: body(radius, &gh.radius, j),
-                            mi: mass[i],
-                            mj: body(mass, &gh.mass, j),
-                            vr: v[i] - body(v, &gh.v, j),
-                            wi: omega[i],
-                            wj: body(omega, &gh.omega, j),
-                            s: b.spring[kk - b.k0].spring(),
-                            ti: if H::CONDUCTION { temps[i] } else { 0.0 },
-                            tj: if H::CONDUCTION {
-                                body(temps, &gh.temperature, j)
-                            } else {
-                                0.0
-                            },
-                            roll: b.roll[kk - b.k0].spring(),
-                            ns: {
-                                let mut f = [0.0];
-                                b.nstate[kk - b.k0].put(&mut f);
-                                f[0]
-                            },
-                        };
-                        let pc = ctx.pair(material[i], body(material, &gh.material, j));
-                        lanes.push(kk, i - b.i0, &input, pc);
-                    }
-                    // history/tempdep: μ of each contact from its temperatures (one test
-                    // per batch, not per contact)
-                    if let Some(tf) = &ctx.pair_friction {
-                        lanes.temperature_friction(tf);
-                    }
-                    // history/powder: μ from the two particles' compaction states (a ghost's
-                    // is its owner's)
-                    if let (Some(pw), Some(alpha)) = (powder, compaction) {
-                        lanes.scale_friction(|kk| {
-                            let [i, j] = nl.pairs[kk];
-                            let (i, j) = (i as usize, nl.owner_of(j as usize));
-                            let si = pw.level(material[i], alpha[i]);
-                            pair_factor(si, pw.level(material[j], alpha[j]))
-                        });
-                    }
-                    lanes.eval::<N, T, H, R>(&kc);
-                    // the heat records in a loop of their own: copied row by row from the
-                    // lanes, they do not add to the live values of the force loop below
-                    if H::HEATING {
-                        if let Some(hl) = heat_out.as_deref_mut() {
-                            lanes.heat_records(hl);
-                        }
-                    }
-                    for l in 0..lanes.len {
-                        let (kk, li) = (lanes.k[l] as usize, lanes.li[l] as usize);
-                        let o = lanes.result(l);
-                        b.spring[kk - b.k0] = T::State::keep(o.s);
-                        b.roll[kk - b.k0] = R::State::keep(o.roll);
-                        b.nstate[kk - b.k0] = N::State::get(&[o.ns]);
-                        if R::ON {
-                            rolled += o.e_roll;
-                        }
-                        // the rolling heat's shares, i's and j's (heating_rolling)
-                        let (roll_i, roll_j) = if heat_rolling {
-                            let [i, j] = nl.pairs[kk];
-                            let beta = ctx.pair(material[i as usize], material[j as usize]).beta_i;
-                            let e_i = o.e_roll * beta;
-                            (e_i, o.e_roll - e_i)
-                        } else {
-                            (0.0, 0.0)
-                        };
-                        work += o.stiff;
-                        b.force[li] += o.f;
-                        b.torque[li] += o.t * o.ci;
-                        if R::ON {
-                            b.torque[li] += o.m_r;
-                        }
-                        if H::CONDUCTION {
-                            q_acc[li] += o.dq;
-                            g_acc[li] += o.hc;
-                        }
-                        if heat_rolling {
-                            q_acc[li] += roll_i;
-                        }
-                        let slot = nl.rev_pos[kk];
-                        if slot == NO_SLOT {
-                            // j later in this block: its share added in place
-                            let lj = nl.pairs[kk][1] as usize - b.i0;
-                            b.force[lj] += -o.f;
-                            b.torque[lj] += o.t * o.cj;
-                            if R::ON {
-                                b.torque[lj] += -o.m_r;
-                            }
-                            if H::CONDUCTION {
-                                b.dq[lj] += -o.dq;
-                                b.g[lj] += o.hc;
-                            }
-                            if heat_rolling {
-                                b.dq[lj] += roll_j;
-                            }
-                        } else {
-                            let slot = slot as usize;
-                            let (f, t) = (
-                                -o.f,
-                                if R::ON {
-                                    o.t * o.cj - o.m_r
-                                } else {
-                                    o.t * o.cj
-                                },
-                            );
-                            // SAFETY: see `SlotWriter`; slot < rev.len() = rev_out.len()
-                            // (without heat transfer) = rev_cond.len() (with it).
-                            if H::CONDUCTION {
-                                let dq = if heat_rolling { -o.dq + roll_j } else { -o.dq };
-                                let h = o.hc;
-                                unsafe { wc.put(slot, RevConduction { f, t, dq, h }) };
-                            } else {
-                                unsafe { w.put(slot, RevOut { f, t }) };
-                            }
-                        }
-                    }
-                }
-                k = kend;
-            }
-            if H::CONDUCTION {
-                for (li, (dq, g)) in b.dq.iter_mut().zip(b.g.iter_mut()).enumerate() {
-                    *dq += q_acc[li];
-                    *g += g_acc[li];
-                }
-            }
-            (
-                work,
-                rolled,
-                rayon::current_thread_index().unwrap_or(0) as u8,
-            )
-        })
-        .collect();
+        };
+        let arrays = PairArrays {
+            touch: &mut self.touch,
+            spring: &mut self.spring,
+            roll: &mut self.roll,
+            nstate: &mut self.nstate,
+            heat: &mut self.heat,
+        };
+        // per block of particles; the stiffness work summed per block, then over the
+        // blocks in order (the same sum for any thread count)
+        let block_work: Vec<(f64, f64, u8)> = blocks(nl, sums, arrays)
+            .into_par_iter()
+            // one block per task: see "Task size" in `crate::pool`
+            .with_max_len(1)
+            .map(|b| pass.block(b))
+            .collect();
         self.owner.clear();
         if rayon::current_num_threads() > 1 {
             self.owner.extend(block_work.iter().map(|w| w.2));

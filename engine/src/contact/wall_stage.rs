@@ -14,7 +14,7 @@
 //! across coplanar neighbours and restarts only when the contact really ends.
 
 use super::history::{IdIndex, Layout, WallEntry, WallTable};
-use super::kernel::{contact, Geometry, KernelCtx};
+use super::kernel::{eval, get3, row, Batch, Geometry, KernelCtx, LANES};
 use super::mesh_load::{LoadRec, LoadRecs};
 use super::pair_stage::StepCtx;
 use super::wall::{sphere_mesh_contacts, WallHit};
@@ -24,8 +24,8 @@ use crate::heat::{
 };
 use crate::laws::attrition::wear_energies;
 use crate::laws::conduction::overlap_circle_sq_wall;
-use crate::laws::normal::{normal_force_min, NormalLaw};
-use crate::laws::powder::wall_coeff;
+use crate::laws::normal::NormalLaw;
+use crate::laws::powder::Powder;
 use crate::laws::registry::RollingModel;
 use crate::laws::rolling::{rolling_spring_energy, RollingMode};
 use crate::laws::state::{ContactState, SpringState};
@@ -282,25 +282,436 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> WallStage<N, T
     }
 }
 
-impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> WallStageDyn
-    for WallStage<N, T, H, R>
-{
-    fn compute(
-        &mut self,
-        ctx: &StepCtx,
-        p: &mut Particles,
-        nl: &NeighborList,
-        meshes: &[WallMesh],
-        owner: &[u8],
-    ) -> (f64, f64, f64) {
-        let n = p.len();
+/// Where the wall pass writes, by particle (forces, torques, contact logs, states, heat)
+/// or by position in `near` (heat records, loads): each particle and position is written
+/// by the one task that takes it (`near` holds distinct particles).
+struct WallWriters<S> {
+    force: SlotWriter<V3>,
+    torque: SlotWriter<V3>,
+    hits: SlotWriter<SmallVec<[(u16, f64); 2]>>,
+    springs: SlotWriter<Springs<S>>,
+    recs: SlotWriter<Recs>,
+    loads: SlotWriter<LoadRecs>,
+    dq: SlotWriter<f64>,
+    cond: SlotWriter<f64>,
+}
+
+/// What the wall pass reads, the same for every particle: the step, the kernel's settings,
+/// the particles, the meshes, the near particles and the effects' inputs.
+struct WallPass<'a, N: NormalLaw, T: TangentialLaw, H, R: RollingMode> {
+    ctx: &'a StepCtx,
+    kc: KernelCtx<N>,
+    p: &'a Particles,
+    nl: &'a NeighborList,
+    meshes: &'a [WallMesh],
+    near: &'a [u32],
+    /// The particles' temperatures (heat transfer only).
+    temps: Option<&'a [f64]>,
+    /// `history/powder` with its wall contacts: the law and the compaction states.
+    powder: Option<(&'a Powder, &'a [f64])>,
+    /// `heating_rolling` (only with rolling and surface heating).
+    heat_rolling: bool,
+    /// Whether the contacts' loads are kept.
+    record: bool,
+    out: WallWriters<State<N, T, R>>,
+    _m: PhantomData<H>,
+}
+
+/// A wall contact waiting in the batch: whose it is and where (the batch's rows hold its
+/// geometry and states).
+#[derive(Debug, Clone, Copy)]
+struct Found {
+    /// Position of the particle in `near`, and in the chunk.
+    k: u32,
+    c: u32,
+    /// The mesh, the triangle and the patch touched.
+    mesh: u16,
+    tri: u32,
+    patch: u32,
+    /// Contact point (current pose), lever arm and the wall's velocity there.
+    point: V3,
+    lever: f64,
+    v_wall: V3,
+}
+
+/// A near particle's sums over its wall contacts: stiffness work, conduction (J) and
+/// conductance, rolling dissipation, its share of the rolling heat, contacts.
+#[derive(Debug, Clone, Copy, Default)]
+struct Acc {
+    work: f64,
+    q_in: f64,
+    g_in: f64,
+    rolled: f64,
+    roll_p: f64,
+    n: u32,
+}
+
+/// A task's scratch: the contact search's buffers, a particle's old states, the batch
+/// of contacts waiting for the laws and the chunk's sums.
+struct Scratch<S> {
+    raw: Vec<WallHit>,
+    hits: Vec<WallHit>,
+    cands: Vec<u32>,
+    old: Springs<S>,
+    pending: Pending,
+}
+
+/// The contacts found and not yet evaluated, and the chunk's particles' sums.
+struct Pending {
+    batch: Box<Batch>,
+    found: Vec<Found>,
+    acc: Vec<Acc>,
+}
+
+impl<S> Scratch<S> {
+    fn new() -> Self {
+        Scratch {
+            raw: Vec::new(),
+            hits: Vec::new(),
+            cands: Vec::new(),
+            old: Springs::new(),
+            pending: Pending {
+                batch: Box::new(Batch::new()),
+                found: Vec::with_capacity(LANES),
+                acc: Vec::new(),
+            },
+        }
+    }
+}
+
+/// Near particles per task when the tasks do not follow the blocks' owners.
+const NEAR_CHUNK: usize = 32;
+
+impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> WallPass<'_, N, T, H, R> {
+    /// Whether a contact keeps state from step to step (one of its laws has state).
+    const KEEP: bool = <State<N, T, R> as ContactState>::LEN > 0;
+
+    /// Every near particle, in parallel: in spans of `AFFINE_BLOCKS` blocks first offered
+    /// to the thread that ran those blocks in the last pair pass (and swept them since),
+    /// or in chunks of `NEAR_CHUNK`. `work` gets each near particle's stiffness work, wall
+    /// conduction, rolling dissipation and number of contacts.
+    fn run_all(&self, owner: &[u8], work: &mut Vec<(f64, f64, f64, u32)>) {
+        let near = self.near;
+        work.clear();
+        work.resize(near.len(), (0.0, 0.0, 0.0, 0));
+        if follow_owners(owner, self.p.len()) {
+            let span = AFFINE_BLOCKS * NEWTON_BLOCK;
+            let mut chunks = Vec::new();
+            let (mut rest, mut k0) = (&mut work[..], 0);
+            while k0 < near.len() {
+                let b = near[k0] as usize / span;
+                let k1 = k0 + near[k0..].partition_point(|&i| i as usize / span == b);
+                let (head, tail) = std::mem::take(&mut rest).split_at_mut(k1 - k0);
+                chunks.push((k0, head));
+                (rest, k0) = (tail, k1);
+            }
+            run_affine(
+                chunks,
+                |c: &(usize, &mut [(f64, f64, f64, u32)])| {
+                    owner[near[c.0] as usize / NEWTON_BLOCK] as usize
+                },
+                |(k0, out): (usize, &mut [(f64, f64, f64, u32)])| {
+                    self.run(&mut Scratch::new(), k0, out)
+                },
+                (),
+                |_, _| (),
+            );
+        } else {
+            work.par_chunks_mut(NEAR_CHUNK)
+                .enumerate()
+                .for_each_init(Scratch::new, |sc, (c, out)| {
+                    self.run(sc, c * NEAR_CHUNK, out)
+                });
+        }
+    }
+
+    /// The near particles `k0..k0 + out.len()` of `near`: their contacts found
+    /// ([`WallPass::particle`]), evaluated in batches ([`WallPass::flush`]), then each
+    /// particle's sums added to its heat ([`WallPass::finish`]) and written to `out`.
+    fn run(&self, sc: &mut Scratch<State<N, T, R>>, k0: usize, out: &mut [(f64, f64, f64, u32)]) {
+        sc.pending.acc.clear();
+        sc.pending.acc.resize(out.len(), Acc::default());
+        for c in 0..out.len() {
+            self.particle(sc, c, k0 + c);
+        }
+        self.flush(&mut sc.pending);
+        for (c, w) in out.iter_mut().enumerate() {
+            let i = self.near[k0 + c] as usize;
+            *w = self.finish(i, &sc.pending.acc[c]);
+        }
+    }
+
+    /// Near particle `near[k]` (`c` in the chunk): its lists of the step emptied (its old
+    /// states kept aside for the search), then its contacts with each mesh (in the mesh's
+    /// reference frame, [`sphere_mesh_contacts`]) pushed into the batch.
+    fn particle(&self, sc: &mut Scratch<State<N, T, R>>, c: usize, k: usize) {
+        let i = self.near[k] as usize;
+        // SAFETY (all writers here): `near` holds distinct particle indices < n, and the
+        // arrays have n entries (springs only when kept), the records and loads one per
+        // position k in `near` (records only with heat transfer, loads while recording)
+        unsafe { self.out.hits.get(i) }.clear();
+        sc.old.clear();
+        if Self::KEEP {
+            sc.old.extend(unsafe { self.out.springs.get(i) }.drain(..));
+        }
+        if H::CONDUCTION {
+            unsafe { self.out.recs.get(k) }.clear();
+        }
+        if self.record {
+            unsafe { self.out.loads.get(k) }.clear();
+        }
+        let list = self.nl.walls_of(i);
+        let ri = self.p.radius[i];
+        let mut start = 0;
+        while start < list.len() {
+            let m = list[start].0;
+            sc.cands.clear();
+            while start < list.len() && list[start].0 == m {
+                sc.cands.push(list[start].1);
+                start += 1;
+            }
+            let mesh = &self.meshes[m as usize];
+            if mesh.removed {
+                continue;
+            }
+            let c_ref = mesh.pose.inverse_apply(&self.p.x[i]);
+            sphere_mesh_contacts(mesh, &c_ref, ri, &sc.cands, &mut sc.raw, &mut sc.hits);
+            for h in &sc.hits {
+                self.push(&mut sc.pending, &sc.old, (c, k), m, h);
+            }
+        }
+    }
+
+    /// A contact of near particle `k` (`c` in the chunk) with triangle feature `h` of mesh
+    /// `m` into the batch (evaluated first when full): its geometry with the exact surface
+    /// velocity of the wall at the contact point, its old states by (mesh, patch), its pair
+    /// coefficients (with `history/tempdep` μ from the particle's and the triangle's
+    /// temperatures).
+    fn push(
+        &self,
+        pend: &mut Pending,
+        old: &Springs<State<N, T, R>>,
+        (c, k): (usize, usize),
+        m: u16,
+        h: &WallHit,
+    ) {
+        if pend.batch.is_full() {
+            self.flush(pend);
+        }
+        let (p, mesh) = (self.p, &self.meshes[m as usize]);
+        let i = self.near[k] as usize;
+        let ri = p.radius[i];
+        let nrm = mesh.pose.apply_vector(&h.normal);
+        let point = mesh.pose.apply(&h.point);
+        let delta = ri - h.dist;
+        let v_wall = mesh.pose.surface_velocity(&point);
+        let vr = p.v[i] - v_wall;
+        let vn = vr.dot(&nrm);
+        let g = Geometry {
+            n: nrm,
+            delta,
+            r_star: ri,
+            m_star: p.mass[i],
+            vn,
+            vt: (vr - nrm * vn) - (p.omega[i] * h.dist).cross(&nrm),
+            a2: if H::CONDUCTION {
+                overlap_circle_sq_wall(ri, delta)
+            } else {
+                0.0
+            },
+            wr: p.omega[i] - mesh.pose.omega,
+        };
+        let s0: State<N, T, R> = if Self::KEEP {
+            old.iter()
+                .find(|s| s.mesh == m && s.patch == h.patch)
+                .map_or_else(Default::default, |s| s.state)
+        } else {
+            Default::default()
+        };
+        let pc = self.ctx.pair(p.material[i], mesh.material);
+        let pc = if T::TEMPERATURE_FRICTION {
+            wall_friction(
+                pc,
+                self.ctx.wall_friction.as_ref(),
+                self.temps.map(|t| t[i]),
+                mesh.thermal.as_ref().map(|w| w.temperature[h.tri as usize]),
+            )
+        } else {
+            *pc
+        };
+        let mut ns = [0.0];
+        s0.0.put(&mut ns);
+        pend.batch
+            .push(&g, s0.1.spring(), s0.2.spring(), ns[0], &pc);
+        pend.found.push(Found {
+            k: k as u32,
+            c: c as u32,
+            mesh: m,
+            tri: h.tri,
+            patch: h.patch,
+            point,
+            lever: h.dist,
+            v_wall,
+        });
+    }
+
+    /// The laws of the batch's contacts (with `history/powder` μ from each particle's
+    /// compaction state first), their results added in order, the batch emptied.
+    fn flush(&self, pend: &mut Pending) {
+        if pend.found.is_empty() {
+            return;
+        }
+        if let Some((pw, alpha)) = self.powder {
+            let (found, near, mat) = (&pend.found, self.near, &self.p.material);
+            pend.batch.map_friction(|l, mu| {
+                let i = near[found[l].k as usize] as usize;
+                // `laws::powder::wall_coeff`: μ₀ times the particle's normalised state
+                mu * pw.level(mat[i], alpha[i])
+            });
+        }
+        eval::<N, T, H, R, ()>(&mut pend.batch, &mut (), &self.kc);
+        if self.heat_rolling {
+            self.apply::<true>(pend);
+        } else {
+            self.apply::<false>(pend);
+        }
+        if self.record {
+            self.record_loads(pend);
+        }
+        pend.batch.len = 0;
+        pend.found.clear();
+    }
+
+    /// Each evaluated contact added to its particle, in the order found: its states kept,
+    /// force and torque summed, the contact logged, with heat transfer its conduction and
+    /// heat record (with `HEAT_ROLL`, `heating_rolling`, the rolling heat's shares).
+    #[inline(always)]
+    fn apply<const HEAT_ROLL: bool>(&self, pend: &mut Pending) {
+        let (b, out) = (&pend.batch.r, &self.out);
+        for (l, fd) in pend.found.iter().enumerate() {
+            let i = self.near[fd.k as usize] as usize;
+            let acc = &mut pend.acc[fd.c as usize];
+            acc.n += 1;
+            if Self::KEEP {
+                if self.kc.stiffness_work {
+                    acc.work += b[row::STIFF][l];
+                }
+                let state = (
+                    N::State::get(&[b[row::NS][l]]),
+                    T::State::keep(get3(b, row::S, l)),
+                    R::State::keep(get3(b, row::ROLL, l)),
+                );
+                let (mesh, patch) = (fd.mesh, fd.patch);
+                let w = WallSpring { mesh, patch, state };
+                unsafe { out.springs.get(i) }.push(w);
+            }
+            let e_roll = b[row::E_ROLL][l];
+            if R::ON {
+                acc.rolled += e_roll;
+            }
+            let beta = b[row::BETA][l];
+            if HEAT_ROLL {
+                acc.roll_p += beta * e_roll;
+            }
+            let f = get3(b, row::F, l);
+            *unsafe { out.force.get(i) } += f;
+            let tq = unsafe { out.torque.get(i) };
+            *tq += get3(b, row::T, l) * fd.lever;
+            if R::ON {
+                *tq += get3(b, row::M_R, l);
+            }
+            unsafe { out.hits.get(i) }.push((fd.mesh, b[row::DELTA][l]));
+            if H::CONDUCTION {
+                self.conduct::<HEAT_ROLL>(b, l, fd, acc);
+            }
+        }
+    }
+
+    /// Conduction of evaluated contact `l` with the triangle (none where the mesh has no
+    /// temperature) into its particle's sums, and its heat record.
+    #[inline(always)]
+    fn conduct<const HEAT_ROLL: bool>(
+        &self,
+        b: &[[f64; LANES]; row::ROWS],
+        l: usize,
+        fd: &Found,
+        acc: &mut Acc,
+    ) {
+        let i = self.near[fd.k as usize] as usize;
+        let hc = b[row::HC][l];
+        let (q, hc) = match (&self.meshes[fd.mesh as usize].thermal, self.temps) {
+            (Some(wt), Some(t)) => (hc * (wt.temperature[fd.tri as usize] - t[i]), hc),
+            _ => (0.0, 0.0),
+        };
+        acc.q_in += q * self.kc.dt;
+        acc.g_in += hc;
+        let heat = |q: usize| if H::HEATING { b[q][l] } else { 0.0 };
+        let r = WallRec {
+            mesh: fd.mesh,
+            tri: fd.tri,
+            n: get3(b, row::N, l),
+            point: fd.point,
+            lever: fd.lever,
+            f_nd: heat(row::F_ND),
+            f_td: V3::new(heat(row::F_TD), heat(row::F_TD + 1), heat(row::F_TD + 2)),
+            e_slip: heat(row::E_SLIP),
+            q,
+            beta_p: b[row::BETA][l],
+            e_roll: if HEAT_ROLL { b[row::E_ROLL][l] } else { 0.0 },
+            e_wall: [0.0; 3],
+        };
+        unsafe { self.out.recs.get(fd.k as usize) }.push(r);
+    }
+
+    /// A [`LoadRec`] of each evaluated contact, in the order found.
+    fn record_loads(&self, pend: &Pending) {
+        let b = &pend.batch.r;
+        for (l, fd) in pend.found.iter().enumerate() {
+            let f = get3(b, row::F, l);
+            let ld = LoadRec {
+                mesh: fd.mesh,
+                tri: fd.tri,
+                f,
+                point: fd.point,
+                normal: f.dot(&get3(b, row::N, l)),
+                v_wall: fd.v_wall,
+                couple: if R::ON {
+                    get3(b, row::M_R, l)
+                } else {
+                    V3::zeros()
+                },
+            };
+            unsafe { self.out.loads.get(fd.k as usize) }.push(ld);
+        }
+    }
+
+    /// Particle i's conduction, conductance (and share of the rolling heat) added to its
+    /// heat; returns its stiffness work, conduction, rolling dissipation and contacts.
+    fn finish(&self, i: usize, a: &Acc) -> (f64, f64, f64, u32) {
+        if H::CONDUCTION {
+            // SAFETY: as in `particle`; the thermal arrays have n entries with heat transfer
+            unsafe {
+                *self.out.dq.get(i) += a.q_in;
+                *self.out.cond.get(i) += a.g_in;
+            }
+        }
+        if self.heat_rolling {
+            unsafe { *self.out.dq.get(i) += a.roll_p };
+        }
+        (a.work, a.q_in, a.rolled, a.n)
+    }
+}
+
+impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> WallStage<N, T, H, R> {
+    /// The stage's arrays sized for `n` particles and the list `nl`: with a new list, the
+    /// near particles found again (those without wall candidates lose what they carried).
+    fn size_for(&mut self, n: usize, nl: &NeighborList) {
         if Self::KEEP {
             self.springs.resize(n, Springs::new());
         }
         self.hits.resize(n, SmallVec::new());
         if self.near_build != Some(nl.builds) || self.near.last().is_some_and(|&i| i as usize >= n)
         {
-            // a new list: particles without candidates lose what they carried
             self.near.clear();
             for i in 0..n {
                 if nl.walls_of(i).is_empty() {
@@ -320,21 +731,24 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> WallStageDyn
             // miss per near particle)
             self.recs.resize(self.near.len(), Recs::new());
         }
-        let record = self.record;
-        // heating_rolling (compiled only into the stages with rolling and surface heating)
-        let heat_rolling = R::ON && H::HEATING && self.heat_rolling;
-        if record {
+        if self.record {
             self.loads.resize(self.near.len(), LoadRecs::new());
         }
-        let kc = KernelCtx {
-            law: self.law,
-            dt: ctx.dt,
-            f_n_min: normal_force_min(ctx.clip),
-            stiffness_work: ctx.stiffness_work,
-            cap: self.cap,
-            spring: self.spring_model,
-            rolling: self.rolling,
-        };
+    }
+}
+impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> WallStageDyn
+    for WallStage<N, T, H, R>
+{
+    fn compute(
+        &mut self,
+        ctx: &StepCtx,
+        p: &mut Particles,
+        nl: &NeighborList,
+        meshes: &[WallMesh],
+        owner: &[u8],
+    ) -> (f64, f64, f64) {
+        let n = p.len();
+        self.size_for(n, nl);
         let mut force = std::mem::take(&mut p.force);
         let mut torque = std::mem::take(&mut p.torque);
         let (mut dq, mut cond) = match p.thermal.as_mut() {
@@ -345,252 +759,37 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> WallStageDyn
             None => (Vec::new(), Vec::new()),
         };
         let pp = &*p;
-        let temps = pp.thermal.as_ref().map(|t| &t.temperature[..]);
-        let powder = ctx.powder.as_ref().filter(|pw| pw.wall);
-        let compaction = pp.compaction.as_deref();
-        let springs = &mut self.springs;
-        let recs = &mut self.recs;
-        let hits_out = &mut self.hits;
-        let lw = SlotWriter::new(&mut self.loads);
-        let body = |i: usize,
-                    f: &mut V3,
-                    tq: &mut V3,
-                    spr: Option<&mut Springs<State<N, T, R>>>,
-                    rec: Option<&mut Recs>,
-                    hit_log: &mut SmallVec<[(u16, f64); 2]>,
-                    mut ld: Option<&mut LoadRecs>,
-                    raw: &mut Vec<WallHit>,
-                    hits: &mut Vec<WallHit>,
-                    cands: &mut Vec<u32>|
-         -> (f64, f64, f64, f64, f64) {
-            // `near` particles only: the others have no contact, history or records
-            // (emptied when the list was made), so their memory is not touched
-            let list = nl.walls_of(i);
-            hit_log.clear();
-            let (mut work, mut q_in, mut g_in, mut rolled) = (0.0, 0.0, 0.0, 0.0);
-            // the particle's share of its rolling heat (heating_rolling)
-            let mut roll_p = 0.0;
-            // the step's springs and records are written in place (no moves of the inline
-            // arrays); the old springs are read from a copy
-            let (mut spr, mut rec) = (spr, rec);
-            let old: Springs<State<N, T, R>> = match spr.as_deref_mut() {
-                Some(s) => std::mem::take(s),
-                None => Springs::new(),
-            };
-            if let Some(r) = rec.as_deref_mut() {
-                r.clear();
-            }
-            if let Some(l) = ld.as_deref_mut() {
-                l.clear();
-            }
-            let ri = pp.radius[i];
-            let mut start = 0;
-            while start < list.len() {
-                let m = list[start].0;
-                let mut end = start;
-                cands.clear();
-                while end < list.len() && list[end].0 == m {
-                    cands.push(list[end].1);
-                    end += 1;
-                }
-                start = end;
-                let mesh = &meshes[m as usize];
-                if mesh.removed {
-                    continue;
-                }
-                let c_ref = mesh.pose.inverse_apply(&pp.x[i]);
-                sphere_mesh_contacts(mesh, &c_ref, ri, cands, raw, hits);
-                let pc = ctx.pair(pp.material[i], mesh.material);
-                for h in hits.iter() {
-                    let nrm = mesh.pose.apply_vector(&h.normal);
-                    let point = mesh.pose.apply(&h.point);
-                    let delta = ri - h.dist;
-                    let lever = h.dist;
-                    let vw = mesh.pose.surface_velocity(&point);
-                    let vr = pp.v[i] - vw;
-                    let vn = vr.dot(&nrm);
-                    let g = Geometry {
-                        n: nrm,
-                        delta,
-                        r_star: ri,
-                        m_star: pp.mass[i],
-                        vn,
-                        vt: (vr - nrm * vn) - (pp.omega[i] * lever).cross(&nrm),
-                        a2: if H::CONDUCTION {
-                            overlap_circle_sq_wall(ri, delta)
-                        } else {
-                            0.0
-                        },
-                        wr: pp.omega[i] - mesh.pose.omega,
-                    };
-                    let s0: State<N, T, R> = if Self::KEEP {
-                        old.iter()
-                            .find(|s| s.mesh == m && s.patch == h.patch)
-                            .map_or_else(Default::default, |s| s.state)
-                    } else {
-                        Default::default()
-                    };
-                    // history/tempdep: μ from the particle's and the triangle's temperatures
-                    let pc_t;
-                    let pc = if T::TEMPERATURE_FRICTION {
-                        pc_t = wall_friction(
-                            pc,
-                            ctx.wall_friction.as_ref(),
-                            temps.map(|t| t[i]),
-                            mesh.thermal.as_ref().map(|w| w.temperature[h.tri as usize]),
-                        );
-                        &pc_t
-                    } else {
-                        pc
-                    };
-                    // history/powder: μ from the particle's compaction state
-                    let pc_c;
-                    let pc = match (powder, compaction) {
-                        (Some(pw), Some(alpha)) => {
-                            pc_c = wall_coeff(pc, pw.level(pp.material[i], alpha[i]));
-                            &pc_c
-                        }
-                        _ => pc,
-                    };
-                    let (o, ns) =
-                        contact::<N, T, H, R>(&kc, pc, &g, s0.1.spring(), s0.2.spring(), s0.0);
-                    if Self::KEEP {
-                        work += o.stiff;
-                        spr.as_deref_mut()
-                            .expect("history allocated")
-                            .push(WallSpring {
-                                mesh: m,
-                                patch: h.patch,
-                                state: (ns, T::State::keep(o.s), R::State::keep(o.roll)),
-                            });
-                    }
-                    if R::ON {
-                        rolled += o.e_roll;
-                    }
-                    if heat_rolling {
-                        roll_p += pc.beta_i * o.e_roll;
-                    }
-                    *f += o.f;
-                    if let Some(l) = ld.as_deref_mut() {
-                        l.push(LoadRec {
-                            mesh: m,
-                            tri: h.tri,
-                            f: o.f,
-                            point,
-                            normal: o.f.dot(&nrm),
-                            v_wall: vw,
-                            couple: if R::ON { o.m_r } else { V3::zeros() },
-                        });
-                    }
-                    *tq += o.t * lever;
-                    if R::ON {
-                        *tq += o.m_r;
-                    }
-                    hit_log.push((m, delta));
-                    if H::CONDUCTION {
-                        let (q, hc) = match (&mesh.thermal, temps) {
-                            (Some(wt), Some(t)) => {
-                                (o.hc * (wt.temperature[h.tri as usize] - t[i]), o.hc)
-                            }
-                            _ => (0.0, 0.0),
-                        };
-                        q_in += q * kc.dt;
-                        g_in += hc;
-                        rec.as_deref_mut()
-                            .expect("records allocated")
-                            .push(WallRec {
-                                mesh: m,
-                                tri: h.tri,
-                                n: nrm,
-                                point,
-                                lever,
-                                f_nd: o.f_nd,
-                                f_td: o.f_td,
-                                e_slip: o.e_slip,
-                                q,
-                                beta_p: pc.beta_i,
-                                e_roll: if heat_rolling { o.e_roll } else { 0.0 },
-                                e_wall: [0.0; 3],
-                            });
-                    }
-                }
-            }
-            (work, q_in, g_in, rolled, roll_p)
+        let pass = WallPass::<N, T, H, R> {
+            ctx,
+            kc: KernelCtx::of(self.law, ctx, self.cap, self.spring_model, self.rolling),
+            p: pp,
+            nl,
+            meshes,
+            near: &self.near,
+            temps: pp.thermal.as_ref().map(|t| &t.temperature[..]),
+            powder: ctx
+                .powder
+                .as_ref()
+                .filter(|pw| pw.wall)
+                .zip(pp.compaction.as_deref()),
+            heat_rolling: R::ON && H::HEATING && self.heat_rolling,
+            record: self.record,
+            // the force sums start from gravity (set by the first half-kick); the particles
+            // near a wall add their wall forces
+            out: WallWriters {
+                force: SlotWriter::new(&mut force),
+                torque: SlotWriter::new(&mut torque),
+                hits: SlotWriter::new(&mut self.hits),
+                springs: SlotWriter::new(&mut self.springs),
+                recs: SlotWriter::new(&mut self.recs),
+                loads: SlotWriter::new(&mut self.loads),
+                dq: SlotWriter::new(&mut dq),
+                cond: SlotWriter::new(&mut cond),
+            },
+            _m: PhantomData,
         };
-        type Scratch = (Vec<WallHit>, Vec<WallHit>, Vec<u32>);
-        let init = || -> Scratch { (Vec::new(), Vec::new(), Vec::new()) };
-        // the force sums start from gravity (set by the first half-kick); the particles near
-        // a wall add their wall forces
-        let (fw, tw, hw) = (
-            SlotWriter::new(&mut force),
-            SlotWriter::new(&mut torque),
-            SlotWriter::new(hits_out),
-        );
-        let (sw, rw) = (SlotWriter::new(springs), SlotWriter::new(recs));
-        let (qw, gw) = (SlotWriter::new(&mut dq), SlotWriter::new(&mut cond));
         let mut work = std::mem::take(&mut self.work);
-        let one = |sc: &mut Scratch, k: usize, i: u32| {
-            let i = i as usize;
-            // SAFETY: `near` holds distinct particle indices < n (see `SlotWriter`), and
-            // the arrays have n entries (springs only with history), the records one per
-            // position k in `near` (only with heat transfer), each used only then
-            let (f, t, hl) = unsafe { (fw.get(i), tw.get(i), hw.get(i)) };
-            let s = Self::KEEP.then(|| unsafe { sw.get(i) });
-            let r = H::CONDUCTION.then(|| unsafe { rw.get(k) });
-            // SAFETY: as the records: one list per position k in `near` while recording
-            let ld = record.then(|| unsafe { lw.get(k) });
-            let (w, q, g, e_roll, roll_p) =
-                body(i, f, t, s, r, hl, ld, &mut sc.0, &mut sc.1, &mut sc.2);
-            if H::CONDUCTION {
-                // SAFETY: as above; the thermal arrays have n entries with heat transfer
-                unsafe {
-                    *qw.get(i) += q;
-                    *gw.get(i) += g;
-                }
-            }
-            if heat_rolling {
-                // SAFETY: as above
-                unsafe { *qw.get(i) += roll_p };
-            }
-            (w, q, e_roll, hl.len() as u32)
-        };
-        let near = &self.near[..];
-        if follow_owners(owner, n) {
-            // the near particles of each span of `AFFINE_BLOCKS` blocks, first offered to
-            // the thread that ran those blocks in the last pair pass (and swept them since)
-            let span = AFFINE_BLOCKS * NEWTON_BLOCK;
-            work.clear();
-            work.resize(near.len(), (0.0, 0.0, 0.0, 0));
-            let mut chunks = Vec::new();
-            let (mut rest, mut k0) = (&mut work[..], 0);
-            while k0 < near.len() {
-                let b = near[k0] as usize / span;
-                let k1 = k0 + near[k0..].partition_point(|&i| i as usize / span == b);
-                let (head, tail) = std::mem::take(&mut rest).split_at_mut(k1 - k0);
-                chunks.push((k0, head));
-                (rest, k0) = (tail, k1);
-            }
-            run_affine(
-                chunks,
-                |c: &(usize, &mut [(f64, f64, f64, u32)])| {
-                    owner[near[c.0] as usize / NEWTON_BLOCK] as usize
-                },
-                |(k0, out): (usize, &mut [(f64, f64, f64, u32)])| {
-                    let mut sc = init();
-                    for (j, w) in out.iter_mut().enumerate() {
-                        *w = one(&mut sc, k0 + j, near[k0 + j]);
-                    }
-                },
-                (),
-                |_, _| (),
-            );
-        } else {
-            near.par_iter()
-                .enumerate()
-                .with_min_len(32)
-                .map_init(init, |sc, (k, &i)| one(sc, k, i))
-                .collect_into_vec(&mut work);
-        }
+        pass.run_all(owner, &mut work);
         p.force = force;
         p.torque = torque;
         if let Some(t) = p.thermal.as_mut() {
