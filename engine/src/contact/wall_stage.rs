@@ -589,6 +589,8 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> WallPass<'_, N
     fn apply<const HEAT_ROLL: bool>(&self, pend: &mut Pending) {
         let (b, out) = (&pend.batch.r, &self.out);
         for (l, fd) in pend.found.iter().enumerate() {
+            // SAFETY (all writers below): as in `particle`; the contact is of particle i
+            // of this task's chunk, which no other task takes
             let i = self.near[fd.k as usize] as usize;
             let acc = &mut pend.acc[fd.c as usize];
             acc.n += 1;
@@ -660,6 +662,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> WallPass<'_, N
             e_roll: if HEAT_ROLL { b[row::E_ROLL][l] } else { 0.0 },
             e_wall: [0.0; 3],
         };
+        // SAFETY: as in `particle`: one record list per position in `near`, this task's
         unsafe { self.out.recs.get(fd.k as usize) }.push(r);
     }
 
@@ -681,6 +684,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> WallPass<'_, N
                     V3::zeros()
                 },
             };
+            // SAFETY: as in `particle`: one load list per position in `near` while recording
             unsafe { self.out.loads.get(fd.k as usize) }.push(ld);
         }
     }
@@ -696,6 +700,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> WallPass<'_, N
             }
         }
         if self.heat_rolling {
+            // SAFETY: as above
             unsafe { *self.out.dq.get(i) += a.roll_p };
         }
         (a.work, a.q_in, a.rolled, a.n)
