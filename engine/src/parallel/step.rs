@@ -88,8 +88,10 @@ impl Simulation {
     pub fn from_state_on(c: &dyn Comm, scene: &Scene, st: Option<SimState>) -> Result<Simulation> {
         let mine = st.map(|st| Simulation::from_state(scene, st));
         if c.ranks().size == 1 {
-            let sim = mine.expect("rank 0 holds the state");
-            return sim.map_err(|m| AcrossError::State(m).into());
+            return match mine {
+                Some(sim) => sim.map_err(|m| AcrossError::State(m).into()),
+                None => Err(AcrossError::StateOnRankZero.into()),
+            };
         }
         let failed = mine.as_ref().is_some_and(|r| r.is_err());
         if any(c, failed) {
