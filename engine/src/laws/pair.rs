@@ -66,7 +66,10 @@ pub struct PairCoeff {
 impl PairCoeff {
     /// Mix a pair from the two materials' (Y, ν), the pair's e and μ, the partition share
     /// of body i and the conductance factor.
-    #[allow(clippy::too_many_arguments)]
+    #[allow(
+        clippy::too_many_arguments,
+        reason = "the two materials' (Y, ν) and the pair's four values, each a different quantity; called by the set-up and the tests"
+    )]
     pub fn mix(
         y_i: f64,
         nu_i: f64,

@@ -112,7 +112,10 @@ pub fn epsd2(theta_old: V3, n: V3, w_roll: V3, dt: f64, k_r: f64, bound: f64) ->
 /// One rolling step of `model` for a contact with normal `n`, relative angular velocity
 /// `w_r`, normal stiffness `k_n` (N/m), total normal force `f_n` (N), effective radius
 /// `r_star` and rolling friction `mu_r`, from the spring `theta_old`.
-#[allow(clippy::too_many_arguments)] // the law's inputs, as the contact kernel has them
+#[allow(
+    clippy::too_many_arguments,
+    reason = "the law's inputs as the contact kernel holds them, passed in registers to an inlined hot function"
+)]
 #[inline(always)]
 pub fn rolling_step(
     model: RollingModel,

@@ -168,7 +168,10 @@ pub fn mindlin_rescale(s: V3, delta: f64, delta_prev: f64, k_t: f64) -> (V3, f64
 ///   `e_slip = ½ k_t (|λ s_trial − s'|² + 2 λ (1 − λ) |s_trial|²)` (≥ 0).
 /// - With `cap = Liggghts`, `e_slip = B |s_trial − s|` (LIGGGHTS's slipped distance).
 #[inline(always)]
-#[allow(clippy::too_many_arguments)] // the law's inputs, as the contact kernel has them
+#[allow(
+    clippy::too_many_arguments,
+    reason = "the law's inputs as the contact kernel holds them, passed in registers to an inlined hot function"
+)]
 pub fn history_step(
     s_old: V3,
     n: V3,
