@@ -221,6 +221,15 @@ impl Lookup<'_> {
     fn e(&self, q: &str, n: Normal, dt: Dt) -> String {
         pct(self.err(q, n, dt))
     }
+
+    /// The CPU time of the dense scenes' runs (the drum's particle ΔT, hertz) at `f` × t_R
+    /// as a multiple of that at `auto`, to two digits.
+    fn cost_over_auto(&self, f: f64) -> String {
+        let q = "ΔT particles";
+        let auto_over_f =
+            self.secs(q, Normal::Hertz, Dt::Auto) / self.secs(q, Normal::Hertz, Dt::Rayleigh(f));
+        sig(auto_over_f.recip(), 2)
+    }
 }
 
 /// The worst of `f` over a set of quantities (NaN wins).
@@ -236,10 +245,59 @@ fn worst(qs: &[String], f: impl Fn(&str) -> f64) -> (String, f64) {
         })
 }
 
+/// "The defaults, and why": where `auto` lands, what it gives in the dense flows, the
+/// Hertz pile with friction, the single impacts, why not coarser or finer, the normal law
+/// and the skin.
 fn defaults(w: &mut String, records: &[Record], series: &[Series], floors: &[Floor]) {
+    let l = Lookup { series };
+    let _ = writeln!(
+        w,
+        "## The defaults, and why\n\n\
+         The project keeps **`timestep = \"auto\"` = min(0.15 t_R, t_H/20)** and **`skin = 0.5`** (of \
+         the largest radius).\n"
+    );
+    where_auto_lands(w, records);
+    dense_flows(w, series, floors, &l);
+    hertz_pile_with_friction(w, series, &l);
+    single_impacts(w, records, series, &l);
+    why_not_coarser_or_finer(w, series, &l);
+    model_judgement(w, records, &l);
+    skin_judgement(w, records);
+}
+
+/// The finest and the second finest fraction of t_R of the dense scenes' sweep (NaN where
+/// there are none).
+fn finest_two(series: &[Series]) -> (f64, f64) {
+    let fractions: Vec<f64> = find(series, "ΔT particles", Normal::Hertz, Sweep::Dt)
+        .map(|s| s.fractions().map(|(f, _)| f).collect())
+        .unwrap_or_default();
+    let finest = fractions.last().copied().unwrap_or(f64::NAN);
+    let second = fractions.iter().rev().nth(1).copied().unwrap_or(f64::NAN);
+    (finest, second)
+}
+
+/// The paragraph on the fraction of t_R that `auto` picks in each family.
+fn where_auto_lands(w: &mut String, records: &[Record]) {
+    let dense_auto = [Family::Budget, Family::Hopper, Family::Drum]
+        .iter()
+        .filter_map(|f| auto_fractions(records, *f))
+        .reduce(|a, b| (a.0.min(b.0), a.1.max(b.1)));
+    let _ = writeln!(
+        w,
+        "**Where `auto` lands.** {} t_R in the Chung & Ooi tests 1-2, {} t_R in test 3, {} t_R in the \
+         heat impacts (stiff spheres: 0.15 t_R binds), and {} t_R in the pile, the hopper and the drum \
+         (soft, dense scenes: t_H/20 binds, 20 steps per Hertz contact time at v_max).\n",
+        range(auto_fractions(records, Family::ChungOoi)),
+        range(auto_fractions(records, Family::Restitution)),
+        range(auto_fractions(records, Family::ImpactHeat)),
+        range(dense_auto),
+    );
+}
+
+/// The paragraph on the pile, the hopper and the drum at `auto`, coarser and finer.
+fn dense_flows(w: &mut String, series: &[Series], floors: &[Floor], l: &Lookup) {
     use Dt::{Auto, Rayleigh};
     use Normal::{Hertz, Hooke};
-    let l = Lookup { series };
     let floor = |q: &str| {
         floors
             .iter()
@@ -247,56 +305,11 @@ fn defaults(w: &mut String, records: &[Record], series: &[Series], floors: &[Flo
             .map(|f| f.error)
             .unwrap_or(f64::NAN)
     };
-    let co = quantities(records, Family::ChungOoi);
-    let (co_q, co_auto) = worst(&co, |q| l.err(q, Hertz, Auto));
-    let heat = quantities(records, Family::ImpactHeat);
-    let (_, heat_auto) = worst(&heat, |q| l.err(q, Hertz, Auto));
-    let dense_auto = {
-        let r: Vec<(f64, f64)> = [Family::Budget, Family::Hopper, Family::Drum]
-            .iter()
-            .filter_map(|f| auto_fractions(records, *f))
-            .collect();
-        r.iter()
-            .copied()
-            .reduce(|a, b| (a.0.min(b.0), a.1.max(b.1)))
-    };
-    let impact_auto = auto_fractions(records, Family::Restitution);
-    let fr = |f: f64| Rayleigh(f);
-    let _ = writeln!(
-        w,
-        "## The defaults, and why\n\n\
-         The project keeps **`timestep = \"auto\"` = min(0.15 t_R, t_H/20)** and **`skin = 0.5`** (of \
-         the largest radius).\n"
-    );
-    // where auto lands
-    let _ = writeln!(
-        w,
-        "**Where `auto` lands.** {} t_R in the Chung & Ooi tests 1-2, {} t_R in test 3, {} t_R in the \
-         heat impacts (stiff spheres: 0.15 t_R binds), and {} t_R in the pile, the hopper and the drum \
-         (soft, dense scenes: t_H/20 binds, 20 steps per Hertz contact time at v_max).\n",
-        range(auto_fractions(records, Family::ChungOoi)),
-        range(impact_auto),
-        range(auto_fractions(records, Family::ImpactHeat)),
-        range(dense_auto),
-    );
-    // dense flows
-    let cost_ratio =
-        |f: f64| l.secs("ΔT particles", Hertz, Auto) / l.secs("ΔT particles", Hertz, fr(f));
-    let (rate_auto, rate_floor) = (
-        l.err("discharge rate", Hertz, Auto),
-        floor("discharge rate"),
-    );
-    let rate_worst = super::series::Series::fractions;
+    let rate_floor = floor("discharge rate");
     let rate_max = find(series, "discharge rate", Hertz, Sweep::Dt)
-        .map(|s| rate_worst(s).map(|(_, p)| p.error).fold(0.0f64, f64::max))
+        .map(|s| s.fractions().map(|(_, p)| p.error).fold(0.0f64, f64::max))
         .unwrap_or(f64::NAN);
-    let (tw_auto, tw_floor) = (l.err("ΔT wall", Hertz, Auto), floor("ΔT wall"));
-    // the finest and second finest fractions of the dense scenes
-    let dense_fr: Vec<f64> = find(series, "ΔT particles", Hertz, Sweep::Dt)
-        .map(|s| s.fractions().map(|(f, _)| f).collect())
-        .unwrap_or_default();
-    let finest = dense_fr.last().copied().unwrap_or(f64::NAN);
-    let second = dense_fr.iter().rev().nth(1).copied().unwrap_or(f64::NAN);
+    let (finest, second) = finest_two(series);
     let _ = writeln!(
         w,
         "**Dense flows, what the project is for.** At `auto` the frictionless pile's energy budget \
@@ -312,24 +325,27 @@ fn defaults(w: &mut String, records: &[Record], series: &[Series], floors: &[Flo
         l.e("budget μ=0.5", Hooke, Auto),
         l.e("ΔT particles", Hertz, Auto),
         l.e("ΔT particles", Hooke, Auto),
-        pct(tw_auto),
-        pct(rate_auto),
-        sig(1.0 / cost_ratio(0.2), 2),
-        l.e("budget μ=0", Hertz, fr(0.2)),
-        l.e("ΔT particles", Hertz, fr(0.2)),
-        sig(1.0 / cost_ratio(0.4), 2),
-        l.e("budget μ=0", Hertz, fr(0.4)),
-        l.e("ΔT particles", Hertz, fr(0.4)),
+        l.e("ΔT wall", Hertz, Auto),
+        l.e("discharge rate", Hertz, Auto),
+        l.cost_over_auto(0.2),
+        l.e("budget μ=0", Hertz, Rayleigh(0.2)),
+        l.e("ΔT particles", Hertz, Rayleigh(0.2)),
+        l.cost_over_auto(0.4),
+        l.e("budget μ=0", Hertz, Rayleigh(0.4)),
+        l.e("ΔT particles", Hertz, Rayleigh(0.4)),
         pct(rate_max),
         if rate_max < rate_floor { "below" } else { "not below" },
         pct(rate_floor),
-        pct(tw_floor),
-        l.e("ΔT particles", Hertz, fr(second)),
-        sig(cost_ratio(second).recip(), 2),
+        pct(floor("ΔT wall")),
+        l.e("ΔT particles", Hertz, Rayleigh(second)),
+        l.cost_over_auto(second),
     );
-    let _ = tw_auto;
-    // Hertz–Mindlin budget
-    let hf: Vec<String> = find(series, "budget μ=0.5", Hertz, Sweep::Dt)
+}
+
+/// The paragraph on the Hertz–Mindlin pile's energy budget, which includes the stiffness
+/// work.
+fn hertz_pile_with_friction(w: &mut String, series: &[Series], l: &Lookup) {
+    let hf: Vec<String> = find(series, "budget μ=0.5", Normal::Hertz, Sweep::Dt)
         .map(|s| {
             s.fractions()
                 .map(|(f, p)| format!("{} at {f}", pct(p.error)))
@@ -344,9 +360,19 @@ fn defaults(w: &mut String, records: &[Record], series: &[Series], floors: &[Flo
          `stiffness_work`; what remains is a time-step error. With a constant k_t (hooke) the same \
          pile closes to {} at `auto`.\n",
         hf.join(", "),
-        l.e("budget μ=0.5", Hooke, Auto),
+        l.e("budget μ=0.5", Normal::Hooke, Dt::Auto),
     );
-    // single impacts
+}
+
+/// The paragraph on the single impacts: the closed forms, the impact heat and the rebound
+/// restitution of strongly damped contacts.
+fn single_impacts(w: &mut String, records: &[Record], series: &[Series], l: &Lookup) {
+    use Dt::{Auto, Rayleigh};
+    use Normal::Hertz;
+    let co = quantities(records, Family::ChungOoi);
+    let (co_q, co_auto) = worst(&co, |q| l.err(q, Hertz, Auto));
+    let heat = quantities(records, Family::ImpactHeat);
+    let (_, heat_auto) = worst(&heat, |q| l.err(q, Hertz, Auto));
     let rest = quantities(records, Family::Restitution);
     let rest_at = |dt: Dt| {
         rest.iter()
@@ -384,11 +410,18 @@ fn defaults(w: &mut String, records: &[Record], series: &[Series], floors: &[Flo
         pct(co_auto),
         pct(heat_auto),
         rest_at(Auto),
-        l.e(&lowest, Hertz, fr(finest_imp)),
-        spc(fr(finest_imp)),
+        l.e(&lowest, Hertz, Rayleigh(finest_imp)),
+        spc(Rayleigh(finest_imp)),
         l.e(&lowest, Hertz, Auto),
         spc(Auto),
     );
+}
+
+/// The paragraph on why `auto` is the knee of the error-cost curves.
+fn why_not_coarser_or_finer(w: &mut String, series: &[Series], l: &Lookup) {
+    use Dt::{Auto, Rayleigh};
+    use Normal::Hertz;
+    let (finest, second) = finest_two(series);
     let _ = writeln!(
         w,
         "**Why not coarser or finer.** `auto` is the knee of the curves: at 0.2 t_R (half the cost in \
@@ -399,15 +432,13 @@ fn defaults(w: &mut String, records: &[Record], series: &[Series], floors: &[Flo
          time-step uncertainty of that size in the predicted temperature rise is the price of the \
          default, small against the uncertainty of the restitution and friction inputs that set the \
          heat in the first place.\n",
-        l.e("heat, two spheres", Hertz, fr(0.2)),
-        l.e("budget μ=0", Hertz, fr(0.2)),
-        l.e("ΔT particles", Hertz, fr(0.2)),
-        sig(cost_ratio(second).recip(), 2),
-        sig(cost_ratio(finest).recip(), 2),
+        l.e("heat, two spheres", Hertz, Rayleigh(0.2)),
+        l.e("budget μ=0", Hertz, Rayleigh(0.2)),
+        l.e("ΔT particles", Hertz, Rayleigh(0.2)),
+        l.cost_over_auto(second),
+        l.cost_over_auto(finest),
         l.e("ΔT particles", Hertz, Auto),
     );
-    model_judgement(w, records, &l);
-    skin_judgement(w, records);
 }
 
 /// The normal-law paragraph: cost and the model difference of hooke against hertz.
