@@ -153,32 +153,19 @@ pub fn render(series: &[Series], floors: &[Floor], skins: &[SkinCost], out: &Pat
 
 type DrawResult = std::result::Result<(), Box<dyn std::error::Error>>;
 
+/// The log-log chart of one time-step panel.
+type PanelChart<'a> =
+    ChartContext<'a, BitMapBackend<'a>, Cartesian2d<LogCoord<f64>, LogCoord<f64>>>;
+
+/// One time-step panel: the axes, the 1 % line, a line per series, the noise floors and
+/// the legend.
 fn draw_panel(area: &DrawingArea<BitMapBackend, Shift>, panel: &Panel) -> DrawResult {
-    let pts: Vec<(f64, f64)> = panel
-        .series
-        .iter()
-        .flat_map(|s| s.points.iter().filter_map(plotted))
-        .collect();
     let title_font = (FontFamily::SansSerif, 19).into_font();
-    if pts.is_empty() {
+    let Some(((x0, x1), (y0, y1))) = panel_ranges(panel) else {
         area.draw_text(&panel.title, &title_font.color(&BLACK), (20, 10))?;
         area.draw_text("no data", &title_font.color(&BLACK), (20, 60))?;
         return Ok(());
-    }
-    let fold = |f: fn(f64, f64) -> f64, init: f64, sel: fn(&(f64, f64)) -> f64| {
-        pts.iter().map(sel).fold(init, f)
     };
-    let (x0, x1) = decades(
-        fold(f64::min, f64::INFINITY, |p| p.0),
-        fold(f64::max, 0.0, |p| p.0),
-    );
-    let floors = || panel.floors.iter().map(|f| f.error).filter(|&v| v > 0.0);
-    let ylo = fold(f64::min, f64::INFINITY, |p| p.1)
-        .min(floors().fold(f64::INFINITY, f64::min))
-        .min(1e-3);
-    let yhi = fold(f64::max, 0.0, |p| p.1).max(floors().fold(0.02, f64::max));
-    // room above the highest point for the legend
-    let (y0, y1) = decades(ylo, 3.0 * yhi);
     let nx = (x1 / x0).log10().floor() as usize + 1;
     let ny = (y1 / y0).log10().floor() as usize + 1;
     let mut chart = ChartBuilder::on(area)
@@ -196,6 +183,68 @@ fn draw_panel(area: &DrawingArea<BitMapBackend, Shift>, panel: &Panel) -> DrawRe
         .x_desc("CPU time of the runs (s)")
         .y_desc("relative error");
     house_style(&mut mesh).draw()?;
+    draw_one_percent(&mut chart, (x0, x1))?;
+    let mut quantities: Vec<&str> = Vec::new();
+    for s in &panel.series {
+        if !quantities.contains(&s.quantity.as_str()) {
+            quantities.push(&s.quantity);
+        }
+    }
+    let colour =
+        |q: &str| PALETTE[quantities.iter().position(|x| *x == q).unwrap_or(0) % PALETTE.len()];
+    let mut labelled: Vec<&str> = Vec::new();
+    for (k, s) in panel.series.iter().enumerate() {
+        // one legend entry per quantity; the model is told by the line style
+        let legend = !labelled.contains(&s.quantity.as_str());
+        if legend {
+            labelled.push(&s.quantity);
+        }
+        draw_series(&mut chart, s, colour(&s.quantity), legend)?;
+        // label the points of the first line with their setting
+        if k == 0 {
+            label_fractions(&mut chart, s)?;
+        }
+    }
+    for f in panel.floors.iter().filter(|f| f.error > 0.0) {
+        chart.draw_series([DashedPathElement::new(
+            [(x0, f.error), (x1, f.error)],
+            3,
+            5,
+            colour(&f.quantity).stroke_width(2),
+        )])?;
+    }
+    draw_legend(&mut chart, SeriesLabelPosition::UpperRight)
+}
+
+/// The decades that the points and the noise floors of a panel span, x then y, with room
+/// above the highest point for the legend and at least 0.1 % to 2 % in y; `None` without
+/// a point to plot.
+fn panel_ranges(panel: &Panel) -> Option<((f64, f64), (f64, f64))> {
+    let pts: Vec<(f64, f64)> = panel
+        .series
+        .iter()
+        .flat_map(|s| s.points.iter().filter_map(plotted))
+        .collect();
+    if pts.is_empty() {
+        return None;
+    }
+    let fold = |f: fn(f64, f64) -> f64, init: f64, sel: fn(&(f64, f64)) -> f64| {
+        pts.iter().map(sel).fold(init, f)
+    };
+    let x = decades(
+        fold(f64::min, f64::INFINITY, |p| p.0),
+        fold(f64::max, 0.0, |p| p.0),
+    );
+    let floors = || panel.floors.iter().map(|f| f.error).filter(|&v| v > 0.0);
+    let ylo = fold(f64::min, f64::INFINITY, |p| p.1)
+        .min(floors().fold(f64::INFINITY, f64::min))
+        .min(1e-3);
+    let yhi = fold(f64::max, 0.0, |p| p.1).max(floors().fold(0.02, f64::max));
+    Some((x, decades(ylo, 3.0 * yhi)))
+}
+
+/// The grey dashed line at 1 % error across the panel, labelled.
+fn draw_one_percent(chart: &mut PanelChart<'_>, (x0, x1): (f64, f64)) -> DrawResult {
     let grey = RGBColor(120, 120, 120);
     chart.draw_series([DashedPathElement::new(
         [(x0, 1e-2), (x1, 1e-2)],
@@ -209,74 +258,57 @@ fn draw_panel(area: &DrawingArea<BitMapBackend, Shift>, panel: &Panel) -> DrawRe
             (6, -18),
             (FontFamily::SansSerif, 14).into_font().color(&grey),
         )])?;
-    let mut quantities: Vec<&str> = Vec::new();
-    for s in &panel.series {
-        if !quantities.contains(&s.quantity.as_str()) {
-            quantities.push(&s.quantity);
+    Ok(())
+}
+
+/// One series' line through its fractions of t_R (solid with dots for hertz, dashed with
+/// triangles for hooke), a cross at `auto`, and, with `legend`, its quantity's legend entry.
+fn draw_series<'a>(
+    chart: &mut PanelChart<'a>,
+    s: &Series,
+    c: RGBColor,
+    legend: bool,
+) -> DrawResult {
+    let line: Vec<(f64, f64)> = s
+        .points
+        .iter()
+        .filter(|p| p.setting.dt != Dt::Auto)
+        .filter_map(plotted)
+        .collect();
+    let style = c.stroke_width(2);
+    let hertz = s.normal == Normal::Hertz;
+    let anno = if hertz {
+        chart.draw_series([PathElement::new(line.clone(), style)])?
+    } else {
+        chart.draw_series([DashedPathElement::new(line.clone(), 10, 6, style)])?
+    };
+    if legend {
+        anno.label(s.quantity.clone()).legend(move |(x, y)| {
+            EmptyElement::at((x, y))
+                + PathElement::new(vec![(-4, 0), (20, 0)], style.stroke_width(4))
+        });
+    }
+    if hertz {
+        chart.draw_series(line.iter().map(|&p| Circle::new(p, 4, c.filled())))?;
+    } else {
+        chart.draw_series(line.iter().map(|&p| TriangleMarker::new(p, 6, style)))?;
+    }
+    if let Some(p) = s.at(Dt::Auto).and_then(plotted) {
+        chart.draw_series([Cross::new(p, 8, c.stroke_width(3))])?;
+    }
+    Ok(())
+}
+
+/// The fraction of t_R beside each point of `s` but `auto`'s.
+fn label_fractions(chart: &mut PanelChart<'_>, s: &Series) -> DrawResult {
+    let font = (FontFamily::SansSerif, 14).into_font().color(&BLACK);
+    for p in s.points.iter().filter(|p| p.setting.dt != Dt::Auto) {
+        if let Some(xy) = plotted(p) {
+            let text = fmt_fraction(p.setting.dt);
+            chart.draw_series([EmptyElement::at(xy) + Text::new(text, (6, 4), font.clone())])?;
         }
     }
-    let colour =
-        |q: &str| PALETTE[quantities.iter().position(|x| *x == q).unwrap_or(0) % PALETTE.len()];
-    let mut labelled: Vec<&str> = Vec::new();
-    for (k, s) in panel.series.iter().enumerate() {
-        let c = colour(&s.quantity);
-        let line: Vec<(f64, f64)> = s
-            .points
-            .iter()
-            .filter(|p| p.setting.dt != Dt::Auto)
-            .filter_map(plotted)
-            .collect();
-        let style = c.stroke_width(2);
-        let hertz = s.normal == Normal::Hertz;
-        let anno = if hertz {
-            chart.draw_series([PathElement::new(line.clone(), style)])?
-        } else {
-            chart.draw_series([DashedPathElement::new(line.clone(), 10, 6, style)])?
-        };
-        // one legend entry per quantity; the model is told by the line style
-        if !labelled.contains(&s.quantity.as_str()) {
-            labelled.push(&s.quantity);
-            anno.label(s.quantity.clone()).legend(move |(x, y)| {
-                EmptyElement::at((x, y))
-                    + PathElement::new(vec![(-4, 0), (20, 0)], style.stroke_width(4))
-            });
-        }
-        if hertz {
-            chart.draw_series(line.iter().map(|&p| Circle::new(p, 4, c.filled())))?;
-        } else {
-            chart.draw_series(line.iter().map(|&p| TriangleMarker::new(p, 6, style)))?;
-        }
-        if let Some(p) = s.at(Dt::Auto).and_then(plotted) {
-            chart.draw_series([Cross::new(p, 8, c.stroke_width(3))])?;
-        }
-        // label the points of the first line with their setting
-        if k == 0 {
-            let font = (FontFamily::SansSerif, 14).into_font().color(&BLACK);
-            for p in &s.points {
-                if let Some(xy) = plotted(p) {
-                    if p.setting.dt == Dt::Auto {
-                        continue;
-                    }
-                    let text = fmt_fraction(p.setting.dt);
-                    chart.draw_series([
-                        EmptyElement::at(xy) + Text::new(text, (6, 4), font.clone())
-                    ])?;
-                }
-            }
-        }
-    }
-    for f in &panel.floors {
-        if f.error > 0.0 {
-            let c = colour(&f.quantity);
-            chart.draw_series([DashedPathElement::new(
-                [(x0, f.error), (x1, f.error)],
-                3,
-                5,
-                c.stroke_width(2),
-            )])?;
-        }
-    }
-    draw_legend(&mut chart, SeriesLabelPosition::UpperRight)
+    Ok(())
 }
 
 /// The skin panel: CPU time relative to skin 0.5 against the skin, one line per scene.
