@@ -225,28 +225,21 @@ pub const EDGE_ON_COS: f64 = 0.1;
 ///
 /// Control points: the 10 evenly spaced samples of matplotlib's viridis colour map
 /// (Stéfan van der Walt and Nathaniel Smith, 2015, <https://bids.github.io/colormap/>),
-/// as published by the R package viridisLite, `viridis(10)`.
+/// as published by the R package viridisLite, `viridis(10)`, written as its `#RRGGBB` codes.
 pub fn colormap(t: f64) -> [u8; 3] {
-    const CP: [[u8; 3]; 10] = [
-        [0x44, 0x01, 0x54],
-        [0x48, 0x28, 0x78],
-        [0x3E, 0x4A, 0x89],
-        [0x31, 0x68, 0x8E],
-        [0x26, 0x82, 0x8E],
-        [0x1F, 0x9E, 0x89],
-        [0x35, 0xB7, 0x79],
-        [0x6D, 0xCD, 0x59],
-        [0xB4, 0xDE, 0x2C],
-        [0xFD, 0xE7, 0x25],
+    const CP: [u32; 10] = [
+        0x440154, 0x482878, 0x3E4A89, 0x31688E, 0x26828E, 0x1F9E89, 0x35B779, 0x6DCD59, 0xB4DE2C,
+        0xFDE725,
     ];
+    let rgb = |c: u32| [(c >> 16) as u8, (c >> 8) as u8, c as u8];
     let t = if t.is_nan() { 0.0 } else { t.clamp(0.0, 1.0) };
     let x = t * (CP.len() - 1) as f64;
     let i = (x.floor() as usize).min(CP.len() - 2);
     let f = x - i as f64;
     let mut out = [0u8; 3];
     for (k, o) in out.iter_mut().enumerate() {
-        let a = CP[i][k] as f64;
-        let b = CP[i + 1][k] as f64;
+        let a = rgb(CP[i])[k] as f64;
+        let b = rgb(CP[i + 1])[k] as f64;
         *o = (a + (b - a) * f).round() as u8;
     }
     out

@@ -105,9 +105,12 @@ pub struct Record {
     pub contact_time: f64,
     /// The explicit dt is above the safe limit (run with `allow_unsafe_timestep`).
     pub unsafe_dt: bool,
-    pub cost: Cost,
+    /// The figures of the run (of its first repeat, see [`REPEATS`]).
     pub measures: Vec<Measure>,
+    /// Why the run stopped, a figure could not be measured or a repeat gave other figures.
     pub failure: Option<String>,
+    /// What the stepping cost (the cheapest repeat).
+    pub cost: Cost,
 }
 
 impl Record {
@@ -190,9 +193,9 @@ pub fn run(s: &Scenario, setting: &Setting, base: &Base) -> Result<Record> {
         base: *base,
         contact_time,
         unsafe_dt: matches!(setting.dt, Dt::Rayleigh(_)) && dt > base.safe,
-        cost: Cost::default(),
         measures: Vec::new(),
         failure: None,
+        cost: Cost::default(),
     };
     // The dense scenes at `auto` are compared with each other at the 10 % level (skin,
     // normal law): they are timed best of REPEATS, which sheds most of the interference

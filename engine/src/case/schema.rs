@@ -267,16 +267,6 @@ pub struct SurfaceHeating {
     pub track_heating: Option<String>,
 }
 
-/// `mesh.rotate`: a rotation applied on load, about an axis through the STL origin (right-hand rule).
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Rotate {
-    /// Axis of the rotation (need not be unit length).
-    pub axis: [f64; 3],
-    /// Angle in degrees.
-    pub angle: f64,
-}
-
 /// `[[mesh]]`: an STL wall, its placement, material, temperature and motion (cases/README.md, `[[mesh]]`).
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -304,6 +294,16 @@ pub struct Mesh {
     pub motion: Option<Motion>,
     /// Time (s) at which the mesh is removed (e.g. a hopper gate).
     pub remove_at: Option<f64>,
+}
+
+/// `mesh.rotate`: a rotation applied on load, about an axis through the STL origin (right-hand rule).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Rotate {
+    /// Axis of the rotation (need not be unit length).
+    pub axis: [f64; 3],
+    /// Angle in degrees.
+    pub angle: f64,
 }
 
 /// `mesh.heat_transfer`: present = the wall's per-triangle temperature is tracked (needs heat transfer).
