@@ -82,6 +82,50 @@ impl Particles {
         self.id.is_empty()
     }
 
+    /// Whether the state of the same effects is present as in `other` (heat transfer,
+    /// tracked heating, attrition, compaction, breakage).
+    pub(crate) fn same_effects(&self, other: &Particles) -> bool {
+        self.thermal.is_some() == other.thermal.is_some()
+            && self.heating.is_some() == other.heating.is_some()
+            && self.attrition.is_some() == other.attrition.is_some()
+            && self.compaction.is_some() == other.compaction.is_some()
+            && self.breakage.is_some() == other.breakage.is_some()
+    }
+
+    /// Whether every array, those of the effects that are on included, has one entry per
+    /// particle.
+    pub(crate) fn lengths_agree(&self) -> bool {
+        let n = self.len();
+        let thermal = self.thermal.as_ref().map_or(vec![], |t| {
+            vec![
+                t.temperature.len(),
+                t.capacity.len(),
+                t.dq.len(),
+                t.conductance.len(),
+            ]
+        });
+        [
+            self.x.len(),
+            self.v.len(),
+            self.omega.len(),
+            self.force.len(),
+            self.torque.len(),
+            self.radius.len(),
+            self.mass.len(),
+            self.inertia.len(),
+            self.inv_mass.len(),
+            self.inv_inertia.len(),
+            self.material.len(),
+            self.heating.as_ref().map_or(n, |h| h.len()),
+            self.attrition.as_ref().map_or(n, |h| h.len()),
+            self.compaction.as_ref().map_or(n, |h| h.len()),
+            self.breakage.as_ref().map_or(n, |h| h.len()),
+        ]
+        .iter()
+        .chain(&thermal)
+        .all(|&l| l == n)
+    }
+
     /// Room for `n` more particles in every array that [`Particles::len`] counts (the
     /// set-up reserves its insertions' count at once rather than growing the arrays by
     /// doubling, which can leave nearly half of each unused).

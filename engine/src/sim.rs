@@ -24,7 +24,7 @@ use crate::laws::rolling::{NoRolling, Rolling, RollingMode};
 use crate::laws::tangential::{History, HistoryTempdep, NoHistory, TangentialLaw};
 use crate::laws::time_dependent::CoeffSchedule;
 use crate::laws::V3;
-use crate::mesh::wall::WallMesh;
+use crate::mesh::wall::{WallMesh, WallThermal};
 use crate::neighbor::ghost::Periodic;
 use crate::neighbor::{spatial_order, NeighborList};
 use crate::parallel::comm::{Comm, Single};
@@ -84,6 +84,69 @@ pub struct WallThermalState {
     pub vertex_temperature: Vec<f64>,
     /// Heat given to the outside through h_out (J).
     pub outside_heat: f64,
+}
+
+impl WallThermalState {
+    /// The dynamic part of a wall's thermal field.
+    fn of(t: &WallThermal) -> Self {
+        WallThermalState {
+            temperature: t.temperature.clone(),
+            heat_received: t.heat_received.clone(),
+            conduction: t.conduction.clone(),
+            step_in: t.step_in.clone(),
+            since_frame: t.since_frame.clone(),
+            vertex_temperature: t.vertex_temperature.clone(),
+            outside_heat: t.outside_heat,
+        }
+    }
+
+    /// Whether this is the state of a field like `t` on `triangles` triangles: one entry
+    /// per triangle, and as many vertex temperatures.
+    fn fits(&self, t: &WallThermal, triangles: usize) -> bool {
+        let per_triangle = |l: usize| l == triangles;
+        per_triangle(self.temperature.len())
+            && per_triangle(self.heat_received.len())
+            && per_triangle(self.conduction.len())
+            && per_triangle(self.step_in.len())
+            && per_triangle(self.since_frame.len())
+            && self.vertex_temperature.len() == t.vertex_temperature.len()
+    }
+}
+
+/// Whether a checkpoint's walls are the case's meshes: as many, with the same ids in the
+/// same order, each tracked or untracked alike and with fields of its size.
+fn walls_fit(meshes: &[WallMesh], walls: &[WallState]) -> std::result::Result<(), StateMismatch> {
+    if walls.len() != meshes.len() {
+        return Err(StateMismatch::MeshCount {
+            checkpoint: walls.len(),
+            case: meshes.len(),
+        });
+    }
+    for (m, w) in meshes.iter().zip(walls) {
+        let fields = match (&m.thermal, &w.thermal) {
+            (None, None) => true,
+            (Some(t), Some(s)) => s.fits(t, m.triangle_count()),
+            _ => false,
+        };
+        if m.id != w.id || !fields {
+            return Err(StateMismatch::Mesh {
+                case: m.id.clone(),
+                checkpoint: w.id.clone(),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Whether a checkpoint's particles fit the case's set-up `case` (a scene's particles
+/// before the run): the same effects' state present, every array one entry per particle
+/// (the positions at the last build too) and every material index below `materials`.
+fn particles_fit(case: &Particles, st: &SimState, materials: usize) -> bool {
+    let p = &st.particles;
+    p.same_effects(case)
+        && p.lengths_agree()
+        && st.x_build.len() == p.len()
+        && p.material.iter().all(|&m| (m as usize) < materials)
 }
 
 /// Everything that changes while a run advances: with the scene it was built from, enough
@@ -690,15 +753,7 @@ impl Simulation {
                 .map(|m| WallState {
                     id: m.id.clone(),
                     removed: m.removed,
-                    thermal: m.thermal.as_ref().map(|t| WallThermalState {
-                        temperature: t.temperature.clone(),
-                        heat_received: t.heat_received.clone(),
-                        conduction: t.conduction.clone(),
-                        step_in: t.step_in.clone(),
-                        since_frame: t.since_frame.clone(),
-                        vertex_temperature: t.vertex_temperature.clone(),
-                        outside_heat: t.outside_heat,
-                    }),
+                    thermal: m.thermal.as_ref().map(WallThermalState::of),
                 })
                 .collect(),
             tally: self.tally,
@@ -718,78 +773,8 @@ impl Simulation {
         st: SimState,
     ) -> std::result::Result<Simulation, StateMismatch> {
         let mut sim = Simulation::new(scene);
-        if st.walls.len() != sim.meshes.len() {
-            return Err(StateMismatch::MeshCount {
-                checkpoint: st.walls.len(),
-                case: sim.meshes.len(),
-            });
-        }
-        for (m, w) in sim.meshes.iter().zip(&st.walls) {
-            let nt = m.triangle_count();
-            let fits = m.id == w.id
-                && match (&m.thermal, &w.thermal) {
-                    (None, None) => true,
-                    (Some(_), Some(t)) => [
-                        t.temperature.len(),
-                        t.heat_received.len(),
-                        t.conduction.len(),
-                        t.step_in.len(),
-                        t.since_frame.len(),
-                    ]
-                    .iter()
-                    .all(|&l| l == nt),
-                    _ => false,
-                };
-            let vertices =
-                |t: Option<&WallThermalState>| t.map_or(0, |t| t.vertex_temperature.len());
-            let fits = fits
-                && vertices(w.thermal.as_ref())
-                    == m.thermal.as_ref().map_or(0, |t| t.vertex_temperature.len());
-            if !fits {
-                return Err(StateMismatch::Mesh {
-                    case: m.id.clone(),
-                    checkpoint: w.id.clone(),
-                });
-            }
-        }
-        let p = &st.particles;
-        let n = p.len();
-        let thermal_ok = p.thermal.is_some() == sim.particles.thermal.is_some()
-            && p.heating.is_some() == sim.particles.heating.is_some()
-            && p.attrition.is_some() == sim.particles.attrition.is_some()
-            && p.compaction.is_some() == sim.particles.compaction.is_some()
-            && p.breakage.is_some() == sim.particles.breakage.is_some();
-        let th_lens = p.thermal.as_ref().map_or(vec![], |t| {
-            vec![
-                t.temperature.len(),
-                t.capacity.len(),
-                t.dq.len(),
-                t.conductance.len(),
-            ]
-        });
-        let lens_ok = [
-            p.x.len(),
-            p.v.len(),
-            p.omega.len(),
-            p.force.len(),
-            p.torque.len(),
-            p.radius.len(),
-            p.mass.len(),
-            p.inertia.len(),
-            p.inv_mass.len(),
-            p.inv_inertia.len(),
-            p.material.len(),
-            p.heating.as_ref().map_or(n, |h| h.len()),
-            p.attrition.as_ref().map_or(n, |h| h.len()),
-            p.compaction.as_ref().map_or(n, |h| h.len()),
-            p.breakage.as_ref().map_or(n, |h| h.len()),
-        ]
-        .iter()
-        .chain(&th_lens)
-        .all(|&l| l == n)
-            && st.x_build.len() == n
-            && p.material.iter().all(|&m| (m as usize) < sim.ctx.nm);
-        if !thermal_ok || !lens_ok {
+        walls_fit(&sim.meshes, &st.walls)?;
+        if !particles_fit(&sim.particles, &st, sim.ctx.nm) {
             return Err(StateMismatch::Particles);
         }
         sim.pp
