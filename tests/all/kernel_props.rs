@@ -7,7 +7,7 @@
 
 use rand::Rng;
 use rand_pcg::Pcg64;
-use thermogran::contact::kernel::{contact, Geometry, KernelCtx};
+use thermogran::contact::kernel::{contact, ContactOut, Geometry, KernelCtx};
 use thermogran::heat::Heated;
 use thermogran::laws::normal::Hertz;
 use thermogran::laws::pair::PairCoeff;
@@ -55,11 +55,123 @@ struct Sweep {
     rolling_on_bound: usize,
 }
 
-/// `contacts` random contacts of `steps` steps each: materials, sizes, time steps, e and μ
-/// random; the overlap starts at 1e-14 to 1e-8 of R* and is loaded, held and unloaded at
-/// random rates (v_n consistent with the overlap's change, plus noise), the normal turns a
-/// little every step and sometimes a lot, the tangential velocity is random in the
-/// tangent plane. Every other contact has the `mindlin_rescale` spring.
+impl Sweep {
+    /// Count one step's output `o` of a contact with normal `n`, friction `mu` and rolling
+    /// friction `mu_r R*` (with `R::ON`): against the Coulomb bound `μ max(F_n, 0)` on the
+    /// tangential force as the bodies receive it, and the rolling bound on the torque.
+    fn count<R: RollingMode>(&mut self, o: &ContactOut, n: V3, mu: f64, mu_r_r_star: f64) {
+        let f_n = o.f.dot(&n);
+        // the tangential force as the bodies receive it, less the rounding of taking the
+        // normal part out of the total force (a few ulps of |F|)
+        let f_t = ((o.f - n * f_n).norm() - 1e-14 * o.f.norm()).max(0.0);
+        let bound = mu * f_n.max(0.0);
+        self.steps += 1;
+        if R::ON {
+            let r_bound = mu_r_r_star * f_n.max(0.0);
+            let m = o.m_r.norm();
+            if m > r_bound * (1.0 + 1e-12) {
+                self.rolling_above += 1;
+            }
+            if r_bound > 0.0 && m > r_bound * (1.0 - 1e-12) {
+                self.rolling_on_bound += 1;
+            }
+        }
+        if f_n <= 0.0 {
+            if f_t > 0.0 {
+                self.tensile_friction += 1;
+                self.worst = f64::INFINITY;
+            }
+        } else if bound > 0.0 {
+            let ratio = f_t / bound;
+            self.worst = self.worst.max(ratio);
+            if ratio > 1.0 + 1e-12 {
+                self.above += 1;
+            }
+            if ratio > 1.0 - 1e-12 {
+                self.on_circle += 1;
+            }
+        } else if f_t > 0.0 {
+            self.above += 1;
+            self.worst = f64::INFINITY;
+        }
+    }
+}
+
+/// One random contact of a sweep: the pair, the kernel's settings and the scales its
+/// motion is drawn at.
+struct RandomContact {
+    pc: PairCoeff,
+    ctx: KernelCtx<Hertz>,
+    /// Radius of body i (m).
+    r: f64,
+    r_star: f64,
+    m_star: f64,
+    /// Impact speed scale (m/s).
+    v_scale: f64,
+}
+
+/// The `c`-th contact of a sweep: materials, size, e, μ, μ_r and a time step of 1/20 to
+/// 1/2000 of the Hertz contact time at its speed scale, half of them against a wall;
+/// every other one with the `mindlin_rescale` spring.
+fn random_contact(
+    rng: &mut Pcg64,
+    c: usize,
+    cap: TangentialCap,
+    rolling: RollingModel,
+) -> RandomContact {
+    let y = log_uniform(rng, 5.0, 11.5);
+    let nu = rng.gen_range(0.0..0.49);
+    let e = if rng.gen_bool(0.2) {
+        1.0
+    } else {
+        rng.gen_range(0.02..1.0)
+    };
+    let mu = if rng.gen_bool(0.1) {
+        0.0
+    } else {
+        rng.gen_range(0.01..1.2)
+    };
+    let wall = rng.gen_bool(0.5);
+    let (y_j, nu_j) = if wall { (1e30, 0.0) } else { (y, nu) };
+    let pc = PairCoeff {
+        mu_r: rng.gen_range(0.0..0.3),
+        ..PairCoeff::mix(y, nu, y_j, nu_j, e, mu, 0.5, 1.0)
+    };
+    let r = log_uniform(rng, -5.0, -1.0);
+    let rho = rng.gen_range(500.0..9000.0);
+    let m = rho * 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
+    let (r_star, m_star) = if wall { (r, m) } else { (0.5 * r, 0.5 * m) };
+    let v_scale = log_uniform(rng, -2.0, 1.5);
+    let t_c = 2.868 * (m_star * m_star / (r_star * pc.y_star * pc.y_star * v_scale)).powf(0.2);
+    let dt = t_c / log_uniform(rng, 1.3, 3.3);
+    let ctx = KernelCtx {
+        law: Hertz,
+        dt,
+        f_n_min: thermogran::laws::normal::normal_force_min(rng.gen_bool(0.3)),
+        stiffness_work: true,
+        cap,
+        // every other contact with the rescaled spring (it must keep the bound too)
+        spring: if c % 2 == 1 {
+            TangentialSpring::MindlinRescale
+        } else {
+            TangentialSpring::Mindlin
+        },
+        rolling,
+    };
+    RandomContact {
+        pc,
+        ctx,
+        r,
+        r_star,
+        m_star,
+        v_scale,
+    }
+}
+
+/// `contacts` random contacts of `steps` steps each ([`random_contact`]); the overlap
+/// starts at 1e-14 to 1e-8 of R* and is loaded, held and unloaded at random rates (v_n
+/// consistent with the overlap's change, plus noise), the normal turns a little every step
+/// and sometimes a lot, the tangential velocity is random in the tangent plane.
 fn sweep<T: TangentialLaw, R: RollingMode>(
     cap: TangentialCap,
     rolling: RollingModel,
@@ -70,46 +182,14 @@ fn sweep<T: TangentialLaw, R: RollingMode>(
     let mut rng = Pcg64::new(seed as u128, 0x0a02_bdbf_7bb3_c0a7u128);
     let mut out = Sweep::default();
     for c in 0..contacts {
-        let y = log_uniform(&mut rng, 5.0, 11.5);
-        let nu = rng.gen_range(0.0..0.49);
-        let e = if rng.gen_bool(0.2) {
-            1.0
-        } else {
-            rng.gen_range(0.02..1.0)
-        };
-        let mu = if rng.gen_bool(0.1) {
-            0.0
-        } else {
-            rng.gen_range(0.01..1.2)
-        };
-        let wall = rng.gen_bool(0.5);
-        let (y_j, nu_j) = if wall { (1e30, 0.0) } else { (y, nu) };
-        let pc = PairCoeff {
-            mu_r: rng.gen_range(0.0..0.3),
-            ..PairCoeff::mix(y, nu, y_j, nu_j, e, mu, 0.5, 1.0)
-        };
-        let r = log_uniform(&mut rng, -5.0, -1.0);
-        let rho = rng.gen_range(500.0..9000.0);
-        let m = rho * 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
-        let (r_star, m_star) = if wall { (r, m) } else { (0.5 * r, 0.5 * m) };
-        let v_scale = log_uniform(&mut rng, -2.0, 1.5);
-        // a time step of 1/20 to 1/2000 of the Hertz contact time at v_scale
-        let t_c = 2.868 * (m_star * m_star / (r_star * pc.y_star * pc.y_star * v_scale)).powf(0.2);
-        let dt = t_c / log_uniform(&mut rng, 1.3, 3.3);
-        let ctx = KernelCtx {
-            law: Hertz,
-            dt,
-            f_n_min: thermogran::laws::normal::normal_force_min(rng.gen_bool(0.3)),
-            stiffness_work: true,
-            cap,
-            // every other contact with the rescaled spring (it must keep the bound too)
-            spring: if c % 2 == 1 {
-                TangentialSpring::MindlinRescale
-            } else {
-                TangentialSpring::Mindlin
-            },
-            rolling,
-        };
+        let RandomContact {
+            pc,
+            ctx,
+            r,
+            r_star,
+            m_star,
+            v_scale,
+        } = random_contact(&mut rng, c, cap, rolling);
         let mut n = unit(&mut rng);
         let mut delta = r_star * log_uniform(&mut rng, -14.0, -8.0);
         let delta_max =
@@ -141,42 +221,9 @@ fn sweep<T: TangentialLaw, R: RollingMode>(
             let (o, ()) = contact::<Hertz, T, Heated<true>, R>(&ctx, &pc, &g, s, roll, ());
             s = o.s;
             roll = o.roll;
-            let f_n = o.f.dot(&n);
-            // the tangential force as the bodies receive it, less the rounding of taking the
-            // normal part out of the total force (a few ulps of |F|)
-            let f_t = ((o.f - n * f_n).norm() - 1e-14 * o.f.norm()).max(0.0);
-            let bound = mu * f_n.max(0.0);
-            out.steps += 1;
-            if R::ON {
-                let r_bound = pc.mu_r * r_star * f_n.max(0.0);
-                let m = o.m_r.norm();
-                if m > r_bound * (1.0 + 1e-12) {
-                    out.rolling_above += 1;
-                }
-                if r_bound > 0.0 && m > r_bound * (1.0 - 1e-12) {
-                    out.rolling_on_bound += 1;
-                }
-            }
-            if f_n <= 0.0 {
-                if f_t > 0.0 {
-                    out.tensile_friction += 1;
-                    out.worst = f64::INFINITY;
-                }
-            } else if bound > 0.0 {
-                let ratio = f_t / bound;
-                out.worst = out.worst.max(ratio);
-                if ratio > 1.0 + 1e-12 {
-                    out.above += 1;
-                }
-                if ratio > 1.0 - 1e-12 {
-                    out.on_circle += 1;
-                }
-            } else if f_t > 0.0 {
-                out.above += 1;
-                out.worst = f64::INFINITY;
-            }
+            out.count::<R>(&o, n, pc.mu, pc.mu_r * r_star);
             // advance the overlap by the step's rate, keeping it a contact
-            delta = (delta + rate * dt).clamp(r_star * 1e-14, 2.0 * delta_max);
+            delta = (delta + rate * ctx.dt).clamp(r_star * 1e-14, 2.0 * delta_max);
         }
     }
     out

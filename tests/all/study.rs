@@ -50,7 +50,16 @@ fn quick_accuracy_study_errors_behave_as_physics_demands() {
     // printed, not asserted: a speed figure belongs to a benchmark, not to a test
     eprintln!("quick study: {} runs in {seconds:.1} s", r.records.len());
 
-    // the report and the plot
+    written_beside(&dir, &r);
+    impacts_and_pile_converge(&r);
+    dense_scenes_differ_from_their_finest_step(&r);
+    unsafe_steps_only_where_allowed(&r);
+    skin_changes_the_cost_not_the_result(&r);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// The report, the run table and the plot are written into `dir`.
+fn written_beside(dir: &std::path::Path, r: &AccuracyReport) {
     let md = std::fs::read_to_string(dir.join("accuracy.md")).unwrap();
     for needle in [
         "![error against cost](accuracy.png)",
@@ -72,14 +81,17 @@ fn quick_accuracy_study_errors_behave_as_physics_demands() {
         r.records.iter().all(|x| x.failure.is_none()),
         "a run failed"
     );
+}
 
-    // Chung & Ooi: δmax, Fmax, t_c and e converge with dt under both laws, and the
-    // rebound restitution at the finest dt is the input e within 0.5 %.
+/// Chung & Ooi: δmax, Fmax, t_c and e converge with dt under both laws, and the
+/// rebound restitution at the finest dt is the input e within 0.5 %; the impact heat and
+/// the frictionless pile's budget converge too.
+fn impacts_and_pile_converge(r: &AccuracyReport) {
     for n in Normal::ALL {
         for q in ["δmax", "Fmax", "t_c", "e=0.5", "heat, two spheres"] {
-            converges(series(&r, q, n));
+            converges(series(r, q, n));
         }
-        let e = errors(series(&r, "e=0.5", n));
+        let e = errors(series(r, "e=0.5", n));
         let (f, finest) = *e.last().unwrap();
         assert_eq!(f, 0.02);
         assert!(
@@ -87,33 +99,35 @@ fn quick_accuracy_study_errors_behave_as_physics_demands() {
             "{}: restitution error {finest} at 0.02 t_R",
             n.name()
         );
-        converges(series(&r, "budget μ=0", n));
+        converges(series(r, "budget μ=0", n));
     }
     // Hertz at 0.02 t_R: the heat is the restitution loss within 0.5 %
     // (docs/physics.md#energy-consistency), and the frictionless pile's budget closes
     // within 1 % at 0.1 t_R.
     for q in ["heat, two spheres", "heat, sphere on wall"] {
-        let e = series(&r, q, Normal::Hertz)
+        let e = series(r, q, Normal::Hertz)
             .at(Dt::Rayleigh(0.02))
             .unwrap()
             .error;
         assert!(e <= 0.005, "{q}: {e}");
     }
-    let b = series(&r, "budget μ=0", Normal::Hertz)
+    let b = series(r, "budget μ=0", Normal::Hertz)
         .at(Dt::Rayleigh(0.1))
         .unwrap()
         .error;
     assert!(b <= 0.01, "frictionless budget {b}");
+}
 
-    // hopper and drum are referred to their finest time step (0.1 t_R in --quick), whose
-    // own error is zero by construction and says nothing: the two coarser steps must
-    // differ from it. The heat is a sum over many contacts and converges with the step:
-    // the nearer step (0.2 t_R) is closer than the farther (0.4 t_R). The discharge rate
-    // of a short discharge is a count of particles in a chaotic flow: its difference
-    // between steps is the flow's scatter, not a discretisation error that shrinks with
-    // the step, so it is only bounded (a dense flow's rate does not depend on the step)
+/// Hopper and drum are referred to their finest time step (0.1 t_R in --quick), whose
+/// own error is zero by construction and says nothing: the two coarser steps must
+/// differ from it. The heat is a sum over many contacts and converges with the step:
+/// the nearer step (0.2 t_R) is closer than the farther (0.4 t_R). The discharge rate
+/// of a short discharge is a count of particles in a chaotic flow: its difference
+/// between steps is the flow's scatter, not a discretisation error that shrinks with
+/// the step, so it is only bounded (a dense flow's rate does not depend on the step).
+fn dense_scenes_differ_from_their_finest_step(r: &AccuracyReport) {
     for q in ["discharge rate", "ΔT particles", "ΔT wall"] {
-        let s = series(&r, q, Normal::Hertz);
+        let s = series(r, q, Normal::Hertz);
         let mid = s.at(Dt::Rayleigh(0.2)).unwrap().error;
         let coarse = s.at(Dt::Rayleigh(0.4)).unwrap().error;
         eprintln!("{q}: error against 0.1 t_R {mid:.4e} at 0.2 t_R, {coarse:.4e} at 0.4 t_R");
@@ -127,8 +141,10 @@ fn quick_accuracy_study_errors_behave_as_physics_demands() {
             assert!(mid < coarse, "{q}: {mid} at 0.2 t_R, {coarse} at 0.4 t_R");
         }
     }
+}
 
-    // explicit steps above min(0.25 t_R, t_H/8) ran with allow_unsafe_timestep, auto never
+/// Explicit steps above min(0.25 t_R, t_H/8) ran with `allow_unsafe_timestep`, `auto` never.
+fn unsafe_steps_only_where_allowed(r: &AccuracyReport) {
     for x in &r.records {
         match x.setting.dt {
             Dt::Rayleigh(f) if f <= 0.2 => assert!(!x.unsafe_dt, "{} at {f}", x.label),
@@ -136,8 +152,11 @@ fn quick_accuracy_study_errors_behave_as_physics_demands() {
             _ => {}
         }
     }
+}
 
-    // the skin changes the cost, not the result: the pile's budget closes the same
+/// The skin changes the cost, not the result: the pile's budget closes the same, and a
+/// larger skin rebuilds less often.
+fn skin_changes_the_cost_not_the_result(r: &AccuracyReport) {
     for x in r.records.iter().filter(|x| x.setting.skin != 0.5) {
         let same = r
             .records
@@ -164,5 +183,4 @@ fn quick_accuracy_study_errors_behave_as_physics_demands() {
             same.builds_per_step()
         );
     }
-    std::fs::remove_dir_all(&dir).ok();
 }
