@@ -975,6 +975,19 @@ impl Simulation {
     /// [`Simulation::advance`] on this rank of `c` (every rank calls it with the same
     /// `steps`; a simulation set up by [`Simulation::new_on`]). An error on any rank stops
     /// all of them at the same point of the step.
+    ///
+    /// Each step runs three stages, in this order:
+    /// 1. start (`start_step`): the parts of the last step that its end left to the next
+    ///    sweep (reverse shares, second half-kick, temperature update), fused with this
+    ///    step's first half-kick and drift; the mesh poses at the new time, the particles
+    ///    that left the domain, and a neighbour build when one is due;
+    /// 2. contacts (`contacts`): the wall then the pair forces with the conduction of the
+    ///    step, the compaction under them, the impacts and, on the last step of the call,
+    ///    the loads on the meshes;
+    /// 3. end (`after_forces`): with surface heating or a sub-stepped thermal update, the
+    ///    second half-kick and the heat passes now; what remains of the step is handed to
+    ///    the next start, or after the last step to `finish_step`, so that the call
+    ///    returns with whole steps done.
     pub fn advance_on(&mut self, c: &dyn Comm, steps: u64) -> Result<()> {
         /// Steps between renewals of the spinning jobs.
         const WARM_STEPS: u64 = 32;
@@ -990,22 +1003,28 @@ impl Simulation {
                 warm = KeepWarm::start();
             }
             self.start_step(c, pending)?;
-            // the loads on the meshes of the last step: what a status row or a frame reads
-            let record = k + 1 == steps && !self.meshes.is_empty();
-            self.wall.record_loads(record);
-            self.forces(c);
-            self.compact();
-            self.count_impacts(self.step + 1);
-            if record {
-                self.loads
-                    .gather(self.step + 1, &self.meshes, self.wall.loads().iter());
-                self.sum_loads(c);
-            }
+            self.contacts(c, k + 1 == steps);
             self.step += 1;
             pending = self.after_forces(c)?;
         }
         drop(warm);
         self.finish_step(c, pending)
+    }
+
+    /// The contact stage of a step: the forces, the compaction under them, the impacts of
+    /// the step and, on the `last` step of a call, the loads on the meshes (what a status
+    /// row or a frame reads).
+    fn contacts(&mut self, c: &dyn Comm, last: bool) {
+        let record = last && !self.meshes.is_empty();
+        self.wall.record_loads(record);
+        self.forces(c);
+        self.compact();
+        self.count_impacts(self.step + 1);
+        if record {
+            self.loads
+                .gather(self.step + 1, &self.meshes, self.wall.loads().iter());
+            self.sum_loads(c);
+        }
     }
 
     /// Complete the step that `pending` leaves unfinished, so that the state is that of a
