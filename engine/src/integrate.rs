@@ -2,8 +2,8 @@
 //! that stop a run before it goes wrong (docs/physics.md#time-step).
 //!
 //! One step is `v += ½ dt F/m; ω += ½ dt τ/I; x += dt v` (first half-kick and drift), the
-//! forces (the pair stage leaves each particle's shares of the pairs it is the second body
-//! of in the reverse slots), then the reverse shares added, `v += ½ dt F/m; ω += ½ dt τ/I`
+//! forces (the pair stage leaves each particle's shares of its pairs in its share slots,
+//! by partner id), then the shares added, `v += ½ dt F/m; ω += ½ dt τ/I`
 //! (second half-kick) and the particles' temperature update. [`sweep`] does any run of
 //! these per-particle parts in one pass over the particles: the end of one step and the
 //! start of the next are one sweep (parallel regions and passes over memory fewer per
@@ -38,12 +38,13 @@ fn per_thread_len(n: usize, min: usize) -> usize {
 /// The per-particle parts of the step a [`sweep`] does, in this order.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct Parts {
-    /// The particle's reverse shares of the step's pair contacts added to its force and
-    /// torque (and, with heat transfer, to its `dq` and `conductance`), in slot order.
+    /// The particle's shares of the step's pair contacts added to its force and torque
+    /// (and, with heat transfer, to its `dq` and `conductance`), in slot order (by partner
+    /// id).
     pub gather: bool,
     /// The particle's surface-heating shares of the step's pair contacts left in its
-    /// reverse slots by the pair heat pass added to its `dq` (and tracked columns), in slot
-    /// order (only with surface heating; after the heat pass).
+    /// share slots by the pair heat pass added to its `dq` (and tracked columns), in slot
+    /// order (by partner id; only with surface heating; after the heat pass).
     pub heat: bool,
     /// Second half-kick of the step that ends, and the check of the new velocities.
     pub end_kick: bool,
@@ -199,7 +200,7 @@ fn sweep_chunk<
     for l in 0..len {
         let k = c.k0 + l;
         if GATHER {
-            // the particle's reverse slots, contiguous, in list order
+            // the particle's share slots, contiguous, by partner id
             let slots = starts[l] as usize..starts[l + 1] as usize;
             let (mut fi, mut ti) = (f[l], t[l]);
             if COND {
@@ -264,7 +265,7 @@ fn sweep_chunk<
     r
 }
 
-/// The heating shares of the reverse slots (`rev.heat`) of the particles `k0..` of a chunk
+/// The heating shares of the share slots (`rev.heat`) of the particles `k0..` of a chunk
 /// added to their `dq` (and to the tracked columns 1–3 when `track` is not empty), each
 /// particle's slots in slot order: a loop of its own before the chunk's other parts, once
 /// per chunk when the sweep has [`Parts::heat`] (the particle's `dq` waits for it in the
@@ -300,12 +301,12 @@ fn gather_heat_into<const TRACK: bool>(
     }
 }
 
-/// Cost of one particle of a sweep in reverse slots gathered (measured: ≈ 13 ns per
+/// Cost of one particle of a sweep in share slots gathered (measured: ≈ 13 ns per
 /// particle, ≈ 4 ns per slot).
 const PARTICLE_SLOTS: usize = 3;
 
 /// The end indices of the chunks of a sweep over `n` particles: `n / chunk_len` chunks
-/// (rounded up) of `chunk_len` particles, or, when the sweep gathers the reverse slots
+/// (rounded up) of `chunk_len` particles, or, when the sweep gathers the share slots
 /// (`starts`, the slot prefix sums), of equal cost (particles and slots): the pairs are
 /// denser in some parts of a scene than in others, and the static split left one thread
 /// waiting.
@@ -383,7 +384,7 @@ fn pick_s<const G: bool, const C: bool, const E: bool, const T: bool>(s: bool) -
 /// One pass over the particles doing `parts` (see [`Parts`]), in parallel, one task per
 /// thread. Per particle, in order:
 /// - `gather`: `F += Σ F_rev`, `τ += Σ τ_rev` (and `dq`, `Σh_c`) over the particle's
-///   reverse slots of the pair stage (`rev`), in slot order;
+///   share slots of the pair stage (`rev`), in slot order (by partner id);
 /// - `end_kick`: `v += ½ dt F/m; ω += ½ dt τ/I`, then the finiteness check of v and ω;
 /// - `temperature`: `T += dq/(m c)` if stable ([`advance_temperature`]);
 /// - `start`: `v += ½ dt F/m; ω += ½ dt τ/I; F = m g; τ = 0; x += dt v`, the largest

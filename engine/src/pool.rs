@@ -62,11 +62,10 @@ impl<T> Clone for SlotWriter<T> {
 }
 impl<T> Copy for SlotWriter<T> {}
 // SAFETY: every user hands each slot to exactly one task of a pass (pairs: every pair k is
-// handled by one task, and `rev_pos` maps the pairs across blocks one-to-one onto the
-// slots; walls: `near` holds distinct particles; restore: the stored contacts have
+// handled by one task, and `PartnerOrder::slot` maps the pairs' bodies one-to-one onto the
+// share slots; walls: `near` holds distinct particles; restore: the stored contacts have
 // distinct id pairs (checked for a store read from a checkpoint), so a pair of the new
-// list gets at most one; the reverse lists of a neighbour build: each range of pairs has
-// its own slots), and nobody else reads the buffer during the pass. A value moved into a
+// list gets at most one), and nobody else reads the buffer during the pass. A value moved into a
 // slot by another thread must itself be sendable, hence `T: Send` for both.
 unsafe impl<T: Send> Send for SlotWriter<T> {}
 unsafe impl<T: Send> Sync for SlotWriter<T> {}

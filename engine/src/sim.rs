@@ -1050,7 +1050,7 @@ impl Simulation {
             hi: &hi,
             gravity: &self.gravity,
         };
-        let rev = self.pp.reverse(&self.nl);
+        let rev = self.pp.reverse();
         sweep(&mut self.particles, self.ctx.dt, parts, &frame, &rev)
     }
 
@@ -1153,7 +1153,7 @@ impl Simulation {
         }
         self.times.neighbor += t0.elapsed();
         let t1 = Instant::now();
-        let owner = self.pp.reverse(&self.nl).owner;
+        let owner = self.pp.reverse().owner;
         let (wall_work, wall_conduction, wall_rolled) = self.wall.compute(
             &self.ctx,
             &mut self.particles,

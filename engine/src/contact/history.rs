@@ -26,6 +26,17 @@ pub struct PairEntry<C> {
 }
 
 impl<C: ContactState> PairEntry<C> {
+    /// The entry of a contact of the bodies `a` and `b` whose state is oriented for the
+    /// smaller id already (the pair stage's roles: the kernel's first body is the one of
+    /// the smaller id, wherever the pair is listed).
+    #[inline]
+    pub fn by_role(a: u64, b: u64, state: C) -> Self {
+        PairEntry {
+            ids: [a.min(b), a.max(b)],
+            state,
+        }
+    }
+
     /// The entry of a contact whose first body is `a` (its state oriented for `a`).
     #[inline]
     pub fn new(a: u64, b: u64, state: C) -> Self {

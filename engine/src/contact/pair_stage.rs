@@ -8,31 +8,30 @@
 //! 1. [`PairStageDyn::forces`], per block of `BLOCK` (= [`crate::neighbor::NEWTON_BLOCK`])
 //!    particles, the block's own pairs (i < j, list order) in batches: first the overlap
 //!    test of the batch without a branch on its outcome, then the laws for the pairs that
-//!    touch; i's force, torque (and conduction) summed in place, and j's share too when j
-//!    is in the same block (Newton's third law in place); otherwise j's share is written to
-//!    the pair's slot of the reverse list (a pair out of contact keeps zeros there: zeroed
-//!    when the contact ends and at each new list);
-//! 2. per particle, its reverse slots ([`PairStageDyn::reverse`]) summed contiguously in list
-//!    order: done by the integrator's sweep ([`crate::integrate::sweep`]), which goes on with
-//!    the particle's half-kick while its force is at hand (one pass over the particles and
-//!    one parallel region less per step).
+//!    touch, each with the body of the smaller id as the kernel's first body; both bodies'
+//!    shares (force, torque, conduction) are written to their share slots
+//!    ([`PartnerOrder`]; a pair out of contact keeps zeros there: zeroed when the contact
+//!    ends and at each new list);
+//! 2. per particle, its share slots ([`PairStageDyn::reverse`]) summed contiguously, in
+//!    the order of the partners' ids: done by the integrator's sweep
+//!    ([`crate::integrate::sweep`]), which goes on with the particle's half-kick while its
+//!    force is at hand (one pass over the particles and one parallel region less per
+//!    step).
 //!
-//! A particle's sum is thus its start value (gravity, walls), the shares of its pairs with
-//! earlier particles of its block, its own pairs, then its reverse slots, each in list
-//! order: the same for any thread count, since the blocks are fixed.
+//! A particle's sum is thus its start value (gravity, walls), then its pair shares by
+//! partner id, each share computed by the same arithmetic wherever the pair is listed: the
+//! same for any thread count, any build timing and any decomposition into ranks.
 //!
 //! With surface heating the force pass also keeps, per block, a compact list of the block's
 //! contacts with what the heat pass needs; after the final velocities
 //! [`PairStageDyn::heat`] evaluates the dissipated energies with the end-of-step velocities
-//! (velocity-Verlet work of the damping force, `F_d · v_{n+1} dt`) from that list, adds
-//! the block's particles' shares in place and writes the others' to the reverse slots,
-//! which the next sweep adds with the temperature update.
+//! (velocity-Verlet work of the damping force, `F_d · v_{n+1} dt`) from that list and
+//! writes both bodies' shares to their share slots, which the next sweep adds with the
+//! temperature update.
 
 use super::history::{IdIndex, Layout, PairEntry, PairTable};
-use super::pair_lanes::{KernelCtx, Lanes, PairIn, PairOut, LANES};
-use crate::heat::{
-    add_modes, dissipated, heat_view, split, with_heating_modes, HeatMode, ModeEnergies, MODES,
-};
+use super::pair_lanes::{KernelCtx, Lanes, PairIn, LANES};
+use crate::heat::{add_modes, dissipated, split, HeatMode, ModeEnergies, MODES};
 use crate::laws::attrition::wear_energies;
 use crate::laws::normal::NormalLaw;
 use crate::laws::pair::PairCoeff;
@@ -44,7 +43,7 @@ use crate::laws::tangential::{TangentialCap, TangentialLaw, TangentialSpring};
 use crate::laws::tempdep::TempFriction;
 use crate::laws::V3;
 use crate::neighbor::ghost::body;
-use crate::neighbor::{NeighborList, NEWTON_BLOCK as BLOCK, NO_SLOT};
+use crate::neighbor::{NeighborList, PartnerOrder, NEWTON_BLOCK as BLOCK, NO_SLOT};
 use crate::particles::{take_front, Particles};
 use crate::pool::SlotWriter;
 use rayon::prelude::*;
@@ -84,44 +83,45 @@ impl StepCtx {
     }
 }
 
-/// What body j receives from a pair in contact, stored at the pair's slot of the reverse
-/// list so that body j sums its slots contiguously.
+/// What a body receives from a pair in contact, stored at its share slot
+/// ([`PartnerOrder`]) so that each particle sums its slots contiguously.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct RevOut {
-    /// Force on j (N): −F of the pair.
+    /// Force on the body (N): F of the pair on the kernel's first body, −F on the second.
     pub f: V3,
-    /// Torque on j (N m): `c_j (−n × F_t)`.
+    /// Torque on the body (N m): `c (−n × F_t)` with its lever arm c (∓ the rolling
+    /// torque).
     pub t: V3,
 }
 
-/// What body j receives from a pair in contact with heat transfer: the force and torque of
-/// [`RevOut`] and the conduction, one 64-byte cache line per reverse slot (with heat
-/// transfer the stage keeps these instead of [`RevOut`]s: a pair's share of body j is one
+/// What a body receives from a pair in contact with heat transfer: the force and torque of
+/// [`RevOut`] and the conduction, one 64-byte cache line per share slot (with heat
+/// transfer the stage keeps these instead of [`RevOut`]s: a body's share of a pair is one
 /// line written in the force pass and one read by the sweep).
 #[derive(Debug, Clone, Copy, Default)]
 #[repr(C, align(64))]
 pub struct RevConduction {
-    /// Force on j (N): −F of the pair.
+    /// Force on the body (N).
     pub f: V3,
-    /// Torque on j (N m).
+    /// Torque on the body (N m).
     pub t: V3,
-    /// Heat conducted into j this step (J).
+    /// Heat conducted into the body this step (J).
     pub dq: f64,
     /// Conductance (W/K).
     pub h: f64,
 }
 
-/// Body j's shares of the step's pair contacts, by reverse-list slot: the particle `k`
-/// sums `out[start[k]..start[k + 1]]` without heat transfer, `cond[..]` (forces, torques
-/// and conduction) with it (the other one is empty), in slot order. Slots of pairs out of
-/// contact hold zeros.
+/// The particles' shares of the step's pair contacts, by share slot ([`PartnerOrder`]):
+/// the particle `k` sums `out[start[k]..start[k + 1]]` without heat transfer, `cond[..]`
+/// (forces, torques and conduction) with it (the other one is empty), in slot order (its
+/// partners' ids). Slots of pairs out of contact hold zeros.
 #[derive(Debug, Clone, Copy)]
 pub struct Reverse<'a> {
     /// CSR offsets: particle k's slots are `start[k]..start[k + 1]`.
     pub start: &'a [u32],
-    /// Forces and torques for body j, by slot.
+    /// Forces and torques, by slot.
     pub out: &'a [RevOut],
-    /// Heat conducted into body j, by slot (empty without heat transfer).
+    /// Forces, torques and heat conducted, by slot (empty without heat transfer).
     pub cond: &'a [RevConduction],
     /// The heating shares by slot, written by the last [`PairStageDyn::heat`] (empty
     /// without surface heating).
@@ -229,21 +229,21 @@ impl HeatRecords {
 
 /// The particle–particle contact stage as the simulation drives it, whatever its laws and heat mode (the composed [`PairStage`] behind a trait object).
 pub trait PairStageDyn: Send + Sync {
-    /// Adds the pair forces and torques of each particle's own pairs (list order) to
-    /// `p.force`, `p.torque` (which hold gravity and the wall contacts), and writes the other
-    /// body's shares to the reverse slots ([`PairStageDyn::reverse`]), which the particles
-    /// then add. With heat transfer, the conduction of the step goes the same way into the
-    /// particles' `dq` and `conductance` (temperatures of the start of the step).
+    /// Evaluates every pair in contact (the body of the smaller id as the kernel's first)
+    /// and writes both bodies' forces and torques to their share slots
+    /// ([`PairStageDyn::reverse`]), which the particles then add to `p.force`, `p.torque`
+    /// (which hold gravity and the wall contacts). With heat transfer, the conduction of
+    /// the step goes the same way into the particles' `dq` and `conductance` (temperatures
+    /// of the start of the step).
     /// Returns the energy the tangential springs' stiffness change put into the contacts
     /// this step (J; see [`NormalLaw::dkt_ddelta`]) and the energy the rolling resistance
     /// dissipated (J).
     fn forces(&mut self, ctx: &StepCtx, p: &mut Particles, nl: &NeighborList) -> (f64, f64);
-    /// The reverse shares written by the last [`PairStageDyn::forces`] with `nl`.
-    fn reverse<'a>(&'a self, nl: &'a NeighborList) -> Reverse<'a>;
-    /// Surface heating of the step (after the final velocities) into the particles' `dq`
-    /// and tracked energies: a pair's second body, when in another block, receives its
-    /// share through the pair's reverse slot ([`Reverse::heat`]), which the next sweep
-    /// adds. Returns the particles' column totals.
+    /// The share slots written by the last [`PairStageDyn::forces`] with `nl`.
+    fn reverse(&self) -> Reverse<'_>;
+    /// Surface heating of the step (after the final velocities): both bodies' shares
+    /// written to their share slots ([`Reverse::heat`]), which the next sweep adds to the
+    /// particles' `dq` and tracked energies. Returns the particles' column totals.
     fn heat(
         &mut self,
         ctx: &StepCtx,
@@ -312,13 +312,15 @@ pub struct PairStage<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode
     pub kept: Vec<PairEntry<State<N, T, R>>>,
     /// 1 where the pair is in contact this step; the reverse shares are valid only there.
     pub touch: Vec<u8>,
-    /// Body j's share, by reverse-list slot: `rev_out` without heat transfer, `rev_cond`
+    /// The bodies' shares, by share slot: `rev_out` without heat transfer, `rev_cond`
     /// with it (the other one stays empty).
     pub rev_out: Vec<RevOut>,
-    /// Body j's conduction share, by reverse-list slot (heat transfer only).
+    /// The bodies' shares with conduction, by share slot (heat transfer only).
     pub rev_cond: Vec<RevConduction>,
-    /// Body j's heating shares, by reverse slot.
+    /// The bodies' heating shares, by share slot.
     pub rev_heat: Vec<ModeEnergies>,
+    /// The share slots and roles of the list's pairs (made at each new list).
+    pub order: PartnerOrder,
     /// Per block of `BLOCK` particles, the block's own pairs in contact this step: (pair,
     /// record), in list order (only with surface heating).
     pub heat: Vec<HeatRecords>,
@@ -344,6 +346,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> PairStage<N, T
             rev_out: Vec::new(),
             rev_cond: Vec::new(),
             rev_heat: Vec::new(),
+            order: PartnerOrder::default(),
             owner: Vec::new(),
             heat: Vec::new(),
             _m: PhantomData,
@@ -362,65 +365,47 @@ fn contact_velocity(vi: V3, vj: V3, wi: V3, wj: V3, n: &V3, ci: f64, cj: f64) ->
 /// [`PairStageDyn::heat`]), in parallel over the blocks of `BLOCK` particles: each pair in
 /// contact once, by its first body (in the block), from the block's records `lists`. Its
 /// energies with the end-of-step velocities (the velocity-Verlet work of the damping forces
-/// `−F_d · v_c dt`, and the slip energy) are split by the record's Nguyen share; the shares
-/// of the block's own particles go straight into their `dq` (and tracked columns 1–3), the
-/// other body's share into the pair's reverse slot of `rev`, which the next sweep adds
-/// ([`crate::integrate::Parts::heat`]). Returns the column totals, summed per block in list
-/// order, then over the blocks in order (the same for any thread count).
-fn heat_pass<H: HeatMode, const HEAT_N: bool, const HEAT_T: bool>(
+/// `−F_d · v_c dt`, and the slip energy) are split by the record's Nguyen share (the
+/// kernel's roles: the smaller id first); both shares go to their slots of `rev`
+/// ([`PartnerOrder`]), which the next sweep adds ([`crate::integrate::Parts::heat`]).
+/// Returns the column totals, summed per block in list order, then over the blocks in
+/// order (the same for any thread count).
+fn heat_pass<const HEAT_N: bool, const HEAT_T: bool>(
     ctx: &StepCtx,
-    p: &mut Particles,
+    p: &Particles,
     nl: &NeighborList,
+    order: &PartnerOrder,
     lists: &[HeatRecords],
     rev: &mut [ModeEnergies],
 ) -> [f64; 3] {
     let dt = ctx.dt;
-    let n = p.len();
-    let (v, omega, th, heating) = heat_view(p, H::TRACK);
+    let (v, omega) = (&p.v[..], &p.omega[..]);
     let w = SlotWriter::new(rev);
-    // the tracked columns by block (empty slices when not tracked)
-    let tracks: Vec<&mut [[f64; 6]]> = match heating {
-        Some(t) => t.chunks_mut(BLOCK).collect(),
-        None => (0..n.div_ceil(BLOCK)).map(|_| &mut [][..]).collect(),
-    };
-    let block_cols: Vec<ModeEnergies> = th
-        .dq
-        .par_chunks_mut(BLOCK)
-        .zip(tracks)
-        .zip(lists)
-        .enumerate()
-        .map(|(b, ((dq, track), list))| {
-            let i0 = b * BLOCK;
+    let block_cols: Vec<ModeEnergies> = lists
+        .par_iter()
+        .map(|list| {
             let mut cols = [0.0; MODES];
-            let mut give = |l: usize, e: &ModeEnergies| {
-                dq[l] += e.iter().sum::<f64>();
-                if H::TRACK {
-                    add_modes(&mut track[l], e);
-                }
-            };
             for (k, h) in list.iter() {
                 let k = k as usize;
                 let [i, j] = nl.pairs[k];
                 let (i, j) = (i as usize, j as usize);
-                // body j may be a ghost (a periodic image): its state from the ghost layer;
-                // its share then always goes to a reverse slot of its owner
+                // a body may be a ghost (a periodic image or another rank's particle): its
+                // state from the ghost layer
                 let gh = &nl.ghosts;
-                let (vj, wj) = (body(v, &gh.v, j), body(omega, &gh.omega, j));
-                let vc = contact_velocity(v[i], vj, omega[i], wj, &h.n, h.ci, h.cj);
+                let (a, b) = order.roles(k, i, j);
+                let (va, wa) = (body(v, &gh.v, a), body(omega, &gh.omega, a));
+                let (vb, wb) = (body(v, &gh.v, b), body(omega, &gh.omega, b));
+                let vc = contact_velocity(va, vb, wa, wb, &h.n, h.ci, h.cj);
                 let e = dissipated::<HEAT_N, HEAT_T>(h.f_nd, &h.f_td, h.e_slip, &vc, &h.n, dt);
-                let (si, sj) = split(&e, h.beta);
-                add_modes(&mut cols, &si);
-                // a remote ghost's share is tallied by its own rank
-                if j < n || !gh.remote {
-                    add_modes(&mut cols, &sj);
-                }
-                give(i - i0, &si);
-                let slot = nl.rev_pos[k];
-                if slot == NO_SLOT {
-                    give(j - i0, &sj);
-                } else {
-                    // SAFETY: see `SlotWriter`; slot < rev.len() = rev_heat.len().
-                    unsafe { w.put(slot as usize, sj) };
+                let shares = split(&e, h.beta);
+                for (&slot, s) in order.by_role(k).iter().zip([shares.0, shares.1]) {
+                    // a remote ghost's share is tallied by its own rank
+                    if slot != NO_SLOT {
+                        add_modes(&mut cols, &s);
+                        // SAFETY: see `SlotWriter`; each slot belongs to one pair and
+                        // slot < rev.len() = rev_heat.len().
+                        unsafe { w.put(slot as usize, s) };
+                    }
                 }
             }
             cols
@@ -450,11 +435,6 @@ fn fill<T: Copy + Send + Sync>(v: &mut Vec<T>, len: usize, value: T) {
 /// The per-pair state of a block of particles (their own pairs are contiguous).
 struct Block<'a, A, B, C> {
     i0: usize,
-    force: &'a mut [V3],
-    torque: &'a mut [V3],
-    /// The particles' heat and conductance accumulators (empty without heat transfer).
-    dq: &'a mut [f64],
-    g: &'a mut [f64],
     k0: usize,
     touch: &'a mut [u8],
     /// The laws' states (zero-sized when a law has none).
@@ -463,15 +443,6 @@ struct Block<'a, A, B, C> {
     nstate: &'a mut [C],
     /// The block's heat records (surface heating only).
     heat: Option<&'a mut HeatRecords>,
-}
-
-/// The particles' sums the force pass adds to: force, torque, and with heat transfer the
-/// heat `dq` and conductance `g` (empty slices without).
-struct Sums<'a> {
-    force: &'a mut [V3],
-    torque: &'a mut [V3],
-    dq: &'a mut [f64],
-    g: &'a mut [f64],
 }
 
 /// The stage's per-pair arrays, by pair of the list, and its heat records by block.
@@ -483,19 +454,12 @@ struct PairArrays<'a, A, B, C> {
     heat: &'a mut [HeatRecords],
 }
 
-/// Split the particle sums and the pair arrays into blocks of `BLOCK` particles and their
-/// own pairs. Empty `dq`/`heat` (effect off) give empty slices.
+/// Split the pair arrays into blocks of `BLOCK` particles and their own pairs. An empty
+/// `heat` (effect off) gives no records.
 fn blocks<'a, A, B, C>(
     nl: &NeighborList,
-    sums: Sums<'a>,
     pairs: PairArrays<'a, A, B, C>,
 ) -> Vec<Block<'a, A, B, C>> {
-    let Sums {
-        mut force,
-        mut torque,
-        mut dq,
-        mut g,
-    } = sums;
     let PairArrays {
         mut touch,
         mut spring,
@@ -504,24 +468,18 @@ fn blocks<'a, A, B, C>(
         heat,
     } = pairs;
     let mut heat = heat.iter_mut();
-    let n = force.len();
+    let n = nl.own_start.len().saturating_sub(1);
     let mut out = Vec::with_capacity(n.div_ceil(BLOCK));
     let mut i0 = 0;
     while i0 < n {
         let i1 = (i0 + BLOCK).min(n);
         let (k0, k1) = (nl.own_start[i0] as usize, nl.own_start[i1] as usize);
-        let (np, nk) = (i1 - i0, k1 - k0);
-        let (f, t) = (take_front(&mut force, np), take_front(&mut torque, np));
-        let (bdq, bg) = (take_front(&mut dq, np), take_front(&mut g, np));
+        let nk = k1 - k0;
         let (c, s) = (take_front(&mut touch, nk), take_front(&mut spring, nk));
         let (r, ns) = (take_front(&mut roll, nk), take_front(&mut nstate, nk));
         let h = heat.next();
         out.push(Block {
             i0,
-            force: f,
-            torque: t,
-            dq: bdq,
-            g: bg,
             k0,
             touch: c,
             spring: s,
@@ -548,7 +506,7 @@ struct Bodies<'a> {
     compaction: Option<&'a [f64]>,
 }
 
-/// The reverse slots the force pass writes body j's shares to.
+/// The share slots the force pass writes the bodies' shares to.
 #[derive(Clone, Copy)]
 struct Slots {
     out: SlotWriter<RevOut>,
@@ -556,11 +514,12 @@ struct Slots {
     heat: SlotWriter<ModeEnergies>,
 }
 
-/// What the force pass reads, the same for every block: the step, the list, the bodies,
-/// the kernel's settings, the reverse slots.
+/// What the force pass reads, the same for every block: the step, the list and its share
+/// slots, the bodies, the kernel's settings, the share slots' writers.
 struct ForcePass<'a, N, T, H, R> {
     ctx: &'a StepCtx,
     nl: &'a NeighborList,
+    order: &'a PartnerOrder,
     bodies: Bodies<'a>,
     kc: KernelCtx<N>,
     powder: Option<&'a Powder>,
@@ -571,12 +530,10 @@ struct ForcePass<'a, N, T, H, R> {
 }
 
 /// A block's running sums in the force pass: stiffness work and rolling dissipation of its
-/// contacts, and its particles' own conduction sums (from zero, added at the end).
+/// contacts.
 struct BlockSums {
     work: f64,
     rolled: f64,
-    q: [f64; BLOCK],
-    g: [f64; BLOCK],
 }
 
 type BlockOf<'a, N, T, R> =
@@ -594,8 +551,6 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> ForcePass<'_, 
         let mut sums = BlockSums {
             work: 0.0,
             rolled: 0.0,
-            q: [0.0; BLOCK],
-            g: [0.0; BLOCK],
         };
         let mut hits = [0u32; HITS];
         let mut lanes = Lanes::new();
@@ -621,12 +576,6 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> ForcePass<'_, 
                 }
             }
             k = kend;
-        }
-        if H::CONDUCTION {
-            for (li, (dq, g)) in b.dq.iter_mut().zip(b.g.iter_mut()).enumerate() {
-                *dq += sums.q[li];
-                *g += sums.g[li];
-            }
         }
         let thread = rayon::current_thread_index().unwrap_or(0) as u8;
         (sums.work, sums.rolled, thread)
@@ -667,15 +616,17 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> ForcePass<'_, 
         nh
     }
 
-    /// A contact that ended: its history reset and its reverse share zeroed (a
-    /// non-contact's reverse slot holds zeros).
+    /// A contact that ended: its history reset and both bodies' shares zeroed (a
+    /// non-contact's share slots hold zeros).
     fn end(&self, b: &mut BlockOf<'_, N, T, R>, kk: usize) {
         let lk = kk - b.k0;
         b.spring[lk] = Default::default();
         b.roll[lk] = Default::default();
         b.nstate[lk] = Default::default();
-        let slot = self.nl.rev_pos[kk];
-        if slot != NO_SLOT {
+        for slot in self.order.slot[kk] {
+            if slot == NO_SLOT {
+                continue;
+            }
             let slot = slot as usize;
             // SAFETY: see `SlotWriter`; slot < rev.len().
             if H::CONDUCTION {
@@ -701,22 +652,27 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> ForcePass<'_, 
         for &kk in batch {
             let kk = kk as usize;
             let [i, j] = nl.pairs[kk];
-            let (i, j) = (i as usize, j as usize);
-            let d = bd.x[i] - body(bd.x, &gh.x, j);
+            // the kernel's first body a is the one of the smaller id
+            let (a, c) = self.order.roles(kk, i as usize, j as usize);
+            let d = body(bd.x, &gh.x, a) - body(bd.x, &gh.x, c);
             let input = PairIn {
                 d,
                 r2: d.norm_squared(),
-                ri: bd.radius[i],
-                rj: body(bd.radius, &gh.radius, j),
-                mi: bd.mass[i],
-                mj: body(bd.mass, &gh.mass, j),
-                vr: bd.v[i] - body(bd.v, &gh.v, j),
-                wi: bd.omega[i],
-                wj: body(bd.omega, &gh.omega, j),
+                ri: body(bd.radius, &gh.radius, a),
+                rj: body(bd.radius, &gh.radius, c),
+                mi: body(bd.mass, &gh.mass, a),
+                mj: body(bd.mass, &gh.mass, c),
+                vr: body(bd.v, &gh.v, a) - body(bd.v, &gh.v, c),
+                wi: body(bd.omega, &gh.omega, a),
+                wj: body(bd.omega, &gh.omega, c),
                 s: b.spring[kk - b.k0].spring(),
-                ti: if H::CONDUCTION { bd.temps[i] } else { 0.0 },
+                ti: if H::CONDUCTION {
+                    body(bd.temps, &gh.temperature, a)
+                } else {
+                    0.0
+                },
                 tj: if H::CONDUCTION {
-                    body(bd.temps, &gh.temperature, j)
+                    body(bd.temps, &gh.temperature, c)
                 } else {
                     0.0
                 },
@@ -727,8 +683,11 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> ForcePass<'_, 
                     f[0]
                 },
             };
-            let pc = ctx.pair(bd.material[i], body(bd.material, &gh.material, j));
-            lanes.push(kk, i - b.i0, &input, pc);
+            let pc = ctx.pair(
+                body(bd.material, &gh.material, a),
+                body(bd.material, &gh.material, c),
+            );
+            lanes.push(kk, i as usize - b.i0, &input, pc);
         }
         if let Some(tf) = &ctx.pair_friction {
             lanes.temperature_friction(tf);
@@ -743,11 +702,12 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> ForcePass<'_, 
         }
     }
 
-    /// The lanes' results added in list order: the states kept; i's force, torque (and
-    /// conduction) summed in place; j's share in place too when j is in the block, else
-    /// written to the pair's reverse slot ([`ForcePass::give_reverse`]). With `HEAT_ROLL`
-    /// (`heating_rolling`) the rolling dissipation is split by the partition into the two
-    /// bodies' heat.
+    /// The lanes' results: the states kept (oriented for the kernel's first body, the
+    /// smaller id), and both bodies' shares written to their share slots
+    /// ([`ForcePass::give`]): the first body's `F`, `c_i (−n × F_t) + M_r` (and `dQ`), the
+    /// second's `−F`, `c_j (−n × F_t) − M_r` (and `−dQ`), both the conductance. With
+    /// `HEAT_ROLL` (`heating_rolling`) the rolling dissipation is split by the partition
+    /// into the two bodies' heat.
     #[inline(always)]
     fn apply<const HEAT_ROLL: bool>(
         &self,
@@ -756,7 +716,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> ForcePass<'_, 
         sums: &mut BlockSums,
     ) {
         for l in 0..lanes.len() {
-            let (kk, li) = (lanes.k[l] as usize, lanes.li[l] as usize);
+            let kk = lanes.k[l] as usize;
             let o = lanes.result(l);
             b.spring[kk - b.k0] = T::State::keep(o.s);
             b.roll[kk - b.k0] = R::State::keep(o.roll);
@@ -764,65 +724,42 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> ForcePass<'_, 
             if R::ON {
                 sums.rolled += o.e_roll;
             }
-            // the rolling heat's shares, i's and j's
+            // the rolling heat's shares, the first body's and the second's
             let (roll_i, roll_j) = if HEAT_ROLL {
                 let e_i = o.e_roll * lanes.beta(l);
                 (e_i, o.e_roll - e_i)
             } else {
                 (0.0, 0.0)
             };
-            b.force[li] += o.f;
-            b.torque[li] += o.t * o.ci;
-            if R::ON {
-                b.torque[li] += o.m_r;
-            }
-            if H::CONDUCTION {
-                sums.q[li] += o.dq;
-                sums.g[li] += o.hc;
-            }
-            if HEAT_ROLL {
-                sums.q[li] += roll_i;
-            }
-            let slot = self.nl.rev_pos[kk];
-            if slot == NO_SLOT {
-                // j later in this block: its share added in place
-                let lj = self.nl.pairs[kk][1] as usize - b.i0;
-                b.force[lj] += -o.f;
-                b.torque[lj] += o.t * o.cj;
-                if R::ON {
-                    b.torque[lj] += -o.m_r;
-                }
-                if H::CONDUCTION {
-                    b.dq[lj] += -o.dq;
-                    b.g[lj] += o.hc;
-                }
-                if HEAT_ROLL {
-                    b.dq[lj] += roll_j;
-                }
+            let (t_i, t_j) = if R::ON {
+                (o.t * o.ci + o.m_r, o.t * o.cj - o.m_r)
             } else {
-                self.give_reverse::<HEAT_ROLL>(slot as usize, &o, roll_j);
-            }
+                (o.t * o.ci, o.t * o.cj)
+            };
+            let (dq_i, dq_j) = if HEAT_ROLL {
+                (o.dq + roll_i, -o.dq + roll_j)
+            } else {
+                (o.dq, -o.dq)
+            };
+            let [si, sj] = self.order.by_role(kk);
+            self.give(si, o.f, t_i, dq_i, o.hc);
+            self.give(sj, -o.f, t_j, dq_j, o.hc);
         }
     }
 
-    /// Body j's share of a pair into its reverse slot: `−F`, `c_j (−n × F_t) − M_r`, and
-    /// with heat transfer `−dQ` (plus j's rolling heat `roll_j` with `HEAT_ROLL`) and the
-    /// conductance.
+    /// A body's share of a pair into its share slot (none for a remote ghost,
+    /// [`NO_SLOT`]): force `f`, torque `t`, and with heat transfer the heat `dq` and the
+    /// conductance `h`.
     #[inline(always)]
-    fn give_reverse<const HEAT_ROLL: bool>(&self, slot: usize, o: &PairOut, roll_j: f64) {
-        let (f, t) = (
-            -o.f,
-            if R::ON {
-                o.t * o.cj - o.m_r
-            } else {
-                o.t * o.cj
-            },
-        );
-        // SAFETY: see `SlotWriter`; slot < rev.len() = rev_out.len() (without heat
-        // transfer) = rev_cond.len() (with it).
+    fn give(&self, slot: u32, f: V3, t: V3, dq: f64, h: f64) {
+        if slot == NO_SLOT {
+            return;
+        }
+        let slot = slot as usize;
+        // SAFETY: see `SlotWriter`; each slot belongs to one body of one pair, and
+        // slot < order.len() = rev_out.len() (without heat transfer) = rev_cond.len()
+        // (with it).
         if H::CONDUCTION {
-            let dq = if HEAT_ROLL { -o.dq + roll_j } else { -o.dq };
-            let h = o.hc;
             unsafe { self.slots.cond.put(slot, RevConduction { f, t, dq, h }) };
         } else {
             unsafe { self.slots.out.put(slot, RevOut { f, t }) };
@@ -834,7 +771,9 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> PairStage<N, T
     /// The stage's arrays sized for the list `nl` and `n` particles (the states
     /// zero-sized for a law without state: no memory).
     fn size_for(&mut self, nl: &NeighborList, n: usize) {
-        let (np, nr) = (nl.pairs.len(), nl.rev.len());
+        // the share slots of the list (made by `restore`, at each new list)
+        debug_assert_eq!(self.order.slot.len(), nl.pairs.len());
+        let (np, nr) = (nl.pairs.len(), self.order.len());
         self.touch.resize(np, 0);
         if !H::CONDUCTION {
             self.rev_out.resize(nr, RevOut::default());
@@ -850,7 +789,6 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> PairStage<N, T
                 .resize_with(n.div_ceil(BLOCK), HeatRecords::default);
             self.rev_heat.resize(nr, [0.0; 3]);
         }
-        debug_assert_eq!(nl.rev_pos.len(), np);
     }
 }
 
@@ -867,19 +805,15 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> PairStageDyn
             mass,
             material,
             thermal,
-            force,
-            torque,
             compaction,
             ..
         } = p;
         // the temperatures are read only with conduction (empty otherwise)
-        let (temps, dq, g) = match thermal.as_mut() {
-            Some(t) => (&t.temperature[..], &mut t.dq[..], &mut t.conductance[..]),
-            None => (&[][..], &mut [][..], &mut [][..]),
-        };
+        let temps = thermal.as_ref().map_or(&[][..], |t| &t.temperature[..]);
         let pass = ForcePass::<N, T, H, R> {
             ctx,
             nl,
+            order: &self.order,
             bodies: Bodies {
                 x,
                 v,
@@ -900,12 +834,6 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> PairStageDyn
             heat_rolling: R::ON && H::HEATING && self.heat_rolling,
             _m: PhantomData,
         };
-        let sums = Sums {
-            force,
-            torque,
-            dq,
-            g,
-        };
         let arrays = PairArrays {
             touch: &mut self.touch,
             spring: &mut self.spring,
@@ -915,7 +843,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> PairStageDyn
         };
         // per block of particles; the stiffness work summed per block, then over the
         // blocks in order (the same sum for any thread count)
-        let block_work: Vec<(f64, f64, u8)> = blocks(nl, sums, arrays)
+        let block_work: Vec<(f64, f64, u8)> = blocks(nl, arrays)
             .into_par_iter()
             // one block per task: see "Task size" in `crate::pool`
             .with_max_len(1)
@@ -931,10 +859,10 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> PairStageDyn
         )
     }
 
-    fn reverse<'a>(&'a self, nl: &'a NeighborList) -> Reverse<'a> {
+    fn reverse(&self) -> Reverse<'_> {
         Reverse {
             owner: &self.owner,
-            start: &nl.rev_start,
+            start: &self.order.start,
             out: &self.rev_out,
             cond: &self.rev_cond,
             heat: &self.rev_heat,
@@ -952,11 +880,17 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> PairStageDyn
         if !H::HEATING {
             return [0.0; 3];
         }
-        // the force pass keeps rev_heat at one entry per reverse slot, zero for pairs out of
+        // the force pass keeps rev_heat at one entry per share slot, zero for pairs out of
         // contact
-        debug_assert_eq!(self.rev_heat.len(), nl.rev.len());
-        let (lists, rev) = (&self.heat[..], &mut self.rev_heat[..]);
-        with_heating_modes!(heat_n, heat_t, heat_pass::<H>(ctx, p, nl, lists, rev))
+        debug_assert_eq!(self.rev_heat.len(), self.order.len());
+        let (lists, rev, order) = (&self.heat[..], &mut self.rev_heat[..], &self.order);
+        let pass = match (heat_n, heat_t) {
+            (true, true) => heat_pass::<true, true>,
+            (true, false) => heat_pass::<true, false>,
+            (false, true) => heat_pass::<false, true>,
+            (false, false) => heat_pass::<false, false>,
+        };
+        pass(ctx, p, nl, order, lists, rev)
     }
 
     fn wear_energies(&self, ctx: &StepCtx, p: &Particles, nl: &NeighborList, w: &mut [[f64; 2]]) {
@@ -967,8 +901,11 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> PairStageDyn
             let [i, j] = nl.pairs[k as usize];
             let (i, j) = (i as usize, j as usize);
             let gh = &nl.ghosts;
-            let (vj, wj) = (body(&p.v, &gh.v, j), body(&p.omega, &gh.omega, j));
-            let vc = contact_velocity(p.v[i], vj, p.omega[i], wj, &h.n, h.ci, h.cj);
+            // the record's roles (the smaller id first)
+            let (a, b) = self.order.roles(k as usize, i, j);
+            let (va, wa) = (body(&p.v, &gh.v, a), body(&p.omega, &gh.omega, a));
+            let (vb, wb) = (body(&p.v, &gh.v, b), body(&p.omega, &gh.omega, b));
+            let vc = contact_velocity(va, vb, wa, wb, &h.n, h.ci, h.cj);
             let e = dissipated::<true, true>(h.f_nd, &h.f_td, h.e_slip, &vc, &h.n, ctx.dt);
             let e = wear_energies(&e);
             // a ghost's wear is its owner's
@@ -1017,15 +954,17 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> PairStageDyn
     }
 
     fn restore(&mut self, nl: &NeighborList, ids: &[u64]) {
-        // a new list: every reverse slot starts at zero (no contact evaluated yet). These
-        // are megabytes for 10,000 particles: filled in parallel
+        // a new list: its share slots and roles, every slot at zero (no contact evaluated
+        // yet). These are megabytes for 10,000 particles: filled in parallel
+        self.order = nl.partner_order(ids);
+        let nr = self.order.len();
         if H::CONDUCTION {
-            fill(&mut self.rev_cond, nl.rev.len(), RevConduction::default());
+            fill(&mut self.rev_cond, nr, RevConduction::default());
         } else {
-            fill(&mut self.rev_out, nl.rev.len(), RevOut::default());
+            fill(&mut self.rev_out, nr, RevOut::default());
         }
         if H::HEATING {
-            fill(&mut self.rev_heat, nl.rev.len(), [0.0; 3]);
+            fill(&mut self.rev_heat, nr, [0.0; 3]);
         }
         // the contact flags and states by ids (a build after the step's forces, before an
         // output, must leave the step's contact count as it was)
@@ -1048,12 +987,9 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> PairStageDyn
             let (Some(a), Some(b)) = (index.get(e.ids[0]), index.get(e.ids[1])) else {
                 return;
             };
-            // the list's first body is the one with the smaller index
-            let (first, second, st) = if a < b {
-                (a, b, e.state)
-            } else {
-                (b, a, e.state.swapped())
-            };
+            // the list's first body is the one with the smaller index; the state stays
+            // oriented for the smaller id, the kernel's first body wherever it is listed
+            let (first, second, st) = (a.min(b), a.max(b), e.state);
             let own = nl.own(first);
             let list = &nl.pairs[own.clone()];
             // the pair with the owner itself (bodies below n, sorted), else with one of
@@ -1145,7 +1081,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> PairStage<N, T
             .map(|k| {
                 let [i, j] = nl.pairs[k];
                 let st = (self.nstate[k], self.spring[k], self.roll[k]);
-                PairEntry::new(ids[i as usize], nl.id_of(ids, j as usize), st)
+                PairEntry::by_role(ids[i as usize], nl.id_of(ids, j as usize), st)
             })
             .collect()
     }

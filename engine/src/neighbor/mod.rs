@@ -3,44 +3,31 @@
 //! Particles are sorted by cell (cell size ≥ largest diameter + skin) at each rebuild, so
 //! index order is spatial; the half list holds pairs (i, j), i < j, whose surfaces are
 //! closer than the skin, sorted by i then j. The pair pass works in blocks of
-//! [`NEWTON_BLOCK`] particles: a pair of two particles of one block is summed into both by
-//! the block's own task. `rev` lists, per particle, the other pairs in which it is the
-//! second body (the first body in an earlier block), so those forces can be gathered per
-//! particle in a fixed order (deterministic for any thread count). Wall candidates per
-//! particle come from parry's BVH.
+//! [`NEWTON_BLOCK`] particles and writes both bodies' shares of every pair to share slots;
+//! [`PartnerOrder`] lays the slots out per particle in the order of its partners' ids, so
+//! that each particle sums its pair contributions in an order that depends on the ids
+//! alone (not on the thread count, the spatial order, the build timing or which particles
+//! a rank holds). Wall candidates per particle come from parry's BVH.
 
 pub mod ghost;
 
 use crate::contact::triangle::closest_point;
 use crate::laws::V3;
 use crate::mesh::wall::WallMesh;
-use crate::pool::SlotWriter;
 use ghost::{ghost_pairs, Ghosts, Periodic};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// Particles per block of the pair pass (aligned: block b holds particles
-/// `b·NEWTON_BLOCK ..`): a pair whose two particles are in one block is applied to both
-/// in place (Newton's third law); only pairs across blocks have a reverse slot.
+/// `b·NEWTON_BLOCK ..`): one task of the force pass, and the unit by which the sweeps
+/// follow the worker that ran a block.
 pub const NEWTON_BLOCK: usize = 128;
 
-/// Whether pair (i, j) of a list over `n` owners has a reverse slot: j in another block,
-/// or a ghost.
-#[inline(always)]
-pub fn across(i: usize, j: usize, n: usize) -> bool {
-    j >= n || !same_block(i, j)
-}
-
-/// `rev_pos` of a pair inside one block: it has no reverse slot.
+/// The share slot of a remote ghost's side of a pair: its share is its own rank's to
+/// compute, and no particle of this rank gathers it.
 pub const NO_SLOT: u32 = u32::MAX;
 
-/// Whether pair (i, j) lies inside one block of [`NEWTON_BLOCK`] particles.
-#[inline(always)]
-pub fn same_block(i: usize, j: usize) -> bool {
-    i / NEWTON_BLOCK == j / NEWTON_BLOCK
-}
-
-/// The Verlet neighbour list: the particle pairs and the wall triangles within the skin of each particle at the last build, with the reverse lists the parallel pair pass needs.
+/// The Verlet neighbour list: the particle pairs and the wall triangles within the skin of each particle at the last build.
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]
 pub struct NeighborList {
     /// Pairs (i, j), i < j; j ≥ n (the owner count) is ghost j − n (see [`ghost`]), listed
@@ -48,15 +35,6 @@ pub struct NeighborList {
     pub pairs: Vec<[u32; 2]>,
     /// Pairs of particle i as first body: `own_start[i]..own_start[i+1]`.
     pub own_start: Vec<u32>,
-    /// Pair indices where the particle (or a ghost of it) is the second body and the first
-    /// is in another block ([`same_block`] false, or the second a ghost), in list order
-    /// (CSR).
-    pub rev_start: Vec<u32>,
-    /// The reverse pair indices themselves (see `rev_start`).
-    pub rev: Vec<u32>,
-    /// Inverse of `rev`: the slot of pair k in the reverse CSR, [`NO_SLOT`] for a pair
-    /// inside one block.
-    pub rev_pos: Vec<u32>,
     /// Wall candidates per particle (CSR): (mesh, triangle).
     pub wall_start: Vec<u32>,
     /// The wall candidates themselves: (mesh index, triangle index).
@@ -229,8 +207,8 @@ impl NeighborList {
     /// particles (positions `x`, in spatial order by `grid`), the ghosts the other ranks'
     /// particles within reach of its slab ([`Across`]), each owner's pairs with ghosts after
     /// its pairs with owners. Every pair across a cut is listed on both of its ranks, each
-    /// with its own particle first; a remote ghost's shares go to the reverse slots that no
-    /// particle gathers (see [`Ghosts::remote`]).
+    /// with its own particle first; a remote ghost's share has no slot ([`NO_SLOT`]: see
+    /// [`Ghosts::remote`]).
     pub fn build_remote(
         x: &[V3],
         radius: &[f64],
@@ -256,7 +234,7 @@ impl NeighborList {
         Self::finish(x, radius, skin, meshes, t, start, merged, ghosts)
     }
 
-    /// The reverse lists and the wall candidates of the pairs `pairs` (CSR `own_start`).
+    /// The list of the pairs `pairs` (CSR `own_start`) with its wall candidates.
     #[allow(clippy::too_many_arguments)]
     fn finish(
         x: &[V3],
@@ -268,15 +246,10 @@ impl NeighborList {
         pairs: Vec<[u32; 2]>,
         ghosts: Ghosts,
     ) -> NeighborList {
-        let n = x.len();
-        let (rev_start, rev, rev_pos) = reverse_lists(&pairs, n, &ghosts.owner, ghosts.remote);
         let (wall_start, wall) = wall_candidates(x, radius, skin, meshes);
         NeighborList {
             pairs,
             own_start,
-            rev_start,
-            rev,
-            rev_pos,
             wall_start,
             wall,
             x_build: x.to_vec(),
@@ -288,24 +261,19 @@ impl NeighborList {
 
     /// Whether the list is one that [`NeighborList::build`] could have made for `n`
     /// particles and meshes of `triangles[m]` triangles: every index in range, pairs
-    /// (i, j) with i < j < n + ghosts under their first body, every ghost's owner below n,
-    /// the reverse lists the inverse of `rev_pos` over the pairs across blocks (and those
-    /// with a ghost, under the ghost's owner). The contact passes index by these without
-    /// further checks, so a list read from a file must pass this first.
+    /// (i, j) with i < j < n + ghosts under their first body, every ghost's owner below n.
+    /// The contact passes index by these without further checks, so a list read from a
+    /// file must pass this first.
     pub fn is_consistent(&self, n: usize, triangles: &[usize]) -> bool {
-        let remote = self.ghosts.remote;
-        // a CSR over the n particles; `sink`: slots may follow the last particle's (the
-        // remote ghosts' shares)
-        let csr = |start: &[u32], len: usize, sink: bool| {
+        // a CSR over the n particles
+        let csr = |start: &[u32], len: usize| {
             start.len() == n + 1
                 && start[0] == 0
                 && start.windows(2).all(|w| w[0] <= w[1])
-                && (start[n] as usize == len || sink && (start[n] as usize) < len)
+                && start[n] as usize == len
         };
-        if !csr(&self.own_start, self.pairs.len(), false)
-            || !csr(&self.rev_start, self.rev.len(), remote)
-            || !csr(&self.wall_start, self.wall.len(), false)
-            || self.rev_pos.len() != self.pairs.len()
+        if !csr(&self.own_start, self.pairs.len())
+            || !csr(&self.wall_start, self.wall.len())
             || self.x_build.len() != n
             || !self.ghosts_consistent(n)
         {
@@ -317,32 +285,12 @@ impl NeighborList {
                 .iter()
                 .all(|p| p[0] as usize == i && i < p[1] as usize && (p[1] as usize) < all)
         });
-        let rev_ok = pairs_ok
-            && self
-                .pairs
-                .iter()
-                .zip(&self.rev_pos)
-                .enumerate()
-                .all(|(k, (p, &slot))| {
-                    let (i, j) = (p[0] as usize, p[1] as usize);
-                    if !across(i, j, n) {
-                        return slot == NO_SLOT;
-                    }
-                    let s = slot as usize;
-                    let slots = if remote && j >= n {
-                        self.rev_start[n] as usize..self.rev.len()
-                    } else {
-                        let j = self.owner_of(j);
-                        self.rev_start[j] as usize..self.rev_start[j + 1] as usize
-                    };
-                    slot != NO_SLOT && slots.contains(&s) && self.rev[s] as usize == k
-                });
         let wall_ok = self.wall.iter().all(|&(m, t)| {
             triangles
                 .get(m as usize)
                 .is_some_and(|&nt| (t as usize) < nt)
         });
-        rev_ok && wall_ok
+        pairs_ok && wall_ok
     }
 
     /// The ghost layer's arrays all of one length, every owner below `n`.
@@ -388,11 +336,6 @@ impl NeighborList {
     pub fn own(&self, i: usize) -> std::ops::Range<usize> {
         self.own_start[i] as usize..self.own_start[i + 1] as usize
     }
-    /// Pair indices in which particle `i` is the second body and the first is in another block.
-    #[inline]
-    pub fn rev_of(&self, i: usize) -> &[u32] {
-        &self.rev[self.rev_start[i] as usize..self.rev_start[i + 1] as usize]
-    }
     /// Wall candidates (mesh, triangle) of particle `i`.
     #[inline]
     pub fn walls_of(&self, i: usize) -> &[(u16, u32)] {
@@ -410,6 +353,108 @@ pub struct Across<'a> {
     pub rank: usize,
     /// The other ranks' particles within reach of this rank's slab.
     pub remote: &'a crate::particles::Particles,
+}
+
+/// Where the pair pass writes the two bodies' shares of each pair, and who is the kernel's
+/// first body: per particle, one slot for each pair it is a body of (as an owner, or
+/// through a periodic image of it), in the order of the partners' ids. A particle's sum of
+/// its slots is then the same whatever the list's order, the thread count, the time of
+/// the build and the rank that holds the particle, since each slot holds the same bits
+/// wherever the pair is evaluated: the kernel always takes the body of the smaller id as
+/// its first ([`PartnerOrder::flip`]).
+#[derive(Debug, Clone, Default)]
+pub struct PartnerOrder {
+    /// Per pair of the list: whether its second body has the smaller id (the kernel then
+    /// takes the second body as its first, and the pair's state is oriented for it).
+    pub flip: Vec<bool>,
+    /// CSR over the owners: particle k's share slots are `start[k]..start[k + 1]`.
+    pub start: Vec<u32>,
+    /// Per pair k: the share slots of its first and its second body in the list
+    /// ([`NO_SLOT`] for a remote ghost).
+    pub slot: Vec<[u32; 2]>,
+}
+
+impl PartnerOrder {
+    /// Number of share slots.
+    pub fn len(&self) -> usize {
+        self.start.last().map_or(0, |&s| s as usize)
+    }
+
+    /// Whether there is no slot.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The share slots of pair `k` by role: the kernel's first body (the smaller id), then
+    /// its second.
+    #[inline(always)]
+    pub fn by_role(&self, k: usize) -> [u32; 2] {
+        let [a, b] = self.slot[k];
+        if self.flip[k] {
+            [b, a]
+        } else {
+            [a, b]
+        }
+    }
+
+    /// The bodies of pair `k` = (i, j) of the list by role: (i, j), or (j, i) when j has
+    /// the smaller id.
+    #[inline(always)]
+    pub fn roles(&self, k: usize, i: usize, j: usize) -> (usize, usize) {
+        if self.flip[k] {
+            (j, i)
+        } else {
+            (i, j)
+        }
+    }
+}
+
+impl NeighborList {
+    /// The [`PartnerOrder`] of this list for the particles `ids` (the owners' ids, in list
+    /// order, optionally followed by the ghosts'): every pair (i, j) gives particle i a slot
+    /// keyed by j's id and j (a periodic ghost's owner; not a remote ghost) one keyed by
+    /// i's id; the slots sorted by (particle, partner id, pair), in parallel. The pair
+    /// breaks a tie of partner ids, which only a periodic box could give (a particle
+    /// touching two images of one particle).
+    pub fn partner_order(&self, ids: &[u64]) -> PartnerOrder {
+        let n = self.own_start.len().saturating_sub(1);
+        let remote = self.ghosts.remote;
+        let flip: Vec<bool> = self
+            .pairs
+            .par_iter()
+            .with_min_len(4 * CHUNK)
+            .map(|p| self.id_of(ids, p[1] as usize) < ids[p[0] as usize])
+            .collect();
+        // (particle, partner id, 2 k + side of the list)
+        let mut keyed: Vec<(u32, u64, u32)> = self
+            .pairs
+            .par_iter()
+            .with_min_len(4 * CHUNK)
+            .enumerate()
+            .flat_map_iter(|(k, p)| {
+                let (i, j) = (p[0] as usize, p[1] as usize);
+                let (a, b) = (ids[i], self.id_of(ids, j));
+                let second =
+                    (j < n || !remote).then(|| (self.owner_of(j) as u32, a, 2 * k as u32 + 1));
+                std::iter::once((i as u32, b, 2 * k as u32)).chain(second)
+            })
+            .collect();
+        // the keys are distinct (the last field is): any sort gives the same order
+        keyed.par_sort_unstable();
+        let mut start = vec![0u32; n + 1];
+        for e in &keyed {
+            start[e.0 as usize + 1] += 1;
+        }
+        for k in 0..n {
+            start[k + 1] += start[k];
+        }
+        let mut slot = vec![[NO_SLOT; 2]; self.pairs.len()];
+        for (s, e) in keyed.iter().enumerate() {
+            let k = e.2 as usize;
+            slot[k / 2][k % 2] = s as u32;
+        }
+        PartnerOrder { flip, start, slot }
+    }
 }
 
 /// The owners' pairs (CSR `own_start`, `pairs`) and their pairs with ghosts (CSR `g_start`,
@@ -509,87 +554,6 @@ fn owner_pairs(x: &[V3], radius: &[f64], lo: &V3, h: f64, skin: f64) -> (Vec<u32
         }
     }
     (own_start, pairs)
-}
-
-/// The reverse lists of `pairs` (sorted by first body) over `n` particles: per particle j,
-/// the pairs across blocks in which j is the second body, in list order (CSR `rev_start`,
-/// `rev`), and `rev_pos`, each pair's slot ([`NO_SLOT`] inside a block).
-///
-/// A counting sort in parallel over as many ranges of the pairs as the pool has threads:
-/// each range counts its pairs per second body; the share of range r in particle j's list
-/// starts at `rev_start[j]` plus the counts of the ranges before r. Each range writes its
-/// own slots, and every list comes out in list order whatever the number of ranges, so the
-/// result is the same for any thread count (on one thread it is the serial counting sort).
-///
-/// A pair with ghost j (j ≥ n) is always across: its share goes to the slot under the
-/// ghost's owner `owner[j − n]`, so an owner sums what its ghosts received with its
-/// other shares, in list order. With `remote` ghosts (other ranks' particles, whose
-/// owners are not among the `n`) the shares go to slots after `rev_start[n]`, which no
-/// particle gathers: a remote ghost's share is its own rank's to compute.
-fn reverse_lists(
-    pairs: &[[u32; 2]],
-    n: usize,
-    owner: &[u32],
-    remote: bool,
-) -> (Vec<u32>, Vec<u32>, Vec<u32>) {
-    // the second bodies' lists, and after them (index n) the never-gathered sink of
-    // the remote ghosts' shares
-    let target = |j: u32| -> usize {
-        let j = j as usize;
-        if j < n {
-            j
-        } else if remote {
-            n
-        } else {
-            owner[j - n] as usize
-        }
-    };
-    let across = |p: &[u32; 2]| across(p[0] as usize, p[1] as usize, n);
-    let ranges = rayon::current_num_threads().clamp(1, pairs.len().div_ceil(CHUNK).max(1));
-    let len = pairs.len().div_ceil(ranges).max(1);
-    // counts[r][j]: pairs of range r with second body j
-    let mut counts: Vec<Vec<u32>> = pairs
-        .par_chunks(len)
-        .map(|range| {
-            let mut c = vec![0u32; n + 1];
-            for p in range.iter().filter(|p| across(p)) {
-                c[target(p[1])] += 1;
-            }
-            c
-        })
-        .collect();
-    // rev_start, and counts[r][j] turned into the first slot of range r in j's list
-    let mut rev_start = Vec::with_capacity(n + 1);
-    let mut next = 0u32;
-    for j in 0..=n {
-        rev_start.push(next);
-        for c in counts.iter_mut() {
-            let k = c[j];
-            c[j] = next;
-            next += k;
-        }
-    }
-    let mut rev = vec![0u32; next as usize];
-    let mut rev_pos = vec![NO_SLOT; pairs.len()];
-    let slots = SlotWriter::new(&mut rev);
-    rev_pos
-        .par_chunks_mut(len)
-        .zip(pairs.par_chunks(len))
-        .zip(counts.par_iter_mut())
-        .enumerate()
-        .for_each(|(r, ((pos, range), first))| {
-            for (q, (p, slot_of)) in range.iter().zip(pos.iter_mut()).enumerate() {
-                if across(p) {
-                    let slot = &mut first[target(p[1])];
-                    // SAFETY: the slots first[j]..(first[j] + count) of range r are its own
-                    // (see `SlotWriter`) and lie below rev.len()
-                    unsafe { slots.put(*slot as usize, (r * len + q) as u32) };
-                    *slot_of = *slot;
-                    *slot += 1;
-                }
-            }
-        });
-    (rev_start, rev, rev_pos)
 }
 
 /// Is triangle `t` closer than `reach` to the reference-frame point `c`? Cheap box and
@@ -788,47 +752,8 @@ mod tests {
         );
     }
 
-    #[test]
-    fn reverse_lists_hold_each_pair_under_its_second_body_in_list_order() {
-        // a list in which most second bodies have pairs in every range of the counting sort
-        let n = 700;
-        let pairs: Vec<[u32; 2]> = (0..n as u32)
-            .flat_map(|i| {
-                (i + 1..(i + 400).min(n as u32))
-                    .step_by(7)
-                    .map(move |j| [i, j])
-            })
-            .collect();
-        // expected: for each particle j, the pairs (i, j) across blocks by ascending k
-        let mut expected: Vec<Vec<u32>> = vec![Vec::new(); n];
-        for (k, p) in pairs.iter().enumerate() {
-            if !same_block(p[0] as usize, p[1] as usize) {
-                expected[p[1] as usize].push(k as u32);
-            }
-        }
-        for threads in [1, 2, 3] {
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .unwrap();
-            let (start, rev, pos) = pool.install(|| reverse_lists(&pairs, n, &[], false));
-            for (j, want) in expected.iter().enumerate() {
-                let got = &rev[start[j] as usize..start[j + 1] as usize];
-                assert_eq!(got, &want[..], "particle {j}, {threads} threads");
-            }
-            assert_eq!(start[n] as usize, rev.len());
-            for (k, &slot) in pos.iter().enumerate() {
-                if same_block(pairs[k][0] as usize, pairs[k][1] as usize) {
-                    assert_eq!(slot, NO_SLOT);
-                } else {
-                    assert_eq!(rev[slot as usize] as usize, k, "{threads} threads");
-                }
-            }
-        }
-    }
-
-    #[test]
-    fn half_list_equals_brute_force() {
+    /// 400 spheres in a 0.1 m box in spatial order, with their radii.
+    fn sorted_spheres() -> (Vec<V3>, Vec<f64>, V3, f64, f64) {
         let mut rnd = uniform(7);
         let n = 400;
         let x: Vec<V3> = (0..n).map(|_| V3::new(rnd(), rnd(), rnd()) * 0.1).collect();
@@ -840,6 +765,64 @@ mod tests {
         let order = spatial_order(&x, &ids, &vec![true; n], &lo, h);
         let xs: Vec<V3> = order.iter().map(|&k| x[k as usize]).collect();
         let rs: Vec<f64> = order.iter().map(|&k| r[k as usize]).collect();
+        (xs, rs, lo, h, skin)
+    }
+
+    #[test]
+    fn partner_order_gives_each_particle_its_pairs_by_partner_id() {
+        let (xs, rs, lo, h, skin) = sorted_spheres();
+        let n = xs.len();
+        let nl = NeighborList::build(&xs, &rs, &lo, h, skin, &[], 0.0);
+        // ids unrelated to the spatial order: a permutation of 1..=n
+        let ids: Vec<u64> = (0..n as u64).map(|k| 1 + (k * 173) % n as u64).collect();
+        // expected: per particle, the partner ids of all its pairs, ascending
+        let mut expected: Vec<Vec<(u64, usize)>> = vec![Vec::new(); n];
+        for (k, p) in nl.pairs.iter().enumerate() {
+            let (i, j) = (p[0] as usize, p[1] as usize);
+            expected[i].push((ids[j], 2 * k));
+            expected[j].push((ids[i], 2 * k + 1));
+        }
+        let po = nl.partner_order(&ids);
+        assert_eq!(po.len(), 2 * nl.pairs.len());
+        let mut seen = vec![false; po.len()];
+        for (i, want) in expected.iter_mut().enumerate() {
+            want.sort_unstable();
+            let slots = po.start[i] as usize..po.start[i + 1] as usize;
+            assert_eq!(slots.len(), want.len(), "particle {i}");
+            for (s, &(_, ks)) in slots.zip(want.iter()) {
+                assert_eq!(po.slot[ks / 2][ks % 2] as usize, s, "particle {i}");
+                assert!(!seen[s], "slot {s} once");
+                seen[s] = true;
+            }
+        }
+        for (k, p) in nl.pairs.iter().enumerate() {
+            let (i, j) = (p[0] as usize, p[1] as usize);
+            assert_eq!(po.flip[k], ids[j] < ids[i]);
+            let (a, b) = po.roles(k, i, j);
+            assert!(ids[a] < ids[b], "the smaller id first");
+            let [sa, sb] = po.by_role(k);
+            let of = |q: usize| po.start[q] as usize..po.start[q + 1] as usize;
+            assert!(of(a).contains(&(sa as usize)) && of(b).contains(&(sb as usize)));
+        }
+        // built in parallel: the same order from pools of one and three threads
+        for threads in [1, 3] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let other = pool.install(|| nl.partner_order(&ids));
+            assert_eq!(
+                (&other.flip, &other.start, &other.slot),
+                (&po.flip, &po.start, &po.slot),
+                "{threads} threads"
+            );
+        }
+    }
+
+    #[test]
+    fn half_list_equals_brute_force() {
+        let (xs, rs, lo, h, skin) = sorted_spheres();
+        let n = xs.len();
         let nl = NeighborList::build(&xs, &rs, &lo, h, skin, &[], 0.0);
         let coords: Vec<[u64; 3]> = xs.iter().map(|p| cell_coords(p, &lo, h)).collect();
         assert!(
@@ -847,19 +830,8 @@ mod tests {
             "the dense table is used here"
         );
         let brute = brute_pairs(&xs, &rs, skin);
+        assert!(brute.len() > 100);
         assert_eq!(nl.pairs, brute);
-        // every pair across blocks once in the reverse lists, those inside a block not
-        let across: Vec<usize> = (0..brute.len())
-            .filter(|&k| !same_block(brute[k][0] as usize, brute[k][1] as usize))
-            .collect();
-        assert!(!across.is_empty() && across.len() < brute.len());
-        let mut listed: Vec<usize> = (0..n)
-            .flat_map(|i| nl.rev_of(i).iter().map(|&k| k as usize))
-            .collect();
-        listed.sort_unstable();
-        assert_eq!(listed, across);
-        // each particle's reverse shares are summed in list order
-        assert!((0..n).all(|i| nl.rev_of(i).windows(2).all(|w| w[0] < w[1])));
         assert!(nl.is_consistent(n, &[]));
         let mut bad = nl.clone();
         bad.pairs[0][1] = n as u32;
@@ -868,38 +840,10 @@ mod tests {
             "a pair index out of range is refused"
         );
         let mut bad = nl.clone();
-        let k = across[0];
-        bad.rev_pos[k] = NO_SLOT;
+        bad.own_start[1] = bad.own_start[2] + 1;
         assert!(
             !bad.is_consistent(n, &[]),
-            "a pair across blocks without its slot is refused"
+            "offsets out of order are refused"
         );
-        // the reverse lists are counted in one range per thread: the same lists from pools
-        // of one and three threads (and the default pool above)
-        for threads in [1, 3] {
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .unwrap();
-            let other = pool.install(|| NeighborList::build(&xs, &rs, &lo, h, skin, &[], 0.0));
-            assert_eq!(
-                (&other.rev_start, &other.rev, &other.rev_pos),
-                (&nl.rev_start, &nl.rev, &nl.rev_pos),
-                "{threads} threads"
-            );
-        }
-        for (k, &slot) in nl.rev_pos.iter().enumerate() {
-            if same_block(brute[k][0] as usize, brute[k][1] as usize) {
-                assert_eq!(slot, NO_SLOT);
-            } else {
-                assert_eq!(nl.rev[slot as usize] as usize, k);
-                assert_eq!(
-                    brute[k][1] as usize,
-                    (0..n)
-                        .find(|&i| nl.rev_of(i).contains(&(k as u32)))
-                        .unwrap()
-                );
-            }
-        }
     }
 }
