@@ -6,7 +6,7 @@ use crate::breakage::BreakageTally;
 use crate::contact::history::ContactHistory;
 use crate::contact::mesh_load::MeshLoads;
 use crate::contact::pair_stage::{PairStage, PairStageDyn, StepCtx};
-use crate::contact::wall_stage::{WallStage, WallStageDyn};
+use crate::contact::wall_stage::{add_wall_shares, WallStage, WallStageDyn};
 use crate::error::{Error, Result};
 use crate::heat::limits::{link_substeps, MAX_SUBSTEPS};
 use crate::heat::network::{Body, Fault, Network};
@@ -392,7 +392,8 @@ fn wall_side(
     tally: &mut HeatTally,
     update: bool,
 ) {
-    wall.wall_side(ctx, meshes, tally);
+    let mut shares = wall.wall_shares(ctx, meshes, tally);
+    add_wall_shares(meshes, &mut shares, ctx.sum_by_partner);
     if update {
         for m in meshes.iter_mut() {
             m.update_temperature(ctx.dt);
@@ -439,14 +440,16 @@ impl Simulation {
             pair_friction: scene.pair_friction.clone(),
             wall_friction: scene.wall_friction.clone(),
             powder: scene.powder.clone(),
+            sum_by_partner: scene.sum_by_partner,
         };
-        let (pp, wall) = compose(
+        let (mut pp, wall) = compose(
             scene.particle_model,
             scene.wall_model,
             scene.heat,
             scene.hooke_velocity,
             scene.cor_tables,
         );
+        pp.set_sum_by_partner(scene.sum_by_partner);
         let r_max = particles.radius.iter().cloned().fold(0.0, f64::max);
         let mut sim = Simulation {
             particles,
@@ -1265,8 +1268,8 @@ impl Simulation {
         for (t, c) in self.tally.particle_columns.iter_mut().zip(cols) {
             *t += c;
         }
-        // the second bodies' shares across blocks, in the reverse slots: added by the
-        // sweep with the temperature update, or now when the update is sub-stepped
+        // the shares in the share slots: added by the sweep with the temperature update,
+        // or now when the update is sub-stepped
         pending.heat = true;
         if sub_stepped {
             let rep = self.sweep(Parts {

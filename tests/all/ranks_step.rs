@@ -1,7 +1,9 @@
 //! The time step across ranks inside one process (ranks as threads, `Local`):
-//! three_particles and drum_short cut short on 1, 2 and 3 ranks against the single
-//! process (`Simulation::advance`): every particle's state gathered on rank 0, the walls'
-//! temperature field (the same on every rank) and the status sums.
+//! three_particles and drum_short cut short on 1, 2 and 3 ranks of 1 and 2 threads
+//! against the single process (`Simulation::advance`), bit for bit: every particle's
+//! state gathered on rank 0, the walls' temperature field (the same on every rank) and
+//! the status counts; the status sums over particles and contacts to rounding (each
+//! rank's sum, added over the ranks).
 
 use crate::common::*;
 use thermogran::parallel::comm::{Comm, Local};
@@ -32,14 +34,33 @@ struct Outcome {
     status: Vec<f64>,
 }
 
-const STATUS: [&str; 6] = [
+/// The status quantities compared: the counts and the walls' heat (from the field all
+/// ranks share) first, bit for bit; then the sums over particles and contacts, to
+/// rounding (from `EXACT` on).
+const STATUS: [&str; 8] = [
     "particles",
     "wall_contacts",
+    "contacts",
+    "wall_heat",
     "kinetic_energy",
+    "elastic_energy",
     "heat_generated",
     "heat_to_walls",
-    "wall_heat",
 ];
+const EXACT: usize = 4;
+
+/// `cases/<name>.toml` with its contact sums by partner id (`simulation.sum_order`).
+fn by_partner(name: &str) -> String {
+    edited_case(
+        name,
+        &[("[simulation]", "[simulation]\nsum_order = \"partner\"")],
+    )
+}
+
+/// The bits of every value of `b`, to compare bit for bit.
+fn bits(b: &Bodies) -> Vec<(u64, [u64; 10])> {
+    b.iter().map(|(id, v)| (*id, v.map(f64::to_bits))).collect()
+}
 
 fn wall_temperatures(sim: &Simulation) -> Vec<f64> {
     sim.meshes()
@@ -49,22 +70,34 @@ fn wall_temperatures(sim: &Simulation) -> Vec<f64> {
         .collect()
 }
 
-/// `stretches` calls of `advance_on(steps)` on `size` ranks.
-fn on_ranks(text: &str, name: &str, size: usize, stretches: usize, steps: u64) -> Outcome {
+/// `stretches` calls of `advance_on(steps)` on `size` ranks of `threads` threads each.
+fn on_ranks(
+    text: &str,
+    name: &str,
+    (size, threads): (usize, usize),
+    stretches: usize,
+    steps: u64,
+) -> Outcome {
     let scene = scene_in(&scratch(name), text);
     let got = Local::run(size, |c| {
-        let mut sim = Simulation::new_on(c, &scene).unwrap();
-        for _ in 0..stretches {
-            sim.advance_on(c, steps).unwrap();
-        }
-        sim.drop_retired_on(c).unwrap();
-        let status: Vec<f64> = STATUS
-            .iter()
-            .map(|q| sim.quantity_on(c, q).unwrap())
-            .collect();
-        let st = sim.state_on(c);
-        assert_eq!(st.is_some(), c.ranks().rank == 0);
-        (st, wall_temperatures(&sim), status)
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let mut sim = Simulation::new_on(c, &scene).unwrap();
+            for _ in 0..stretches {
+                sim.advance_on(c, steps).unwrap();
+            }
+            sim.drop_retired_on(c).unwrap();
+            let status: Vec<f64> = STATUS
+                .iter()
+                .map(|q| sim.quantity_on(c, q).unwrap())
+                .collect();
+            let st = sim.state_on(c);
+            assert_eq!(st.is_some(), c.ranks().rank == 0);
+            (st, wall_temperatures(&sim), status)
+        })
     });
     Outcome {
         bodies: bodies(got[0].0.as_ref().unwrap()),
@@ -110,57 +143,68 @@ fn worst(a: &Bodies, b: &Bodies) -> [f64; 4] {
     out
 }
 
-fn compare(text: &str, name: &str, stretches: usize, steps: u64, tol: f64) {
+/// The run on 1, 2 and 3 ranks of 1 and 2 threads against the single process: bit for bit
+/// (the sums over particles and contacts in the status to a relative 1e-12).
+fn compare(text: &str, name: &str, stretches: usize, steps: u64) {
     let base = single(text, &format!("{name}-single"), stretches, steps);
-    for size in 1..=3 {
-        let got = on_ranks(text, &format!("{name}-{size}"), size, stretches, steps);
-        let w = worst(&got.bodies, &base.bodies);
-        // the run is one of contacts: pairs (across the cuts too) and walls
-        assert!(
-            base.status[1] > 10.0 || !name.contains("drum"),
-            "{name}: {:?}",
-            base.status
-        );
-        eprintln!("{name}, {size} ranks: largest relative difference x, v, ω, T: {w:?}");
-        if size == 1 {
-            // one rank is the single process itself: bitwise
-            assert_eq!(got.bodies, base.bodies, "{name}, 1 rank");
-            assert_eq!(got.status, base.status, "{name}, 1 rank");
-        }
-        assert!(w.iter().all(|&d| d <= tol), "{name}, {size} ranks: {w:?}");
-        // the walls' field is the same on every rank, and the single process's
-        for (r, t) in got.walls.iter().enumerate() {
-            assert_eq!(t, &got.walls[0], "{name}: rank {r}'s wall field");
-            for (a, b) in t.iter().zip(&base.walls[0]) {
-                assert!((a - b).abs() <= tol * b.abs(), "{name}, wall {a} vs {b}");
+    // the drum's run is one of contacts: pairs (across the cuts too) and walls
+    assert!(
+        base.status[1] > 10.0 && base.status[2] > 100.0 || !name.contains("drum"),
+        "{name}: {:?}",
+        base.status
+    );
+    for threads in [1, 2] {
+        for size in 1..=3 {
+            let run = format!("{name}, {size} ranks of {threads} threads");
+            let got = on_ranks(
+                text,
+                &format!("{name}-{size}-{threads}"),
+                (size, threads),
+                stretches,
+                steps,
+            );
+            let w = worst(&got.bodies, &base.bodies);
+            eprintln!("{run}: largest relative difference x, v, ω, T: {w:?}");
+            assert!(bits(&got.bodies) == bits(&base.bodies), "{run}: {w:?}");
+            // the walls' field is the same on every rank, and the single process's
+            for (r, t) in got.walls.iter().enumerate() {
+                let same = t
+                    .iter()
+                    .zip(&base.walls[0])
+                    .all(|(a, b)| a.to_bits() == b.to_bits());
+                assert!(
+                    same && t.len() == base.walls[0].len(),
+                    "{run}: rank {r}'s wall field"
+                );
             }
-        }
-        for (q, (a, b)) in STATUS.iter().zip(got.status.iter().zip(&base.status)) {
-            let d = (a - b).abs() / b.abs().max(f64::MIN_POSITIVE);
-            assert!(d <= tol || a == b, "{name}, {size} ranks, {q}: {a} vs {b}");
+            for (k, (a, b)) in got.status.iter().zip(&base.status).enumerate() {
+                let q = STATUS[k];
+                if k < EXACT {
+                    assert_eq!(a.to_bits(), b.to_bits(), "{run}, {q}: {a} vs {b}");
+                } else {
+                    let d = (a - b).abs() / b.abs().max(f64::MIN_POSITIVE);
+                    assert!(d <= 1e-12 || a == b, "{run}, {q}: {a} vs {b}");
+                }
+            }
         }
     }
 }
 
 /// The three spheres collide across the cut between the ranks' slabs (the first pair
 /// meets at x = 0, the third sphere follows): a pair across a cut is evaluated on both
-/// ranks with its bodies in opposite roles, and each rank sums its particle's forces in
-/// its own order, so the result is the single process's to rounding (relative 1e-9, of
-/// which a smooth three-body collision uses a few ulps).
+/// ranks with the same body first (the smaller id), and each particle sums its shares by
+/// partner id, so the ranks give the single process's bits.
 #[test]
 fn three_particles_on_1_2_3_local_ranks_give_the_single_process_results() {
-    let text = std::fs::read_to_string("cases/three_particles.toml").unwrap();
-    compare(&text, "ranks-step-three", 6, 1000, 1e-9);
+    compare(&by_partner("three_particles"), "ranks-step-three", 6, 1000);
 }
 
 /// drum_short until its 1,000 spheres have landed on the turning drum (surface heating
-/// into the tracked wall): the same physics as the single process; rounding differences
-/// (force sums in another order) grow in a dense bed, so the check is to a relative 1e-6
-/// of the largest value per quantity after this short stretch.
+/// into the tracked wall): a dense bed with many pairs across the cuts, the walls'
+/// field summed from every rank's contacts: the single process's bits.
 #[test]
 fn drum_short_on_1_2_3_local_ranks_gives_the_single_process_results() {
-    let text = edited_case("drum_short", &[]);
-    compare(&text, "ranks-step-drum", 8, 500, 1e-6);
+    compare(&by_partner("drum_short"), "ranks-step-drum", 8, 500);
 }
 
 /// The pair springs of a state by ids, and the largest spring.
@@ -192,14 +236,14 @@ fn drum_state(scene: &thermogran::setup::Scene, size: usize, steps: u64) -> SimS
 /// The state gathered from 2 and 3 ranks is that of one process: the particles in the
 /// single process's order (the spatial order of the last build, which all ranks make at the
 /// same steps) and the contacts' springs by ids, which survive the particles' migration
-/// between the slabs as the bed moves (bitwise for three_particles, to rounding for the
-/// drum's bed and for the heat totals). A checkpoint of 2 ranks then continues on 1 and on 3 ranks and ends where
-/// the uninterrupted run ends (to the same rounding).
+/// between the slabs as the bed moves, bit for bit (a pair across a cut keeps its spring
+/// on both ranks, by id); the heat totals to rounding. A checkpoint of 2 ranks then
+/// continues on 1 and on 3 ranks and ends where the uninterrupted run ends, bit for bit.
 #[test]
 fn a_state_of_2_ranks_is_the_single_process_state_and_continues_on_1_and_3_ranks() {
     let three = scene_in(
         &scratch("ranks-state-three"),
-        &std::fs::read_to_string("cases/three_particles.toml").unwrap(),
+        &by_partner("three_particles"),
     );
     let mut one = Simulation::new(&three);
     one.advance(2000).unwrap();
@@ -229,10 +273,7 @@ fn a_state_of_2_ranks_is_the_single_process_state_and_continues_on_1_and_3_ranks
         }
     }
 
-    let drum = scene_in(
-        &scratch("ranks-state-drum"),
-        &edited_case("drum_short", &[]),
-    );
+    let drum = scene_in(&scratch("ranks-state-drum"), &by_partner("drum_short"));
     let (n, m) = (3000, 1000);
     let mut whole = Simulation::new(&drum);
     whole.advance(n).unwrap();
@@ -240,20 +281,19 @@ fn a_state_of_2_ranks_is_the_single_process_state_and_continues_on_1_and_3_ranks
     let (want_springs, top) = springs(&whole.state());
     let saved = drum_state(&drum, 2, n);
     let (got_springs, _) = springs(&saved);
-    assert!(want_springs.len() > 100, "{} springs", want_springs.len());
+    assert!(
+        want_springs.len() > 100 && top > 0.0,
+        "{} springs",
+        want_springs.len()
+    );
     assert_eq!(
         got_springs.keys().collect::<Vec<_>>(),
         want_springs.keys().collect::<Vec<_>>(),
         "the same contacts"
     );
     for (k, s) in &want_springs {
-        for a in 0..3 {
-            assert!(
-                (got_springs[k][a] - s[a]).abs() <= 1e-6 * top,
-                "spring {k:?}: {:?} vs {s:?}",
-                got_springs[k]
-            );
-        }
+        let same = (0..3).all(|a| got_springs[k][a].to_bits() == s[a].to_bits());
+        assert!(same, "spring {k:?}: {:?} vs {s:?}", got_springs[k]);
     }
     whole.advance(m).unwrap();
     whole.drop_retired();
@@ -263,7 +303,10 @@ fn a_state_of_2_ranks_is_the_single_process_state_and_continues_on_1_and_3_ranks
     on_one.drop_retired();
     let w = worst(&bodies(&on_one.state()), &end);
     eprintln!("2 ranks then 1: {w:?}");
-    assert!(w.iter().all(|&d| d <= 1e-6), "2 ranks then 1: {w:?}");
+    assert!(
+        bits(&bodies(&on_one.state())) == bits(&end),
+        "2 ranks then 1: {w:?}"
+    );
     let got = Local::run(3, |c| {
         let st = (c.ranks().rank == 0).then(|| saved.clone());
         let mut sim = Simulation::from_state_on(c, &drum, st).unwrap();
@@ -271,7 +314,8 @@ fn a_state_of_2_ranks_is_the_single_process_state_and_continues_on_1_and_3_ranks
         sim.drop_retired_on(c).unwrap();
         sim.state_on(c)
     });
-    let w = worst(&bodies(got[0].as_ref().unwrap()), &end);
+    let on_three = bodies(got[0].as_ref().unwrap());
+    let w = worst(&on_three, &end);
     eprintln!("2 ranks then 3: {w:?}");
-    assert!(w.iter().all(|&d| d <= 1e-6), "2 ranks then 3: {w:?}");
+    assert!(bits(&on_three) == bits(&end), "2 ranks then 3: {w:?}");
 }

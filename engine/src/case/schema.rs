@@ -86,6 +86,9 @@ pub struct Simulation {
     pub domain: Domain,
     /// Periodic axes of the domain box, any of "x", "y", "z" (default none).
     pub periodic: Option<Vec<String>>,
+    /// The order of each particle's contact sums: "list" (default) or "partner" (by the
+    /// partners' ids: bitwise the same results on any number of ranks).
+    pub sum_order: Option<String>,
     /// Verlet skin as a fraction of the largest particle radius (default 0.5).
     pub skin: Option<f64>,
     /// Characteristic velocity for `hooke` (m/s, default 1.0).

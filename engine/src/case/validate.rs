@@ -223,6 +223,8 @@ fn did_you_mean(word: &str, candidates: &[&str]) -> String {
 }
 
 const AXES: [&str; 3] = ["x", "y", "z"];
+/// The values of `simulation.sum_order`.
+const SUM_ORDERS: [&str; 2] = ["list", "partner"];
 
 impl Checker<'_> {
     fn err(&self, key: impl Into<String>, rule: impl Into<String>) -> CaseError {
@@ -507,6 +509,9 @@ impl Checker<'_> {
         }
         self.min_below_max("simulation.domain", &s.domain.min, &s.domain.max)?;
         self.opt("simulation.skin", s.skin, Self::positive)?;
+        if let Some(order) = &s.sum_order {
+            self.sum_order(order)?;
+        }
         if let Some(axes) = &s.periodic {
             self.periodic_axes(axes)?;
         }
@@ -1327,6 +1332,21 @@ impl Checker<'_> {
             }
         }
         Ok(())
+    }
+
+    /// `simulation.sum_order`: one of [`SUM_ORDERS`].
+    fn sum_order(&self, order: &str) -> R {
+        if SUM_ORDERS.contains(&order) {
+            return Ok(());
+        }
+        Err(self.err(
+            "simulation.sum_order",
+            format!(
+                "is the order of each particle's contact sums, one of {}, not \"{order}\"{}",
+                quoted_list(&SUM_ORDERS),
+                did_you_mean(order, &SUM_ORDERS)
+            ),
+        ))
     }
 
     /// `simulation.periodic`: each of "x", "y", "z" at most once.

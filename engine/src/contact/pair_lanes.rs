@@ -264,11 +264,10 @@ impl Lanes {
         self.batch.r[row::BETA][l]
     }
 
-    /// Adds the stiffness work of each lane, in lane order, to `w` (nothing unless asked
-    /// for; after [`Lanes::eval`]).
+    /// The stiffness work of lane `l` (J; zero unless asked for, after [`Lanes::eval`]).
     #[inline(always)]
-    pub fn add_stiffness_work<N>(&self, k: &KernelCtx<N>, w: &mut f64) {
-        self.batch.add_stiffness_work(k, w);
+    pub fn stiffness_work(&self, l: usize) -> f64 {
+        self.batch.r[row::STIFF][l]
     }
 
     /// Append the heat record of every filled lane, with its pair, to `out` (after
@@ -489,7 +488,11 @@ mod tests {
                 let mut recs = HeatRecords::default();
                 lanes.heat_records(&mut recs);
                 let (mut w_got, mut w_want) = (0.0, 0.0);
-                lanes.add_stiffness_work(&k, &mut w_got);
+                if k.stiffness_work {
+                    for l in 0..chunk.len() {
+                        w_got += lanes.stiffness_work(l);
+                    }
+                }
                 for (l, (p, pc)) in chunk.iter().enumerate() {
                     let (want, rec, stiff) = one_contact::<N, T, H, R>(&k, pc, p);
                     w_want += stiff;

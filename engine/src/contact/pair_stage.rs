@@ -8,30 +8,36 @@
 //! 1. [`PairStageDyn::forces`], per block of `BLOCK` (= [`crate::neighbor::NEWTON_BLOCK`])
 //!    particles, the block's own pairs (i < j, list order) in batches: first the overlap
 //!    test of the batch without a branch on its outcome, then the laws for the pairs that
-//!    touch, each with the body of the smaller id as the kernel's first body; both bodies'
-//!    shares (force, torque, conduction) are written to their share slots
-//!    ([`PartnerOrder`]; a pair out of contact keeps zeros there: zeroed when the contact
-//!    ends and at each new list);
-//! 2. per particle, its share slots ([`PairStageDyn::reverse`]) summed contiguously, in
-//!    the order of the partners' ids: done by the integrator's sweep
-//!    ([`crate::integrate::sweep`]), which goes on with the particle's half-kick while its
-//!    force is at hand (one pass over the particles and one parallel region less per
-//!    step).
+//!    touch; the bodies' shares (force, torque, conduction) go where the stage's
+//!    [`PartnerOrder`] says: in list order (`simulation.sum_order = "list"`) the first
+//!    body's in place, the second's in place too when in the same block, else to its share
+//!    slot; by partner (`"partner"`, the kernel's first body the one of the smaller id)
+//!    every share to its slot (a pair out of contact keeps zeros in its slots: zeroed when
+//!    the contact ends and at each new list);
+//! 2. per particle, its share slots ([`PairStageDyn::reverse`]) summed contiguously in
+//!    slot order: done by the integrator's sweep ([`crate::integrate::sweep`]), which goes
+//!    on with the particle's half-kick while its force is at hand (one pass over the
+//!    particles and one parallel region less per step).
 //!
-//! A particle's sum is thus its start value (gravity, walls), then its pair shares by
-//! partner id, each share computed by the same arithmetic wherever the pair is listed: the
-//! same for any thread count, any build timing and any decomposition into ranks.
+//! A particle's sum is thus its start value (gravity, walls), then in list order the
+//! shares of its pairs with earlier particles of its block, its own pairs and its slots in
+//! list order (the same for any thread count, since the blocks are fixed); by partner its
+//! slots in the order of its partners' ids, each computed by the same arithmetic wherever
+//! the pair is listed (the same for any thread count, any build timing and any
+//! decomposition into ranks).
 //!
 //! With surface heating the force pass also keeps, per block, a compact list of the block's
 //! contacts with what the heat pass needs; after the final velocities
 //! [`PairStageDyn::heat`] evaluates the dissipated energies with the end-of-step velocities
 //! (velocity-Verlet work of the damping force, `F_d · v_{n+1} dt`) from that list and
-//! writes both bodies' shares to their share slots, which the next sweep adds with the
-//! temperature update.
+//! puts each body's share where the force pass put its force (in place, or its share
+//! slot, which the next sweep adds with the temperature update).
 
 use super::history::{IdIndex, Layout, PairEntry, PairTable};
 use super::pair_lanes::{KernelCtx, Lanes, PairIn, LANES};
-use crate::heat::{add_modes, dissipated, split, HeatMode, ModeEnergies, MODES};
+use crate::heat::{
+    add_modes, dissipated, heat_view, split, with_heating_modes, HeatMode, ModeEnergies, MODES,
+};
 use crate::laws::attrition::wear_energies;
 use crate::laws::normal::NormalLaw;
 use crate::laws::pair::PairCoeff;
@@ -43,7 +49,7 @@ use crate::laws::tangential::{TangentialCap, TangentialLaw, TangentialSpring};
 use crate::laws::tempdep::TempFriction;
 use crate::laws::V3;
 use crate::neighbor::ghost::body;
-use crate::neighbor::{NeighborList, PartnerOrder, NEWTON_BLOCK as BLOCK, NO_SLOT};
+use crate::neighbor::{NeighborList, PartnerOrder, IN_PLACE, NEWTON_BLOCK as BLOCK, NO_SLOT};
 use crate::particles::{take_front, Particles};
 use crate::pool::SlotWriter;
 use rayon::prelude::*;
@@ -73,6 +79,10 @@ pub struct StepCtx {
     pub wall_friction: Option<TempFriction>,
     /// The particles' compaction of `history/powder` (`None` without the law).
     pub powder: Option<Powder>,
+    /// `simulation.sum_order = "partner"`: each particle's pair shares summed by partner id
+    /// (see [`PartnerOrder`]) and the walls' shares added to the triangles by particle id,
+    /// the same bits for any decomposition into ranks; else in list and particle order.
+    pub sum_by_partner: bool,
 }
 
 impl StepCtx {
@@ -229,21 +239,22 @@ impl HeatRecords {
 
 /// The particle–particle contact stage as the simulation drives it, whatever its laws and heat mode (the composed [`PairStage`] behind a trait object).
 pub trait PairStageDyn: Send + Sync {
-    /// Evaluates every pair in contact (the body of the smaller id as the kernel's first)
-    /// and writes both bodies' forces and torques to their share slots
-    /// ([`PairStageDyn::reverse`]), which the particles then add to `p.force`, `p.torque`
-    /// (which hold gravity and the wall contacts). With heat transfer, the conduction of
-    /// the step goes the same way into the particles' `dq` and `conductance` (temperatures
-    /// of the start of the step).
+    /// Evaluates every pair in contact (roles and sums in the stage's [`PartnerOrder`]):
+    /// each body's force and torque added to `p.force`, `p.torque` (which hold gravity and
+    /// the wall contacts) in place when [`IN_PLACE`], else written to its share slot
+    /// ([`PairStageDyn::reverse`]), which the particles then add. With heat transfer, the
+    /// conduction of the step goes the same way into the particles' `dq` and
+    /// `conductance` (temperatures of the start of the step).
     /// Returns the energy the tangential springs' stiffness change put into the contacts
     /// this step (J; see [`NormalLaw::dkt_ddelta`]) and the energy the rolling resistance
     /// dissipated (J).
     fn forces(&mut self, ctx: &StepCtx, p: &mut Particles, nl: &NeighborList) -> (f64, f64);
     /// The share slots written by the last [`PairStageDyn::forces`] with `nl`.
     fn reverse(&self) -> Reverse<'_>;
-    /// Surface heating of the step (after the final velocities): both bodies' shares
-    /// written to their share slots ([`Reverse::heat`]), which the next sweep adds to the
-    /// particles' `dq` and tracked energies. Returns the particles' column totals.
+    /// Surface heating of the step (after the final velocities) into the particles' `dq`
+    /// and tracked energies: in place for a body [`IN_PLACE`] (list order), else through
+    /// its share slot ([`Reverse::heat`]), which the next sweep adds. Returns the
+    /// particles' column totals.
     fn heat(
         &mut self,
         ctx: &StepCtx,
@@ -275,9 +286,15 @@ pub trait PairStageDyn: Send + Sync {
     fn export(&self, nl: &NeighborList, ids: &[u64]) -> PairTable;
     /// Fill the history store from a checkpoint's table (then [`PairStageDyn::restore`]).
     fn import(&mut self, t: &PairTable) -> Result<(), crate::contact::history::HistoryMismatch>;
-    /// Stored elastic energy of all contacts (J).
+    /// Stored elastic energy of all contacts (J; on ranks, as [`PairStageDyn::contacts`]
+    /// counts them).
     fn stored_energy(&self, ctx: &StepCtx, p: &Particles, nl: &NeighborList) -> f64;
-    /// Number of pairs in contact in the last force pass.
+    /// Choose the order of the pair sums from the next neighbour build on
+    /// ([`StepCtx::sum_by_partner`]).
+    fn set_sum_by_partner(&mut self, on: bool);
+    /// Number of pairs in contact in the last force pass (on ranks, the pairs whose
+    /// kernel's first body, the smaller id, is this rank's: a pair across a cut counts
+    /// once over the ranks).
     fn contacts(&self) -> usize;
 }
 
@@ -310,7 +327,7 @@ pub struct PairStage<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode
     pub nstate: Vec<N::State>,
     /// The history store between [`PairStageDyn::keep`] and [`PairStageDyn::restore`].
     pub kept: Vec<PairEntry<State<N, T, R>>>,
-    /// 1 where the pair is in contact this step; the reverse shares are valid only there.
+    /// 1 where the pair is in contact this step; the shares are valid only there.
     pub touch: Vec<u8>,
     /// The bodies' shares, by share slot: `rev_out` without heat transfer, `rev_cond`
     /// with it (the other one stays empty).
@@ -321,6 +338,9 @@ pub struct PairStage<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode
     pub rev_heat: Vec<ModeEnergies>,
     /// The share slots and roles of the list's pairs (made at each new list).
     pub order: PartnerOrder,
+    /// `simulation.sum_order = "partner"`: the roles and sums by partner id
+    /// ([`NeighborList::partner_order`]), else in list order.
+    pub by_partner: bool,
     /// Per block of `BLOCK` particles, the block's own pairs in contact this step: (pair,
     /// record), in list order (only with surface heating).
     pub heat: Vec<HeatRecords>,
@@ -347,6 +367,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> PairStage<N, T
             rev_cond: Vec::new(),
             rev_heat: Vec::new(),
             order: PartnerOrder::default(),
+            by_partner: false,
             owner: Vec::new(),
             heat: Vec::new(),
             _m: PhantomData,
@@ -366,44 +387,66 @@ fn contact_velocity(vi: V3, vj: V3, wi: V3, wj: V3, n: &V3, ci: f64, cj: f64) ->
 /// contact once, by its first body (in the block), from the block's records `lists`. Its
 /// energies with the end-of-step velocities (the velocity-Verlet work of the damping forces
 /// `−F_d · v_c dt`, and the slip energy) are split by the record's Nguyen share (the
-/// kernel's roles: the smaller id first); both shares go to their slots of `rev`
-/// ([`PartnerOrder`]), which the next sweep adds ([`crate::integrate::Parts::heat`]).
-/// Returns the column totals, summed per block in list order, then over the blocks in
-/// order (the same for any thread count).
-fn heat_pass<const HEAT_N: bool, const HEAT_T: bool>(
+/// kernel's roles); a share [`IN_PLACE`] goes straight into its particle's `dq` (and
+/// tracked columns 1–3), the others into their share slots of `rev` ([`PartnerOrder`]),
+/// which the next sweep adds ([`crate::integrate::Parts::heat`]). Returns the column
+/// totals, summed per block in list order, then over the blocks in order (the same for
+/// any thread count).
+fn heat_pass<H: HeatMode, const HEAT_N: bool, const HEAT_T: bool>(
     ctx: &StepCtx,
-    p: &Particles,
+    p: &mut Particles,
     nl: &NeighborList,
     order: &PartnerOrder,
     lists: &[HeatRecords],
     rev: &mut [ModeEnergies],
 ) -> [f64; 3] {
     let dt = ctx.dt;
-    let (v, omega) = (&p.v[..], &p.omega[..]);
+    let n = p.len();
+    let (v, omega, th, heating) = heat_view(p, H::TRACK);
     let w = SlotWriter::new(rev);
-    let block_cols: Vec<ModeEnergies> = lists
-        .par_iter()
-        .map(|list| {
+    // the tracked columns by block (empty slices when not tracked)
+    let tracks: Vec<&mut [[f64; 6]]> = match heating {
+        Some(t) => t.chunks_mut(BLOCK).collect(),
+        None => (0..n.div_ceil(BLOCK)).map(|_| &mut [][..]).collect(),
+    };
+    let block_cols: Vec<ModeEnergies> = th
+        .dq
+        .par_chunks_mut(BLOCK)
+        .zip(tracks)
+        .zip(lists)
+        .enumerate()
+        .map(|(b, ((dq, track), list))| {
+            let i0 = b * BLOCK;
             let mut cols = [0.0; MODES];
+            let mut give = |l: usize, e: &ModeEnergies| {
+                dq[l] += e.iter().sum::<f64>();
+                if H::TRACK {
+                    add_modes(&mut track[l], e);
+                }
+            };
             for (k, h) in list.iter() {
                 let k = k as usize;
                 let [i, j] = nl.pairs[k];
-                let (i, j) = (i as usize, j as usize);
                 // a body may be a ghost (a periodic image or another rank's particle): its
                 // state from the ghost layer
                 let gh = &nl.ghosts;
-                let (a, b) = order.roles(k, i, j);
+                let (a, c) = order.roles(k, i as usize, j as usize);
                 let (va, wa) = (body(v, &gh.v, a), body(omega, &gh.omega, a));
-                let (vb, wb) = (body(v, &gh.v, b), body(omega, &gh.omega, b));
-                let vc = contact_velocity(va, vb, wa, wb, &h.n, h.ci, h.cj);
+                let (vc_, wc) = (body(v, &gh.v, c), body(omega, &gh.omega, c));
+                let vc = contact_velocity(va, vc_, wa, wc, &h.n, h.ci, h.cj);
                 let e = dissipated::<HEAT_N, HEAT_T>(h.f_nd, &h.f_td, h.e_slip, &vc, &h.n, dt);
-                let shares = split(&e, h.beta);
-                for (&slot, s) in order.by_role(k).iter().zip([shares.0, shares.1]) {
+                let (sa, sc) = split(&e, h.beta);
+                for ((&slot, s), q) in order.by_role(k).iter().zip([sa, sc]).zip([a, c]) {
                     // a remote ghost's share is tallied by its own rank
-                    if slot != NO_SLOT {
-                        add_modes(&mut cols, &s);
-                        // SAFETY: see `SlotWriter`; each slot belongs to one pair and
-                        // slot < rev.len() = rev_heat.len().
+                    if slot == NO_SLOT {
+                        continue;
+                    }
+                    add_modes(&mut cols, &s);
+                    if slot == IN_PLACE {
+                        give(q - i0, &s);
+                    } else {
+                        // SAFETY: see `SlotWriter`; each slot belongs to one body of one
+                        // pair, and slot < rev.len() = rev_heat.len().
                         unsafe { w.put(slot as usize, s) };
                     }
                 }
@@ -435,6 +478,11 @@ fn fill<T: Copy + Send + Sync>(v: &mut Vec<T>, len: usize, value: T) {
 /// The per-pair state of a block of particles (their own pairs are contiguous).
 struct Block<'a, A, B, C> {
     i0: usize,
+    force: &'a mut [V3],
+    torque: &'a mut [V3],
+    /// The particles' heat and conductance accumulators (empty without heat transfer).
+    dq: &'a mut [f64],
+    g: &'a mut [f64],
     k0: usize,
     touch: &'a mut [u8],
     /// The laws' states (zero-sized when a law has none).
@@ -443,6 +491,15 @@ struct Block<'a, A, B, C> {
     nstate: &'a mut [C],
     /// The block's heat records (surface heating only).
     heat: Option<&'a mut HeatRecords>,
+}
+
+/// The particles' sums the force pass adds to in place (list order): force, torque, and
+/// with heat transfer the heat `dq` and conductance `g` (empty slices without).
+struct Sums<'a> {
+    force: &'a mut [V3],
+    torque: &'a mut [V3],
+    dq: &'a mut [f64],
+    g: &'a mut [f64],
 }
 
 /// The stage's per-pair arrays, by pair of the list, and its heat records by block.
@@ -454,12 +511,19 @@ struct PairArrays<'a, A, B, C> {
     heat: &'a mut [HeatRecords],
 }
 
-/// Split the pair arrays into blocks of `BLOCK` particles and their own pairs. An empty
-/// `heat` (effect off) gives no records.
+/// Split the particle sums and the pair arrays into blocks of `BLOCK` particles and their
+/// own pairs. Empty `dq`/`heat` (effect off) give empty slices.
 fn blocks<'a, A, B, C>(
     nl: &NeighborList,
+    sums: Sums<'a>,
     pairs: PairArrays<'a, A, B, C>,
 ) -> Vec<Block<'a, A, B, C>> {
+    let Sums {
+        mut force,
+        mut torque,
+        mut dq,
+        mut g,
+    } = sums;
     let PairArrays {
         mut touch,
         mut spring,
@@ -468,18 +532,24 @@ fn blocks<'a, A, B, C>(
         heat,
     } = pairs;
     let mut heat = heat.iter_mut();
-    let n = nl.own_start.len().saturating_sub(1);
+    let n = force.len();
     let mut out = Vec::with_capacity(n.div_ceil(BLOCK));
     let mut i0 = 0;
     while i0 < n {
         let i1 = (i0 + BLOCK).min(n);
         let (k0, k1) = (nl.own_start[i0] as usize, nl.own_start[i1] as usize);
-        let nk = k1 - k0;
+        let (np, nk) = (i1 - i0, k1 - k0);
+        let (f, t) = (take_front(&mut force, np), take_front(&mut torque, np));
+        let (bdq, bg) = (take_front(&mut dq, np), take_front(&mut g, np));
         let (c, s) = (take_front(&mut touch, nk), take_front(&mut spring, nk));
         let (r, ns) = (take_front(&mut roll, nk), take_front(&mut nstate, nk));
         let h = heat.next();
         out.push(Block {
             i0,
+            force: f,
+            torque: t,
+            dq: bdq,
+            g: bg,
             k0,
             touch: c,
             spring: s,
@@ -530,10 +600,13 @@ struct ForcePass<'a, N, T, H, R> {
 }
 
 /// A block's running sums in the force pass: stiffness work and rolling dissipation of its
-/// contacts.
+/// contacts, and its particles' own conduction sums in list order (from zero, added at
+/// the end).
 struct BlockSums {
     work: f64,
     rolled: f64,
+    q: [f64; BLOCK],
+    g: [f64; BLOCK],
 }
 
 type BlockOf<'a, N, T, R> =
@@ -551,6 +624,8 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> ForcePass<'_, 
         let mut sums = BlockSums {
             work: 0.0,
             rolled: 0.0,
+            q: [0.0; BLOCK],
+            g: [0.0; BLOCK],
         };
         let mut hits = [0u32; HITS];
         let mut lanes = Lanes::new();
@@ -568,7 +643,6 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> ForcePass<'_, 
                         lanes.heat_records(hl);
                     }
                 }
-                lanes.add_stiffness_work(&self.kc, &mut sums.work);
                 if self.heat_rolling {
                     self.apply::<true>(&mut b, &lanes, &mut sums);
                 } else {
@@ -576,6 +650,12 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> ForcePass<'_, 
                 }
             }
             k = kend;
+        }
+        if H::CONDUCTION {
+            for (li, (dq, g)) in b.dq.iter_mut().zip(b.g.iter_mut()).enumerate() {
+                *dq += sums.q[li];
+                *g += sums.g[li];
+            }
         }
         let thread = rayon::current_thread_index().unwrap_or(0) as u8;
         (sums.work, sums.rolled, thread)
@@ -585,7 +665,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> ForcePass<'_, 
     /// the listed pairs touch, in an order no predictor learns: a mispredicted branch per
     /// pair cost more than the laws of the pairs that touch): the touching pairs written to
     /// `hits` in list order, their number returned. A contact that ended (rare: one
-    /// predictable test) resets its history and reverse share ([`ForcePass::end`]).
+    /// predictable test) resets its history and share slots ([`ForcePass::end`]).
     #[inline(always)]
     fn overlaps(
         &self,
@@ -624,7 +704,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> ForcePass<'_, 
         b.roll[lk] = Default::default();
         b.nstate[lk] = Default::default();
         for slot in self.order.slot[kk] {
-            if slot == NO_SLOT {
+            if slot == NO_SLOT || slot == IN_PLACE {
                 continue;
             }
             let slot = slot as usize;
@@ -702,12 +782,12 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> ForcePass<'_, 
         }
     }
 
-    /// The lanes' results: the states kept (oriented for the kernel's first body, the
-    /// smaller id), and both bodies' shares written to their share slots
-    /// ([`ForcePass::give`]): the first body's `F`, `c_i (−n × F_t) + M_r` (and `dQ`), the
-    /// second's `−F`, `c_j (−n × F_t) − M_r` (and `−dQ`), both the conductance. With
-    /// `HEAT_ROLL` (`heating_rolling`) the rolling dissipation is split by the partition
-    /// into the two bodies' heat.
+    /// The lanes' results: the states kept (oriented for the kernel's first body), and
+    /// both bodies' shares, the first body's `F`, `c_i (−n × F_t) + M_r` (and `dQ`), the
+    /// second's `−F`, `c_j (−n × F_t) − M_r` (and `−dQ`), both the conductance: added in
+    /// place for a body [`IN_PLACE`] (list order), else written to its share slot
+    /// ([`ForcePass::give`]). With `HEAT_ROLL` (`heating_rolling`) the rolling dissipation
+    /// is split by the partition into the two bodies' heat.
     #[inline(always)]
     fn apply<const HEAT_ROLL: bool>(
         &self,
@@ -721,8 +801,15 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> ForcePass<'_, 
             b.spring[kk - b.k0] = T::State::keep(o.s);
             b.roll[kk - b.k0] = R::State::keep(o.roll);
             b.nstate[kk - b.k0] = N::State::get(&[o.ns]);
-            if R::ON {
-                sums.rolled += o.e_roll;
+            let [si, sj] = self.order.by_role(kk);
+            // a pair across a cut is tallied by the rank of its first body
+            if si != NO_SLOT {
+                if self.kc.stiffness_work {
+                    sums.work += lanes.stiffness_work(l);
+                }
+                if R::ON {
+                    sums.rolled += o.e_roll;
+                }
             }
             // the rolling heat's shares, the first body's and the second's
             let (roll_i, roll_j) = if HEAT_ROLL {
@@ -731,19 +818,54 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> ForcePass<'_, 
             } else {
                 (0.0, 0.0)
             };
-            let (t_i, t_j) = if R::ON {
-                (o.t * o.ci + o.m_r, o.t * o.cj - o.m_r)
+            if si == IN_PLACE {
+                // in list order: the kernel's first body is the list's, in this block
+                let li = self.nl.pairs[kk][0] as usize - b.i0;
+                b.force[li] += o.f;
+                b.torque[li] += o.t * o.ci;
+                if R::ON {
+                    b.torque[li] += o.m_r;
+                }
+                if H::CONDUCTION {
+                    sums.q[li] += o.dq;
+                    sums.g[li] += o.hc;
+                }
+                if HEAT_ROLL {
+                    sums.q[li] += roll_i;
+                }
             } else {
-                (o.t * o.ci, o.t * o.cj)
-            };
-            let (dq_i, dq_j) = if HEAT_ROLL {
-                (o.dq + roll_i, -o.dq + roll_j)
+                let t = if R::ON {
+                    o.t * o.ci + o.m_r
+                } else {
+                    o.t * o.ci
+                };
+                let dq = if HEAT_ROLL { o.dq + roll_i } else { o.dq };
+                self.give(si, o.f, t, dq, o.hc);
+            }
+            if sj == IN_PLACE {
+                // in list order: the second body later in this block
+                let lj = self.nl.pairs[kk][1] as usize - b.i0;
+                b.force[lj] += -o.f;
+                b.torque[lj] += o.t * o.cj;
+                if R::ON {
+                    b.torque[lj] += -o.m_r;
+                }
+                if H::CONDUCTION {
+                    b.dq[lj] += -o.dq;
+                    b.g[lj] += o.hc;
+                }
+                if HEAT_ROLL {
+                    b.dq[lj] += roll_j;
+                }
             } else {
-                (o.dq, -o.dq)
-            };
-            let [si, sj] = self.order.by_role(kk);
-            self.give(si, o.f, t_i, dq_i, o.hc);
-            self.give(sj, -o.f, t_j, dq_j, o.hc);
+                let t = if R::ON {
+                    o.t * o.cj - o.m_r
+                } else {
+                    o.t * o.cj
+                };
+                let dq = if HEAT_ROLL { -o.dq + roll_j } else { -o.dq };
+                self.give(sj, -o.f, t, dq, o.hc);
+            }
         }
     }
 
@@ -805,11 +927,16 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> PairStageDyn
             mass,
             material,
             thermal,
+            force,
+            torque,
             compaction,
             ..
         } = p;
         // the temperatures are read only with conduction (empty otherwise)
-        let temps = thermal.as_ref().map_or(&[][..], |t| &t.temperature[..]);
+        let (temps, dq, g) = match thermal.as_mut() {
+            Some(t) => (&t.temperature[..], &mut t.dq[..], &mut t.conductance[..]),
+            None => (&[][..], &mut [][..], &mut [][..]),
+        };
         let pass = ForcePass::<N, T, H, R> {
             ctx,
             nl,
@@ -834,6 +961,12 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> PairStageDyn
             heat_rolling: R::ON && H::HEATING && self.heat_rolling,
             _m: PhantomData,
         };
+        let sums = Sums {
+            force,
+            torque,
+            dq,
+            g,
+        };
         let arrays = PairArrays {
             touch: &mut self.touch,
             spring: &mut self.spring,
@@ -843,7 +976,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> PairStageDyn
         };
         // per block of particles; the stiffness work summed per block, then over the
         // blocks in order (the same sum for any thread count)
-        let block_work: Vec<(f64, f64, u8)> = blocks(nl, arrays)
+        let block_work: Vec<(f64, f64, u8)> = blocks(nl, sums, arrays)
             .into_par_iter()
             // one block per task: see "Task size" in `crate::pool`
             .with_max_len(1)
@@ -884,13 +1017,11 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> PairStageDyn
         // contact
         debug_assert_eq!(self.rev_heat.len(), self.order.len());
         let (lists, rev, order) = (&self.heat[..], &mut self.rev_heat[..], &self.order);
-        let pass = match (heat_n, heat_t) {
-            (true, true) => heat_pass::<true, true>,
-            (true, false) => heat_pass::<true, false>,
-            (false, true) => heat_pass::<false, true>,
-            (false, false) => heat_pass::<false, false>,
-        };
-        pass(ctx, p, nl, order, lists, rev)
+        with_heating_modes!(
+            heat_n,
+            heat_t,
+            heat_pass::<H>(ctx, p, nl, order, lists, rev)
+        )
     }
 
     fn wear_energies(&self, ctx: &StepCtx, p: &Particles, nl: &NeighborList, w: &mut [[f64; 2]]) {
@@ -956,7 +1087,11 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> PairStageDyn
     fn restore(&mut self, nl: &NeighborList, ids: &[u64]) {
         // a new list: its share slots and roles, every slot at zero (no contact evaluated
         // yet). These are megabytes for 10,000 particles: filled in parallel
-        self.order = nl.partner_order(ids);
+        self.order = if self.by_partner {
+            nl.partner_order(ids)
+        } else {
+            nl.list_order()
+        };
         let nr = self.order.len();
         if H::CONDUCTION {
             fill(&mut self.rev_cond, nr, RevConduction::default());
@@ -974,6 +1109,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> PairStageDyn
         fill(&mut self.roll, np, Default::default());
         fill(&mut self.nstate, np, Default::default());
         let index = IdIndex::new(ids);
+        let order = &self.order;
         // in parallel over the stored contacts: their id pairs are distinct, so each pair
         // of the list is written by one task at most (no sums: the same for any thread
         // count)
@@ -987,9 +1123,8 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> PairStageDyn
             let (Some(a), Some(b)) = (index.get(e.ids[0]), index.get(e.ids[1])) else {
                 return;
             };
-            // the list's first body is the one with the smaller index; the state stays
-            // oriented for the smaller id, the kernel's first body wherever it is listed
-            let (first, second, st) = (a.min(b), a.max(b), e.state);
+            // the list's first body is the one with the smaller index
+            let (first, second) = (a.min(b), a.max(b));
             let own = nl.own(first);
             let list = &nl.pairs[own.clone()];
             // the pair with the owner itself (bodies below n, sorted), else with one of
@@ -1007,6 +1142,13 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> PairStageDyn
                 });
             if let Some(pos) = found {
                 let k = own.start + pos;
+                // the state oriented for the kernel's first body: the list's first unless
+                // flipped; the entry's is for its smaller id, the body `a`
+                let st = if (first == a) != order.flip[k] {
+                    e.state
+                } else {
+                    e.state.swapped()
+                };
                 // SAFETY: see above and `SlotWriter`; k < nl.pairs.len(), the length
                 // of the four arrays
                 unsafe {
@@ -1035,6 +1177,10 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> PairStageDyn
         let gh = &nl.ghosts;
         for (k, pr) in nl.pairs.iter().enumerate() {
             let (i, j) = (pr[0] as usize, pr[1] as usize);
+            // a pair across a cut counts on the rank of its first body
+            if !self.order.first_here(k) {
+                continue;
+            }
             let (rj, mj) = (body(&p.radius, &gh.radius, j), body(&p.mass, &gh.mass, j));
             let r = (p.x[i] - body(&p.x, &gh.x, j)).norm();
             let delta = p.radius[i] + rj - r;
@@ -1061,8 +1207,16 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> PairStageDyn
         e
     }
 
+    fn set_sum_by_partner(&mut self, on: bool) {
+        self.by_partner = on;
+    }
+
     fn contacts(&self) -> usize {
-        self.touch.iter().filter(|&&c| c != 0).count()
+        // a pair across a cut counts on the rank of its first body
+        let n = self.touch.len().min(self.order.slot.len());
+        (0..n)
+            .filter(|&k| self.touch[k] != 0 && self.order.first_here(k))
+            .count()
     }
 }
 
@@ -1081,7 +1235,8 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> PairStage<N, T
             .map(|k| {
                 let [i, j] = nl.pairs[k];
                 let st = (self.nstate[k], self.spring[k], self.roll[k]);
-                PairEntry::by_role(ids[i as usize], nl.id_of(ids, j as usize), st)
+                let (a, b) = self.order.roles(k, i as usize, j as usize);
+                PairEntry::new(nl.id_of(ids, a), nl.id_of(ids, b), st)
             })
             .collect()
     }

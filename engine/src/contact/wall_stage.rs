@@ -8,9 +8,9 @@
 //! velocity of the wall at the contact point, and writes only its own force, torque,
 //! conduction and contact records. With surface heating, the particles' shares of the
 //! heat follow after the final velocities ([`WallStageDyn::heat_particles`]). The walls'
-//! shares (conduction and heating) are then added to the triangles in particle order
-//! ([`WallStageDyn::wall_side`]: sequential, deterministic; it runs beside the pair
-//! passes). The history of a contact is keyed by (mesh, patch): it follows the contact
+//! shares (conduction and heating) are then added to the triangles in (mesh, triangle,
+//! particle id) order ([`WallStageDyn::wall_shares`], [`add_wall_shares`]: sequential, the
+//! same for any particle order and any number of ranks; it runs beside the pair passes). The history of a contact is keyed by (mesh, patch): it follows the contact
 //! across coplanar neighbours and restarts only when the contact really ends.
 
 use super::history::{IdIndex, Layout, WallEntry, WallTable};
@@ -37,6 +37,7 @@ use crate::neighbor::{NeighborList, NEWTON_BLOCK};
 use crate::particles::Particles;
 use crate::pool::{follow_owners, run_affine, SlotWriter, AFFINE_BLOCKS};
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 use smallvec::SmallVec;
 use std::marker::PhantomData;
 
@@ -81,6 +82,62 @@ pub struct WallRec {
     pub e_roll: f64,
     /// The wall's shares of this step (J), filled by the heat pass.
     pub e_wall: ModeEnergies,
+}
+
+/// What one wall contact gives its triangle in a step (see [`add_wall_shares`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct WallShare {
+    /// Index of the mesh, in the scene's mesh order.
+    pub mesh: u16,
+    /// Index of the triangle touched.
+    pub tri: u32,
+    /// The particle's id.
+    pub id: u64,
+    /// The heat received by mode (J): normal damping, tangential damping, slip.
+    pub modes: ModeEnergies,
+    /// The wall's share of the rolling heat (J, `heating_rolling`), received with the slip.
+    pub roll: f64,
+    /// The heat conducted into the wall (J).
+    pub cond: f64,
+}
+
+/// The step's wall shares added to the triangles' accumulators (heat received by mode,
+/// conducted, received in the step and since the last frame): with `by_id` in the order of
+/// (mesh, triangle, particle id), the same bits for any order of the shares, so for any
+/// thread count, particle order or number of ranks (whose shares are gathered first);
+/// otherwise in the order given (the particles' order: `simulation.sum_order = "list"`).
+pub fn add_wall_shares(meshes: &mut [WallMesh], shares: &mut [WallShare], by_id: bool) {
+    if by_id {
+        // the bits of the values break a tie of keys (a particle touching one triangle
+        // twice): a total order, whatever order the shares came in
+        shares.sort_unstable_by_key(|s| {
+            (
+                s.mesh,
+                s.tri,
+                s.id,
+                s.cond.to_bits(),
+                s.roll.to_bits(),
+                s.modes.map(f64::to_bits),
+            )
+        });
+    }
+    for s in shares.iter() {
+        let Some(wt) = meshes[s.mesh as usize].thermal.as_mut() else {
+            continue;
+        };
+        let t = s.tri as usize;
+        let mut heat: f64 = s.modes.iter().sum();
+        for c in 0..3 {
+            wt.heat_received[t][c] += s.modes[c];
+        }
+        if s.roll != 0.0 {
+            wt.heat_received[t][2] += s.roll;
+            heat += s.roll;
+        }
+        wt.conduction[t] += s.cond;
+        wt.step_in[t] += heat + s.cond;
+        wt.since_frame[t] += heat + s.cond;
+    }
 }
 
 /// The wall contacts' states of one particle (two inline, more on the heap).
@@ -135,9 +192,16 @@ pub trait WallStageDyn: Send + Sync {
     /// speed (m/s), added to `out` in particle order.
     fn impacts(&self, out: &mut Vec<(u32, f64)>);
     /// The walls' side of the step's heat (conduction, and the heating shares once
-    /// [`WallStageDyn::heat_particles`] has run) added to the triangles, sequentially in
-    /// particle order. Reads only the stage's records: it can run beside the pair passes.
-    fn wall_side(&self, ctx: &StepCtx, meshes: &mut [WallMesh], tally: &mut HeatTally);
+    /// [`WallStageDyn::heat_particles`] has run) on the thermal meshes, one [`WallShare`]
+    /// per contact, to be added to the triangles by [`add_wall_shares`]; the wall modes
+    /// and the rolling heat tallied in particle order. Reads only the stage's records: it
+    /// can run beside the pair passes.
+    fn wall_shares(
+        &self,
+        ctx: &StepCtx,
+        meshes: &[WallMesh],
+        tally: &mut HeatTally,
+    ) -> Vec<WallShare>;
     /// Reorder the step's contacts (for the contact count and the stored energy) after a
     /// rebuild (new `k` = old `order[k]`).
     fn permute(&mut self, order: &[u32]);
@@ -248,6 +312,9 @@ pub struct WallStage<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode
     /// Particles with wall candidates in the current neighbour list, ascending; the others
     /// have no contact, history or record and are not visited.
     pub near: Vec<u32>,
+    /// The particles' ids in their order since the last [`WallStageDyn::restore`] (the
+    /// order of a neighbour build): what [`WallStageDyn::wall_shares`] sorts by.
+    pub ids: Vec<u64>,
     /// `builds` of the neighbour list `near` was made for.
     near_build: Option<u64>,
     /// The contacts' loads by position in `near`, kept only while `record` is on.
@@ -274,6 +341,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> WallStage<N, T
             hits: Vec::new(),
             work: Vec::new(),
             near: Vec::new(),
+            ids: Vec::new(),
             near_build: None,
             loads: Vec::new(),
             record: false,
@@ -873,39 +941,47 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> WallStageDyn
         }
     }
 
-    fn wall_side(&self, ctx: &StepCtx, meshes: &mut [WallMesh], tally: &mut HeatTally) {
+    fn wall_shares(
+        &self,
+        ctx: &StepCtx,
+        meshes: &[WallMesh],
+        tally: &mut HeatTally,
+    ) -> Vec<WallShare> {
+        let mut out = Vec::new();
         if !H::CONDUCTION {
-            return;
+            return out;
         }
         let dt = ctx.dt;
         // the particles in contact with a wall (`work` and `recs` are aligned with `near`)
-        for (_, recs) in self.work.iter().zip(&self.recs).filter(|(w, _)| w.3 > 0) {
+        let touching = self.work.iter().zip(&self.recs).zip(&self.near);
+        for ((_, recs), &i) in touching.filter(|((w, _), _)| w.3 > 0) {
             for r in recs {
-                let Some(wt) = meshes[r.mesh as usize].thermal.as_mut() else {
+                if meshes[r.mesh as usize].thermal.is_none() {
                     continue;
-                };
-                let t = r.tri as usize;
-                let cond = -r.q * dt;
-                let mut heat: f64 = r.e_wall.iter().sum();
+                }
                 for c in 0..3 {
-                    wt.heat_received[t][c] += r.e_wall[c];
                     tally.wall_modes[c] += r.e_wall[c];
                 }
                 // heating_rolling: the particle's share went to its dq in the force pass;
                 // the wall's is received with the friction heat (the slip column)
+                let mut roll = 0.0;
                 if r.e_roll != 0.0 {
                     let e_p = r.e_roll * r.beta_p;
-                    let e_w = r.e_roll - e_p;
+                    roll = r.e_roll - e_p;
                     tally.rolling[1] += e_p;
-                    tally.rolling[2] += e_w;
-                    wt.heat_received[t][2] += e_w;
-                    heat += e_w;
+                    tally.rolling[2] += roll;
                 }
-                wt.conduction[t] += cond;
-                wt.step_in[t] += heat + cond;
-                wt.since_frame[t] += heat + cond;
+                out.push(WallShare {
+                    mesh: r.mesh,
+                    tri: r.tri,
+                    id: self.ids[i as usize],
+                    modes: r.e_wall,
+                    roll,
+                    cond: -r.q * dt,
+                });
             }
         }
+        out
     }
 
     fn permute(&mut self, order: &[u32]) {
@@ -961,6 +1037,8 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> WallStageDyn
     }
 
     fn restore(&mut self, ids: &[u64]) {
+        self.ids.clear();
+        self.ids.extend_from_slice(ids);
         self.springs.clear();
         if Self::KEEP {
             self.springs.resize(ids.len(), Springs::new());

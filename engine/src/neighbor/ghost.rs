@@ -4,8 +4,8 @@
 //! process's particles (the shift is a multiple of the period) or, later, a particle of
 //! another process (the shift is zero): the pair list is built over the owners and the
 //! ghosts, each ghost's state is gathered from its owner before it is read, and what a
-//! pair gives the ghost goes back to its owner through the owner's reverse slots (see
-//! [`super::reverse_lists`]), summed in list order with the owner's other shares.
+//! pair gives the ghost goes back to its owner through the owner's share slots (see
+//! [`super::PartnerOrder`]), summed with the owner's other shares.
 //!
 //! Periodic images: at each neighbour build the owners (wrapped into the box first, see
 //! [`Periodic::wrap`]) within `reach` = cell size (largest diameter + skin) of a periodic
@@ -104,8 +104,8 @@ pub struct Ghosts {
     pub temperature: Vec<f64>,
     /// Whether these are other ranks' particles (see `Ghosts::remote` in
     /// [`crate::parallel::decomp`]) rather than periodic images: `owner` then indexes the
-    /// rank's copy of them, from which they are refreshed, and what a pair gives one goes
-    /// to a reverse slot no particle gathers (its own rank computes it).
+    /// rank's copy of them, from which they are refreshed, and what a pair gives one has
+    /// no share slot (its own rank computes it).
     #[serde(default)]
     pub remote: bool,
 }

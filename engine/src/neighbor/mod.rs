@@ -27,6 +27,17 @@ pub const NEWTON_BLOCK: usize = 128;
 /// compute, and no particle of this rank gathers it.
 pub const NO_SLOT: u32 = u32::MAX;
 
+/// The share "slot" of a body that the force pass adds to in place (the list order,
+/// [`NeighborList::list_order`]: the first body, and the second when in the same block).
+pub const IN_PLACE: u32 = u32::MAX - 1;
+
+/// Whether pair (i, j) of a list over `n` owners lies inside one block of
+/// [`NEWTON_BLOCK`] particles (j not a ghost).
+#[inline(always)]
+pub fn same_block(i: usize, j: usize, n: usize) -> bool {
+    j < n && i / NEWTON_BLOCK == j / NEWTON_BLOCK
+}
+
 /// The Verlet neighbour list: the particle pairs and the wall triangles within the skin of each particle at the last build.
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]
 pub struct NeighborList {
@@ -355,13 +366,18 @@ pub struct Across<'a> {
     pub remote: &'a crate::particles::Particles,
 }
 
-/// Where the pair pass writes the two bodies' shares of each pair, and who is the kernel's
-/// first body: per particle, one slot for each pair it is a body of (as an owner, or
-/// through a periodic image of it), in the order of the partners' ids. A particle's sum of
-/// its slots is then the same whatever the list's order, the thread count, the time of
-/// the build and the rank that holds the particle, since each slot holds the same bits
-/// wherever the pair is evaluated: the kernel always takes the body of the smaller id as
-/// its first ([`PartnerOrder::flip`]).
+/// Where the pair pass puts the two bodies' shares of each pair, and who is the kernel's
+/// first body, in one of two orders (`simulation.sum_order`):
+/// - by partner ([`NeighborList::partner_order`]): per particle one slot for each pair it
+///   is a body of (as an owner, or through a periodic image of it), in the order of the
+///   partners' ids, the kernel's first body the one of the smaller id. A particle's sum of
+///   its slots is then the same whatever the list's order, the thread count, the time of
+///   the build and the rank that holds the particle, since each slot holds the same bits
+///   wherever the pair is evaluated;
+/// - in list order ([`NeighborList::list_order`]): the list's first body is the kernel's
+///   and is summed in place ([`IN_PLACE`]), the second too when in the same block of
+///   [`NEWTON_BLOCK`] particles, else through its slot, each particle's slots in list
+///   order (the same for any thread count; fewer slots to write and read).
 #[derive(Debug, Clone, Default)]
 pub struct PartnerOrder {
     /// Per pair of the list: whether its second body has the smaller id (the kernel then
@@ -397,6 +413,15 @@ impl PartnerOrder {
         }
     }
 
+    /// Whether the kernel's first body of pair `k` is this rank's (always in one process;
+    /// by partner, the smaller id): a pair across a cut is listed on two ranks and is
+    /// tallied (contact counts, energies) by the rank of its first body (in list order
+    /// on both).
+    #[inline(always)]
+    pub fn first_here(&self, k: usize) -> bool {
+        self.by_role(k)[0] != NO_SLOT
+    }
+
     /// The bodies of pair `k` = (i, j) of the list by role: (i, j), or (j, i) when j has
     /// the smaller id.
     #[inline(always)]
@@ -410,6 +435,53 @@ impl PartnerOrder {
 }
 
 impl NeighborList {
+    /// The [`PartnerOrder`] in list order: no pair flipped; the first body of every pair
+    /// [`IN_PLACE`], the second in place too when in the first's block, else a slot under
+    /// it (a periodic ghost's owner) in list order, none for a remote ghost ([`NO_SLOT`]).
+    pub fn list_order(&self) -> PartnerOrder {
+        let n = self.own_start.len().saturating_sub(1);
+        let remote = self.ghosts.remote;
+        // the second body whose share takes a slot: a ghost's owner, or another block's
+        let target = |p: &[u32; 2]| {
+            let (i, j) = (p[0] as usize, p[1] as usize);
+            if same_block(i, j, n) || (j >= n && remote) {
+                None
+            } else {
+                Some(self.owner_of(j))
+            }
+        };
+        let mut start = vec![0u32; n + 1];
+        for p in &self.pairs {
+            if let Some(t) = target(p) {
+                start[t + 1] += 1;
+            }
+        }
+        for k in 0..n {
+            start[k + 1] += start[k];
+        }
+        let mut next = start.clone();
+        let slot = self
+            .pairs
+            .iter()
+            .map(|p| {
+                let second = match target(p) {
+                    Some(t) => {
+                        next[t] += 1;
+                        next[t] - 1
+                    }
+                    None if p[1] as usize >= n => NO_SLOT,
+                    None => IN_PLACE,
+                };
+                [IN_PLACE, second]
+            })
+            .collect();
+        PartnerOrder {
+            flip: vec![false; self.pairs.len()],
+            start,
+            slot,
+        }
+    }
+
     /// The [`PartnerOrder`] of this list for the particles `ids` (the owners' ids, in list
     /// order, optionally followed by the ghosts'): every pair (i, j) gives particle i a slot
     /// keyed by j's id and j (a periodic ghost's owner; not a remote ghost) one keyed by

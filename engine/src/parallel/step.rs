@@ -25,6 +25,7 @@ use super::comm::{all_f64, any, Comm};
 use super::decomp::DecompError;
 use super::exchange::{cut, empty_like, gather, migrate, Domain};
 use crate::contact::history::{ContactHistory, HistoryMismatch};
+use crate::contact::wall_stage::{add_wall_shares, WallShare};
 use crate::error::{Error, Result};
 use crate::heat::HeatTally;
 use crate::neighbor::ghost::Grid;
@@ -248,24 +249,22 @@ impl Simulation {
         }
     }
 
-    /// The walls' side of the step's heat on this rank's contacts, the triangles'
-    /// accumulators of the step then summed over the ranks (what each rank added, in rank
-    /// order, onto the field all ranks share), then the walls' temperature update
-    /// (unless `update` is false: sub-stepped).
+    /// The walls' side of the step's heat on this rank's contacts, gathered from all
+    /// ranks and added to the triangles' accumulators in (mesh, triangle, particle id)
+    /// order, as one process adds them ([`add_wall_shares`]): the field all ranks share,
+    /// bit for bit the single process's; then the walls' temperature update (unless
+    /// `update` is false: sub-stepped).
     pub(crate) fn wall_side_across(&mut self, c: &dyn Comm, update: bool) {
-        let before = self.wall_fields();
-        self.wall
-            .wall_side(&self.ctx, &mut self.meshes, &mut self.tally);
-        let after = self.wall_fields();
-        let added: Vec<f64> = after.iter().zip(&before).map(|(a, b)| a - b).collect();
-        let ranks = all_f64(c, &added);
-        let mut sum = before;
-        for r in &ranks {
-            for (s, a) in sum.iter_mut().zip(r) {
-                *s += a;
-            }
-        }
-        self.set_wall_fields(&sum);
+        let mine = self
+            .wall
+            .wall_shares(&self.ctx, &self.meshes, &mut self.tally);
+        let bytes = postcard::to_stdvec(&mine).expect("plain numbers");
+        let mut all: Vec<WallShare> = c
+            .all_gather(bytes)
+            .iter()
+            .flat_map(|b| postcard::from_bytes::<Vec<WallShare>>(b).expect("sent by a rank"))
+            .collect();
+        add_wall_shares(&mut self.meshes, &mut all, true);
         if update {
             let dt = self.ctx.dt;
             for m in self.meshes.iter_mut() {

@@ -125,6 +125,9 @@ pub struct Scene {
     pub domain_max: V3,
     /// The periodic axes of the domain box (`simulation.periodic`).
     pub periodic: [bool; 3],
+    /// `simulation.sum_order = "partner"`: the contact sums in an order of the particle ids
+    /// (bitwise the same on any number of ranks), else in list order (the default).
+    pub sum_by_partner: bool,
     /// The time step (s), as `timestep` chose it.
     pub dt: f64,
     /// Simulated time to reach (s).
@@ -470,6 +473,7 @@ pub fn build_scene(case: Case) -> Result<Scene> {
         domain_min,
         domain_max,
         periodic,
+        sum_by_partner: s.sum_order.as_deref() == Some("partner"),
         dt: ts.dt,
         end_time: s.end_time,
         timestep: ts,
