@@ -6,7 +6,7 @@ use crate::breakage::BreakageTally;
 use crate::contact::history::ContactHistory;
 use crate::contact::mesh_load::MeshLoads;
 use crate::contact::pair_stage::{PairStage, PairStageDyn, StepCtx};
-use crate::contact::wall_stage::{WallStage, WallStageDyn};
+use crate::contact::wall_stage::{add_wall_shares, WallStage, WallStageDyn};
 use crate::error::{Error, Result};
 use crate::heat::limits::{link_substeps, MAX_SUBSTEPS};
 use crate::heat::network::{Body, Fault, Network};
@@ -455,7 +455,8 @@ fn wall_side(
     tally: &mut HeatTally,
     update: bool,
 ) {
-    wall.wall_side(ctx, meshes, tally);
+    let mut shares = wall.wall_shares(ctx, meshes, tally);
+    add_wall_shares(meshes, &mut shares, ctx.sum_by_partner);
     if update {
         for m in meshes.iter_mut() {
             m.update_temperature(ctx.dt);
@@ -502,14 +503,16 @@ impl Simulation {
             pair_friction: scene.pair_friction.clone(),
             wall_friction: scene.wall_friction.clone(),
             powder: scene.powder.clone(),
+            sum_by_partner: scene.sum_by_partner,
         };
-        let (pp, wall) = compose(
+        let (mut pp, wall) = compose(
             scene.particle_model,
             scene.wall_model,
             scene.heat,
             scene.hooke_velocity,
             scene.cor_tables,
         );
+        pp.set_sum_by_partner(scene.sum_by_partner);
         let r_max = particles.radius.iter().cloned().fold(0.0, f64::max);
         let mut sim = Simulation {
             particles,
@@ -1054,7 +1057,7 @@ impl Simulation {
             hi: &hi,
             gravity: &self.gravity,
         };
-        let rev = self.pp.reverse(&self.nl);
+        let rev = self.pp.reverse();
         sweep(&mut self.particles, self.ctx.dt, parts, &frame, &rev)
     }
 
@@ -1157,7 +1160,7 @@ impl Simulation {
         }
         self.times.neighbor += t0.elapsed();
         let t1 = Instant::now();
-        let owner = self.pp.reverse(&self.nl).owner;
+        let owner = self.pp.reverse().owner;
         let (wall_work, wall_conduction, wall_rolled) = self.wall.compute(
             &self.ctx,
             &mut self.particles,
@@ -1269,8 +1272,8 @@ impl Simulation {
         for (t, c) in self.tally.particle_columns.iter_mut().zip(cols) {
             *t += c;
         }
-        // the second bodies' shares across blocks, in the reverse slots: added by the
-        // sweep with the temperature update, or now when the update is sub-stepped
+        // the shares in the share slots: added by the sweep with the temperature update,
+        // or now when the update is sub-stepped
         pending.heat = true;
         if sub_stepped {
             let rep = self.sweep(Parts {

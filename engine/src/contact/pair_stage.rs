@@ -8,28 +8,33 @@
 //! 1. [`PairStageDyn::forces`], per block of `BLOCK` (= [`crate::neighbor::NEWTON_BLOCK`])
 //!    particles, the block's own pairs (i < j, list order) in batches: first the overlap
 //!    test of the batch without a branch on its outcome, then the laws for the pairs that
-//!    touch; i's force, torque (and conduction) summed in place, and j's share too when j
-//!    is in the same block (Newton's third law in place); otherwise j's share is written to
-//!    the pair's slot of the reverse list (a pair out of contact keeps zeros there: zeroed
-//!    when the contact ends and at each new list);
-//! 2. per particle, its reverse slots ([`PairStageDyn::reverse`]) summed contiguously in list
-//!    order: done by the integrator's sweep ([`crate::integrate::sweep`]), which goes on with
-//!    the particle's half-kick while its force is at hand (one pass over the particles and
-//!    one parallel region less per step).
+//!    touch; the bodies' shares (force, torque, conduction) go where the stage's
+//!    [`PartnerOrder`] says: in list order (`simulation.sum_order = "list"`) the first
+//!    body's in place, the second's in place too when in the same block, else to its share
+//!    slot; by partner (`"partner"`, the kernel's first body the one of the smaller id)
+//!    every share to its slot (a pair out of contact keeps zeros in its slots: zeroed when
+//!    the contact ends and at each new list);
+//! 2. per particle, its share slots ([`PairStageDyn::reverse`]) summed contiguously in
+//!    slot order: done by the integrator's sweep ([`crate::integrate::sweep`]), which goes
+//!    on with the particle's half-kick while its force is at hand (one pass over the
+//!    particles and one parallel region less per step).
 //!
-//! A particle's sum is thus its start value (gravity, walls), the shares of its pairs with
-//! earlier particles of its block, its own pairs, then its reverse slots, each in list
-//! order: the same for any thread count, since the blocks are fixed.
+//! A particle's sum is thus its start value (gravity, walls), then in list order the
+//! shares of its pairs with earlier particles of its block, its own pairs and its slots in
+//! list order (the same for any thread count, since the blocks are fixed); by partner its
+//! slots in the order of its partners' ids, each computed by the same arithmetic wherever
+//! the pair is listed (the same for any thread count, any build timing and any
+//! decomposition into ranks).
 //!
 //! With surface heating the force pass also keeps, per block, a compact list of the block's
 //! contacts with what the heat pass needs; after the final velocities
 //! [`PairStageDyn::heat`] evaluates the dissipated energies with the end-of-step velocities
-//! (velocity-Verlet work of the damping force, `F_d · v_{n+1} dt`) from that list, adds
-//! the block's particles' shares in place and writes the others' to the reverse slots,
-//! which the next sweep adds with the temperature update.
+//! (velocity-Verlet work of the damping force, `F_d · v_{n+1} dt`) from that list and
+//! puts each body's share where the force pass put its force (in place, or its share
+//! slot, which the next sweep adds with the temperature update).
 
 use super::history::{IdIndex, Layout, PairEntry, PairTable};
-use super::pair_lanes::{KernelCtx, Lanes, PairIn, PairOut, LANES};
+use super::pair_lanes::{KernelCtx, Lanes, PairIn, LANES};
 use crate::heat::{
     add_modes, dissipated, heat_view, split, with_heating_modes, HeatMode, ModeEnergies, MODES,
 };
@@ -44,7 +49,7 @@ use crate::laws::tangential::{TangentialCap, TangentialLaw, TangentialSpring};
 use crate::laws::tempdep::TempFriction;
 use crate::laws::V3;
 use crate::neighbor::ghost::body;
-use crate::neighbor::{NeighborList, NEWTON_BLOCK as BLOCK, NO_SLOT};
+use crate::neighbor::{NeighborList, PartnerOrder, IN_PLACE, NEWTON_BLOCK as BLOCK, NO_SLOT};
 use crate::particles::{take_front, Particles};
 use crate::pool::SlotWriter;
 use rayon::prelude::*;
@@ -74,6 +79,10 @@ pub struct StepCtx {
     pub wall_friction: Option<TempFriction>,
     /// The particles' compaction of `history/powder` (`None` without the law).
     pub powder: Option<Powder>,
+    /// `simulation.sum_order = "partner"`: each particle's pair shares summed by partner id
+    /// (see [`PartnerOrder`]) and the walls' shares added to the triangles by particle id,
+    /// the same bits for any decomposition into ranks; else in list and particle order.
+    pub sum_by_partner: bool,
 }
 
 impl StepCtx {
@@ -84,44 +93,45 @@ impl StepCtx {
     }
 }
 
-/// What body j receives from a pair in contact, stored at the pair's slot of the reverse
-/// list so that body j sums its slots contiguously.
+/// What a body receives from a pair in contact, stored at its share slot
+/// ([`PartnerOrder`]) so that each particle sums its slots contiguously.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct RevOut {
-    /// Force on j (N): −F of the pair.
+    /// Force on the body (N): F of the pair on the kernel's first body, −F on the second.
     pub f: V3,
-    /// Torque on j (N m): `c_j (−n × F_t)`.
+    /// Torque on the body (N m): `c (−n × F_t)` with its lever arm c (∓ the rolling
+    /// torque).
     pub t: V3,
 }
 
-/// What body j receives from a pair in contact with heat transfer: the force and torque of
-/// [`RevOut`] and the conduction, one 64-byte cache line per reverse slot (with heat
-/// transfer the stage keeps these instead of [`RevOut`]s: a pair's share of body j is one
+/// What a body receives from a pair in contact with heat transfer: the force and torque of
+/// [`RevOut`] and the conduction, one 64-byte cache line per share slot (with heat
+/// transfer the stage keeps these instead of [`RevOut`]s: a body's share of a pair is one
 /// line written in the force pass and one read by the sweep).
 #[derive(Debug, Clone, Copy, Default)]
 #[repr(C, align(64))]
 pub struct RevConduction {
-    /// Force on j (N): −F of the pair.
+    /// Force on the body (N).
     pub f: V3,
-    /// Torque on j (N m).
+    /// Torque on the body (N m).
     pub t: V3,
-    /// Heat conducted into j this step (J).
+    /// Heat conducted into the body this step (J).
     pub dq: f64,
     /// Conductance (W/K).
     pub h: f64,
 }
 
-/// Body j's shares of the step's pair contacts, by reverse-list slot: the particle `k`
-/// sums `out[start[k]..start[k + 1]]` without heat transfer, `cond[..]` (forces, torques
-/// and conduction) with it (the other one is empty), in slot order. Slots of pairs out of
-/// contact hold zeros.
+/// The particles' shares of the step's pair contacts, by share slot ([`PartnerOrder`]):
+/// the particle `k` sums `out[start[k]..start[k + 1]]` without heat transfer, `cond[..]`
+/// (forces, torques and conduction) with it (the other one is empty), in slot order (its
+/// partners' ids). Slots of pairs out of contact hold zeros.
 #[derive(Debug, Clone, Copy)]
 pub struct Reverse<'a> {
     /// CSR offsets: particle k's slots are `start[k]..start[k + 1]`.
     pub start: &'a [u32],
-    /// Forces and torques for body j, by slot.
+    /// Forces and torques, by slot.
     pub out: &'a [RevOut],
-    /// Heat conducted into body j, by slot (empty without heat transfer).
+    /// Forces, torques and heat conducted, by slot (empty without heat transfer).
     pub cond: &'a [RevConduction],
     /// The heating shares by slot, written by the last [`PairStageDyn::heat`] (empty
     /// without surface heating).
@@ -229,21 +239,22 @@ impl HeatRecords {
 
 /// The particle–particle contact stage as the simulation drives it, whatever its laws and heat mode (the composed [`PairStage`] behind a trait object).
 pub trait PairStageDyn: Send + Sync {
-    /// Adds the pair forces and torques of each particle's own pairs (list order) to
-    /// `p.force`, `p.torque` (which hold gravity and the wall contacts), and writes the other
-    /// body's shares to the reverse slots ([`PairStageDyn::reverse`]), which the particles
-    /// then add. With heat transfer, the conduction of the step goes the same way into the
-    /// particles' `dq` and `conductance` (temperatures of the start of the step).
+    /// Evaluates every pair in contact (roles and sums in the stage's [`PartnerOrder`]):
+    /// each body's force and torque added to `p.force`, `p.torque` (which hold gravity and
+    /// the wall contacts) in place when [`IN_PLACE`], else written to its share slot
+    /// ([`PairStageDyn::reverse`]), which the particles then add. With heat transfer, the
+    /// conduction of the step goes the same way into the particles' `dq` and
+    /// `conductance` (temperatures of the start of the step).
     /// Returns the energy the tangential springs' stiffness change put into the contacts
     /// this step (J; see [`NormalLaw::dkt_ddelta`]) and the energy the rolling resistance
     /// dissipated (J).
     fn forces(&mut self, ctx: &StepCtx, p: &mut Particles, nl: &NeighborList) -> (f64, f64);
-    /// The reverse shares written by the last [`PairStageDyn::forces`] with `nl`.
-    fn reverse<'a>(&'a self, nl: &'a NeighborList) -> Reverse<'a>;
+    /// The share slots written by the last [`PairStageDyn::forces`] with `nl`.
+    fn reverse(&self) -> Reverse<'_>;
     /// Surface heating of the step (after the final velocities) into the particles' `dq`
-    /// and tracked energies: a pair's second body, when in another block, receives its
-    /// share through the pair's reverse slot ([`Reverse::heat`]), which the next sweep
-    /// adds. Returns the particles' column totals.
+    /// and tracked energies: in place for a body [`IN_PLACE`] (list order), else through
+    /// its share slot ([`Reverse::heat`]), which the next sweep adds. Returns the
+    /// particles' column totals.
     fn heat(
         &mut self,
         ctx: &StepCtx,
@@ -275,9 +286,15 @@ pub trait PairStageDyn: Send + Sync {
     fn export(&self, nl: &NeighborList, ids: &[u64]) -> PairTable;
     /// Fill the history store from a checkpoint's table (then [`PairStageDyn::restore`]).
     fn import(&mut self, t: &PairTable) -> Result<(), crate::contact::history::HistoryMismatch>;
-    /// Stored elastic energy of all contacts (J).
+    /// Stored elastic energy of all contacts (J; on ranks, as [`PairStageDyn::contacts`]
+    /// counts them).
     fn stored_energy(&self, ctx: &StepCtx, p: &Particles, nl: &NeighborList) -> f64;
-    /// Number of pairs in contact in the last force pass.
+    /// Choose the order of the pair sums from the next neighbour build on
+    /// ([`StepCtx::sum_by_partner`]).
+    fn set_sum_by_partner(&mut self, on: bool);
+    /// Number of pairs in contact in the last force pass (on ranks, the pairs whose
+    /// kernel's first body, the smaller id, is this rank's: a pair across a cut counts
+    /// once over the ranks).
     fn contacts(&self) -> usize;
 }
 
@@ -310,15 +327,20 @@ pub struct PairStage<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode
     pub nstate: Vec<N::State>,
     /// The history store between [`PairStageDyn::keep`] and [`PairStageDyn::restore`].
     pub kept: Vec<PairEntry<State<N, T, R>>>,
-    /// 1 where the pair is in contact this step; the reverse shares are valid only there.
+    /// 1 where the pair is in contact this step; the shares are valid only there.
     pub touch: Vec<u8>,
-    /// Body j's share, by reverse-list slot: `rev_out` without heat transfer, `rev_cond`
+    /// The bodies' shares, by share slot: `rev_out` without heat transfer, `rev_cond`
     /// with it (the other one stays empty).
     pub rev_out: Vec<RevOut>,
-    /// Body j's conduction share, by reverse-list slot (heat transfer only).
+    /// The bodies' shares with conduction, by share slot (heat transfer only).
     pub rev_cond: Vec<RevConduction>,
-    /// Body j's heating shares, by reverse slot.
+    /// The bodies' heating shares, by share slot.
     pub rev_heat: Vec<ModeEnergies>,
+    /// The share slots and roles of the list's pairs (made at each new list).
+    pub order: PartnerOrder,
+    /// `simulation.sum_order = "partner"`: the roles and sums by partner id
+    /// ([`NeighborList::partner_order`]), else in list order.
+    pub by_partner: bool,
     /// Per block of `BLOCK` particles, the block's own pairs in contact this step: (pair,
     /// record), in list order (only with surface heating).
     pub heat: Vec<HeatRecords>,
@@ -344,6 +366,8 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> PairStage<N, T
             rev_out: Vec::new(),
             rev_cond: Vec::new(),
             rev_heat: Vec::new(),
+            order: PartnerOrder::default(),
+            by_partner: false,
             owner: Vec::new(),
             heat: Vec::new(),
             _m: PhantomData,
@@ -362,15 +386,17 @@ fn contact_velocity(vi: V3, vj: V3, wi: V3, wj: V3, n: &V3, ci: f64, cj: f64) ->
 /// [`PairStageDyn::heat`]), in parallel over the blocks of `BLOCK` particles: each pair in
 /// contact once, by its first body (in the block), from the block's records `lists`. Its
 /// energies with the end-of-step velocities (the velocity-Verlet work of the damping forces
-/// `−F_d · v_c dt`, and the slip energy) are split by the record's Nguyen share; the shares
-/// of the block's own particles go straight into their `dq` (and tracked columns 1–3), the
-/// other body's share into the pair's reverse slot of `rev`, which the next sweep adds
-/// ([`crate::integrate::Parts::heat`]). Returns the column totals, summed per block in list
-/// order, then over the blocks in order (the same for any thread count).
+/// `−F_d · v_c dt`, and the slip energy) are split by the record's Nguyen share (the
+/// kernel's roles); a share [`IN_PLACE`] goes straight into its particle's `dq` (and
+/// tracked columns 1–3), the others into their share slots of `rev` ([`PartnerOrder`]),
+/// which the next sweep adds ([`crate::integrate::Parts::heat`]). Returns the column
+/// totals, summed per block in list order, then over the blocks in order (the same for
+/// any thread count).
 fn heat_pass<H: HeatMode, const HEAT_N: bool, const HEAT_T: bool>(
     ctx: &StepCtx,
     p: &mut Particles,
     nl: &NeighborList,
+    order: &PartnerOrder,
     lists: &[HeatRecords],
     rev: &mut [ModeEnergies],
 ) -> [f64; 3] {
@@ -401,26 +427,28 @@ fn heat_pass<H: HeatMode, const HEAT_N: bool, const HEAT_T: bool>(
             for (k, h) in list.iter() {
                 let k = k as usize;
                 let [i, j] = nl.pairs[k];
-                let (i, j) = (i as usize, j as usize);
-                // body j may be a ghost (a periodic image): its state from the ghost layer;
-                // its share then always goes to a reverse slot of its owner
+                // a body may be a ghost (a periodic image or another rank's particle): its
+                // state from the ghost layer
                 let gh = &nl.ghosts;
-                let (vj, wj) = (body(v, &gh.v, j), body(omega, &gh.omega, j));
-                let vc = contact_velocity(v[i], vj, omega[i], wj, &h.n, h.ci, h.cj);
+                let (a, c) = order.roles(k, i as usize, j as usize);
+                let (va, wa) = (body(v, &gh.v, a), body(omega, &gh.omega, a));
+                let (vc_, wc) = (body(v, &gh.v, c), body(omega, &gh.omega, c));
+                let vc = contact_velocity(va, vc_, wa, wc, &h.n, h.ci, h.cj);
                 let e = dissipated::<HEAT_N, HEAT_T>(h.f_nd, &h.f_td, h.e_slip, &vc, &h.n, dt);
-                let (si, sj) = split(&e, h.beta);
-                add_modes(&mut cols, &si);
-                // a remote ghost's share is tallied by its own rank
-                if j < n || !gh.remote {
-                    add_modes(&mut cols, &sj);
-                }
-                give(i - i0, &si);
-                let slot = nl.rev_pos[k];
-                if slot == NO_SLOT {
-                    give(j - i0, &sj);
-                } else {
-                    // SAFETY: see `SlotWriter`; slot < rev.len() = rev_heat.len().
-                    unsafe { w.put(slot as usize, sj) };
+                let (sa, sc) = split(&e, h.beta);
+                for ((&slot, s), q) in order.by_role(k).iter().zip([sa, sc]).zip([a, c]) {
+                    // a remote ghost's share is tallied by its own rank
+                    if slot == NO_SLOT {
+                        continue;
+                    }
+                    add_modes(&mut cols, &s);
+                    if slot == IN_PLACE {
+                        give(q - i0, &s);
+                    } else {
+                        // SAFETY: see `SlotWriter`; each slot belongs to one body of one
+                        // pair, and slot < rev.len() = rev_heat.len().
+                        unsafe { w.put(slot as usize, s) };
+                    }
                 }
             }
             cols
@@ -465,8 +493,8 @@ struct Block<'a, A, B, C> {
     heat: Option<&'a mut HeatRecords>,
 }
 
-/// The particles' sums the force pass adds to: force, torque, and with heat transfer the
-/// heat `dq` and conductance `g` (empty slices without).
+/// The particles' sums the force pass adds to in place (list order): force, torque, and
+/// with heat transfer the heat `dq` and conductance `g` (empty slices without).
 struct Sums<'a> {
     force: &'a mut [V3],
     torque: &'a mut [V3],
@@ -548,7 +576,7 @@ struct Bodies<'a> {
     compaction: Option<&'a [f64]>,
 }
 
-/// The reverse slots the force pass writes body j's shares to.
+/// The share slots the force pass writes the bodies' shares to.
 #[derive(Clone, Copy)]
 struct Slots {
     out: SlotWriter<RevOut>,
@@ -556,11 +584,12 @@ struct Slots {
     heat: SlotWriter<ModeEnergies>,
 }
 
-/// What the force pass reads, the same for every block: the step, the list, the bodies,
-/// the kernel's settings, the reverse slots.
+/// What the force pass reads, the same for every block: the step, the list and its share
+/// slots, the bodies, the kernel's settings, the share slots' writers.
 struct ForcePass<'a, N, T, H, R> {
     ctx: &'a StepCtx,
     nl: &'a NeighborList,
+    order: &'a PartnerOrder,
     bodies: Bodies<'a>,
     kc: KernelCtx<N>,
     powder: Option<&'a Powder>,
@@ -571,7 +600,8 @@ struct ForcePass<'a, N, T, H, R> {
 }
 
 /// A block's running sums in the force pass: stiffness work and rolling dissipation of its
-/// contacts, and its particles' own conduction sums (from zero, added at the end).
+/// contacts, and its particles' own conduction sums in list order (from zero, added at
+/// the end).
 struct BlockSums {
     work: f64,
     rolled: f64,
@@ -613,7 +643,6 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> ForcePass<'_, 
                         lanes.heat_records(hl);
                     }
                 }
-                lanes.add_stiffness_work(&self.kc, &mut sums.work);
                 if self.heat_rolling {
                     self.apply::<true>(&mut b, &lanes, &mut sums);
                 } else {
@@ -636,7 +665,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> ForcePass<'_, 
     /// the listed pairs touch, in an order no predictor learns: a mispredicted branch per
     /// pair cost more than the laws of the pairs that touch): the touching pairs written to
     /// `hits` in list order, their number returned. A contact that ended (rare: one
-    /// predictable test) resets its history and reverse share ([`ForcePass::end`]).
+    /// predictable test) resets its history and share slots ([`ForcePass::end`]).
     #[inline(always)]
     fn overlaps(
         &self,
@@ -667,15 +696,17 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> ForcePass<'_, 
         nh
     }
 
-    /// A contact that ended: its history reset and its reverse share zeroed (a
-    /// non-contact's reverse slot holds zeros).
+    /// A contact that ended: its history reset and both bodies' shares zeroed (a
+    /// non-contact's share slots hold zeros).
     fn end(&self, b: &mut BlockOf<'_, N, T, R>, kk: usize) {
         let lk = kk - b.k0;
         b.spring[lk] = Default::default();
         b.roll[lk] = Default::default();
         b.nstate[lk] = Default::default();
-        let slot = self.nl.rev_pos[kk];
-        if slot != NO_SLOT {
+        for slot in self.order.slot[kk] {
+            if slot == NO_SLOT || slot == IN_PLACE {
+                continue;
+            }
             let slot = slot as usize;
             // SAFETY: see `SlotWriter`; slot < rev.len().
             if H::CONDUCTION {
@@ -701,22 +732,27 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> ForcePass<'_, 
         for &kk in batch {
             let kk = kk as usize;
             let [i, j] = nl.pairs[kk];
-            let (i, j) = (i as usize, j as usize);
-            let d = bd.x[i] - body(bd.x, &gh.x, j);
+            // the kernel's first body a is the one of the smaller id
+            let (a, c) = self.order.roles(kk, i as usize, j as usize);
+            let d = body(bd.x, &gh.x, a) - body(bd.x, &gh.x, c);
             let input = PairIn {
                 d,
                 r2: d.norm_squared(),
-                ri: bd.radius[i],
-                rj: body(bd.radius, &gh.radius, j),
-                mi: bd.mass[i],
-                mj: body(bd.mass, &gh.mass, j),
-                vr: bd.v[i] - body(bd.v, &gh.v, j),
-                wi: bd.omega[i],
-                wj: body(bd.omega, &gh.omega, j),
+                ri: body(bd.radius, &gh.radius, a),
+                rj: body(bd.radius, &gh.radius, c),
+                mi: body(bd.mass, &gh.mass, a),
+                mj: body(bd.mass, &gh.mass, c),
+                vr: body(bd.v, &gh.v, a) - body(bd.v, &gh.v, c),
+                wi: body(bd.omega, &gh.omega, a),
+                wj: body(bd.omega, &gh.omega, c),
                 s: b.spring[kk - b.k0].spring(),
-                ti: if H::CONDUCTION { bd.temps[i] } else { 0.0 },
+                ti: if H::CONDUCTION {
+                    body(bd.temps, &gh.temperature, a)
+                } else {
+                    0.0
+                },
                 tj: if H::CONDUCTION {
-                    body(bd.temps, &gh.temperature, j)
+                    body(bd.temps, &gh.temperature, c)
                 } else {
                     0.0
                 },
@@ -727,8 +763,11 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> ForcePass<'_, 
                     f[0]
                 },
             };
-            let pc = ctx.pair(bd.material[i], body(bd.material, &gh.material, j));
-            lanes.push(kk, i - b.i0, &input, pc);
+            let pc = ctx.pair(
+                body(bd.material, &gh.material, a),
+                body(bd.material, &gh.material, c),
+            );
+            lanes.push(kk, i as usize - b.i0, &input, pc);
         }
         if let Some(tf) = &ctx.pair_friction {
             lanes.temperature_friction(tf);
@@ -743,11 +782,12 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> ForcePass<'_, 
         }
     }
 
-    /// The lanes' results added in list order: the states kept; i's force, torque (and
-    /// conduction) summed in place; j's share in place too when j is in the block, else
-    /// written to the pair's reverse slot ([`ForcePass::give_reverse`]). With `HEAT_ROLL`
-    /// (`heating_rolling`) the rolling dissipation is split by the partition into the two
-    /// bodies' heat.
+    /// The lanes' results: the states kept (oriented for the kernel's first body), and
+    /// both bodies' shares, the first body's `F`, `c_i (−n × F_t) + M_r` (and `dQ`), the
+    /// second's `−F`, `c_j (−n × F_t) − M_r` (and `−dQ`), both the conductance: added in
+    /// place for a body [`IN_PLACE`] (list order), else written to its share slot
+    /// ([`ForcePass::give`]). With `HEAT_ROLL` (`heating_rolling`) the rolling dissipation
+    /// is split by the partition into the two bodies' heat.
     #[inline(always)]
     fn apply<const HEAT_ROLL: bool>(
         &self,
@@ -756,36 +796,54 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> ForcePass<'_, 
         sums: &mut BlockSums,
     ) {
         for l in 0..lanes.len() {
-            let (kk, li) = (lanes.k[l] as usize, lanes.li[l] as usize);
+            let kk = lanes.k[l] as usize;
             let o = lanes.result(l);
             b.spring[kk - b.k0] = T::State::keep(o.s);
             b.roll[kk - b.k0] = R::State::keep(o.roll);
             b.nstate[kk - b.k0] = N::State::get(&[o.ns]);
-            if R::ON {
-                sums.rolled += o.e_roll;
+            let [si, sj] = self.order.by_role(kk);
+            // a pair across a cut is tallied by the rank of its first body
+            if si != NO_SLOT {
+                if self.kc.stiffness_work {
+                    sums.work += lanes.stiffness_work(l);
+                }
+                if R::ON {
+                    sums.rolled += o.e_roll;
+                }
             }
-            // the rolling heat's shares, i's and j's
+            // the rolling heat's shares, the first body's and the second's
             let (roll_i, roll_j) = if HEAT_ROLL {
                 let e_i = o.e_roll * lanes.beta(l);
                 (e_i, o.e_roll - e_i)
             } else {
                 (0.0, 0.0)
             };
-            b.force[li] += o.f;
-            b.torque[li] += o.t * o.ci;
-            if R::ON {
-                b.torque[li] += o.m_r;
+            if si == IN_PLACE {
+                // in list order: the kernel's first body is the list's, in this block
+                let li = self.nl.pairs[kk][0] as usize - b.i0;
+                b.force[li] += o.f;
+                b.torque[li] += o.t * o.ci;
+                if R::ON {
+                    b.torque[li] += o.m_r;
+                }
+                if H::CONDUCTION {
+                    sums.q[li] += o.dq;
+                    sums.g[li] += o.hc;
+                }
+                if HEAT_ROLL {
+                    sums.q[li] += roll_i;
+                }
+            } else {
+                let t = if R::ON {
+                    o.t * o.ci + o.m_r
+                } else {
+                    o.t * o.ci
+                };
+                let dq = if HEAT_ROLL { o.dq + roll_i } else { o.dq };
+                self.give(si, o.f, t, dq, o.hc);
             }
-            if H::CONDUCTION {
-                sums.q[li] += o.dq;
-                sums.g[li] += o.hc;
-            }
-            if HEAT_ROLL {
-                sums.q[li] += roll_i;
-            }
-            let slot = self.nl.rev_pos[kk];
-            if slot == NO_SLOT {
-                // j later in this block: its share added in place
+            if sj == IN_PLACE {
+                // in list order: the second body later in this block
                 let lj = self.nl.pairs[kk][1] as usize - b.i0;
                 b.force[lj] += -o.f;
                 b.torque[lj] += o.t * o.cj;
@@ -800,29 +858,30 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> ForcePass<'_, 
                     b.dq[lj] += roll_j;
                 }
             } else {
-                self.give_reverse::<HEAT_ROLL>(slot as usize, &o, roll_j);
+                let t = if R::ON {
+                    o.t * o.cj - o.m_r
+                } else {
+                    o.t * o.cj
+                };
+                let dq = if HEAT_ROLL { -o.dq + roll_j } else { -o.dq };
+                self.give(sj, -o.f, t, dq, o.hc);
             }
         }
     }
 
-    /// Body j's share of a pair into its reverse slot: `−F`, `c_j (−n × F_t) − M_r`, and
-    /// with heat transfer `−dQ` (plus j's rolling heat `roll_j` with `HEAT_ROLL`) and the
-    /// conductance.
+    /// A body's share of a pair into its share slot (none for a remote ghost,
+    /// [`NO_SLOT`]): force `f`, torque `t`, and with heat transfer the heat `dq` and the
+    /// conductance `h`.
     #[inline(always)]
-    fn give_reverse<const HEAT_ROLL: bool>(&self, slot: usize, o: &PairOut, roll_j: f64) {
-        let (f, t) = (
-            -o.f,
-            if R::ON {
-                o.t * o.cj - o.m_r
-            } else {
-                o.t * o.cj
-            },
-        );
-        // SAFETY: see `SlotWriter`; slot < rev.len() = rev_out.len() (without heat
-        // transfer) = rev_cond.len() (with it).
+    fn give(&self, slot: u32, f: V3, t: V3, dq: f64, h: f64) {
+        if slot == NO_SLOT {
+            return;
+        }
+        let slot = slot as usize;
+        // SAFETY: see `SlotWriter`; each slot belongs to one body of one pair, and
+        // slot < order.len() = rev_out.len() (without heat transfer) = rev_cond.len()
+        // (with it).
         if H::CONDUCTION {
-            let dq = if HEAT_ROLL { -o.dq + roll_j } else { -o.dq };
-            let h = o.hc;
             unsafe { self.slots.cond.put(slot, RevConduction { f, t, dq, h }) };
         } else {
             unsafe { self.slots.out.put(slot, RevOut { f, t }) };
@@ -834,7 +893,9 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> PairStage<N, T
     /// The stage's arrays sized for the list `nl` and `n` particles (the states
     /// zero-sized for a law without state: no memory).
     fn size_for(&mut self, nl: &NeighborList, n: usize) {
-        let (np, nr) = (nl.pairs.len(), nl.rev.len());
+        // the share slots of the list (made by `restore`, at each new list)
+        debug_assert_eq!(self.order.slot.len(), nl.pairs.len());
+        let (np, nr) = (nl.pairs.len(), self.order.len());
         self.touch.resize(np, 0);
         if !H::CONDUCTION {
             self.rev_out.resize(nr, RevOut::default());
@@ -850,7 +911,6 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> PairStage<N, T
                 .resize_with(n.div_ceil(BLOCK), HeatRecords::default);
             self.rev_heat.resize(nr, [0.0; 3]);
         }
-        debug_assert_eq!(nl.rev_pos.len(), np);
     }
 }
 
@@ -880,6 +940,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> PairStageDyn
         let pass = ForcePass::<N, T, H, R> {
             ctx,
             nl,
+            order: &self.order,
             bodies: Bodies {
                 x,
                 v,
@@ -931,10 +992,10 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> PairStageDyn
         )
     }
 
-    fn reverse<'a>(&'a self, nl: &'a NeighborList) -> Reverse<'a> {
+    fn reverse(&self) -> Reverse<'_> {
         Reverse {
             owner: &self.owner,
-            start: &nl.rev_start,
+            start: &self.order.start,
             out: &self.rev_out,
             cond: &self.rev_cond,
             heat: &self.rev_heat,
@@ -952,11 +1013,15 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> PairStageDyn
         if !H::HEATING {
             return [0.0; 3];
         }
-        // the force pass keeps rev_heat at one entry per reverse slot, zero for pairs out of
+        // the force pass keeps rev_heat at one entry per share slot, zero for pairs out of
         // contact
-        debug_assert_eq!(self.rev_heat.len(), nl.rev.len());
-        let (lists, rev) = (&self.heat[..], &mut self.rev_heat[..]);
-        with_heating_modes!(heat_n, heat_t, heat_pass::<H>(ctx, p, nl, lists, rev))
+        debug_assert_eq!(self.rev_heat.len(), self.order.len());
+        let (lists, rev, order) = (&self.heat[..], &mut self.rev_heat[..], &self.order);
+        with_heating_modes!(
+            heat_n,
+            heat_t,
+            heat_pass::<H>(ctx, p, nl, order, lists, rev)
+        )
     }
 
     fn wear_energies(&self, ctx: &StepCtx, p: &Particles, nl: &NeighborList, w: &mut [[f64; 2]]) {
@@ -967,8 +1032,11 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> PairStageDyn
             let [i, j] = nl.pairs[k as usize];
             let (i, j) = (i as usize, j as usize);
             let gh = &nl.ghosts;
-            let (vj, wj) = (body(&p.v, &gh.v, j), body(&p.omega, &gh.omega, j));
-            let vc = contact_velocity(p.v[i], vj, p.omega[i], wj, &h.n, h.ci, h.cj);
+            // the record's roles (the smaller id first)
+            let (a, b) = self.order.roles(k as usize, i, j);
+            let (va, wa) = (body(&p.v, &gh.v, a), body(&p.omega, &gh.omega, a));
+            let (vb, wb) = (body(&p.v, &gh.v, b), body(&p.omega, &gh.omega, b));
+            let vc = contact_velocity(va, vb, wa, wb, &h.n, h.ci, h.cj);
             let e = dissipated::<true, true>(h.f_nd, &h.f_td, h.e_slip, &vc, &h.n, ctx.dt);
             let e = wear_energies(&e);
             // a ghost's wear is its owner's
@@ -1017,15 +1085,21 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> PairStageDyn
     }
 
     fn restore(&mut self, nl: &NeighborList, ids: &[u64]) {
-        // a new list: every reverse slot starts at zero (no contact evaluated yet). These
-        // are megabytes for 10,000 particles: filled in parallel
-        if H::CONDUCTION {
-            fill(&mut self.rev_cond, nl.rev.len(), RevConduction::default());
+        // a new list: its share slots and roles, every slot at zero (no contact evaluated
+        // yet). These are megabytes for 10,000 particles: filled in parallel
+        self.order = if self.by_partner {
+            nl.partner_order(ids)
         } else {
-            fill(&mut self.rev_out, nl.rev.len(), RevOut::default());
+            nl.list_order()
+        };
+        let nr = self.order.len();
+        if H::CONDUCTION {
+            fill(&mut self.rev_cond, nr, RevConduction::default());
+        } else {
+            fill(&mut self.rev_out, nr, RevOut::default());
         }
         if H::HEATING {
-            fill(&mut self.rev_heat, nl.rev.len(), [0.0; 3]);
+            fill(&mut self.rev_heat, nr, [0.0; 3]);
         }
         // the contact flags and states by ids (a build after the step's forces, before an
         // output, must leave the step's contact count as it was)
@@ -1035,6 +1109,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> PairStageDyn
         fill(&mut self.roll, np, Default::default());
         fill(&mut self.nstate, np, Default::default());
         let index = IdIndex::new(ids);
+        let order = &self.order;
         // in parallel over the stored contacts: their id pairs are distinct, so each pair
         // of the list is written by one task at most (no sums: the same for any thread
         // count)
@@ -1049,11 +1124,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> PairStageDyn
                 return;
             };
             // the list's first body is the one with the smaller index
-            let (first, second, st) = if a < b {
-                (a, b, e.state)
-            } else {
-                (b, a, e.state.swapped())
-            };
+            let (first, second) = (a.min(b), a.max(b));
             let own = nl.own(first);
             let list = &nl.pairs[own.clone()];
             // the pair with the owner itself (bodies below n, sorted), else with one of
@@ -1071,6 +1142,13 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> PairStageDyn
                 });
             if let Some(pos) = found {
                 let k = own.start + pos;
+                // the state oriented for the kernel's first body: the list's first unless
+                // flipped; the entry's is for its smaller id, the body `a`
+                let st = if (first == a) != order.flip[k] {
+                    e.state
+                } else {
+                    e.state.swapped()
+                };
                 // SAFETY: see above and `SlotWriter`; k < nl.pairs.len(), the length
                 // of the four arrays
                 unsafe {
@@ -1099,6 +1177,10 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> PairStageDyn
         let gh = &nl.ghosts;
         for (k, pr) in nl.pairs.iter().enumerate() {
             let (i, j) = (pr[0] as usize, pr[1] as usize);
+            // a pair across a cut counts on the rank of its first body
+            if !self.order.first_here(k) {
+                continue;
+            }
             let (rj, mj) = (body(&p.radius, &gh.radius, j), body(&p.mass, &gh.mass, j));
             let r = (p.x[i] - body(&p.x, &gh.x, j)).norm();
             let delta = p.radius[i] + rj - r;
@@ -1125,8 +1207,16 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> PairStageDyn
         e
     }
 
+    fn set_sum_by_partner(&mut self, on: bool) {
+        self.by_partner = on;
+    }
+
     fn contacts(&self) -> usize {
-        self.touch.iter().filter(|&&c| c != 0).count()
+        // a pair across a cut counts on the rank of its first body
+        let n = self.touch.len().min(self.order.slot.len());
+        (0..n)
+            .filter(|&k| self.touch[k] != 0 && self.order.first_here(k))
+            .count()
     }
 }
 
@@ -1145,7 +1235,8 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> PairStage<N, T
             .map(|k| {
                 let [i, j] = nl.pairs[k];
                 let st = (self.nstate[k], self.spring[k], self.roll[k]);
-                PairEntry::new(ids[i as usize], nl.id_of(ids, j as usize), st)
+                let (a, b) = self.order.roles(k, i as usize, j as usize);
+                PairEntry::new(nl.id_of(ids, a), nl.id_of(ids, b), st)
             })
             .collect()
     }
