@@ -520,8 +520,13 @@ impl Batch {
         sides.before::<H, R>(self);
         self.normal(k);
         self.tangential::<T, N>(k);
-        if T::HISTORY && k.stiffness_work {
-            self.stiffness_work(k);
+        if k.stiffness_work {
+            if T::HISTORY {
+                self.stiffness_work(k);
+            } else {
+                // no spring, no stiffness work
+                self.r[row::STIFF][..self.len.min(LANES)].fill(0.0);
+            }
         }
         if R::ON {
             self.rolling(k);

@@ -316,10 +316,51 @@ impl Default for Lanes {
     }
 }
 
+thread_local! {
+    /// The thread's batch between two uses ([`PooledLanes`]).
+    static SPARE: std::cell::Cell<Option<Box<Lanes>>> = const { std::cell::Cell::new(None) };
+}
+
+/// The calling thread's [`Lanes`], taken for a block of the force pass and given back when
+/// dropped: the 22 KB of rows are zeroed once per thread, not once per block. A batch
+/// starts empty and its rows hold values of earlier batches; every row a phase of
+/// [`super::kernel::eval`] reads is written for each lane first, by the fill or by an
+/// earlier phase of the same composition (the rows of an effect that is off are never
+/// read), so no result depends on what the rows held.
+pub struct PooledLanes(Option<Box<Lanes>>);
+
+impl PooledLanes {
+    /// The thread's batch, emptied (a new one on the thread's first call).
+    pub fn take() -> Self {
+        let mut lanes = SPARE.take().unwrap_or_default();
+        lanes.clear();
+        PooledLanes(Some(lanes))
+    }
+}
+
+impl std::ops::Deref for PooledLanes {
+    type Target = Lanes;
+    fn deref(&self) -> &Lanes {
+        self.0.as_deref().expect("taken until dropped")
+    }
+}
+
+impl std::ops::DerefMut for PooledLanes {
+    fn deref_mut(&mut self) -> &mut Lanes {
+        self.0.as_deref_mut().expect("taken until dropped")
+    }
+}
+
+impl Drop for PooledLanes {
+    fn drop(&mut self) {
+        SPARE.set(self.0.take());
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::heat::Heated;
+    use crate::heat::{Cold, Conduct, Heated};
     use crate::laws::conduction::conductance;
     use crate::laws::normal::{normal_force, AnyNormal, Hertz, Hooke};
     use crate::laws::registry::RollingModel;
@@ -456,7 +497,8 @@ mod tests {
 
     /// The batch gives bit for bit what one contact at a time gives, on the dispatched
     /// path (AVX2 where the processor has it) and on the baseline one, for a batch that is
-    /// full and one that is not, with the settings given.
+    /// full and one that is not, new or reused (as [`PooledLanes`] reuses it), with the
+    /// settings given.
     fn lanes_equal_scalar<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode>(
         law: N,
         rolling: RollingModel,
@@ -476,8 +518,15 @@ mod tests {
         let all = contacts(LANES + 7);
         let (mut slip, mut stick) = (0, 0);
         for chunk in all.chunks(LANES) {
-            for dispatched in [true, false] {
+            for (dispatched, reused) in [(true, false), (false, false), (true, true)] {
+                // a reused batch holds what earlier batches left in its rows: NaN here, so
+                // that a row read before it is written shows in the results
                 let mut lanes = Lanes::new();
+                if reused {
+                    lanes.batch.r = [[f64::NAN; LANES]; row::ROWS];
+                    lanes.pair.inp = [[f64::NAN; LANES]; N_IN];
+                    lanes.pair.out = [[f64::NAN; LANES]; N_OUT];
+                }
                 for (l, (p, pc)) in chunk.iter().enumerate() {
                     lanes.push(l, l, p, pc);
                 }
@@ -494,14 +543,30 @@ mod tests {
                     let (want, rec, stiff) = one_contact::<N, T, H, R>(&k, pc, p);
                     w_want += stiff;
                     let got = lanes.result(l);
+                    // what the stage reads of a lane in this composition
                     let bits = |o: &PairOut| {
-                        let mut v = vec![o.ci, o.cj, o.dq, o.hc, o.e_roll, o.ns];
-                        for w in [o.f, o.t, o.s, o.m_r, o.roll] {
-                            v.extend(w.iter());
+                        let mut v = vec![o.ci, o.cj];
+                        v.extend(o.f.iter().chain(o.t.iter()));
+                        if H::CONDUCTION {
+                            v.extend([o.dq, o.hc]);
+                        }
+                        if R::ON {
+                            v.push(o.e_roll);
+                            v.extend(o.m_r.iter().chain(o.roll.iter()));
+                        }
+                        if T::HISTORY {
+                            v.extend(o.s.iter());
+                        }
+                        if N::State::LEN > 0 {
+                            v.push(o.ns);
                         }
                         v.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
                     };
-                    assert_eq!(bits(&got), bits(&want), "lane {l}, dispatched {dispatched}");
+                    assert_eq!(
+                        bits(&got),
+                        bits(&want),
+                        "lane {l}, dispatched {dispatched}, reused {reused}"
+                    );
                     if H::HEATING {
                         let (pair, h) = recs.record(l);
                         assert_eq!(pair, l as u32);
@@ -518,7 +583,11 @@ mod tests {
                         stick += 1;
                     }
                 }
-                assert_eq!(w_got.to_bits(), w_want.to_bits(), "stiffness work");
+                assert_eq!(
+                    w_got.to_bits(),
+                    w_want.to_bits(),
+                    "stiffness work, reused {reused}"
+                );
             }
         }
         if T::HISTORY {
@@ -562,6 +631,20 @@ mod tests {
             Coulomb,
             MindlinRescale,
             true,
+        );
+        lanes_equal_scalar::<Hertz, NoHistory, Cold, NoRolling>(
+            Hertz,
+            RollingModel::Off,
+            Coulomb,
+            Mindlin,
+            true,
+        );
+        lanes_equal_scalar::<Hertz, History, Conduct, NoRolling>(
+            Hertz,
+            RollingModel::Off,
+            Liggghts,
+            Mindlin,
+            false,
         );
         lanes_equal_scalar::<AnyNormal, History, Heated<true>, NoRolling>(
             AnyNormal::Hertz(Hertz),

@@ -29,7 +29,7 @@
 //! which the next sweep adds with the temperature update.
 
 use super::history::{IdIndex, Layout, PairEntry, PairTable};
-use super::pair_lanes::{KernelCtx, Lanes, PairIn, PairOut, LANES};
+use super::pair_lanes::{KernelCtx, Lanes, PairIn, PairOut, PooledLanes, LANES};
 use crate::heat::{
     add_modes, dissipated, heat_view, split, with_heating_modes, HeatMode, ModeEnergies, MODES,
 };
@@ -598,7 +598,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> ForcePass<'_, 
             g: [0.0; BLOCK],
         };
         let mut hits = [0u32; HITS];
-        let mut lanes = Lanes::new();
+        let mut lanes = PooledLanes::take();
         let (mut k, k1) = (b.k0, b.k0 + b.touch.len());
         while k < k1 {
             let kend = (k + HITS).min(k1);
