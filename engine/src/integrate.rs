@@ -300,8 +300,9 @@ fn gather_heat_into<const TRACK: bool>(
     }
 }
 
-/// Cost of one particle of a sweep in reverse slots gathered (measured: ≈ 13 ns per
-/// particle, ≈ 4 ns per slot).
+/// The cost of a particle's own work in a sweep (kicks, drift, temperature update), in
+/// units of the cost of gathering one of its reverse slots: a particle weighs as much as
+/// three slots when [`chunk_ends`] balances the chunks.
 const PARTICLE_SLOTS: usize = 3;
 
 /// The end indices of the chunks of a sweep over `n` particles: `n / chunk_len` chunks
