@@ -121,10 +121,7 @@ impl Sides for PairRows {
         for l in 0..b.len.min(LANES) {
             let (ri, rj) = (p[RI][l], p[RJ][l]);
             let rs = ri + rj;
-            let d = p[R2][l].sqrt();
-            let n = get3(p, DX, l) / d;
-            let delta = rs - d;
-            let (ci, cj) = (ri - 0.5 * delta, rj - 0.5 * delta);
+            let (n, d, delta, ci, cj) = pair_frame(get3(p, DX, l), p[R2][l], ri, rj);
             let vr = get3(p, VX, l);
             let vn = vr.dot(&n);
             let (wi, wj) = (get3(p, WIX, l), get3(p, WJX, l));
@@ -156,6 +153,19 @@ impl Sides for PairRows {
             }
         }
     }
+}
+
+/// The frame of a pair contact of two spheres of radii `ri`, `rj` whose centres are `d`
+/// apart (`d = x_i − x_j`): the distance `r = |d|`, the unit normal `n = d / r`, the
+/// overlap `δ = R_i + R_j − r` and the lever arms `c = R − δ/2`, as
+/// `(n, r, δ, c_i, c_j)`. The force pass and the heat pass both take them from here, so
+/// that the heat pass's numbers are the force pass's to the bit.
+#[inline(always)]
+pub fn pair_frame(d: V3, r2: f64, ri: f64, rj: f64) -> (V3, f64, f64, f64, f64) {
+    let r = r2.sqrt();
+    let n = d / r;
+    let delta = (ri + rj) - r;
+    (n, r, delta, ri - 0.5 * delta, rj - 0.5 * delta)
 }
 
 /// A batch of up to [`LANES`] pair contacts: what each needs, row by row (one row per
@@ -277,14 +287,11 @@ impl Lanes {
     pub fn heat_records(&self, out: &mut HeatRecords) {
         let len = self.batch.len.min(LANES);
         out.pair.extend_from_slice(&self.k[..len]);
-        let (b, o) = (&self.batch.r, &self.pair.out);
-        let mut src: [&[f64; LANES]; HEAT_ROWS] = [&o[CI]; HEAT_ROWS];
+        let b = &self.batch.r;
+        let mut src: [&[f64; LANES]; HEAT_ROWS] = [&b[row::F_ND]; HEAT_ROWS];
         for c in 0..3 {
-            src[rec::N + c] = &b[row::N + c];
             src[rec::F_TD + c] = &b[row::F_TD + c];
         }
-        src[rec::CI] = &o[CI];
-        src[rec::CJ] = &o[CJ];
         src[rec::F_ND] = &b[row::F_ND];
         src[rec::E_SLIP] = &b[row::E_SLIP];
         src[rec::BETA] = &b[row::BETA];
@@ -570,9 +577,11 @@ mod tests {
                     if H::HEATING {
                         let (pair, h) = recs.record(l);
                         assert_eq!(pair, l as u32);
+                        // the frame as the heat pass computes it again
+                        let (n, _, _, ci, cj) = pair_frame(p.d, p.r2, p.ri, p.rj);
                         let flat = [
-                            h.n.x, h.n.y, h.n.z, h.ci, h.cj, h.f_nd, h.f_td.x, h.f_td.y, h.f_td.z,
-                            h.e_slip, h.beta,
+                            n.x, n.y, n.z, ci, cj, h.f_nd, h.f_td.x, h.f_td.y, h.f_td.z, h.e_slip,
+                            h.beta,
                         ];
                         let b = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
                         assert_eq!(b(&flat), b(&rec), "record of lane {l}");

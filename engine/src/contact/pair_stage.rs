@@ -29,9 +29,10 @@
 //! which the next sweep adds with the temperature update.
 
 use super::history::{IdIndex, Layout, PairEntry, PairTable};
-use super::pair_lanes::{KernelCtx, Lanes, PairIn, PairOut, PooledLanes, LANES};
+use super::pair_lanes::{pair_frame, KernelCtx, Lanes, PairIn, PairOut, PooledLanes, LANES};
 use crate::heat::{
-    add_modes, dissipated, heat_view, split, with_heating_modes, HeatMode, ModeEnergies, MODES,
+    add_modes, dissipated, heat_view_placed, split, with_heating_modes, HeatMode, ModeEnergies,
+    MODES,
 };
 use crate::laws::attrition::wear_energies;
 use crate::laws::normal::NormalLaw;
@@ -43,7 +44,7 @@ use crate::laws::state::{ContactState, SpringState};
 use crate::laws::tangential::{TangentialCap, TangentialLaw, TangentialSpring};
 use crate::laws::tempdep::TempFriction;
 use crate::laws::V3;
-use crate::neighbor::ghost::body;
+use crate::neighbor::ghost::{body, Ghosts};
 use crate::neighbor::{NeighborList, NEWTON_BLOCK as BLOCK, NO_SLOT};
 use crate::particles::{take_front, Particles};
 use crate::pool::SlotWriter;
@@ -132,15 +133,12 @@ pub struct Reverse<'a> {
     pub owner: &'a [u8],
 }
 
-/// What the heat pass needs of one pair in contact (allocated only with surface heating).
+/// What the heat pass needs of one pair in contact besides its frame (allocated only with
+/// surface heating). The frame (normal, lever arms) is computed again from the positions,
+/// which do not change between the force pass and the heat pass
+/// ([`super::pair_lanes::pair_frame`], the same operations: the same numbers).
 #[derive(Debug, Clone, Copy, Default)]
 pub struct PairHeat {
-    /// Unit normal from j to i.
-    pub n: V3,
-    /// Lever arms `c = R − δ/2` of i and j (m).
-    pub ci: f64,
-    /// Lever arm of j (m).
-    pub cj: f64,
     /// Normal damping force along n (N).
     pub f_nd: f64,
     /// Tangential damping force (N).
@@ -164,25 +162,19 @@ pub struct HeatRecords {
 }
 
 /// Scalars of a [`PairHeat`] record.
-pub const HEAT_ROWS: usize = 11;
+pub const HEAT_ROWS: usize = 6;
 
 /// The rows of [`HeatRecords`], by the scalar of [`PairHeat`] each holds (a vector takes
 /// three rows from its first).
 pub mod rec {
-    /// The unit normal n (3 rows).
-    pub const N: usize = 0;
-    /// Lever arm c_i.
-    pub const CI: usize = 3;
-    /// Lever arm c_j.
-    pub const CJ: usize = 4;
     /// Normal damping force F_nd.
-    pub const F_ND: usize = 5;
+    pub const F_ND: usize = 0;
     /// Tangential damping force F_td (3 rows).
-    pub const F_TD: usize = 6;
+    pub const F_TD: usize = 1;
     /// Slip energy e_slip.
-    pub const E_SLIP: usize = 9;
+    pub const E_SLIP: usize = 4;
     /// Body i's share β_ij.
-    pub const BETA: usize = 10;
+    pub const BETA: usize = 5;
 }
 
 impl HeatRecords {
@@ -210,9 +202,6 @@ impl HeatRecords {
         let r = &self.rows;
         let v3 = |q: usize| V3::new(r[q][m], r[q + 1][m], r[q + 2][m]);
         let h = PairHeat {
-            n: v3(rec::N),
-            ci: r[rec::CI][m],
-            cj: r[rec::CJ][m],
             f_nd: r[rec::F_ND][m],
             f_td: v3(rec::F_TD),
             e_slip: r[rec::E_SLIP][m],
@@ -351,6 +340,16 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> PairStage<N, T
     }
 }
 
+/// The frame of pair contact (i, j) from the positions and radii (a ghost's from the ghost
+/// layer `gh`), as the force pass computed it: the unit normal and the lever arms
+/// `(n, c_i, c_j)` ([`pair_frame`]).
+#[inline(always)]
+fn frame_of(x: &[V3], radius: &[f64], gh: &Ghosts, i: usize, j: usize) -> (V3, f64, f64) {
+    let d = x[i] - body(x, &gh.x, j);
+    let (n, _, _, ci, cj) = pair_frame(d, d.norm_squared(), radius[i], body(radius, &gh.radius, j));
+    (n, ci, cj)
+}
+
 /// Contact velocity of i relative to j at the contact point:
 /// `v_c = v_i − v_j − (c_i ω_i + c_j ω_j) × n`.
 #[inline(always)]
@@ -376,7 +375,7 @@ fn heat_pass<H: HeatMode, const HEAT_N: bool, const HEAT_T: bool>(
 ) -> [f64; 3] {
     let dt = ctx.dt;
     let n = p.len();
-    let (v, omega, th, heating) = heat_view(p, H::TRACK);
+    let (x, radius, (v, omega, th, heating)) = heat_view_placed(p, H::TRACK);
     let w = SlotWriter::new(rev);
     // the tracked columns by block (empty slices when not tracked)
     let tracks: Vec<&mut [[f64; 6]]> = match heating {
@@ -406,8 +405,9 @@ fn heat_pass<H: HeatMode, const HEAT_N: bool, const HEAT_T: bool>(
                 // its share then always goes to a reverse slot of its owner
                 let gh = &nl.ghosts;
                 let (vj, wj) = (body(v, &gh.v, j), body(omega, &gh.omega, j));
-                let vc = contact_velocity(v[i], vj, omega[i], wj, &h.n, h.ci, h.cj);
-                let e = dissipated::<HEAT_N, HEAT_T>(h.f_nd, &h.f_td, h.e_slip, &vc, &h.n, dt);
+                let (nrm, ci, cj) = frame_of(x, radius, gh, i, j);
+                let vc = contact_velocity(v[i], vj, omega[i], wj, &nrm, ci, cj);
+                let e = dissipated::<HEAT_N, HEAT_T>(h.f_nd, &h.f_td, h.e_slip, &vc, &nrm, dt);
                 let (si, sj) = split(&e, h.beta);
                 add_modes(&mut cols, &si);
                 // a remote ghost's share is tallied by its own rank
@@ -968,8 +968,9 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> PairStageDyn
             let (i, j) = (i as usize, j as usize);
             let gh = &nl.ghosts;
             let (vj, wj) = (body(&p.v, &gh.v, j), body(&p.omega, &gh.omega, j));
-            let vc = contact_velocity(p.v[i], vj, p.omega[i], wj, &h.n, h.ci, h.cj);
-            let e = dissipated::<true, true>(h.f_nd, &h.f_td, h.e_slip, &vc, &h.n, ctx.dt);
+            let (n, ci, cj) = frame_of(&p.x, &p.radius, gh, i, j);
+            let vc = contact_velocity(p.v[i], vj, p.omega[i], wj, &n, ci, cj);
+            let e = dissipated::<true, true>(h.f_nd, &h.f_td, h.e_slip, &vc, &n, ctx.dt);
             let e = wear_energies(&e);
             // a ghost's wear is its owner's
             for b in [i, nl.owner_of(j)] {

@@ -120,7 +120,15 @@ pub type HeatView<'a> = (
 
 /// The [`HeatView`] of `p`, with the tracked energies if `track`.
 pub fn heat_view(p: &mut Particles, track: bool) -> HeatView<'_> {
+    heat_view_placed(p, track).2
+}
+
+/// The particles' positions and radii (read) with the [`HeatView`] of `p`: for a heat
+/// pass that computes its contacts' frames from the positions.
+pub fn heat_view_placed(p: &mut Particles, track: bool) -> (&[V3], &[f64], HeatView<'_>) {
     let Particles {
+        x,
+        radius,
         v,
         omega,
         thermal,
@@ -128,7 +136,11 @@ pub fn heat_view(p: &mut Particles, track: bool) -> HeatView<'_> {
         ..
     } = p;
     let th = thermal.as_mut().expect("thermal state with heat transfer");
-    (v, omega, th, heating.as_deref_mut().filter(|_| track))
+    (
+        x,
+        radius,
+        (v, omega, th, heating.as_deref_mut().filter(|_| track)),
+    )
 }
 
 /// Running totals of the heat of a run (J).
