@@ -121,10 +121,7 @@ impl Sides for PairRows {
         for l in 0..b.len.min(LANES) {
             let (ri, rj) = (p[RI][l], p[RJ][l]);
             let rs = ri + rj;
-            let d = p[R2][l].sqrt();
-            let n = get3(p, DX, l) / d;
-            let delta = rs - d;
-            let (ci, cj) = (ri - 0.5 * delta, rj - 0.5 * delta);
+            let (n, d, delta, ci, cj) = pair_frame(get3(p, DX, l), p[R2][l], ri, rj);
             let vr = get3(p, VX, l);
             let vn = vr.dot(&n);
             let (wi, wj) = (get3(p, WIX, l), get3(p, WJX, l));
@@ -156,6 +153,19 @@ impl Sides for PairRows {
             }
         }
     }
+}
+
+/// The frame of a pair contact of two spheres of radii `ri`, `rj` whose centres are `d`
+/// apart (`d = x_i − x_j`): the distance `r = |d|`, the unit normal `n = d / r`, the
+/// overlap `δ = R_i + R_j − r` and the lever arms `c = R − δ/2`, as
+/// `(n, r, δ, c_i, c_j)`. The force pass and the heat pass both take them from here, so
+/// that the heat pass's numbers are the force pass's to the bit.
+#[inline(always)]
+pub fn pair_frame(d: V3, r2: f64, ri: f64, rj: f64) -> (V3, f64, f64, f64, f64) {
+    let r = r2.sqrt();
+    let n = d / r;
+    let delta = (ri + rj) - r;
+    (n, r, delta, ri - 0.5 * delta, rj - 0.5 * delta)
 }
 
 /// A batch of up to [`LANES`] pair contacts: what each needs, row by row (one row per
@@ -276,14 +286,11 @@ impl Lanes {
     pub fn heat_records(&self, out: &mut HeatRecords) {
         let len = self.batch.len.min(LANES);
         out.pair.extend_from_slice(&self.k[..len]);
-        let (b, o) = (&self.batch.r, &self.pair.out);
-        let mut src: [&[f64; LANES]; HEAT_ROWS] = [&o[CI]; HEAT_ROWS];
+        let b = &self.batch.r;
+        let mut src: [&[f64; LANES]; HEAT_ROWS] = [&b[row::F_ND]; HEAT_ROWS];
         for c in 0..3 {
-            src[rec::N + c] = &b[row::N + c];
             src[rec::F_TD + c] = &b[row::F_TD + c];
         }
-        src[rec::CI] = &o[CI];
-        src[rec::CJ] = &o[CJ];
         src[rec::F_ND] = &b[row::F_ND];
         src[rec::E_SLIP] = &b[row::E_SLIP];
         src[rec::BETA] = &b[row::BETA];
@@ -315,10 +322,51 @@ impl Default for Lanes {
     }
 }
 
+thread_local! {
+    /// The thread's batch between two uses ([`PooledLanes`]).
+    static SPARE: std::cell::Cell<Option<Box<Lanes>>> = const { std::cell::Cell::new(None) };
+}
+
+/// The calling thread's [`Lanes`], taken for a block of the force pass and given back when
+/// dropped: the 22 KB of rows are zeroed once per thread, not once per block. A batch
+/// starts empty and its rows hold values of earlier batches; every row a phase of
+/// [`super::kernel::eval`] reads is written for each lane first, by the fill or by an
+/// earlier phase of the same composition (the rows of an effect that is off are never
+/// read), so no result depends on what the rows held.
+pub struct PooledLanes(Option<Box<Lanes>>);
+
+impl PooledLanes {
+    /// The thread's batch, emptied (a new one on the thread's first call).
+    pub fn take() -> Self {
+        let mut lanes = SPARE.take().unwrap_or_default();
+        lanes.clear();
+        PooledLanes(Some(lanes))
+    }
+}
+
+impl std::ops::Deref for PooledLanes {
+    type Target = Lanes;
+    fn deref(&self) -> &Lanes {
+        self.0.as_deref().expect("taken until dropped")
+    }
+}
+
+impl std::ops::DerefMut for PooledLanes {
+    fn deref_mut(&mut self) -> &mut Lanes {
+        self.0.as_deref_mut().expect("taken until dropped")
+    }
+}
+
+impl Drop for PooledLanes {
+    fn drop(&mut self) {
+        SPARE.set(self.0.take());
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::heat::Heated;
+    use crate::heat::{Cold, Conduct, Heated};
     use crate::laws::conduction::conductance;
     use crate::laws::normal::{normal_force, AnyNormal, Hertz, Hooke};
     use crate::laws::registry::RollingModel;
@@ -455,7 +503,8 @@ mod tests {
 
     /// The batch gives bit for bit what one contact at a time gives, on the dispatched
     /// path (AVX2 where the processor has it) and on the baseline one, for a batch that is
-    /// full and one that is not, with the settings given.
+    /// full and one that is not, new or reused (as [`PooledLanes`] reuses it), with the
+    /// settings given.
     fn lanes_equal_scalar<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode>(
         law: N,
         rolling: RollingModel,
@@ -475,8 +524,15 @@ mod tests {
         let all = contacts(LANES + 7);
         let (mut slip, mut stick) = (0, 0);
         for chunk in all.chunks(LANES) {
-            for dispatched in [true, false] {
+            for (dispatched, reused) in [(true, false), (false, false), (true, true)] {
+                // a reused batch holds what earlier batches left in its rows: NaN here, so
+                // that a row read before it is written shows in the results
                 let mut lanes = Lanes::new();
+                if reused {
+                    lanes.batch.r = [[f64::NAN; LANES]; row::ROWS];
+                    lanes.pair.inp = [[f64::NAN; LANES]; N_IN];
+                    lanes.pair.out = [[f64::NAN; LANES]; N_OUT];
+                }
                 for (l, (p, pc)) in chunk.iter().enumerate() {
                     lanes.push(l, l, p, pc);
                 }
@@ -497,20 +553,38 @@ mod tests {
                     let (want, rec, stiff) = one_contact::<N, T, H, R>(&k, pc, p);
                     w_want += stiff;
                     let got = lanes.result(l);
+                    // what the stage reads of a lane in this composition
                     let bits = |o: &PairOut| {
-                        let mut v = vec![o.ci, o.cj, o.dq, o.hc, o.e_roll, o.ns];
-                        for w in [o.f, o.t, o.s, o.m_r, o.roll] {
-                            v.extend(w.iter());
+                        let mut v = vec![o.ci, o.cj];
+                        v.extend(o.f.iter().chain(o.t.iter()));
+                        if H::CONDUCTION {
+                            v.extend([o.dq, o.hc]);
+                        }
+                        if R::ON {
+                            v.push(o.e_roll);
+                            v.extend(o.m_r.iter().chain(o.roll.iter()));
+                        }
+                        if T::HISTORY {
+                            v.extend(o.s.iter());
+                        }
+                        if N::State::LEN > 0 {
+                            v.push(o.ns);
                         }
                         v.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
                     };
-                    assert_eq!(bits(&got), bits(&want), "lane {l}, dispatched {dispatched}");
+                    assert_eq!(
+                        bits(&got),
+                        bits(&want),
+                        "lane {l}, dispatched {dispatched}, reused {reused}"
+                    );
                     if H::HEATING {
                         let (pair, h) = recs.record(l);
                         assert_eq!(pair, l as u32);
+                        // the frame as the heat pass computes it again
+                        let (n, _, _, ci, cj) = pair_frame(p.d, p.r2, p.ri, p.rj);
                         let flat = [
-                            h.n.x, h.n.y, h.n.z, h.ci, h.cj, h.f_nd, h.f_td.x, h.f_td.y, h.f_td.z,
-                            h.e_slip, h.beta,
+                            n.x, n.y, n.z, ci, cj, h.f_nd, h.f_td.x, h.f_td.y, h.f_td.z, h.e_slip,
+                            h.beta,
                         ];
                         let b = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
                         assert_eq!(b(&flat), b(&rec), "record of lane {l}");
@@ -521,7 +595,11 @@ mod tests {
                         stick += 1;
                     }
                 }
-                assert_eq!(w_got.to_bits(), w_want.to_bits(), "stiffness work");
+                assert_eq!(
+                    w_got.to_bits(),
+                    w_want.to_bits(),
+                    "stiffness work, reused {reused}"
+                );
             }
         }
         if T::HISTORY {
@@ -565,6 +643,20 @@ mod tests {
             Coulomb,
             MindlinRescale,
             true,
+        );
+        lanes_equal_scalar::<Hertz, NoHistory, Cold, NoRolling>(
+            Hertz,
+            RollingModel::Off,
+            Coulomb,
+            Mindlin,
+            true,
+        );
+        lanes_equal_scalar::<Hertz, History, Conduct, NoRolling>(
+            Hertz,
+            RollingModel::Off,
+            Liggghts,
+            Mindlin,
+            false,
         );
         lanes_equal_scalar::<AnyNormal, History, Heated<true>, NoRolling>(
             AnyNormal::Hertz(Hertz),
