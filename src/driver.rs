@@ -1,18 +1,27 @@
 //! Running a case end to end: the step loop, status lines (progress bar with ETA on a
 //! terminal, plain lines otherwise), `status.csv`, `probes.csv`, `removed.csv`, and a clean
 //! stop on Ctrl-C after the current step.
+//!
+//! On several ranks ([`run_on`] with the MPI world as the [`Comm`]) every rank runs the
+//! step; rank 0 alone writes the outputs and the checkpoint, from the state gathered from
+//! all ranks ([`Simulation::state_on`]) and the status quantities summed over them
+//! ([`Simulation::quantity_on`]), in the files and layout of one process. An error on any
+//! rank (a failed step, a file rank 0 cannot write) fails every rank at the same point.
 
 use crate::error::{Error, RestartError, Result};
 use crate::output::checkpoint::{self, Checkpoint};
-use crate::output::csv::{fmt_row, probe_rows, probes_header, status_row, CsvOut};
+use crate::output::csv::{fmt_row, probe_rows, probes_header, CsvOut};
+use crate::parallel::comm::{all_f64, any, Comm, Single};
+use crate::parallel::step::AcrossError;
+use crate::particles::Particles;
 use crate::setup::Scene;
-use crate::sim::Simulation;
+use crate::sim::{Removed, SimState, Simulation};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 /// Most steps between two looks at an interrupt (Ctrl-C) request.
 const POLL_STEPS: u64 = 100;
@@ -54,7 +63,6 @@ impl RunSummary {
 
 /// The CSV outputs of a run and the status series, written together at every status time.
 struct Rows {
-    names: Vec<String>,
     probe_ids: Vec<u64>,
     status: CsvOut,
     probes: Option<CsvOut>,
@@ -63,10 +71,6 @@ struct Rows {
     rows: Vec<Vec<f64>>,
     /// Removed particles already in `removed.csv`.
     written_removed: usize,
-    /// Step of the last row written.
-    last_step: Option<u64>,
-    /// Steps between status rows.
-    status_every: u64,
 }
 
 /// An output interval in steps (at least one).
@@ -74,12 +78,11 @@ fn steps_of(interval: f64, dt: f64) -> u64 {
     ((interval / dt).round() as u64).max(1)
 }
 
-/// The mass that left the domain since the previous status row over the time since it
-/// (kg/s; 0 at the first row). Status rows fall every `every` steps, and at the end or a
-/// stop between them (a row a restart drops): the previous row is the last step of the
-/// grid before this one.
-fn mass_flow_rate(sim: &Simulation, every: u64) -> f64 {
-    let s = sim.steps_done();
+/// The mass of the particles `removed` (in step order) that left the domain since the
+/// previous status row over the time since it (kg/s; 0 at the first row), at step `s` of
+/// `dt` (s). Status rows fall every `every` steps, and at the end or a stop between them
+/// (a row a restart drops): the previous row is the last step of the grid before this one.
+fn mass_flow_rate(removed: &[Removed], s: u64, dt: f64, every: u64) -> f64 {
     if s == 0 {
         return 0.0;
     }
@@ -88,23 +91,20 @@ fn mass_flow_rate(sim: &Simulation, every: u64) -> f64 {
     } else {
         s / every * every
     };
-    // removals are recorded in step order
-    let mass: f64 = sim
-        .removed()
+    let mass: f64 = removed
         .iter()
         .rev()
         .take_while(|r| r.step > prev)
         .filter(|r| !r.broken)
         .map(|r| r.mass)
         .sum();
-    mass / ((s - prev) as f64 * sim.dt())
+    mass / ((s - prev) as f64 * dt)
 }
 
 impl Rows {
     const REMOVED_HEADER: &'static str = "time,step,id,x,y,z,vx,vy,vz,mass,broken";
 
-    fn create(dir: &std::path::Path, scene: &Scene, sim: &Simulation) -> Result<Rows> {
-        let names = scene.output.status.clone();
+    fn create(dir: &Path, scene: &Scene, sim: &Simulation) -> Result<Rows> {
         let probes = if scene.output.probes.is_empty() {
             None
         } else {
@@ -117,23 +117,19 @@ impl Rows {
             )?)
         };
         Ok(Rows {
-            status: CsvOut::create(&dir.join("status.csv"), &names.join(","))?,
-            names,
+            status: CsvOut::create(&dir.join("status.csv"), &scene.output.status.join(","))?,
             probe_ids: scene.output.probes.clone(),
             probes,
             removed: CsvOut::create(&dir.join("removed.csv"), Self::REMOVED_HEADER)?,
             rows: Vec::new(),
             written_removed: 0,
-            last_step: None,
-            status_every: steps_of(scene.output.status_every, sim.dt()),
         })
     }
 
     /// Continue the files of a checkpointed run, cut back to their checkpoint lengths.
-    fn resume(dir: &std::path::Path, scene: &Scene, ck: &Checkpoint) -> Result<Rows> {
+    fn resume(dir: &Path, scene: &Scene, ck: &Checkpoint) -> Result<Rows> {
         let [ls, lp, lr] = ck.csv_len;
         Ok(Rows {
-            names: scene.output.status.clone(),
             probe_ids: scene.output.probes.clone(),
             status: CsvOut::append(&dir.join("status.csv"), ls)?,
             probes: if scene.output.probes.is_empty() {
@@ -144,30 +140,27 @@ impl Rows {
             removed: CsvOut::append(&dir.join("removed.csv"), lr)?,
             rows: ck.rows.clone(),
             written_removed: ck.written_removed,
-            last_step: Some(ck.sim.step),
-            status_every: steps_of(scene.output.status_every, scene.dt),
         })
     }
 
-    /// Write the status row, the probes and the newly removed particles of the current
-    /// step (once per step); returns the status row.
-    fn write(&mut self, sim: &Simulation) -> Result<Option<Vec<f64>>> {
-        if self.last_step == Some(sim.steps_done()) {
-            return Ok(None);
-        }
-        self.last_step = Some(sim.steps_done());
-        let mut row = status_row(sim, &self.names);
-        if let Some(i) = self.names.iter().position(|n| n == "mass_flow_rate") {
-            row[i] = mass_flow_rate(sim, self.status_every);
-        }
-        self.status.line(&fmt_row(&self.names, &row))?;
-        self.rows.push(row.clone());
+    /// Write the status row `row` of the quantities `names`, the probes among the
+    /// particles `p` at time `time` (s) and the particles `removed` since the last call.
+    fn write(
+        &mut self,
+        names: &[String],
+        row: Vec<f64>,
+        time: f64,
+        p: &Particles,
+        removed: &[Removed],
+    ) -> Result<()> {
+        self.status.line(&fmt_row(names, &row))?;
+        self.rows.push(row);
         if let Some(pr) = self.probes.as_mut() {
-            for r in probe_rows(sim, &self.probe_ids) {
+            for r in probe_rows(p, time, &self.probe_ids) {
                 pr.line(&r)?;
             }
         }
-        for r in &sim.removed()[self.written_removed..] {
+        for r in &removed[self.written_removed..] {
             let n = crate::output::csv::fmt_number;
             let (x, v) = (r.x, r.v);
             self.removed.line(&format!(
@@ -185,8 +178,8 @@ impl Rows {
                 u8::from(r.broken)
             ))?;
         }
-        self.written_removed = sim.removed().len();
-        Ok(Some(row))
+        self.written_removed = removed.len();
+        Ok(())
     }
 
     /// Sync the files to stable storage; their byte lengths (status, probes, removed).
@@ -204,28 +197,30 @@ impl Rows {
     }
 }
 
-/// Write a checkpoint of the current state; everything it points to (the HDF5 frames, the
-/// CSV rows) goes to stable storage first.
-fn save(
-    dir: &std::path::Path,
-    scene: &Scene,
-    sim: &Simulation,
-    frames: &mut Frames,
-    out: &mut Rows,
-) -> Result<()> {
-    frames.writer.sync()?;
-    let csv_len = out.sync()?;
-    let ck = Checkpoint {
-        version: env!("CARGO_PKG_VERSION").to_string(),
-        case_text: scene.case.text.clone(),
-        sim: sim.state(),
-        next_frame: frames.writer.next_frame(),
-        last_frame_time: frames.last_time,
-        rows: out.rows.clone(),
-        csv_len,
-        written_removed: out.written_removed,
-    };
-    Ok(checkpoint::write(dir, &ck)?)
+/// Rank 0's output files: the HDF5 frames and the CSV rows.
+struct Files {
+    frames: Frames,
+    rows: Rows,
+}
+
+impl Files {
+    /// Write a checkpoint of the state `st`; everything it points to (the HDF5 frames,
+    /// the CSV rows) goes to stable storage first.
+    fn save(&mut self, dir: &Path, scene: &Scene, st: SimState) -> Result<()> {
+        self.frames.writer.sync()?;
+        let csv_len = self.rows.sync()?;
+        let ck = Checkpoint {
+            version: env!("CARGO_PKG_VERSION").to_string(),
+            case_text: scene.case.text.clone(),
+            sim: st,
+            next_frame: self.frames.writer.next_frame(),
+            last_frame_time: self.frames.last_time,
+            rows: self.rows.rows.clone(),
+            csv_len,
+            written_removed: self.rows.written_removed,
+        };
+        Ok(checkpoint::write(dir, &ck)?)
+    }
 }
 
 /// The scene's warnings, each naming the case file; with `doctor`, also the mesh doctor's
@@ -261,45 +256,205 @@ fn eta_seconds(first: u64, pos: u64, len: u64, elapsed: f64) -> Option<f64> {
     Some(elapsed * len.saturating_sub(pos) as f64 / done as f64)
 }
 
+/// `r` on one rank; across ranks the same outcome on every rank (each calls it at the same
+/// point): an error of any rank fails all of them, the failing ranks with their own error,
+/// the others with the first failing rank's message ([`AcrossError::OnRank`]).
+fn agree<T>(c: &dyn Comm, r: Result<T>) -> Result<T> {
+    if c.ranks().size == 1 {
+        return r;
+    }
+    let mine = match &r {
+        Ok(_) => Vec::new(),
+        Err(e) => [b"!".as_slice(), e.to_string().as_bytes()].concat(),
+    };
+    let all = c.all_gather(mine);
+    let v = r?;
+    match all.iter().position(|m| !m.is_empty()) {
+        None => Ok(v),
+        Some(rank) => Err(AcrossError::OnRank {
+            rank,
+            message: String::from_utf8_lossy(&all[rank][1..]).into_owned(),
+        }
+        .into()),
+    }
+}
+
+/// `f` on rank 0 (`None` on the others), its outcome agreed by all ranks ([`agree`]).
+fn on_rank_zero<T>(c: &dyn Comm, f: impl FnOnce() -> Result<T>) -> Result<Option<T>> {
+    let r = if c.ranks().rank == 0 {
+        f().map(Some)
+    } else {
+        Ok(None)
+    };
+    agree(c, r)
+}
+
+/// The sum of `mine` over the ranks (`mine` on one rank), on every rank.
+fn sum_on(c: &dyn Comm, mine: f64) -> f64 {
+    if c.ranks().size == 1 {
+        return mine;
+    }
+    all_f64(c, &[mine]).iter().map(|v| v[0]).sum()
+}
+
+/// The whole state of the run gathered on rank 0 when it runs on several ranks (`None`
+/// on the other ranks, and on one rank, where the simulation itself holds it).
+fn gathered(c: &dyn Comm, sim: &Simulation) -> Result<Option<SimState>> {
+    if c.ranks().size == 1 {
+        return Ok(None);
+    }
+    Ok(sim.state_on(c)?)
+}
+
+/// The particles in the domain and the particles removed so far of the whole run: the
+/// gathered state's if there is one, else the simulation's own.
+fn whole<'a>(sim: &'a Simulation, g: &'a Option<SimState>) -> (&'a Particles, &'a [Removed]) {
+    match g {
+        Some(st) => (&st.particles, &st.removed),
+        None => (sim.particles(), sim.removed()),
+    }
+}
+
+/// The output intervals of a run, in steps, and its last step.
+struct Plan {
+    frame_every: u64,
+    status_every: u64,
+    checkpoint_every: u64,
+    total_steps: u64,
+}
+
+impl Plan {
+    fn of(scene: &Scene, dt: f64) -> Plan {
+        let frame_every = steps_of(scene.output.every, dt);
+        Plan {
+            frame_every,
+            status_every: steps_of(scene.output.status_every, dt),
+            checkpoint_every: scene
+                .output
+                .checkpoint_every
+                .map(|c| steps_of(c, dt))
+                .unwrap_or(frame_every),
+            total_steps: (scene.end_time / dt).round() as u64,
+        }
+    }
+
+    /// The step to advance to from step `s`: the next output or the end, at most
+    /// [`POLL_STEPS`] on (one step when a stop is asked), to see an interrupt soon.
+    fn next_stop(&self, s: u64, stopping: bool) -> u64 {
+        let next = |every: u64| (s / every + 1) * every;
+        let poll = if stopping { 1 } else { POLL_STEPS };
+        next(self.frame_every)
+            .min(next(self.status_every))
+            .min(next(self.checkpoint_every))
+            .min(self.total_steps)
+            .min(s + poll)
+    }
+}
+
+/// What a run shows on rank 0: a progress bar on a terminal, else a line per status row;
+/// nothing with `--quiet` nor on the other ranks.
+struct Progress {
+    bar: ProgressBar,
+    terminal: bool,
+    lines: bool,
+}
+
+impl Progress {
+    fn new(c: &dyn Comm, opts: &RunOptions, total_steps: u64, first: u64) -> Progress {
+        let shown = c.ranks().rank == 0 && !opts.quiet;
+        let terminal = shown && std::io::stderr().is_terminal();
+        Progress {
+            bar: if terminal {
+                progress_bar(total_steps, first)
+            } else {
+                ProgressBar::hidden()
+            },
+            terminal,
+            lines: shown && !terminal,
+        }
+    }
+
+    /// A status row `row` of the quantities `names`, with `particles` in the domain.
+    fn show(&self, names: &[String], row: &[f64], particles: usize) {
+        if self.terminal {
+            self.bar.set_message(format!("{particles} particles"));
+        } else if self.lines {
+            let line = names
+                .iter()
+                .zip(row)
+                .map(|(n, v)| format!("{n}={}", crate::output::csv::fmt_terminal(n, *v)))
+                .collect::<Vec<_>>()
+                .join(" ");
+            eprintln!("{line}");
+        }
+    }
+}
+
+/// A progress bar of `total_steps` from step `first`, with the ETA of [`eta_seconds`].
+fn progress_bar(total_steps: u64, first: u64) -> ProgressBar {
+    let b = ProgressBar::with_draw_target(Some(total_steps), ProgressDrawTarget::stderr());
+    b.set_style(
+        ProgressStyle::with_template(
+            "{bar:40} {pos}/{len} steps  {elapsed_precise} ETA {mean_eta}  {msg}",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .with_key(
+            "mean_eta",
+            move |s: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+                let eta = eta_seconds(
+                    first,
+                    s.pos(),
+                    s.len().unwrap_or(0),
+                    s.elapsed().as_secs_f64(),
+                );
+                let _ = match eta {
+                    Some(t) => {
+                        let t = t.round() as u64;
+                        write!(w, "{:02}:{:02}:{:02}", t / 3600, t / 60 % 60, t % 60)
+                    }
+                    None => write!(w, "--:--:--"),
+                };
+            },
+        ),
+    );
+    b.set_position(first);
+    b
+}
+
 /// Run a scene to its end time, writing the outputs into the output directory.
 pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<RunSummary> {
+    run_on(&Single, scene, opts, stop)
+}
+
+/// [`run`] on this rank of `c`: every rank calls it with the same scene and options; rank
+/// 0 writes the outputs and the progress. The summary's counts are the whole run's, its
+/// stage times this rank's.
+pub fn run_on(
+    c: &dyn Comm,
+    scene: &Scene,
+    opts: &RunOptions,
+    stop: Arc<AtomicBool>,
+) -> Result<RunSummary> {
     let dir = opts
         .output
         .clone()
         .unwrap_or_else(|| scene.output.directory.clone());
-    if dir.exists() && !dir.is_dir() {
-        return Err(Error::io(
-            &dir,
-            "is a file, not a directory: the output directory ([output] directory or --output) must be a directory or not exist yet",
-        ));
-    }
-    let (mut sim, mut frames, mut out) = if opts.restart {
-        resume(scene, &dir)?
+    on_rank_zero(c, || {
+        if dir.exists() && !dir.is_dir() {
+            return Err(Error::io(
+                &dir,
+                "is a file, not a directory: the output directory ([output] directory or --output) must be a directory or not exist yet",
+            ));
+        }
+        Ok(())
+    })?;
+    let (sim, files) = if opts.restart {
+        resume(c, scene, &dir)?
     } else {
-        if dir.join("status.csv").exists() && !opts.overwrite {
-            return Err(Error::io(&dir, "holds the output of an earlier run; choose another --output directory, pass --overwrite, or continue it with --restart"));
-        }
-        std::fs::create_dir_all(&dir)
-            .map_err(|e| Error::io(&dir, format!("cannot create the output directory: {e}")))?;
-        // a checkpoint of the run being replaced must not be continued later
-        let old = dir.join(checkpoint::CHECKPOINT_FILE);
-        if old.exists() {
-            std::fs::remove_file(&old).map_err(|e| Error::io(&old, e))?;
-        }
-        let sim = Simulation::new(scene);
-        let frames = Frames::create(&dir, &scene.case.text, &sim, opts.overwrite)?;
-        let out = Rows::create(&dir, scene, &sim)?;
-        (sim, frames, out)
+        start(c, scene, opts, &dir)?
     };
-    let dt = sim.dt();
-    let frame_every = steps_of(scene.output.every, dt);
-    let checkpoint_every = scene
-        .output
-        .checkpoint_every
-        .map(|c| steps_of(c, dt))
-        .unwrap_or(frame_every);
-    let total_steps = (scene.end_time / dt).round() as u64;
-    if opts.restart && sim.steps_done() >= total_steps {
+    let plan = Plan::of(scene, sim.dt());
+    if opts.restart && sim.steps_done() >= plan.total_steps {
         return Err(Error::Restart {
             dir: dir.to_path_buf(),
             reason: RestartError::AtEnd {
@@ -309,207 +464,315 @@ pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<Ru
             },
         });
     }
-    let status_every = steps_of(scene.output.status_every, dt);
-    let terminal = std::io::stderr().is_terminal() && !opts.quiet;
-    if !opts.quiet {
-        // the plan first: a run whose step count is far off shows it at once
-        eprintln!(
-            "{} particles, {} meshes: {} steps of {:.4e} s to t = {} s{}; output in {}",
-            sim.particles().len(),
-            scene.meshes.len(),
-            total_steps - sim.steps_done(),
-            dt,
-            scene.end_time,
-            if opts.restart {
-                format!(" (from the checkpoint at step {})", sim.steps_done())
-            } else {
-                String::new()
-            },
-            dir.display()
-        );
-        if let Some(t) = &scene.timestep.thermal {
-            eprintln!("{t}\n  {}", crate::setup::timestep::thermal_plan(t, dt));
-        }
+    let particles = sum_on(c, sim.particles().len() as f64) as usize;
+    if c.ranks().rank == 0 && !opts.quiet {
+        announce(scene, &sim, &plan, particles, opts.restart, &dir);
     }
-    let bar = if terminal {
-        let b = ProgressBar::with_draw_target(Some(total_steps), ProgressDrawTarget::stderr());
-        let first = sim.steps_done();
-        b.set_style(
-            ProgressStyle::with_template(
-                "{bar:40} {pos}/{len} steps  {elapsed_precise} ETA {mean_eta}  {msg}",
-            )
-            .unwrap_or_else(|_| ProgressStyle::default_bar())
-            .with_key(
-                "mean_eta",
-                move |s: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
-                    let eta = eta_seconds(
-                        first,
-                        s.pos(),
-                        s.len().unwrap_or(0),
-                        s.elapsed().as_secs_f64(),
-                    );
-                    let _ = match eta {
-                        Some(t) => {
-                            let t = t.round() as u64;
-                            write!(w, "{:02}:{:02}:{:02}", t / 3600, t / 60 % 60, t % 60)
-                        }
-                        None => write!(w, "--:--:--"),
-                    };
-                },
-            ),
-        );
-        b.set_position(first);
-        b
-    } else {
-        ProgressBar::hidden()
+    let run = Run {
+        c,
+        scene,
+        progress: Progress::new(c, opts, plan.total_steps, sim.steps_done()),
+        plan,
+        dir,
+        last_status: opts.restart.then(|| sim.steps_done()),
+        sim,
+        files,
+        saved_at: None,
+        output_time: Duration::ZERO,
     };
-    let start = Instant::now();
-    let step0 = sim.steps_done();
-    let builds0 = if opts.restart {
-        sim.neighbor_list().builds
-    } else {
-        0
-    };
-    // a status row to the files, and to the progress bar or the terminal
-    let write_status = |sim: &Simulation, out: &mut Rows| -> Result<()> {
-        let Some(row) = out.write(sim)? else {
-            return Ok(());
-        };
-        if terminal {
-            bar.set_message(format!("{} particles", sim.particles().len()));
-        } else if !opts.quiet {
-            let line = out
-                .names
-                .iter()
-                .zip(&row)
-                .map(|(n, v)| format!("{n}={}", crate::output::csv::fmt_terminal(n, *v)))
-                .collect::<Vec<_>>()
-                .join(" ");
-            eprintln!("{line}");
-        }
-        Ok(())
-    };
-    if !opts.restart {
-        write_status(&sim, &mut out)?;
-        frames.write(&sim)?;
-        sim.frame_written();
-    }
-    let mut interrupted = false;
-    let mut failure = None;
-    let mut saved_at = None;
-    let mut output_time = std::time::Duration::ZERO;
-    while sim.steps_done() < total_steps {
-        // up to the next output (or at most `POLL_STEPS`, to see an interrupt soon): the
-        // steps of one call share their kick sweeps (see `Simulation::advance`)
-        let next = |every: u64| (sim.steps_done() / every + 1) * every;
-        let poll = if stop.load(Ordering::Relaxed) {
-            1
-        } else {
-            POLL_STEPS
-        };
-        let to = next(frame_every)
-            .min(next(status_every))
-            .min(next(checkpoint_every))
-            .min(total_steps)
-            .min(sim.steps_done() + poll);
-        if let Err(e) = sim.advance(to - sim.steps_done()) {
-            failure = Some(e);
-            break;
-        }
-        bar.set_position(sim.steps_done());
-        let t_out = Instant::now();
-        interrupted = stop.load(Ordering::Relaxed);
-        // the end of the run, or a stop, between output times gets a frame and a status
-        // row of its own, written after the checkpoint: a run continued from it drops
-        // them (as a run that never stopped has none there) and the checkpoint holds the
-        // state before the frame resets the walls' heat-flux tallies
-        let closing = sim.steps_done() == total_steps || interrupted;
-        let (frame, status, checkpoint) = (
-            sim.steps_done() % frame_every == 0,
-            sim.steps_done() % status_every == 0,
-            sim.steps_done() % checkpoint_every == 0 || closing,
-        );
-        if frame || status || checkpoint {
-            // what is written holds only the particles in the domain
-            sim.drop_retired();
-        }
-        if frame {
-            frames.write(&sim)?;
-            sim.frame_written();
-        }
-        if status {
-            write_status(&sim, &mut out)?;
-        }
-        if checkpoint {
-            save(&dir, scene, &sim, &mut frames, &mut out)?;
-            saved_at = Some(sim.steps_done());
-        }
-        if closing && !frame {
-            frames.write(&sim)?;
-            sim.frame_written();
-        }
-        if closing && !status {
-            write_status(&sim, &mut out)?;
-        }
-        output_time += t_out.elapsed();
-        if interrupted {
-            break;
-        }
-    }
-    bar.finish_and_clear();
-    // a finished or interrupted run can be continued from where it stopped; after a
-    // failure the last good checkpoint stays
-    if failure.is_none() && saved_at != Some(sim.steps_done()) {
-        sim.drop_retired();
-        save(&dir, scene, &sim, &mut frames, &mut out)?;
-    }
-    // whatever happened, close the files so every finished frame and row stays readable
-    frames.finish(&out.names, &out.rows)?;
-    if let Some(e) = failure {
-        return Err(e);
-    }
-    Ok(RunSummary {
-        steps: sim.steps_done() - step0,
-        time: sim.time(),
-        wall_seconds: start.elapsed().as_secs_f64(),
-        particles: sim.particles().len(),
-        removed: sim.removed().iter().filter(|r| !r.broken).count(),
-        interrupted,
-        directory: dir,
-        stage_times: sim.stage_times(),
-        builds: sim.neighbor_list().builds - builds0,
-        output_seconds: output_time.as_secs_f64(),
-    })
+    run.go(&stop, opts.restart)
 }
 
-/// Open a run's output directory at its checkpoint: the state, the HDF5 file with the
-/// frames after the checkpoint dropped, the CSV files cut back to their checkpoint lengths.
-fn resume(scene: &Scene, dir: &std::path::Path) -> Result<(Simulation, Frames, Rows)> {
+/// The plan first, on stderr: a run whose step count is far off shows it at once.
+fn announce(
+    scene: &Scene,
+    sim: &Simulation,
+    plan: &Plan,
+    particles: usize,
+    restart: bool,
+    dir: &Path,
+) {
+    eprintln!(
+        "{} particles, {} meshes: {} steps of {:.4e} s to t = {} s{}; output in {}",
+        particles,
+        scene.meshes.len(),
+        plan.total_steps - sim.steps_done(),
+        sim.dt(),
+        scene.end_time,
+        if restart {
+            format!(" (from the checkpoint at step {})", sim.steps_done())
+        } else {
+            String::new()
+        },
+        dir.display()
+    );
+    if let Some(t) = &scene.timestep.thermal {
+        eprintln!(
+            "{t}\n  {}",
+            crate::setup::timestep::thermal_plan(t, sim.dt())
+        );
+    }
+}
+
+/// A new run: rank 0 readies the output directory (refusing an earlier run's unless
+/// `overwrite`, and removing its checkpoint), every rank sets the scene up, rank 0 creates
+/// the files.
+fn start(
+    c: &dyn Comm,
+    scene: &Scene,
+    opts: &RunOptions,
+    dir: &Path,
+) -> Result<(Simulation, Option<Files>)> {
+    on_rank_zero(c, || {
+        if dir.join("status.csv").exists() && !opts.overwrite {
+            return Err(Error::io(dir, "holds the output of an earlier run; choose another --output directory, pass --overwrite, or continue it with --restart"));
+        }
+        std::fs::create_dir_all(dir)
+            .map_err(|e| Error::io(dir, format!("cannot create the output directory: {e}")))?;
+        // a checkpoint of the run being replaced must not be continued later
+        let old = dir.join(checkpoint::CHECKPOINT_FILE);
+        if old.exists() {
+            std::fs::remove_file(&old).map_err(|e| Error::io(&old, e))?;
+        }
+        Ok(())
+    })?;
+    let sim = Simulation::new_on(c, scene)?;
+    let files = on_rank_zero(c, || {
+        Ok(Files {
+            frames: Frames::create(dir, &scene.case.text, &sim, opts.overwrite)?,
+            rows: Rows::create(dir, scene, &sim)?,
+        })
+    })?;
+    Ok((sim, files))
+}
+
+/// A run continued from the checkpoint in its output directory: rank 0 reads it (and
+/// opens the HDF5 file with the frames after it dropped, the CSV files cut back to their
+/// checkpoint lengths), every rank continues from the state it holds.
+fn resume(c: &dyn Comm, scene: &Scene, dir: &Path) -> Result<(Simulation, Option<Files>)> {
     let restart = |reason| Error::Restart {
         dir: dir.to_path_buf(),
         reason,
     };
-    let ck = checkpoint::read(dir).map_err(|e| restart(RestartError::Read(e)))?;
-    let earlier = crate::case::parse_case(&ck.case_text, &scene.case.path)
-        .map_err(|e| restart(RestartError::CaseUnparsable(Box::new(e))))?;
-    let mut a = earlier.file.clone();
-    a.simulation.end_time = scene.case.file.simulation.end_time;
-    if format!("{a:?}") != format!("{:?}", scene.case.file) {
-        let first = crate::case::first_difference(
-            &ck.case_text,
-            &scene.case.text,
-            &["simulation.end_time"],
-        );
-        return Err(restart(RestartError::CaseChanged { first }));
+    let opened = on_rank_zero(c, || {
+        let ck = checkpoint::read(dir).map_err(|e| restart(RestartError::Read(e)))?;
+        let earlier = crate::case::parse_case(&ck.case_text, &scene.case.path)
+            .map_err(|e| restart(RestartError::CaseUnparsable(Box::new(e))))?;
+        let mut a = earlier.file.clone();
+        a.simulation.end_time = scene.case.file.simulation.end_time;
+        if format!("{a:?}") != format!("{:?}", scene.case.file) {
+            let first = crate::case::first_difference(
+                &ck.case_text,
+                &scene.case.text,
+                &["simulation.end_time"],
+            );
+            return Err(restart(RestartError::CaseChanged { first }));
+        }
+        let rows = Rows::resume(dir, scene, &ck)?;
+        let writer = crate::output::ResultWriter::append(dir, ck.next_frame)?;
+        let frames = Frames {
+            writer,
+            last_time: ck.last_frame_time,
+        };
+        Ok((ck.sim, Files { frames, rows }))
+    })?;
+    let (st, files) = opened.unzip();
+    let sim = Simulation::from_state_on(c, scene, st).map_err(|e| match e {
+        Error::Across(AcrossError::State(m)) => restart(RestartError::State(m)),
+        e => e,
+    })?;
+    Ok((sim, files))
+}
+
+/// A run under way on this rank.
+struct Run<'a> {
+    c: &'a dyn Comm,
+    scene: &'a Scene,
+    dir: PathBuf,
+    sim: Simulation,
+    /// Rank 0's output files (`None` on the other ranks).
+    files: Option<Files>,
+    plan: Plan,
+    progress: Progress,
+    /// The step of the last status row (on every rank: its quantities are summed over
+    /// the ranks).
+    last_status: Option<u64>,
+    /// The step of the last checkpoint.
+    saved_at: Option<u64>,
+    /// Time spent writing the outputs.
+    output_time: Duration,
+}
+
+impl Run<'_> {
+    /// The steps to the end (or a stop), the outputs on the way, the closing checkpoint
+    /// and the files closed; a new run starts with a status row and a frame.
+    fn go(mut self, stop: &AtomicBool, restart: bool) -> Result<RunSummary> {
+        let start = Instant::now();
+        let step0 = self.sim.steps_done();
+        let builds0 = if restart {
+            self.sim.neighbor_list().builds
+        } else {
+            0
+        };
+        if !restart {
+            self.status()?;
+            self.frame()?;
+        }
+        let (interrupted, failure) = self.steps(stop)?;
+        self.progress.bar.finish_and_clear();
+        // a finished or interrupted run can be continued from where it stopped; after a
+        // failure the last good checkpoint stays
+        if failure.is_none() && self.saved_at != Some(self.sim.steps_done()) {
+            self.sim.drop_retired_on(self.c)?;
+            self.save()?;
+        }
+        // whatever happened, close the files so every finished frame and row stays readable
+        let names = &self.scene.output.status;
+        let closed = match self.files.take() {
+            Some(f) => f.frames.finish(names, &f.rows.rows),
+            None => Ok(()),
+        };
+        agree(self.c, closed)?;
+        if let Some(e) = failure {
+            return Err(e);
+        }
+        let (c, sim) = (self.c, &self.sim);
+        let removed = sim.removed().iter().filter(|r| !r.broken).count();
+        Ok(RunSummary {
+            steps: sim.steps_done() - step0,
+            time: sim.time(),
+            wall_seconds: start.elapsed().as_secs_f64(),
+            particles: sum_on(c, sim.particles().len() as f64) as usize,
+            removed: sum_on(c, removed as f64) as usize,
+            interrupted,
+            directory: self.dir.clone(),
+            stage_times: sim.stage_times(),
+            builds: sim.neighbor_list().builds - builds0,
+            output_seconds: self.output_time.as_secs_f64(),
+        })
     }
-    let out = Rows::resume(dir, scene, &ck)?;
-    let writer = crate::output::ResultWriter::append(dir, ck.next_frame)?;
-    let frames = Frames {
-        writer,
-        last_time: ck.last_frame_time,
-    };
-    let sim = Simulation::from_state(scene, ck.sim).map_err(|m| restart(RestartError::State(m)))?;
-    Ok((sim, frames, out))
+
+    /// Whether a stop (Ctrl-C) was asked on any rank.
+    fn stopping(&self, stop: &AtomicBool) -> bool {
+        let mine = stop.load(Ordering::Relaxed);
+        if self.c.ranks().size == 1 {
+            return mine;
+        }
+        any(self.c, mine)
+    }
+
+    /// The steps to the end, or to the first stop or failure, with the outputs on the
+    /// way: whether the run was interrupted, and the step's failure if it failed.
+    fn steps(&mut self, stop: &AtomicBool) -> Result<(bool, Option<Error>)> {
+        while self.sim.steps_done() < self.plan.total_steps {
+            // the steps of one call share their kick sweeps (see `Simulation::advance`)
+            let s = self.sim.steps_done();
+            let to = self.plan.next_stop(s, self.stopping(stop));
+            if let Err(e) = self.sim.advance_on(self.c, to - s) {
+                return Ok((false, Some(e)));
+            }
+            self.progress.bar.set_position(self.sim.steps_done());
+            let t_out = Instant::now();
+            let interrupted = self.stopping(stop);
+            self.outputs(interrupted)?;
+            self.output_time += t_out.elapsed();
+            if interrupted {
+                return Ok((true, None));
+            }
+        }
+        Ok((false, None))
+    }
+
+    /// The outputs due at the current step. The end of the run, or a stop, between output
+    /// times gets a frame and a status row of its own, written after the checkpoint: a run
+    /// continued from it drops them (as a run that never stopped has none there) and the
+    /// checkpoint holds the state before the frame resets the walls' heat-flux tallies.
+    fn outputs(&mut self, interrupted: bool) -> Result<()> {
+        let (s, p) = (self.sim.steps_done(), &self.plan);
+        let closing = s == p.total_steps || interrupted;
+        let (frame, status, checkpoint) = (
+            s.is_multiple_of(p.frame_every),
+            s.is_multiple_of(p.status_every),
+            s.is_multiple_of(p.checkpoint_every) || closing,
+        );
+        if frame || status || checkpoint {
+            // what is written holds only the particles in the domain
+            self.sim.drop_retired_on(self.c)?;
+        }
+        if frame {
+            self.frame()?;
+        }
+        if status {
+            self.status()?;
+        }
+        if checkpoint {
+            self.save()?;
+        }
+        if closing && !frame {
+            self.frame()?;
+        }
+        if closing && !status {
+            self.status()?;
+        }
+        Ok(())
+    }
+
+    /// Write the current state as a frame (rank 0, from the whole run's particles), and
+    /// tell the simulation ([`Simulation::frame_written`]).
+    fn frame(&mut self) -> Result<()> {
+        let g = gathered(self.c, &self.sim)?;
+        let (p, _) = whole(&self.sim, &g);
+        let written = match self.files.as_mut() {
+            Some(f) => f.frames.write(&self.sim, p),
+            None => Ok(()),
+        };
+        agree(self.c, written)?;
+        self.sim.frame_written();
+        Ok(())
+    }
+
+    /// The status row of the current step (once per step): its quantities over all ranks,
+    /// written by rank 0 with the probes and the newly removed particles, and shown.
+    fn status(&mut self) -> Result<()> {
+        let (c, sim) = (self.c, &self.sim);
+        if self.last_status == Some(sim.steps_done()) {
+            return Ok(());
+        }
+        self.last_status = Some(sim.steps_done());
+        let names = &self.scene.output.status;
+        let mut row: Vec<f64> = names
+            .iter()
+            .map(|n| sim.quantity_on(c, n).unwrap_or(f64::NAN))
+            .collect();
+        let g = gathered(c, sim)?;
+        let (p, removed) = whole(sim, &g);
+        if let Some(i) = names.iter().position(|n| n == "mass_flow_rate") {
+            let every = self.plan.status_every;
+            row[i] = mass_flow_rate(removed, sim.steps_done(), sim.dt(), every);
+        }
+        self.progress.show(names, &row, p.len());
+        let written = match self.files.as_mut() {
+            Some(f) => f.rows.write(names, row, sim.time(), p, removed),
+            None => Ok(()),
+        };
+        agree(c, written)
+    }
+
+    /// A checkpoint of the whole run's state, written by rank 0.
+    fn save(&mut self) -> Result<()> {
+        let st = if self.c.ranks().size == 1 {
+            Some(self.sim.state())
+        } else {
+            self.sim.state_on(self.c)?
+        };
+        let saved = match (self.files.as_mut(), st) {
+            (Some(f), Some(st)) => f.save(&self.dir, self.scene, st),
+            _ => Ok(()),
+        };
+        agree(self.c, saved)?;
+        self.saved_at = Some(self.sim.steps_done());
+        Ok(())
+    }
 }
 
 /// HDF5 frames of a running simulation.
@@ -519,12 +782,7 @@ pub struct Frames {
 }
 
 impl Frames {
-    pub fn create(
-        dir: &std::path::Path,
-        case_text: &str,
-        sim: &Simulation,
-        overwrite: bool,
-    ) -> Result<Self> {
+    pub fn create(dir: &Path, case_text: &str, sim: &Simulation, overwrite: bool) -> Result<Self> {
         let verts: Vec<Vec<[f64; 3]>> = sim
             .meshes()
             .iter()
@@ -547,11 +805,11 @@ impl Frames {
         })
     }
 
-    /// Write the current state as a frame; the heat flux is the energy received since the
-    /// previous frame over the triangle area and the elapsed time (the caller then tells
-    /// the simulation, [`Simulation::frame_written`]).
-    pub fn write(&mut self, sim: &Simulation) -> Result<()> {
-        let p = sim.particles();
+    /// Write the current state as a frame, the particles `p` (the simulation's, or the
+    /// whole run's gathered from its ranks) with the simulation's walls; the heat flux is
+    /// the energy received since the previous frame over the triangle area and the
+    /// elapsed time (the caller then tells the simulation, [`Simulation::frame_written`]).
+    pub fn write(&mut self, sim: &Simulation, p: &Particles) -> Result<()> {
         let arr = |v: &[crate::laws::V3]| -> Vec<[f64; 3]> {
             v.iter().map(|x| [x.x, x.y, x.z]).collect()
         };

@@ -14,12 +14,17 @@ const EXIT_INTERRUPTED: i32 = 130;
 fn main() {
     let cli = Cli::parse();
     if let Err(e) = real_main(cli) {
-        // one write of the whole line: under mpirun, other processes' lines (mpirun's own
-        // notices) would otherwise land between the pieces of a formatted message
-        let line = format!("error: {e:#}\n");
-        let _ = std::io::stderr().write_all(line.as_bytes());
+        print_error(&e);
         std::process::exit(1);
     }
+}
+
+/// `error: …` on stderr in one write of the whole line: under mpirun, other processes'
+/// lines (mpirun's own notices) would otherwise land between the pieces of a formatted
+/// message.
+fn print_error(e: &anyhow::Error) {
+    let line = format!("error: {e:#}\n");
+    let _ = std::io::stderr().write_all(line.as_bytes());
 }
 
 fn real_main(cli: Cli) -> Result<()> {
@@ -45,54 +50,106 @@ fn real_main(cli: Cli) -> Result<()> {
 
 /// `run`: build the scene, run it inside a thread pool of `--threads` workers, print the
 /// summary; a run stopped by Ctrl-C exits with status 130.
+#[cfg(not(feature = "mpi"))]
 fn run(args: RunArgs) -> Result<()> {
-    let RunArgs {
-        case,
-        output,
-        threads,
-        overwrite,
-        quiet,
-        restart,
-    } = args;
-    // `--features mpi`: MPI for the whole run (one rank under `mpirun -np 1` or without
-    // mpirun); with more ranks rank 0 reports the refusal and fails, the others leave
-    // quietly with status 0 (a non-zero status would make mpirun kill rank 0 before it has
-    // printed why)
-    #[cfg(feature = "mpi")]
-    let _world = match thermogran::parallel::mpi::start_run() {
-        Err(thermogran::parallel::mpi::RanksError::Several { rank, .. }) if rank > 0 => {
-            std::process::exit(0)
-        }
-        w => w?,
-    };
-    let scene = thermogran::setup::build_scene(thermogran::case::load_case(&case)?)?;
-    for w in thermogran::driver::warnings(&scene, true) {
-        eprintln!("warning: {w}");
-    }
-    let stop = Arc::new(AtomicBool::new(false));
-    let s2 = stop.clone();
-    ctrlc::set_handler(move || s2.store(true, Ordering::Relaxed))
-        .context("installing the Ctrl-C handler")?;
-    let opts = thermogran::driver::RunOptions {
-        output,
-        overwrite,
-        quiet,
-        restart,
-    };
+    let scene = scene_of(&args, true)?;
+    let stop = interrupt_flag()?;
     // the whole run inside the pool: parallel loops are then started from a worker
     // thread, not injected from outside and waited for (a context switch per loop,
     // which for small scenes cost more than the work)
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads.unwrap_or(0))
-        .build()
-        .context("starting the worker threads")?;
-    let sum = pool.install(|| thermogran::driver::run(&scene, &opts, stop))?;
+    let sum = pool(&args)?.install(|| thermogran::driver::run(&scene, &options(&args), stop))?;
     print_summary(&sum);
     if sum.interrupted {
         // the shell's convention for a program stopped by SIGINT (128 + 2)
         std::process::exit(EXIT_INTERRUPTED);
     }
     Ok(())
+}
+
+/// `run` of the `--features mpi` binary on the ranks `mpirun -np N` started (one without
+/// mpirun), each with a pool of `--threads` workers: MPI is started on the pool's thread
+/// that drives the run, every rank runs the step, rank 0 alone writes the outputs and
+/// prints the warnings, the progress, the summary or the error. Every rank ends with the
+/// run's status (1 after an error, 130 after Ctrl-C), after rank 0 has printed.
+#[cfg(feature = "mpi")]
+fn run(args: RunArgs) -> Result<()> {
+    use thermogran::parallel::comm::Comm;
+    let stop = interrupt_flag()?;
+    pool(&args)?.install(|| {
+        let world = thermogran::parallel::mpi::start_run()?;
+        let rank0 = world.ranks.rank == 0;
+        let code = match run_on(&world, &args, stop) {
+            Ok(sum) => {
+                if rank0 {
+                    print_summary(&sum);
+                }
+                sum.interrupted.then_some(EXIT_INTERRUPTED)
+            }
+            Err(e) => {
+                if rank0 {
+                    print_error(&e);
+                }
+                Some(1)
+            }
+        };
+        // no rank ends before rank 0 has printed: a non-zero status makes mpirun end the
+        // other ranks
+        world.all_gather(Vec::new());
+        drop(world);
+        if let Some(code) = code {
+            std::process::exit(code);
+        }
+        Ok(())
+    })
+}
+
+/// The run of `args` on this rank of `c` (the scene set up on every rank alike).
+#[cfg(feature = "mpi")]
+fn run_on(
+    c: &dyn thermogran::parallel::comm::Comm,
+    args: &RunArgs,
+    stop: Arc<AtomicBool>,
+) -> Result<thermogran::driver::RunSummary> {
+    let scene = scene_of(args, c.ranks().rank == 0)?;
+    Ok(thermogran::driver::run_on(c, &scene, &options(args), stop)?)
+}
+
+/// The scene of the run's case, its warnings printed if `warn`.
+fn scene_of(args: &RunArgs, warn: bool) -> Result<thermogran::setup::Scene> {
+    let scene = thermogran::setup::build_scene(thermogran::case::load_case(&args.case)?)?;
+    if warn {
+        for w in thermogran::driver::warnings(&scene, true) {
+            eprintln!("warning: {w}");
+        }
+    }
+    Ok(scene)
+}
+
+/// A flag that Ctrl-C raises: the run stops cleanly after the current step.
+fn interrupt_flag() -> Result<Arc<AtomicBool>> {
+    let stop = Arc::new(AtomicBool::new(false));
+    let s2 = stop.clone();
+    ctrlc::set_handler(move || s2.store(true, Ordering::Relaxed))
+        .context("installing the Ctrl-C handler")?;
+    Ok(stop)
+}
+
+/// The pool of `--threads` workers (all cores without it).
+fn pool(args: &RunArgs) -> Result<rayon::ThreadPool> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(args.threads.unwrap_or(0))
+        .build()
+        .context("starting the worker threads")
+}
+
+/// The driver's options of the run's arguments.
+fn options(args: &RunArgs) -> thermogran::driver::RunOptions {
+    thermogran::driver::RunOptions {
+        output: args.output.clone(),
+        overwrite: args.overwrite,
+        quiet: args.quiet,
+        restart: args.restart,
+    }
 }
 
 /// The end-of-run summary on stderr: steps, time, particles, output directory, and the

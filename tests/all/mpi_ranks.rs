@@ -1,7 +1,6 @@
 //! The `--features mpi` binary under `mpirun`: one rank gives the single process's output
 //! bit for bit (three_particles, and drum_short and hopper_short cut short, with 2 threads),
-//! so does the binary started without mpirun (MPI's singleton world), and more ranks are
-//! refused with one clear message. The feature binary is built by the test
+//! so does the binary started without mpirun (MPI's singleton world). The feature binary is built by the test
 //! (`cargo build --features mpi`, in `target/mpi`); without `mpirun` on the PATH the tests
 //! say so and pass, except under CI (`CI` set), where `.ci/run` installs OpenMPI and a
 //! missing `mpirun` is a failure.
@@ -86,30 +85,11 @@ fn same_as_single_process(name: &str, text: &str) {
 /// One test, so that while it builds the feature binary it holds one test thread, not
 /// two.
 #[test]
-fn one_rank_gives_the_single_process_results_bitwise_and_more_ranks_are_refused() {
+fn one_rank_gives_the_single_process_results_bitwise() {
     let three = std::fs::read_to_string("cases/three_particles.toml").unwrap();
     same_as_single_process("three_particles", &three);
     let drum = crate::common::edited_case("drum_short", &[("end_time", "end_time = 0.01")]);
     same_as_single_process("drum_short", &drum);
     let hopper = crate::common::edited_case("hopper_short", &[("end_time", "end_time = 0.01")]);
     same_as_single_process("hopper_short", &hopper);
-    more_ranks_are_refused_with_one_message();
-}
-
-fn more_ranks_are_refused_with_one_message() {
-    let Some(bin) = mpi_binary() else { return };
-    let dir = scratch("mpi-refused");
-    std::fs::copy("cases/three_particles.toml", dir.join("case.toml")).unwrap();
-    for np in ["2", "3"] {
-        let l = mpirun(np, bin);
-        let l: Vec<&str> = l.iter().map(|s| s.as_str()).collect();
-        let o = run(&dir, &l);
-        assert!(!o.status.success(), "{np} ranks ran");
-        let e = stderr(&o);
-        let msg = format!(
-            "error: mpirun started {np} ranks, but this version computes a run on one rank"
-        );
-        assert_eq!(e.matches(&msg).count(), 1, "{np} ranks: {e}");
-        assert!(!dir.join("out").join("status.csv").exists());
-    }
 }

@@ -62,7 +62,7 @@ fn on_ranks(text: &str, name: &str, size: usize, stretches: usize, steps: u64) -
             .iter()
             .map(|q| sim.quantity_on(c, q).unwrap())
             .collect();
-        let st = sim.state_on(c);
+        let st = sim.state_on(c).unwrap();
         assert_eq!(st.is_some(), c.ranks().rank == 0);
         (st, wall_temperatures(&sim), status)
     });
@@ -184,7 +184,7 @@ fn drum_state(scene: &thermogran::setup::Scene, size: usize, steps: u64) -> SimS
         let mut sim = Simulation::new_on(c, scene).unwrap();
         sim.advance_on(c, steps).unwrap();
         sim.drop_retired_on(c).unwrap();
-        sim.state_on(c)
+        sim.state_on(c).unwrap()
     });
     got[0].clone().unwrap()
 }
@@ -207,7 +207,7 @@ fn a_state_of_2_ranks_is_the_single_process_state_and_continues_on_1_and_3_ranks
         let got = Local::run(size, |c| {
             let mut sim = Simulation::new_on(c, &three).unwrap();
             sim.advance_on(c, 2000).unwrap();
-            sim.state_on(c)
+            sim.state_on(c).unwrap()
         });
         let st = got[0].clone().unwrap();
         let want = one.state();
@@ -269,7 +269,7 @@ fn a_state_of_2_ranks_is_the_single_process_state_and_continues_on_1_and_3_ranks
         let mut sim = Simulation::from_state_on(c, &drum, st).unwrap();
         sim.advance_on(c, m).unwrap();
         sim.drop_retired_on(c).unwrap();
-        sim.state_on(c)
+        sim.state_on(c).unwrap()
     });
     let w = worst(&bodies(got[0].as_ref().unwrap()), &end);
     eprintln!("2 ranks then 3: {w:?}");

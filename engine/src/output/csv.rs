@@ -2,6 +2,7 @@
 //! written, so a killed run keeps every finished row.
 
 use crate::error::{Error, Result};
+use crate::particles::Particles;
 use crate::sim::Simulation;
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -164,14 +165,16 @@ pub fn probes_header(thermal: bool, tracked: bool) -> String {
     h
 }
 
-/// Rows of `probes.csv` for the probed ids still in the domain.
-pub fn probe_rows(sim: &Simulation, ids: &[u64]) -> Vec<String> {
-    let p = &sim.particles;
+/// Rows of `probes.csv` at time `time` (s) for the probed ids among the particles `p`
+/// (those still in the domain).
+pub fn probe_rows(p: &Particles, time: f64, ids: &[u64]) -> Vec<String> {
     let mut rows = Vec::new();
     for &id in ids {
-        let Some(k) = sim.index_of(id) else { continue };
+        let Some(k) = p.id.iter().position(|&i| i == id) else {
+            continue;
+        };
         let mut v = vec![
-            sim.time,
+            time,
             id as f64,
             p.x[k].x,
             p.x[k].y,

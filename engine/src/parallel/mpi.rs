@@ -44,29 +44,16 @@ impl World {
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum RanksError {
     /// MPI did not start (already started, or without the threading level the run needs).
-    #[error("MPI could not be started with MPI_THREAD_FUNNELED (rayon threads compute inside each rank, the main thread alone calls MPI)")]
+    #[error("MPI could not be started with MPI_THREAD_FUNNELED (rayon threads compute inside each rank, the thread that started MPI alone calls it)")]
     Start,
-    /// More than one rank: the time step does not yet run across ranks.
-    #[error("mpirun started {size} ranks, but this version computes a run on one rank (the decomposition across ranks is not yet part of the time step); run it with `mpirun -np 1` or without mpirun, and use --threads for the cores of one machine")]
-    Several {
-        /// The ranks started.
-        size: usize,
-        /// This process's rank (rank 0 reports the error, the others only stop).
-        rank: usize,
-    },
 }
 
-/// The MPI world of a `run`: one rank (under `mpirun -np 1`, or started without mpirun);
-/// more ranks are refused with [`RanksError::Several`].
+/// The MPI world of a `run`: the ranks `mpirun -np N` started (one without mpirun). Every
+/// rank runs the step; a rank count the domain cannot be cut into is refused when the
+/// scene is set up ([`super::decomp::DecompError`], naming the rule). Call it from the
+/// thread that then drives the run (it alone calls MPI).
 pub fn start_run() -> Result<World, RanksError> {
-    let w = World::init().ok_or(RanksError::Start)?;
-    if w.ranks.size > 1 {
-        return Err(RanksError::Several {
-            size: w.ranks.size,
-            rank: w.ranks.rank,
-        });
-    }
-    Ok(w)
+    World::init().ok_or(RanksError::Start)
 }
 
 impl super::comm::Comm for World {

@@ -56,6 +56,24 @@ pub enum AcrossError {
     /// (a rank of another run, or a damaged message).
     #[error("the contact history received from another rank does not fit the case: {0}")]
     History(HistoryMismatch),
+    /// The removed particles sent by a rank to rank 0 for the gathered state could not be
+    /// read (a rank of another build, or a damaged message).
+    #[error("the removed particles sent by rank {rank} for the gathered state could not be read: {cause}")]
+    Removed {
+        /// The rank that sent them.
+        rank: usize,
+        /// postcard's reason.
+        cause: postcard::Error,
+    },
+    /// Another rank failed where this one did not (rank 0 prints the failing rank's
+    /// message).
+    #[error("{message} (on rank {rank})")]
+    OnRank {
+        /// The first rank that failed.
+        rank: usize,
+        /// Its error, as it printed it.
+        message: String,
+    },
 }
 
 impl Simulation {
@@ -392,11 +410,12 @@ impl Simulation {
     /// The whole state on rank 0 (`None` on the others): every rank's particles and
     /// contacts, the removed particles of all ranks (by step, then id), the tallies summed
     /// over the ranks. A checkpoint of it continues on any number of ranks
-    /// ([`Simulation::from_state_on`]). On one rank it is [`Simulation::state`].
-    pub fn state_on(&self, c: &dyn Comm) -> Option<SimState> {
+    /// ([`Simulation::from_state_on`]). On one rank it is [`Simulation::state`]. Fails
+    /// with [`AcrossError::Removed`] if what a rank sent cannot be read.
+    pub fn state_on(&self, c: &dyn Comm) -> std::result::Result<Option<SimState>, AcrossError> {
         let mut st = self.state();
         if self.across.is_none() {
-            return Some(st);
+            return Ok(Some(st));
         }
         let whole = gather(c, &st.particles, &st.contacts);
         // the positions of the last build, in the gathered order (rank order)
@@ -404,7 +423,9 @@ impl Simulation {
         let x_build = all_f64(c, &x_build);
         let removed = c.all_gather(postcard::to_stdvec(&st.removed).expect("plain numbers"));
         let sums = all_f64(c, &totals(&st));
-        let (mut p, h) = whole?;
+        let Some((mut p, h)) = whole else {
+            return Ok(None);
+        };
         let mut xb: Vec<crate::laws::V3> = x_build
             .iter()
             .flat_map(|r| r.chunks_exact(3).map(crate::laws::V3::from_column_slice))
@@ -424,10 +445,12 @@ impl Simulation {
         st.particles = p;
         st.contacts = h;
         st.x_build = xb;
-        let mut all: Vec<Removed> = removed
-            .iter()
-            .flat_map(|b| postcard::from_bytes::<Vec<Removed>>(b).expect("sent by a rank"))
-            .collect();
+        let mut all: Vec<Removed> = Vec::new();
+        for (rank, b) in removed.iter().enumerate() {
+            let r: Vec<Removed> =
+                postcard::from_bytes(b).map_err(|cause| AcrossError::Removed { rank, cause })?;
+            all.extend(r);
+        }
         all.sort_by_key(|r| (r.step, r.id));
         st.removed = all;
         let mut sum = vec![0.0; sums[0].len()];
@@ -437,7 +460,7 @@ impl Simulation {
             }
         }
         set_totals(&mut st, &sum);
-        Some(st)
+        Ok(Some(st))
     }
 }
 
