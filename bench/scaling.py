@@ -3,7 +3,7 @@
 with 1 and 2 threads (each its own process) and LIGGGHTS with 1 and 2 MPI ranks (`mpirun
 -np 1` and `-np 2`), on the same scene, for each particle count given; with --mpi-ranks,
 also thermogran's `--features mpi` binary running the scene's case (`thermogran run`) under
-`mpirun -np R`, one thread per rank. Appends one row per run to
+`mpirun -np R`, one thread per rank, and alone with 2 threads. Appends one row per run to
 bench/scaling.csv and prints it: the wall-time speed of the timed steps, and the
 particle-steps of the whole run (settling and timed steps) per CPU second of the whole
 process (user + system, all threads and ranks), which the other jobs of a shared machine
@@ -15,7 +15,8 @@ change far less than the wall time. Standard library only (python 3.11+, for tom
 Needs target/release/thermogran (cargo build --release) and, unless --skip-liggghts,
 LIGGGHTS (Debian package liggghts) with mpirun; --mpi-ranks needs the `--features mpi`
 binary (cargo build --release --features mpi --target-dir target/mpi, the default
---mpi-binary) and mpirun. A rank count the binary refuses is reported and skipped.
+--mpi-binary) and mpirun. A rank count the scene's domain cannot be cut into is reported
+and skipped.
 """
 import argparse
 import csv
@@ -143,9 +144,11 @@ def thermogran(n, settle, steps):
 
 
 def thermogran_ranks(n, settle, steps, ranks, binary, work):
-    """The `--features mpi` binary on the scene's case, cut to settle + steps steps, under
-    `mpirun -np R` with one thread per rank: a row per rank count that runs (its speed over
-    the whole process's wall time, set-up included), a line for one it refuses."""
+    """The `--features mpi` binary on the scene's case, cut to settle + steps steps: under
+    `mpirun -np R` with one thread per rank (a row per rank count that runs, a line for
+    one it refuses), then alone with 2 threads (one process, a row). The speed is that of
+    the run loop (the summary's "finished … in X s": all steps and outputs, without the
+    scene's set-up), the CPU time the whole process's."""
     text = open(os.path.join(work, "bench.toml")).read()
     case = tomllib.loads(text)
     dt = case["simulation"]["timestep"]
@@ -154,17 +157,19 @@ def thermogran_ranks(n, settle, steps, ranks, binary, work):
     path = os.path.join(work, "ranks.toml")
     open(path, "w").write(text)
     n_case = sum(i["count"] for i in case["insertion"])
-    for r in ranks:
+    runs = [(r, 1, MPIRUN + ["-np", str(r), binary]) for r in ranks] + [(1, 2, [binary])]
+    for r, t, launcher in runs:
         LOAD[0] = load()
-        cmd = MPIRUN + ["-np", str(r), binary, "run", path, "--output", f"ranks-{r}",
-                        "--threads", "1", "--quiet", "--overwrite"]
-        got = timed_run(cmd, cwd=work, refused=r"error: mpirun started \d+ ranks")
+        cmd = launcher + ["run", path, "--output", f"ranks-{r}-{t}", "--threads", str(t), "--quiet",
+                          "--overwrite"]
+        got = timed_run(cmd, cwd=work, refused=r"error: \d+ ranks cannot share the domain")
         if got is None:
-            print(f"scaling.py: {binary} refuses `mpirun -np {r}` (this version computes a "
-                  f"run on one rank): no row for {r} ranks", flush=True)
+            print(f"scaling.py: the scene's domain cannot be cut into {r} ranks: no row",
+                  flush=True)
             continue
-        _, rss, cpu, wall = got
-        row("thermogran run", n_case, r, 1, 0, settle + steps, wall, rss, cpu)
+        out, rss, cpu, _ = got
+        m = re.search(r"finished (\d+) steps to t = [\d.]+ s in ([\d.]+) s", out)
+        row("thermogran run", n_case, r, t, 0, int(m.group(1)), float(m.group(2)), rss, cpu)
 
 
 def main():

@@ -53,6 +53,9 @@ pub struct RunSummary {
     /// and the stage times do).
     pub builds: u64,
     pub output_seconds: f64,
+    /// The particles in the domain at the end on each rank, in rank order (one count on
+    /// one process): the balance of the decomposition.
+    pub rank_particles: Vec<usize>,
 }
 
 impl RunSummary {
@@ -295,6 +298,17 @@ fn sum_on(c: &dyn Comm, mine: f64) -> f64 {
         return mine;
     }
     all_f64(c, &[mine]).iter().map(|v| v[0]).sum()
+}
+
+/// Every rank's count `mine`, in rank order (`[mine]` on one rank), on every rank.
+fn rank_counts(c: &dyn Comm, mine: usize) -> Vec<usize> {
+    if c.ranks().size == 1 {
+        return vec![mine];
+    }
+    all_f64(c, &[mine as f64])
+        .iter()
+        .map(|v| v[0] as usize)
+        .collect()
 }
 
 /// The whole state of the run gathered on rank 0 when it runs on several ranks (`None`
@@ -649,6 +663,7 @@ impl Run<'_> {
             stage_times: sim.stage_times(),
             builds: sim.neighbor_list().builds - builds0,
             output_seconds: self.output_time.as_secs_f64(),
+            rank_particles: rank_counts(c, sim.particles().len()),
         })
     }
 

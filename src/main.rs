@@ -180,6 +180,10 @@ fn print_summary(sum: &thermogran::driver::RunSummary) {
         t.heat.as_secs_f64(),
         sum.output_seconds
     );
+    if sum.rank_particles.len() > 1 {
+        let n: Vec<String> = sum.rank_particles.iter().map(|n| n.to_string()).collect();
+        eprintln!("particles per rank at the end: {}", n.join(" "));
+    }
 }
 
 /// `check`: validate a case, print the time-step analysis, the warnings and the mesh reports.
