@@ -5,7 +5,8 @@
 //!   drum_short and hopper_short cut short), and so does the binary started without
 //!   mpirun (MPI's singleton world).
 //! - 2 and 3 ranks give the single process's `result.h5` (every frame's particle datasets
-//!   by id, every wall field) and `status.csv` to [`RANKS_TOL`].
+//!   by id, every wall field) and `status.csv` to [`RANKS_TOL`] in the default sum order,
+//!   and bit for bit with `simulation.sum_order = "partner"` ([`PARTNER`]).
 //! - A checkpoint written by 2 ranks continues on 1 and on 3 ranks to the uninterrupted
 //!   run's results (same tolerance).
 //! - After a hopper has half drained, the ranks' particle counts differ by at most 10 %.
@@ -25,12 +26,38 @@ use std::process::{Command, Output};
 /// cut is evaluated on both of its ranks, and each rank sums its particles' forces and
 /// heat in the order of its own list (the spatial order of its slab and its ghosts), not
 /// that of the single process: the sums agree to rounding, and rounding grows in a dense
-/// bed over a run. Once the sums are independent of the decomposition this is 0 (bitwise).
+/// bed over a run. Summed by partner id the runs agree bit for bit ([`PARTNER`]).
 const RANKS_TOL: f64 = 1e-6;
 
-/// Status quantities summed over the pairs of each rank, a pair across a cut counted on
-/// both of its ranks: compared like the others once each pair is counted once; until then
-/// left out of the comparison of several ranks (they are compared on one rank, bitwise).
+/// How close a run on several ranks must come to the single process: `values` for the
+/// particle datasets, wall fields, probes and removed rows; `status` for the status
+/// columns, of which the pair sums ([`DOUBLE_COUNTED`]) only when `pairs_once`.
+struct Tol {
+    values: f64,
+    status: f64,
+    pairs_once: bool,
+}
+
+/// The default sum order (`simulation.sum_order = "list"`): see [`RANKS_TOL`].
+const LIST: Tol = Tol {
+    values: RANKS_TOL,
+    status: RANKS_TOL,
+    pairs_once: false,
+};
+
+/// Sums by partner id: every particle value and wall field bit for bit; the status sums
+/// over particles and pairs are each rank's sum added over the ranks, so they agree to
+/// rounding only (relative 1e-12), and a pair across a cut is counted once.
+const PARTNER: Tol = Tol {
+    values: 0.0,
+    status: 1e-12,
+    pairs_once: true,
+};
+
+/// Status quantities summed over the pairs of each rank: in the default sum order a pair
+/// across a cut is counted on both of its ranks, so these are left out of that comparison
+/// of several ranks (on one rank they are compared bit for bit); by partner id a pair is
+/// counted once, on the rank of its first body, and they are compared like the others.
 const DOUBLE_COUNTED: [&str; 3] = ["contacts", "elastic_energy", "stiffness_work"];
 
 /// The feature binary, built once per test run; `None` without mpirun (outside CI).
@@ -216,9 +243,9 @@ fn scale(v: impl Iterator<Item = f64>) -> f64 {
         .fold(f64::MIN_POSITIVE, f64::max)
 }
 
-/// The run in `got` gives the results of `base` to [`RANKS_TOL`]: the same frames (time,
-/// step, particles by id, every particle value and wall field) and status rows.
-fn same_results(name: &str, base: &Path, got: &Path) {
+/// The run in `got` gives the results of `base` to `tol`: the same frames (time, step,
+/// particles by id, every particle value and wall field) and status rows.
+fn same_results(name: &str, base: &Path, got: &Path, tol: &Tol) {
     let (fb, fg) = (frames(base), frames(got));
     assert_eq!(fb.len(), fg.len(), "{name}: frames");
     for (k, (b, g)) in fb.iter().zip(&fg).enumerate() {
@@ -236,7 +263,7 @@ fn same_results(name: &str, base: &Path, got: &Path) {
                 let vg = &g.bodies[id];
                 for j in at..at + w {
                     assert!(
-                        close(vg[j], vb[j], s, RANKS_TOL),
+                        close(vg[j], vb[j], s, tol.values),
                         "{name}: frame {k}, particle {id}, {col}: {} vs {}",
                         vg[j],
                         vb[j]
@@ -254,7 +281,7 @@ fn same_results(name: &str, base: &Path, got: &Path) {
             let s = scale(vb.iter().copied());
             for (x, y) in g.walls[f].iter().zip(vb) {
                 assert!(
-                    close(*x, *y, s, RANKS_TOL),
+                    close(*x, *y, s, tol.values),
                     "{name}: frame {k}, {f}: {x} vs {y}"
                 );
             }
@@ -264,13 +291,13 @@ fn same_results(name: &str, base: &Path, got: &Path) {
     assert_eq!(nb, ng, "{name}: status columns");
     assert_eq!(rb.len(), rg.len(), "{name}: status rows");
     for (c, q) in nb.iter().enumerate() {
-        if DOUBLE_COUNTED.contains(&q.as_str()) {
+        if !tol.pairs_once && DOUBLE_COUNTED.contains(&q.as_str()) {
             continue;
         }
         let s = scale(rb.iter().map(|r| r[c]));
         for (k, (x, y)) in rg.iter().zip(&rb).enumerate() {
             assert!(
-                close(x[c], y[c], s, RANKS_TOL),
+                close(x[c], y[c], s, tol.status),
                 "{name}: status row {k}, {q}: {} vs {}",
                 x[c],
                 y[c]
@@ -291,7 +318,7 @@ fn same_results(name: &str, base: &Path, got: &Path) {
             let s = scale(b.values().map(|r| r[c]));
             for (k, r) in &b {
                 assert!(
-                    close(g[k][c], r[c], s, RANKS_TOL),
+                    close(g[k][c], r[c], s, tol.values),
                     "{name}: {f}, particle {k:?}, column {c}: {} vs {}",
                     g[k][c],
                     r[c]
@@ -361,7 +388,7 @@ fn runs_on_1_2_and_3_mpi_ranks_give_the_single_process_results() {
             if np == 1 {
                 same_bytes(&format!("{name}, 1 rank"), &base, &got);
             } else {
-                same_results(&format!("{name}, {np} ranks"), &own, &got);
+                same_results(&format!("{name}, {np} ranks"), &own, &got, &LIST);
             }
         }
         if name == "drum_short" {
@@ -370,6 +397,7 @@ fn runs_on_1_2_and_3_mpi_ranks_give_the_single_process_results() {
     }
     let (text, whole) = drum.unwrap();
     a_checkpoint_of_2_ranks_continues_on_1_and_3(bin, &text, &whole);
+    summed_by_partner_2_and_3_ranks_are_the_single_process_bit_for_bit(bin, &text);
     a_half_drained_hopper_is_balanced(bin);
     a_rank_count_the_domain_cannot_take_is_refused(bin);
 }
@@ -391,7 +419,19 @@ fn a_checkpoint_of_2_ranks_continues_on_1_and_3(bin: &Path, text: &str, whole: &
         std::fs::write(dir.join("case.toml"), text).unwrap();
         let o = run_in(&dir, &ranks(bin, np), &["--restart"]);
         assert!(o.status.success(), "restart on {np} ranks: {}", stderr(&o));
-        same_results(&format!("2 ranks, then {np}"), whole, &out);
+        same_results(&format!("2 ranks, then {np}"), whole, &out, &LIST);
+    }
+}
+
+/// drum_short cut short (surface heating into the tracked wall) with its sums by partner
+/// id: on 2 and 3 ranks every frame's particles and wall fields are the single process's
+/// bits ([`PARTNER`]).
+fn summed_by_partner_2_and_3_ranks_are_the_single_process_bit_for_bit(bin: &Path, text: &str) {
+    let text = text.replace("[simulation]", "[simulation]\nsum_order = \"partner\"");
+    let single = run_case("mpi-partner-alone", &text, &[bin.display().to_string()]);
+    for np in [2, 3] {
+        let got = run_case(&format!("mpi-partner-{np}"), &text, &ranks(bin, np));
+        same_results(&format!("by partner, {np} ranks"), &single, &got, &PARTNER);
     }
 }
 
