@@ -924,12 +924,15 @@ impl Simulation {
         if !self.periodic.is_on() {
             return NeighborList::build(x, &self.particles.radius, lo, h, skin, &self.meshes, t);
         }
+        let grid = crate::neighbor::ghost::Grid {
+            origin: lo,
+            h,
+            skin,
+        };
         let mut nl = NeighborList::build_periodic(
             &self.particles,
             x,
-            lo,
-            h,
-            skin,
+            &grid,
             &self.meshes,
             t,
             &self.periodic,

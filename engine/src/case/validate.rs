@@ -145,7 +145,10 @@ pub fn inserted_particle_ids(file: &CaseFile) -> std::ops::RangeInclusive<u64> {
         .iter()
         .fold(0u64, |sum, i| sum.saturating_add(i.count as u64));
     if total == 0 {
-        #[allow(clippy::reversed_empty_ranges)]
+        #[allow(
+            clippy::reversed_empty_ranges,
+            reason = "the empty inclusive range: no particle is inserted"
+        )]
         return 1..=0;
     }
     first..=first.saturating_add(total - 1)

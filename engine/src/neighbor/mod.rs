@@ -183,26 +183,24 @@ impl NeighborList {
             skin,
             meshes,
             t,
-            own_start,
-            pairs,
+            (own_start, pairs),
             Ghosts::default(),
         )
     }
 
     /// [`NeighborList::build`] with the ghost layer of the periodic axes `per`: the owners
-    /// `p` (positions `x`, wrapped into the box, in spatial order) and their periodic images
-    /// ([`Ghosts::images`]); each owner's pairs with ghosts follow its pairs with owners.
-    #[allow(clippy::too_many_arguments)]
+    /// `p` (positions `x`, wrapped into the box, in spatial order by `grid`) and their
+    /// periodic images ([`Ghosts::images`]); each owner's pairs with ghosts follow its pairs
+    /// with owners.
     pub fn build_periodic(
         p: &crate::particles::Particles,
         x: &[V3],
-        lo: &V3,
-        h: f64,
-        skin: f64,
+        grid: &ghost::Grid,
         meshes: &[WallMesh],
         t: f64,
         per: &Periodic,
     ) -> NeighborList {
+        let (lo, h, skin) = (grid.origin, grid.h, grid.skin);
         let radius = &p.radius;
         let (own_start, pairs) = owner_pairs(x, radius, lo, h, skin);
         // the ghosts' cells from an origin two cells below the box, so that no ghost is
@@ -210,8 +208,8 @@ impl NeighborList {
         let origin = lo - V3::repeat(2.0 * h);
         let ghosts = Ghosts::images(per, p, x, &origin, h);
         let (g_start, g_pairs) = ghost_pairs(per, x, radius, &ghosts, &origin, h, skin);
-        let (start, merged) = merge(&own_start, pairs, &g_start, &g_pairs);
-        Self::finish(x, radius, skin, meshes, t, start, merged, ghosts)
+        let list = merge(&own_start, pairs, &g_start, &g_pairs);
+        Self::finish(x, radius, skin, meshes, t, list, ghosts)
     }
 
     /// [`NeighborList::build`] on one rank of several: the owners are this rank's
@@ -241,20 +239,19 @@ impl NeighborList {
         };
         let (g_start, g_pairs) =
             ghost::remote_pairs(across.slabs, across.rank, x, radius, &ghosts, &g_grid);
-        let (start, merged) = merge(&own_start, pairs, &g_start, &g_pairs);
-        Self::finish(x, radius, skin, meshes, t, start, merged, ghosts)
+        let list = merge(&own_start, pairs, &g_start, &g_pairs);
+        Self::finish(x, radius, skin, meshes, t, list, ghosts)
     }
 
-    /// The list of the pairs `pairs` (CSR `own_start`) with its wall candidates.
-    #[allow(clippy::too_many_arguments)]
+    /// The list of the pairs `(own_start, pairs)` (a CSR over the owners) and the ghosts
+    /// `ghosts` with its wall candidates.
     fn finish(
         x: &[V3],
         radius: &[f64],
         skin: f64,
         meshes: &[WallMesh],
         t: f64,
-        own_start: Vec<u32>,
-        pairs: Vec<[u32; 2]>,
+        (own_start, pairs): (Vec<u32>, Vec<[u32; 2]>),
         ghosts: Ghosts,
     ) -> NeighborList {
         let (wall_start, wall) = wall_candidates(x, radius, skin, meshes);
