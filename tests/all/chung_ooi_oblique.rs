@@ -759,12 +759,12 @@ fn heated_models() -> String {
         + &m
 }
 
-#[test]
-fn oblique_impacts_heat_what_the_motion_loses() {
+/// The oblique impacts whose heat is checked: (what, solid, R, v_n, v_x, ω_y, μ, e) of
+/// Chung & Ooi's tests 4, 5 and 6.
+fn heated_impacts() -> [(&'static str, PlaneImpact); 5] {
     let spin = |chi: f64| -3.5 * T6_MU * (1.0 + T6_E) * T6_VN / chi / T6_R;
     let t4 = 20f64.to_radians();
-    // (what, solid, R, v_n, v_x, ω_y, μ, e)
-    let cases = [
+    let table = [
         (
             "test 6, χ = 0.5 (gross sliding)",
             AL_ALLOY,
@@ -816,7 +816,7 @@ fn oblique_impacts_heat_what_the_motion_loses() {
             T5_E,
         ),
     ];
-    for (what, s, r, v_n, v_x, w_y, mu, e) in cases {
+    table.map(|(what, s, r, v_n, v_x, w_y, mu, e)| {
         let i = PlaneImpact {
             s,
             r,
@@ -826,6 +826,13 @@ fn oblique_impacts_heat_what_the_motion_loses() {
             mu,
             e,
         };
+        (what, i)
+    })
+}
+
+#[test]
+fn oblique_impacts_heat_what_the_motion_loses() {
+    for (what, i) in heated_impacts() {
         let (dir, text) = plane_case(&heated_models(), &i);
         let mut sim = sim_in(&dir, &text);
         sim.track_stiffness_work();

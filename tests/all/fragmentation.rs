@@ -196,6 +196,29 @@ fn totals(sim: &Simulation) -> (f64, [f64; 3], [f64; 3], f64) {
     (m, mom, l, q)
 }
 
+/// The fragments of `sim` (after the build that replaced their parent): new ids, the
+/// parent's temperature `t_parent`, overlapping neither the plate at z = 0 nor each other.
+fn assert_fragments_placed(sim: &Simulation, tag: &str, t_parent: f64) {
+    let p = sim.particles();
+    let n = p.len();
+    let th = p.thermal.as_ref().unwrap();
+    for k in 0..n {
+        assert!(p.id[k] > 1, "{tag}: new ids");
+        assert_eq!(
+            th.temperature[k], t_parent,
+            "{tag}: the parent's temperature"
+        );
+        assert!(
+            p.x[k].z - p.radius[k] > 0.0,
+            "{tag}: fragment {k} overlaps the plate"
+        );
+        for j in k + 1..n {
+            let gap = (p.x[k] - p.x[j]).norm() - p.radius[k] - p.radius[j];
+            assert!(gap > 0.0, "{tag}: fragments {k} and {j} overlap");
+        }
+    }
+}
+
 #[test]
 fn a_resolved_breakage_keeps_mass_momentum_angular_momentum_and_heat() {
     // a spinning sphere hits the plate obliquely with a breakage all but certain (P ≈ 1);
@@ -251,23 +274,7 @@ fn a_resolved_breakage_keeps_mass_momentum_angular_momentum_and_heat() {
             );
         }
         assert!((q1 - q0).abs() <= 1e-14 * q0, "{tag}: heat");
-        let p = sim.particles();
-        let th = p.thermal.as_ref().unwrap();
-        for k in 0..n {
-            assert!(p.id[k] > 1, "{tag}: new ids");
-            assert_eq!(
-                th.temperature[k], t_parent,
-                "{tag}: the parent's temperature"
-            );
-            assert!(
-                p.x[k].z - p.radius[k] > 0.0,
-                "{tag}: fragment {k} overlaps the plate"
-            );
-            for j in k + 1..n {
-                let gap = (p.x[k] - p.x[j]).norm() - p.radius[k] - p.radius[j];
-                assert!(gap > 0.0, "{tag}: fragments {k} and {j} overlap");
-            }
-        }
+        assert_fragments_placed(&sim, tag, t_parent);
         let want = if tag == "eight" { 8 } else { 3 };
         assert_eq!(n, want, "{tag}: the count of t10");
         assert_eq!(sim.quantity("fragments").unwrap() as usize, n);

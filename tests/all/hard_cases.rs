@@ -337,6 +337,37 @@ impl Rise {
     }
 }
 
+/// Every centre inside the drum of radius `rd`, length `len` and `segments` faces by at
+/// least half its radius. The inner faces of the polygon lie at R cos(π/segments) from the
+/// axis, with normals at the mid-angles 2π(j + ½)/segments; the caps at y = ±L/2. A
+/// resting small particle pressed by the big ones overlaps a face by ~2 % of its radius, a
+/// tunnelling one would have its centre outside.
+fn assert_inside_drum(s: &Simulation, rd: f64, len: f64, segments: usize) {
+    let apothem = rd * (PI / segments as f64).cos();
+    let p = s.particles();
+    for k in 0..p.len() {
+        // in the drum's frame (the drum turns about y after the settling)
+        let x = s.meshes()[0].pose.inverse_apply(&p.x[k]);
+        let slack = p.radius[k] * 0.5;
+        for j in 0..segments {
+            let a = 2.0 * PI * (j as f64 + 0.5) / segments as f64;
+            let out = x.x * a.cos() + x.z * a.sin() - (apothem - slack);
+            assert!(
+                out <= 0.0,
+                "particle {} beyond face {j} by {out:e} m at t = {}",
+                p.id[k],
+                s.time()
+            );
+        }
+        assert!(
+            x.y.abs() <= 0.5 * len - slack,
+            "particle {} beyond a cap at t = {}",
+            p.id[k],
+            s.time()
+        );
+    }
+}
+
 #[test]
 fn drum_with_a_ten_to_one_mixture_loses_no_particle_and_gains_no_energy() {
     let dir = scratch("hard-drum");
@@ -356,35 +387,7 @@ fn drum_with_a_ten_to_one_mixture_loses_no_particle_and_gains_no_energy() {
     let mut sim = sim_in(&dir, &text);
     let n0 = sim.particles().len();
     assert_eq!(n0, 126);
-    // The inner faces of the 48-gon lie at R cos(π/48) from the axis, with normals at the
-    // mid-angles 2π(j + ½)/48; the caps at y = ±L/2. Every centre must stay inside by at
-    // least half its radius: a resting small particle pressed by the big ones overlaps a
-    // face by ~2 % of its radius, a tunnelling one would have its centre outside.
-    let apothem = rd * (PI / segments as f64).cos();
-    let inside = |s: &Simulation| {
-        let p = s.particles();
-        for k in 0..p.len() {
-            // in the drum's frame (the drum turns about y after `settle`)
-            let x = s.meshes()[0].pose.inverse_apply(&p.x[k]);
-            let slack = p.radius[k] * 0.5;
-            for j in 0..segments {
-                let a = 2.0 * PI * (j as f64 + 0.5) / segments as f64;
-                let out = x.x * a.cos() + x.z * a.sin() - (apothem - slack);
-                assert!(
-                    out <= 0.0,
-                    "particle {} beyond face {j} by {out:e} m at t = {}",
-                    p.id[k],
-                    s.time()
-                );
-            }
-            assert!(
-                x.y.abs() <= 0.5 * len - slack,
-                "particle {} beyond a cap at t = {}",
-                p.id[k],
-                s.time()
-            );
-        }
-    };
+    let inside = |s: &Simulation| assert_inside_drum(s, rd, len, segments);
     let mut rise = Rise::default();
     rise.push(mechanical(&sim));
     let e0 = mechanical(&sim);
@@ -549,6 +552,7 @@ fn roof(length: f64, width: f64, n: usize, slope_deg: f64) -> RawMesh {
     }
 }
 
+#[derive(Default)]
 struct FeatureRun {
     /// Steps in contact.
     contact_steps: usize,
@@ -578,6 +582,28 @@ impl FeatureRun {
             self.tris
         );
     }
+
+    /// Record the features and triangles of the contacts of the sphere at `x` (radius `r`)
+    /// with the first mesh of `sim`, as the contact search finds them.
+    fn record_contacts(&mut self, sim: &Simulation, x: &V3, r: f64) {
+        let mesh = &sim.meshes()[0];
+        let (mut raw_hits, mut hits, mut cands) = (Vec::new(), Vec::new(), Vec::new());
+        mesh.candidates(x, r, &mut cands);
+        sphere_mesh_contacts(mesh, x, r, &cands, &mut raw_hits, &mut hits);
+        for h in &hits {
+            let name = match h.feature {
+                Feature::Face => "face",
+                Feature::Edge(_) => "edge",
+                Feature::Vertex(_) => "vertex",
+            };
+            if !self.features.contains(&name) {
+                self.features.push(name);
+            }
+            if !self.tris.contains(&h.tri) {
+                self.tris.push(h.tri);
+            }
+        }
+    }
 }
 
 /// Where a sphere starts (m), at what velocity (m/s), and for at most how many steps.
@@ -586,6 +612,70 @@ struct Shot {
     x0: [f64; 3],
     v0: [f64; 3],
     steps: usize,
+}
+
+/// The sphere and wall of a feature run: R (m), ρ (kg/m³), the sphere's and the wall's
+/// Young's moduli (Pa), the restitution and gravity (m/s²).
+const FEATURE_SPHERE: (f64, f64, f64, f64, f64, f64) = (0.005, 2500.0, 1e7, 2e8, 0.5, 9.81);
+
+/// `raw` as the simulation reads it: STL stores f32, so the reference surface is the one
+/// of the rounded vertices.
+fn as_stored(raw: &RawMesh) -> RawMesh {
+    RawMesh {
+        vertices: raw
+            .vertices
+            .iter()
+            .map(|v| v.map(|c| c as f32 as f64))
+            .collect(),
+        triangles: raw.triangles.clone(),
+    }
+}
+
+/// The simulation of a feature run: the sphere of [`FEATURE_SPHERE`], frictionless, at
+/// `shot.x0` with `shot.v0` over the wall `raw` in a domain of half-width `half`.
+fn feature_sim(tag: &str, raw: &RawMesh, half: f64, shot: &Shot) -> Simulation {
+    let (r, rho, e_p, e_w, rest, g) = FEATURE_SPHERE;
+    let dir = scratch(&format!("hard-feature-{tag}"));
+    write_mesh(&dir, "wall", raw);
+    let text = format!(
+        "{h}{m}{w}{i}{mesh}{p}",
+        h = header(10.0, -g, half),
+        m = tmat("m", e_p, rho, 1.0, 840.0),
+        w = tmat("w", e_w, 7800.0, 1.0, 840.0),
+        i = interaction("m", "w", rest, 0.0) + &interaction("m", "m", rest, 0.0),
+        mesh = mesh_section("wall", "w"),
+        p = particle(1, shot.x0, shot.v0, r, "m"),
+    );
+    sim_in(&dir, &text)
+}
+
+/// The sphere's position, the wall's force on it (the total less its weight) and the
+/// analytic Hertz force of the closest point `q` with the half-step velocity, and the
+/// overlap R − |x − q|.
+fn wall_force_and_analytic(sim: &Simulation, q: impl Fn(&V3) -> V3) -> (V3, V3, V3, f64) {
+    let (r, rho, e_p, e_w, rest, g) = FEATURE_SPHERE;
+    let m = sphere_mass(rho, r);
+    let p = sim.particles();
+    let (x, f) = (p.x[0], p.force[0]);
+    let f_wall = f - V3::new(0.0, 0.0, -g) * m;
+    let v_half = p.v[0] - f * (0.5 * sim.dt() / m);
+    let q = q(&x);
+    let d = (x - q).norm();
+    let delta = r - d;
+    let n = (x - q) / d;
+    let want = if delta > 0.0 {
+        n * hertz_force(
+            y_star(e_p, 0.3, e_w, 0.3),
+            r,
+            m,
+            rest,
+            delta,
+            v_half.dot(&n),
+        )
+    } else {
+        V3::zeros()
+    };
+    (x, f_wall, want, delta)
 }
 
 /// A frictionless sphere (R = 5 mm, e = 0.5) on `raw` from `shot.x0` at `shot.v0`, under
@@ -604,59 +694,18 @@ fn feature_run(
     shot: Shot,
     closest: impl Fn(&RawMesh, &V3) -> V3,
 ) -> FeatureRun {
-    let Shot { x0, v0, steps } = shot;
-    let (r, rho, e_p, e_w, rest, g) = (0.005, 2500.0, 1e7, 2e8, 0.5, 9.81);
-    let dir = scratch(&format!("hard-feature-{tag}"));
-    // STL stores f32: the reference surface is the one the simulation reads
-    let raw = RawMesh {
-        vertices: raw
-            .vertices
-            .iter()
-            .map(|v| v.map(|c| c as f32 as f64))
-            .collect(),
-        triangles: raw.triangles.clone(),
-    };
-    write_mesh(&dir, "wall", &raw);
-    let text = format!(
-        "{h}{m}{w}{i}{mesh}{p}",
-        h = header(10.0, -g, half),
-        m = tmat("m", e_p, rho, 1.0, 840.0),
-        w = tmat("w", e_w, 7800.0, 1.0, 840.0),
-        i = interaction("m", "w", rest, 0.0) + &interaction("m", "m", rest, 0.0),
-        mesh = mesh_section("wall", "w"),
-        p = particle(1, x0, v0, r, "m"),
-    );
-    let mut sim = sim_in(&dir, &text);
-    let dt = sim.dt();
-    let m = sphere_mass(rho, r);
-    let ys = y_star(e_p, 0.3, e_w, 0.3);
-    let weight = m * g;
-    let mut run = FeatureRun {
-        contact_steps: 0,
-        features: Vec::new(),
-        tris: Vec::new(),
-        worst: 0.0,
-    };
-    let (mut raw_hits, mut hits, mut cands) = (Vec::new(), Vec::new(), Vec::new());
+    let (r, rho, _, _, _, g) = FEATURE_SPHERE;
+    let raw = as_stored(raw);
+    let mut sim = feature_sim(tag, &raw, half, &shot);
+    let weight = sphere_mass(rho, r) * g;
+    let mut run = FeatureRun::default();
     let mut last: Option<(V3, V3)> = None;
-    for _ in 0..steps {
+    for _ in 0..shot.steps {
         sim.step().unwrap_or_else(|e| panic!("{tag}: {e}"));
-        let p = sim.particles();
-        if p.is_empty() {
+        if sim.particles().is_empty() {
             break;
         }
-        let (x, f) = (p.x[0], p.force[0]);
-        let f_wall = f - V3::new(0.0, 0.0, -g) * m;
-        let v_half = p.v[0] - f * (0.5 * dt / m);
-        let q = closest(&raw, &x);
-        let d = (x - q).norm();
-        let delta = r - d;
-        let n = (x - q) / d;
-        let want = if delta > 0.0 {
-            n * hertz_force(ys, r, m, rest, delta, v_half.dot(&n))
-        } else {
-            V3::zeros()
-        };
+        let (x, f_wall, want, delta) = wall_force_and_analytic(&sim, |x| closest(&raw, x));
         let count = sim.quantity("wall_contacts").unwrap();
         if delta.abs() > 1e-9 * r {
             let expect = if delta > 0.0 { 1.0 } else { 0.0 };
@@ -669,23 +718,7 @@ fn feature_run(
         }
         if count > 0.0 {
             run.contact_steps += 1;
-            let mesh = &sim.meshes()[0];
-            cands.clear();
-            mesh.candidates(&x, r, &mut cands);
-            sphere_mesh_contacts(mesh, &x, r, &cands, &mut raw_hits, &mut hits);
-            for h in &hits {
-                let name = match h.feature {
-                    Feature::Face => "face",
-                    Feature::Edge(_) => "edge",
-                    Feature::Vertex(_) => "vertex",
-                };
-                if !run.features.contains(&name) {
-                    run.features.push(name);
-                }
-                if !run.tris.contains(&h.tri) {
-                    run.tris.push(h.tri);
-                }
-            }
+            run.record_contacts(&sim, &x, r);
         }
         let err = (f_wall - want).norm() / (want.norm() + weight);
         run.worst = run.worst.max(err);

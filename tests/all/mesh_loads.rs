@@ -93,11 +93,21 @@ fn settled_bed_pushes_the_floor_with_its_weight_and_the_pressure_map_shows_where
         .map(|r| GLASS_RHO * 4.0 / 3.0 * PI * r.powi(3) * G)
         .sum();
     let h5 = dir.join("out/result.h5");
-    let st = thermogran::output::read_status(&h5).unwrap();
+    floor_carries_the_weight(&h5, w);
+    let floor = Floor::read(&h5);
+    floor.loaded_only_under_the_pen();
+    floor.mean_pressure_under_the_pen_is(w / (0.03 * 0.03));
+    floor.map_shows_the_load_under_the_bed(&dir.join("pressure.png"));
+}
+
+/// The floor's force along z, and the sum of its triangles' loads, are the bed's weight `w`
+/// within 0.5 %; the frictionless pen carries none of it.
+fn floor_carries_the_weight(h5: &Path, w: f64) {
+    let st = thermogran::output::read_status(h5).unwrap();
     let fz = last(&st, "mesh:floor:force_z");
     let pen = last(&st, "mesh:pen:force_z");
-    let (_, vertices, load) =
-        thermogran::output::read_wall_frame(&h5, "floor", "normal_load", None).unwrap();
+    let (_, _, load) =
+        thermogran::output::read_wall_frame(h5, "floor", "normal_load", None).unwrap();
     let total: f64 = load.iter().sum();
     eprintln!(
         "bed: W = {w:.6e} N; floor force_z {fz:.6e} ({:+.3e} of W), Σ triangle loads {total:.6e} ({:+.3e}), pen force_z {pen:.3e}, force_x {:.3e}, force_y {:.3e}, KE {:.3e} J",
@@ -113,84 +123,123 @@ fn settled_bed_pushes_the_floor_with_its_weight_and_the_pressure_map_shows_where
         pen.abs() <= 1e-9 * w,
         "the frictionless pen carries {pen} N"
     );
-    let info = thermogran::output::read_wall_info(&h5, "floor").unwrap();
-    let centre =
-        |t: &[u32; 3], a: usize| t.iter().map(|&k| vertices[k as usize][a]).sum::<f64>() / 3.0;
-    let in_pen = |t: &[u32; 3]| centre(t, 0) < 0.0 && centre(t, 1).abs() < 0.015;
-    for (t, l) in info.triangles.iter().zip(&load) {
-        if !in_pen(t) {
-            assert_eq!(
-                *l,
-                0.0,
-                "a triangle at {:?} outside the pen",
-                (centre(t, 0), centre(t, 1))
-            );
+}
+
+/// The floor's last frame as written: its triangles with their loads and pressures.
+struct Floor {
+    time: f64,
+    vertices: Vec<[f64; 3]>,
+    triangles: Vec<[u32; 3]>,
+    load: Vec<f64>,
+    pressure: Vec<f64>,
+}
+
+impl Floor {
+    fn read(h5: &Path) -> Floor {
+        let info = thermogran::output::read_wall_info(h5, "floor").unwrap();
+        let (_, _, load) =
+            thermogran::output::read_wall_frame(h5, "floor", "normal_load", None).unwrap();
+        let (time, vertices, pressure) =
+            thermogran::output::read_wall_frame(h5, "floor", "pressure", None).unwrap();
+        Floor {
+            time,
+            vertices,
+            triangles: info.triangles,
+            load,
+            pressure,
         }
     }
 
-    // the pressure map (top view): zero's colour beside the pen, load's under the bed
-    let (time, vertices, pressure) =
-        thermogran::output::read_wall_frame(&h5, "floor", "pressure", None).unwrap();
-    let p_max = pressure.iter().cloned().fold(0.0, f64::max);
-    // the mean pressure under the pen (6 × 6 squares of equal area) is the weight over
-    // its floor area
-    let under: Vec<f64> = pressure
-        .iter()
-        .zip(&info.triangles)
-        .filter(|(_, t)| in_pen(t))
-        .map(|(p, _)| *p)
-        .collect();
-    assert_eq!(under.len(), 72);
-    let under = under.iter().sum::<f64>() / 72.0;
-    let expected = w / (0.03 * 0.03);
-    assert!(
-        (under - expected).abs() <= 0.01 * expected,
-        "mean pressure under the pen {under} Pa, W / A = {expected} Pa"
-    );
-    let png = dir.join("pressure.png");
-    let mut req = crate::map_png::request(
-        &vertices,
-        &info.triangles,
-        &pressure,
-        thermogran::post::map::View::Orthographic {
-            normal: [0.0, 0.0, 1.0],
-        },
-    );
-    req.quantity = "pressure";
-    req.units = thermogran::output::wall_quantity_unit("pressure");
-    req.mesh_id = "floor";
-    req.time = time;
-    let m = thermogran::post::map::render_map(&req, &png).unwrap();
-    assert_eq!((m.min, m.max), (0.0, p_max));
-    let img = image::open(&png).unwrap().to_rgb8();
-    let colour_at = |x: f64, y: f64| {
-        let (px, py) = crate::map_png::pixel_at(&m, [x, y, 0.0]);
-        crate::map_png::pixel(&img, (px, py))
-    };
-    let (lo, hi) = m.bar_range;
-    let zero_at = (0.0 - lo) / (hi - lo);
-    let zero = thermogran::post::map::colormap(zero_at);
-    let (mut loaded, mut n) = (0, 0);
-    for i in 0..12 {
-        for j in 0..12 {
-            let (x, y) = (0.0025 + 0.0025 * i as f64, -0.0135 + 0.0025 * j as f64);
-            let c = colour_at(x, y);
-            assert!(
-                crate::map_png::close(c, zero, 3),
-                "({x}, {y}) beside the pen: {c:?}, zero is {zero:?}"
-            );
-            let c = colour_at(-x, y);
-            n += 1;
-            if crate::map_png::colour_index(c) > zero_at + 0.005 {
-                loaded += 1;
+    /// Coordinate `a` of the centre of triangle `t`.
+    fn centre(&self, t: &[u32; 3], a: usize) -> f64 {
+        t.iter().map(|&k| self.vertices[k as usize][a]).sum::<f64>() / 3.0
+    }
+
+    /// Whether triangle `t` lies under the pen (x < 0, |y| < 15 mm).
+    fn in_pen(&self, t: &[u32; 3]) -> bool {
+        self.centre(t, 0) < 0.0 && self.centre(t, 1).abs() < 0.015
+    }
+
+    /// No triangle outside the pen carries a load.
+    fn loaded_only_under_the_pen(&self) {
+        for (t, l) in self.triangles.iter().zip(&self.load) {
+            if !self.in_pen(t) {
+                assert_eq!(
+                    *l,
+                    0.0,
+                    "a triangle at {:?} outside the pen",
+                    (self.centre(t, 0), self.centre(t, 1))
+                );
             }
         }
     }
-    // (a few triangles under the bed carry no sphere)
-    assert!(
-        loaded * 3 >= n * 2,
-        "only {loaded} of {n} points under the bed show a load"
-    );
+
+    /// The mean pressure under the pen (6 × 6 squares of equal area) is `expected` (the
+    /// weight over its floor area) within 1 %.
+    fn mean_pressure_under_the_pen_is(&self, expected: f64) {
+        let under: Vec<f64> = self
+            .pressure
+            .iter()
+            .zip(&self.triangles)
+            .filter(|(_, t)| self.in_pen(t))
+            .map(|(p, _)| *p)
+            .collect();
+        assert_eq!(under.len(), 72);
+        let under = under.iter().sum::<f64>() / 72.0;
+        assert!(
+            (under - expected).abs() <= 0.01 * expected,
+            "mean pressure under the pen {under} Pa, W / A = {expected} Pa"
+        );
+    }
+
+    /// The pressure map (top view) at `png`: zero's colour beside the pen, load's under
+    /// the bed at two thirds of the points or more (a few triangles under the bed carry no
+    /// sphere).
+    fn map_shows_the_load_under_the_bed(&self, png: &Path) {
+        let p_max = self.pressure.iter().cloned().fold(0.0, f64::max);
+        let mut req = crate::map_png::request(
+            &self.vertices,
+            &self.triangles,
+            &self.pressure,
+            thermogran::post::map::View::Orthographic {
+                normal: [0.0, 0.0, 1.0],
+            },
+        );
+        req.quantity = "pressure";
+        req.units = thermogran::output::wall_quantity_unit("pressure");
+        req.mesh_id = "floor";
+        req.time = self.time;
+        let m = thermogran::post::map::render_map(&req, png).unwrap();
+        assert_eq!((m.min, m.max), (0.0, p_max));
+        let img = image::open(png).unwrap().to_rgb8();
+        let colour_at = |x: f64, y: f64| {
+            let (px, py) = crate::map_png::pixel_at(&m, [x, y, 0.0]);
+            crate::map_png::pixel(&img, (px, py))
+        };
+        let (lo, hi) = m.bar_range;
+        let zero_at = (0.0 - lo) / (hi - lo);
+        let zero = thermogran::post::map::colormap(zero_at);
+        let (mut loaded, mut n) = (0, 0);
+        for i in 0..12 {
+            for j in 0..12 {
+                let (x, y) = (0.0025 + 0.0025 * i as f64, -0.0135 + 0.0025 * j as f64);
+                let c = colour_at(x, y);
+                assert!(
+                    crate::map_png::close(c, zero, 3),
+                    "({x}, {y}) beside the pen: {c:?}, zero is {zero:?}"
+                );
+                let c = colour_at(-x, y);
+                n += 1;
+                if crate::map_png::colour_index(c) > zero_at + 0.005 {
+                    loaded += 1;
+                }
+            }
+        }
+        assert!(
+            loaded * 3 >= n * 2,
+            "only {loaded} of {n} points under the bed show a load"
+        );
+    }
 }
 
 /// A drum of radius 40 mm turning once (2π rad/s for 1 s) with 150 glass spheres, every

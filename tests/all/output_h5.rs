@@ -330,20 +330,16 @@ fn run_check_h5(dir: &Path, probes: bool) {
 
 // ---------------------------------------------------------------------------------
 
-#[test]
-fn output_h5_sample_round_trip() {
-    let dir = out_dir("output_h5_sample");
-    write_sample(&dir);
-    let h5 = dir.join(RESULT_FILE);
-
-    // root attributes
-    let file = File::open(&h5).unwrap();
+/// The root attributes: the case text, the format version, the writer's version.
+fn check_root_attributes(file: &File) {
     let root = file.root().attrs().unwrap();
     assert_eq!(root["case"], AttrValue::VarLenString(CASE.into()));
     assert_eq!(root["format_version"], AttrValue::I64(3));
     assert!(matches!(&root["thermogran_version"], AttrValue::VarLenString(v) if !v.is_empty()));
+}
 
-    // particle frames, values checked by id
+/// Every particle frame: its time and step, the datasets' shapes and units, the values by id.
+fn check_particle_frames(file: &File) {
     for (frame, &t) in TIMES.iter().enumerate() {
         let g = format!("particles/frames/{frame:06}");
         let attrs = file.group(&g).unwrap().attrs().unwrap();
@@ -369,34 +365,37 @@ fn output_h5_sample_round_trip() {
             }
         }
     }
+}
 
-    // status
+/// The status time series: the particle count of each row, with its unit.
+fn check_status(file: &File) {
     let st = file.dataset("status/particles").unwrap();
     assert_eq!(st.read_f64().unwrap(), vec![5.0, 5.0, 3.0, 0.0, 2.0, 4.0]);
     assert_eq!(
         st.attrs().unwrap()["units"],
         AttrValue::VarLenString("1".into())
     );
-    drop(file);
+}
 
-    // the crate's readers
-    assert_eq!(list_meshes(&h5).unwrap(), vec!["gate", "hopper"]);
+/// The crate's wall readers give back the meshes, their frames and fields as written.
+fn check_wall_readers(h5: &Path) {
+    assert_eq!(list_meshes(h5).unwrap(), vec!["gate", "hopper"]);
     let ms = meshes();
-    let hopper = read_wall_info(&h5, "hopper").unwrap();
+    let hopper = read_wall_info(h5, "hopper").unwrap();
     assert_eq!(hopper.vertices0, ms[0].vertices);
     assert_eq!(hopper.triangles, ms[0].triangles);
     assert_eq!(hopper.times, TIMES.to_vec());
     assert_eq!(hopper.frames, 6);
-    let gate = read_wall_info(&h5, "gate").unwrap();
+    let gate = read_wall_info(h5, "gate").unwrap();
     assert_eq!(gate.frames, 3, "the gate was removed after frame 2");
     assert_eq!(gate.frame_numbers, vec![0, 1, 2]);
 
-    let (t, v, temp) = read_wall_frame(&h5, "hopper", "temperature", None).unwrap();
+    let (t, v, temp) = read_wall_frame(h5, "hopper", "temperature", None).unwrap();
     let last = wall_data(&ms[0], 5);
     assert_eq!((t, v, temp), (0.05, last.vertices, last.temp));
-    let (t, _, flux) = read_wall_frame(&h5, "gate", "heat_flux", Some(1)).unwrap();
+    let (t, _, flux) = read_wall_frame(h5, "gate", "heat_flux", Some(1)).unwrap();
     assert_eq!((t, flux), (0.01, wall_data(&ms[1], 1).flux));
-    let (_, _, total) = read_wall_frame(&h5, "gate", "heat_received_total", None).unwrap();
+    let (_, _, total) = read_wall_frame(h5, "gate", "heat_received_total", None).unwrap();
     let d = wall_data(&ms[1], 2);
     assert_eq!(
         total,
@@ -405,18 +404,25 @@ fn output_h5_sample_round_trip() {
             .map(|h| h[0] + h[1] + h[2])
             .collect::<Vec<_>>()
     );
-    // errors name the file
-    let e = read_wall_frame(&h5, "chute", "temperature", None).unwrap_err();
+}
+
+/// A wall reader's errors name the file (and, for an unknown mesh, the meshes there are).
+fn check_wall_reader_errors(h5: &Path) {
+    let e = read_wall_frame(h5, "chute", "temperature", None).unwrap_err();
     assert!(matches!(e, OutputError::UnknownMesh { .. }));
     assert!(
         e.to_string().contains("result.h5") && e.to_string().contains("hopper"),
         "{e}"
     );
-    let e = read_wall_frame(&h5, "gate", "temperature", Some(3)).unwrap_err();
+    let e = read_wall_frame(h5, "gate", "temperature", Some(3)).unwrap_err();
     assert!(e.to_string().contains("result.h5"), "{e}");
-    assert!(read_wall_frame(&h5, "gate", "stress", None).is_err());
-    // the pressure is the stored normal load over each triangle's area in that frame
-    let (_, v, p) = read_wall_frame(&h5, "gate", "pressure", Some(1)).unwrap();
+    assert!(read_wall_frame(h5, "gate", "stress", None).is_err());
+}
+
+/// The pressure is the stored normal load over each triangle's area in that frame.
+fn check_pressure(h5: &Path) {
+    let ms = meshes();
+    let (_, v, p) = read_wall_frame(h5, "gate", "pressure", Some(1)).unwrap();
     let d = wall_data(&ms[1], 1);
     for ((t, p), f) in ms[1].triangles.iter().zip(&p).zip(&d.load) {
         let [a, b, c] = t.map(|k| thermogran::laws::V3::from(v[k as usize]));
@@ -427,21 +433,40 @@ fn output_h5_sample_round_trip() {
         );
     }
     assert_eq!(
-        read_wall_frame(&h5, "gate", "normal_load", Some(1))
+        read_wall_frame(h5, "gate", "normal_load", Some(1))
             .unwrap()
             .2,
         d.load
     );
+}
 
-    // XDMF: parses, names only datasets that exist with the stated dimensions
-    assert_eq!(check_xdmf(&dir, PARTICLES_XDMF), 6);
-    assert_eq!(check_xdmf(&dir, WALLS_XDMF), 6 + 3);
+/// The XDMF files parse and name only datasets that exist, with the stated dimensions;
+/// the text of the particles' and the walls' file.
+fn check_xdmf_files(dir: &Path) -> (String, String) {
+    assert_eq!(check_xdmf(dir, PARTICLES_XDMF), 6);
+    assert_eq!(check_xdmf(dir, WALLS_XDMF), 6 + 3);
     let px = std::fs::read_to_string(dir.join(PARTICLES_XDMF)).unwrap();
     assert!(px.contains("TopologyType=\"Polyvertex\" NumberOfElements=\"0\""));
     assert!(!px.contains("result.h5:/particles/frames/000003/"));
     let wx = std::fs::read_to_string(dir.join(WALLS_XDMF)).unwrap();
     assert!(wx.contains("Center=\"Cell\"") && wx.contains("TopologyType=\"Triangle\""));
+    (px, wx)
+}
 
+#[test]
+fn output_h5_sample_round_trip() {
+    let dir = out_dir("output_h5_sample");
+    write_sample(&dir);
+    let h5 = dir.join(RESULT_FILE);
+    let file = File::open(&h5).unwrap();
+    check_root_attributes(&file);
+    check_particle_frames(&file);
+    check_status(&file);
+    drop(file);
+    check_wall_readers(&h5);
+    check_wall_reader_errors(&h5);
+    check_pressure(&h5);
+    let (px, wx) = check_xdmf_files(&dir);
     eprintln!(
         "sample: result.h5 {} bytes, particles.xdmf {} bytes, walls.xdmf {} bytes",
         std::fs::metadata(&h5).unwrap().len(),

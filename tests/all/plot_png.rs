@@ -61,6 +61,33 @@ fn near(rows: &[i32], y: i32, tol: i32) -> bool {
     rows.iter().any(|&r| (r - y).abs() <= tol)
 }
 
+/// Panel `p` of `img` has its caption and axis labels: dark pixels above, left of and
+/// below its plot area.
+fn assert_labelled(img: &image::RgbImage, p: &PanelInfo) {
+    let dark = |x0: i32, x1: i32, y0: i32, y1: i32| {
+        (x0.max(0)..x1)
+            .flat_map(|x| (y0.max(0)..y1).map(move |y| (x, y)))
+            .filter(|&(x, y)| img.get_pixel(x as u32, y as u32).0.iter().all(|&c| c < 90))
+            .count()
+    };
+    let a = &p.plot_area;
+    assert!(
+        dark(a.left, a.right, a.top - 40, a.top - 2) > 50,
+        "{}: no caption",
+        p.title
+    );
+    assert!(
+        dark(a.left - 90, a.left - 2, a.top, a.bottom) > 50,
+        "{}: no y labels",
+        p.title
+    );
+    assert!(
+        dark(a.left, a.right, a.bottom + 2, a.bottom + 44) > 50,
+        "{}: no x labels",
+        p.title
+    );
+}
+
 #[test]
 fn plot_panels_show_free_fall_and_the_removed_mass() {
     let dir = crate::common::scratch("plot");
@@ -121,30 +148,9 @@ fn plot_panels_show_free_fall_and_the_removed_mass() {
         count(blue),
         count(orange)
     );
-    // every panel has its caption and axis labels: dark pixels above and left of it
+    // every panel has its caption and axis labels
     for p in &info.panels {
-        let dark = |x0: i32, x1: i32, y0: i32, y1: i32| {
-            (x0.max(0)..x1)
-                .flat_map(|x| (y0.max(0)..y1).map(move |y| (x, y)))
-                .filter(|&(x, y)| img.get_pixel(x as u32, y as u32).0.iter().all(|&c| c < 90))
-                .count()
-        };
-        let a = &p.plot_area;
-        assert!(
-            dark(a.left, a.right, a.top - 40, a.top - 2) > 50,
-            "{}: no caption",
-            p.title
-        );
-        assert!(
-            dark(a.left - 90, a.left - 2, a.top, a.bottom) > 50,
-            "{}: no y labels",
-            p.title
-        );
-        assert!(
-            dark(a.left, a.right, a.bottom + 2, a.bottom + 44) > 50,
-            "{}: no x labels",
-            p.title
-        );
+        assert_labelled(&img, p);
     }
     // explicit quantities: one panel each; an unknown one is an error naming what there is
     let one = render_plot(&series, &["kinetic_energy".into()], "ke", (800, 600), &png).unwrap();

@@ -53,21 +53,8 @@ fn slabs_balance_a_half_drained_hopper_and_their_ghosts_cover_every_pair_across_
         };
         let uneven = imbalance(&even.counts(&p.x, &keep));
         assert!(uneven > 0.5, "equal slabs: spread {uneven}");
-        // every pair within contact reach (surfaces closer than the skin) whose particles
-        // are on different ranks: each particle is among the other rank's ghosts
         let ghosts = s.ghost_sources(&p.x, &keep);
-        let mut across = 0;
-        for i in 0..p.len() {
-            for j in i + 1..p.len() {
-                let (ri, rj) = (s.rank_of(&p.x[i]), s.rank_of(&p.x[j]));
-                let gap = (p.x[i] - p.x[j]).norm() - p.radius[i] - p.radius[j];
-                if ri != rj && gap < sim.skin() {
-                    across += 1;
-                    assert!(ghosts[ri].binary_search(&(j as u32)).is_ok());
-                    assert!(ghosts[rj].binary_search(&(i as u32)).is_ok());
-                }
-            }
-        }
+        let across = pairs_across_the_cuts_are_ghosts(&sim, &s, &ghosts);
         assert!(across > 10, "{ranks} ranks: {across} pairs across the cuts");
         // the figures of docs/scaling.md: ghosts per rank and the bytes of their records
         let record = |idx: &[u32]| {
@@ -85,31 +72,57 @@ fn slabs_balance_a_half_drained_hopper_and_their_ghosts_cover_every_pair_across_
             "{ranks} ranks: particles {counts:?}, ghosts {:?}, ghost records at a build {sizes:?} B, {across} pairs across the cuts",
             ghosts.iter().map(|g| g.len()).collect::<Vec<_>>()
         );
-        // received as remote ghosts: in the spatial order the ghost pairs' search needs
-        let mut got = Packet::of(p, &sim.state().contacts, &ghosts[0]).particles;
-        got = Packet::from_bytes(
-            &Packet {
-                particles: got,
-                contacts: Default::default(),
+        remote_ghosts_in_spatial_order(&sim, &ghosts[0]);
+    }
+}
+
+/// Every pair within contact reach (surfaces closer than the skin) of `sim` whose
+/// particles are on different ranks of `s`: each particle is among the other rank's
+/// `ghosts`. Returns the number of such pairs.
+fn pairs_across_the_cuts_are_ghosts(sim: &Simulation, s: &Slabs, ghosts: &[Vec<u32>]) -> usize {
+    let p = sim.particles();
+    let mut across = 0;
+    for i in 0..p.len() {
+        for j in i + 1..p.len() {
+            let (ri, rj) = (s.rank_of(&p.x[i]), s.rank_of(&p.x[j]));
+            let gap = (p.x[i] - p.x[j]).norm() - p.radius[i] - p.radius[j];
+            if ri != rj && gap < sim.skin() {
+                across += 1;
+                assert!(ghosts[ri].binary_search(&(j as u32)).is_ok());
+                assert!(ghosts[rj].binary_search(&(i as u32)).is_ok());
             }
-            .to_bytes(),
-        )
-        .unwrap()
-        .particles;
-        let g = Ghosts::remote(&got, &sim.domain().0, sim.cell());
-        assert_eq!(g.len(), ghosts[0].len());
-        let keys: Vec<u64> =
-            g.x.iter()
-                .map(|x| cell_key(x, &sim.domain().0, sim.cell()))
-                .collect();
-        assert!(keys.windows(2).all(|w| w[0] <= w[1]));
-        assert!(g.shift.iter().all(|s| *s == nalgebra::Vector3::zeros()));
-        for (k, &o) in g.owner.iter().enumerate() {
-            assert_eq!(
-                (g.id[k], g.x[k], g.v[k]),
-                (got.id[o as usize], got.x[o as usize], got.v[o as usize])
-            );
         }
+    }
+    across
+}
+
+/// The particles `sent` of `sim`, sent as a packet and received as remote ghosts: in the
+/// spatial order the ghost pairs' search needs, unshifted, each the copy of its owner.
+fn remote_ghosts_in_spatial_order(sim: &Simulation, sent: &[u32]) {
+    let p = sim.particles();
+    let mut got = Packet::of(p, &sim.state().contacts, sent).particles;
+    got = Packet::from_bytes(
+        &Packet {
+            particles: got,
+            contacts: Default::default(),
+        }
+        .to_bytes(),
+    )
+    .unwrap()
+    .particles;
+    let g = Ghosts::remote(&got, &sim.domain().0, sim.cell());
+    assert_eq!(g.len(), sent.len());
+    let keys: Vec<u64> =
+        g.x.iter()
+            .map(|x| cell_key(x, &sim.domain().0, sim.cell()))
+            .collect();
+    assert!(keys.windows(2).all(|w| w[0] <= w[1]));
+    assert!(g.shift.iter().all(|s| *s == nalgebra::Vector3::zeros()));
+    for (k, &o) in g.owner.iter().enumerate() {
+        assert_eq!(
+            (g.id[k], g.x[k], g.v[k]),
+            (got.id[o as usize], got.x[o as usize], got.v[o as usize])
+        );
     }
 }
 
