@@ -77,10 +77,10 @@ impl Periodic {
 }
 
 /// Copies of particles owned elsewhere. Ghost `g` stands at index `n + g` of a pair list
-/// over `n` owners. `owner`, `id`, `shift`, `radius`, `mass` and `material` are set at the
-/// build; `x`, `v`, `omega` (and `temperature` with heat transfer) are gathered from the
-/// owners by [`Ghosts::refresh`] before each pass that reads them.
-#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+/// over `n` owners. `owner`, `id` and `shift` are the image's own, set at the build; what
+/// it copies of its owner is [`GhostBodies`] (read through `Deref`, as `ghosts.x` like
+/// `particles.x`).
+#[derive(Debug, Clone, Default)]
 pub struct Ghosts {
     /// The owner's index among this process's particles.
     pub owner: Vec<u32>,
@@ -88,6 +88,21 @@ pub struct Ghosts {
     pub id: Vec<u64>,
     /// Position of the image relative to its owner (m).
     pub shift: Vec<V3>,
+    /// Whether these are other ranks' particles (see `Ghosts::remote` in
+    /// [`crate::parallel::decomp`]) rather than periodic images: `owner` then indexes the
+    /// rank's copy of them, from which they are refreshed, and what a pair gives one has
+    /// no share slot (its own rank computes it).
+    pub remote: bool,
+    /// The owners' state as the contact passes read it.
+    pub bodies: GhostBodies,
+}
+
+/// What each ghost copies of its owner, the state the contact and conduction passes read
+/// of a body: `radius`, `mass` and `material` set at the build, `x`, `v`, `omega` (and
+/// `temperature` with heat transfer) gathered by [`Ghosts::refresh`] before each pass that
+/// reads them.
+#[derive(Debug, Clone, Default)]
+pub struct GhostBodies {
     /// Position: the owner's plus the shift (m).
     pub x: Vec<V3>,
     /// Velocity, the owner's (m/s).
@@ -100,14 +115,16 @@ pub struct Ghosts {
     pub mass: Vec<f64>,
     /// Material index, the owner's.
     pub material: Vec<u16>,
-    /// Empty without heat transfer.
+    /// Temperature, the owner's (K); empty without heat transfer.
     pub temperature: Vec<f64>,
-    /// Whether these are other ranks' particles (see `Ghosts::remote` in
-    /// [`crate::parallel::decomp`]) rather than periodic images: `owner` then indexes the
-    /// rank's copy of them, from which they are refreshed, and what a pair gives one has
-    /// no share slot (its own rank computes it).
-    #[serde(default)]
-    pub remote: bool,
+}
+
+impl std::ops::Deref for Ghosts {
+    type Target = GhostBodies;
+
+    fn deref(&self) -> &GhostBodies {
+        &self.bodies
+    }
 }
 
 /// Body `j` of a pair list over `own.len()` owners: owner `j`, or ghost `j − own.len()`.
@@ -175,9 +192,7 @@ impl Ghosts {
         found.sort_unstable_by_key(|f| (f.0, f.1, f.2));
         let owner: Vec<u32> = found.iter().map(|f| f.3).collect();
         let pick = |a: &[f64]| owner.iter().map(|&o| a[o as usize]).collect::<Vec<f64>>();
-        Ghosts {
-            id: found.iter().map(|f| f.1).collect(),
-            shift: found.iter().map(|f| f.4).collect(),
+        let bodies = GhostBodies {
             x: found.iter().map(|f| x[f.3 as usize] + f.4).collect(),
             v: vec![V3::zeros(); found.len()],
             omega: vec![V3::zeros(); found.len()],
@@ -185,8 +200,13 @@ impl Ghosts {
             mass: pick(&p.mass),
             material: owner.iter().map(|&o| p.material[o as usize]).collect(),
             temperature: Vec::new(),
+        };
+        Ghosts {
+            id: found.iter().map(|f| f.1).collect(),
+            shift: found.iter().map(|f| f.4).collect(),
             owner,
             remote: false,
+            bodies,
         }
     }
 
@@ -201,9 +221,13 @@ impl Ghosts {
         let Ghosts {
             owner,
             shift,
-            x,
-            radius,
-            temperature,
+            bodies:
+                GhostBodies {
+                    x,
+                    radius,
+                    temperature,
+                    ..
+                },
             ..
         } = self;
         x.par_iter_mut()
@@ -223,7 +247,9 @@ impl Ghosts {
     /// The velocities alone (the surface-heating pass reads the end-of-step velocities).
     pub fn refresh_motion(&mut self, p: &Particles) {
         let Ghosts {
-            owner, v, omega, ..
+            owner,
+            bodies: GhostBodies { v, omega, .. },
+            ..
         } = self;
         v.par_iter_mut()
             .zip(omega.par_iter_mut())

@@ -16,7 +16,6 @@ use crate::laws::V3;
 use crate::mesh::wall::WallMesh;
 use ghost::{ghost_pairs, Ghosts, Periodic};
 use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
 
 /// Particles per block of the pair pass (aligned: block b holds particles
 /// `b·NEWTON_BLOCK ..`): one task of the force pass, and the unit by which the sweeps
@@ -39,7 +38,7 @@ pub fn same_block(i: usize, j: usize, n: usize) -> bool {
 }
 
 /// The Verlet neighbour list: the particle pairs and the wall triangles within the skin of each particle at the last build.
-#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default)]
 pub struct NeighborList {
     /// Pairs (i, j), i < j; j ≥ n (the owner count) is ghost j − n (see [`ghost`]), listed
     /// after i's pairs with owners.

@@ -343,9 +343,7 @@ impl Ghosts {
         let order = crate::neighbor::spatial_order(&p.x, &p.id, &keep, origin, h);
         let pick = |a: &[f64]| order.iter().map(|&o| a[o as usize]).collect::<Vec<f64>>();
         let n = order.len();
-        let mut g = Ghosts {
-            id: order.iter().map(|&o| p.id[o as usize]).collect(),
-            shift: vec![V3::zeros(); n],
+        let bodies = crate::neighbor::ghost::GhostBodies {
             x: order.iter().map(|&o| p.x[o as usize]).collect(),
             v: vec![V3::zeros(); n],
             omega: vec![V3::zeros(); n],
@@ -353,8 +351,13 @@ impl Ghosts {
             mass: pick(&p.mass),
             material: order.iter().map(|&o| p.material[o as usize]).collect(),
             temperature: Vec::new(),
+        };
+        let mut g = Ghosts {
+            id: order.iter().map(|&o| p.id[o as usize]).collect(),
+            shift: vec![V3::zeros(); n],
             owner: order,
             remote: true,
+            bodies,
         };
         g.refresh(p);
         g
