@@ -162,13 +162,13 @@ pub struct SimState {
     pub step: u64,
     /// The particles, in their current order.
     pub particles: Particles,
-    /// The particles' positions, the time and the count of the last neighbour build: a
-    /// restart builds the same list again from them.
+    /// The particles' positions at the last neighbour build: the reference of the skin
+    /// criterion (the next build comes when a particle has moved half the skin from
+    /// them), and what a restart builds the same list from, in the same order.
     pub x_build: Vec<V3>,
-    /// Time of the last neighbour build (s).
+    /// Time of the last neighbour build (s): the reference of the meshes' displacement
+    /// for the skin criterion, and the meshes' pose for the rebuilt list's wall candidates.
     pub t_build: f64,
-    /// Neighbour builds so far.
-    pub builds: u64,
     /// The live contacts' states by ids.
     pub contacts: ContactHistory,
     /// The dynamic state of each mesh, in the scene's mesh order.
@@ -745,7 +745,6 @@ impl Simulation {
             particles: self.particles.clone(),
             x_build: self.nl.x_build.clone(),
             t_build: self.nl.t_build,
-            builds: self.nl.builds,
             contacts: ContactHistory {
                 pairs: self.pp.export(&self.nl, &self.particles.id),
                 walls: self.wall.export(&self.particles.id),
@@ -797,7 +796,6 @@ impl Simulation {
             m.removed = m.remove_at.is_some_and(|t| st.t_build >= t);
         }
         sim.nl = sim.build_list(&st.x_build, st.t_build);
-        sim.nl.builds = st.builds;
         sim.pp.restore(&sim.nl, &sim.particles.id);
         sim.wall.restore(&sim.particles.id);
         for (m, w) in sim.meshes.iter_mut().zip(st.walls) {

@@ -102,7 +102,11 @@ fn assert_same_state(a: &thermogran::sim::SimState, b: &thermogran::sim::SimStat
         "wall states"
     );
     assert_eq!(bits3(&a.x_build), bits3(&b.x_build), "neighbour build");
-    assert_eq!(a.builds, b.builds, "neighbour builds");
+    assert_eq!(
+        a.t_build.to_bits(),
+        b.t_build.to_bits(),
+        "time of the neighbour build"
+    );
     assert_eq!(a.walls, b.walls, "wall fields");
     let tally = |t: &thermogran::heat::HeatTally| format!("{t:?}");
     assert_eq!(tally(&a.tally), tally(&b.tally));

@@ -26,7 +26,9 @@ const MAGIC: &[u8; 15] = b"THERMOGRAN-CKPT";
 /// Format 9: the per-particle compaction state of `history/powder`; the per-particle
 /// breakage state of `hertz/fragmentation/bruchmueller`, the run's breakage totals, and
 /// whether a removed particle broke.
-pub const FORMAT: u32 = 9;
+/// Format 10: no neighbour-build count (a counter of the run, not state a continued run
+/// needs; the run summary counts the builds of each part).
+pub const FORMAT: u32 = 10;
 
 /// A checkpoint: the simulation's state and where each output file stood when it was written.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -157,17 +159,17 @@ mod tests {
         std::fs::write(&p, &b).unwrap();
         let e = read(&dir).unwrap_err().to_string();
         assert!(e.contains("damaged"), "{e}");
-        // a checkpoint of format 8 (before the compaction states of history/powder) is
-        // refused by its format
+        // a checkpoint of format 9 (with the neighbour-build count) is refused by its
+        // format
         let mut b = MAGIC.to_vec();
-        b.extend_from_slice(&8u32.to_le_bytes());
+        b.extend_from_slice(&9u32.to_le_bytes());
         b.extend_from_slice(&[0; 64]);
         std::fs::write(&p, &b).unwrap();
         let e = read(&dir).unwrap_err().to_string();
         assert!(e.contains(&p.display().to_string()), "{e}");
         assert!(
             e.contains(&format!(
-                "checkpoint format 8; this thermogran reads format {FORMAT} only"
+                "checkpoint format 9; this thermogran reads format {FORMAT} only"
             )),
             "{e}"
         );
