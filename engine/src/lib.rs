@@ -8,14 +8,23 @@
 //! the worker threads of a multi-threaded run awake between the passes of a step and holds
 //! what the passes share to schedule and write in parallel.
 //!
-//! In time, one step ([`sim::Simulation::advance`], docs/architecture.md#one-step) is: the
-//! first half-kick and drift ([`integrate`]), the mesh poses at the new time ([`mesh`]),
-//! particles that left the domain made inert, a neighbour rebuild ([`neighbor`]) only when
-//! something moved more than the skin allows; the wall then the pair contact forces
-//! ([`contact`], evaluating [`laws`]); the second half-kick and, with heat transfer, the
-//! temperature update ([`heat`], [`integrate`]). With surface heating the heat pass runs
-//! after the second half-kick, since it needs the final velocities. Outputs are written
-//! between calls of `advance` ([`output`]; the application's driver decides when).
+//! In time, one step ([`sim::Simulation::advance_on`], docs/architecture.md#one-step) is
+//! three stages, in this order:
+//! 1. start: what the last step left to the next sweep (the reverse pair shares, the
+//!    second half-kick, the temperature update) fused with this step's first half-kick
+//!    and drift ([`integrate`]); the mesh poses at the new time ([`mesh`]); the particles
+//!    that left the domain made inert; a neighbour build ([`neighbor`]) only when a
+//!    particle or a mesh moved more than the skin allows;
+//! 2. contacts: the wall then the pair contact forces with the step's conduction
+//!    ([`contact`], evaluating [`laws`]), the compaction under them, the impacts
+//!    ([`breakage`]) and, on the last step of a call, the loads on the meshes;
+//! 3. end: with surface heating (whose energies need the final velocities) or a
+//!    sub-stepped thermal update, the second half-kick and the heat passes ([`heat`]) now;
+//!    what remains is handed to the next step's start, or completed before `advance`
+//!    returns, so that between calls every step is whole.
+//!
+//! Outputs are written between calls of `advance` ([`output`]; the application's driver
+//! decides when).
 
 #![warn(missing_docs)]
 
