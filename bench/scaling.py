@@ -10,7 +10,20 @@ process (user + system, all threads and ranks), which the other jobs of a shared
 change far less than the wall time. Standard library only (python 3.11+, for tomllib).
 
   python3 bench/scaling.py [--settle S] [--steps M] [--skip-liggghts] [--skip-thermogran]
-                           [--mpi-ranks 1,2 [--mpi-binary PATH]] N [N ...]
+                           [--mpi-ranks 1,2 [--mpi-binary PATH] [--output-every K]]
+                           N [N ...]
+
+The ranks' case (`out/scaling/N/ranks.toml`) runs S + M steps and writes what a production
+run writes, rarely enough that the run measures the step: a frame (the particles' and the
+walls' fields in result.h5) and a checkpoint every K steps (default 250), a status row
+(`status.csv`: time, step, particles, kinetic energy) every K / 2 steps, and the closing
+frame, row and checkpoint at the end.
+
+The rank comparison on its own, as the lead retakes it (both particle counts, 1 rank, 2
+ranks and 2 threads, in that order):
+
+  python3 bench/scaling.py --skip-liggghts --skip-thermogran --settle 200 --steps 800 \
+      --mpi-ranks 1,2 10000 100000
 
 Needs target/release/thermogran (cargo build --release) and, unless --skip-liggghts,
 LIGGGHTS (Debian package liggghts) with mpirun; --mpi-ranks needs the `--features mpi`
@@ -143,8 +156,9 @@ def thermogran(n, settle, steps):
             m.group(4))
 
 
-def thermogran_ranks(n, settle, steps, ranks, binary, work):
-    """The `--features mpi` binary on the scene's case, cut to settle + steps steps: under
+def thermogran_ranks(n, settle, steps, ranks, binary, work, every):
+    """The `--features mpi` binary on the scene's case, cut to settle + steps steps, with a
+    frame and a checkpoint every `every` steps and a status row every `every` / 2: under
     `mpirun -np R` with one thread per rank (a row per rank count that runs, a line for
     one it refuses), then alone with 2 threads (one process, a row). The speed is that of
     the run loop (the summary's "finished … in X s": all steps and outputs, without the
@@ -154,6 +168,8 @@ def thermogran_ranks(n, settle, steps, ranks, binary, work):
     dt = case["simulation"]["timestep"]
     end = (settle + steps) * dt
     text = re.sub(r"(?m)^end_time = .*$", f"end_time = {end!r}", text, count=1)
+    text += (f"\n[output]\nevery = {every * dt!r}\n"
+             f"status_every = {max(1, every // 2) * dt!r}\n")
     path = os.path.join(work, "ranks.toml")
     open(path, "w").write(text)
     n_case = sum(i["count"] for i in case["insertion"])
@@ -169,6 +185,9 @@ def thermogran_ranks(n, settle, steps, ranks, binary, work):
             continue
         out, rss, cpu, _ = got
         m = re.search(r"finished (\d+) steps to t = [\d.]+ s in ([\d.]+) s", out)
+        stages = re.search(r"time per stage: (.*)", out)
+        if stages:
+            print(f"  {r} rank(s), {t} thread(s), rank 0: {stages.group(1)}", flush=True)
         row("thermogran run", n_case, r, t, 0, int(m.group(1)), float(m.group(2)), rss, cpu)
 
 
@@ -182,6 +201,9 @@ def main():
                     help="comma-separated rank counts for the --features mpi binary")
     ap.add_argument("--mpi-binary",
                     default=os.path.join(ROOT, "target", "mpi", "release", "thermogran"))
+    ap.add_argument("--output-every", type=int, default=250,
+                    help="steps between the ranks' case's frames and checkpoints "
+                         "(status rows every half of it)")
     ap.add_argument("counts", type=int, nargs="+")
     a = ap.parse_args()
     for n in a.counts:
@@ -194,7 +216,8 @@ def main():
             thermogran(n, a.settle, a.steps)
         if a.mpi_ranks:
             ranks = [int(r) for r in a.mpi_ranks.split(",")]
-            thermogran_ranks(n, a.settle, a.steps, ranks, os.path.abspath(a.mpi_binary), work)
+            thermogran_ranks(n, a.settle, a.steps, ranks, os.path.abspath(a.mpi_binary), work,
+                             a.output_every)
         if a.skip_liggghts:
             continue
         box = os.path.join(work, "box_ascii.stl")

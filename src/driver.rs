@@ -3,10 +3,13 @@
 //! stop on Ctrl-C after the current step.
 //!
 //! On several ranks ([`run_on`] with the MPI world as the [`Comm`]) every rank runs the
-//! step; rank 0 alone writes the outputs and the checkpoint, from the state gathered from
-//! all ranks ([`Simulation::state_on`]) and the status quantities summed over them
-//! ([`Simulation::quantity_on`]), in the files and layout of one process. An error on any
-//! rank (a failed step, a file rank 0 cannot write) fails every rank at the same point.
+//! step; rank 0 alone writes the outputs and the checkpoint, in the files and layout of one
+//! process, from what each output needs of all ranks: a status row the quantities summed
+//! over them ([`Simulation::quantity_on`]) with the probes and the newly removed particles
+//! ([`Simulation::status_on`]), a frame the particle fields it writes
+//! ([`Simulation::frame_on`]), a checkpoint the whole state ([`Simulation::state_on`]),
+//! which also serves the frame and the status row of its step. An error on any rank (a
+//! failed step, a file rank 0 cannot write) fails every rank at the same point.
 
 use crate::error::{Error, RestartError, Result};
 use crate::output::checkpoint::{self, Checkpoint};
@@ -66,7 +69,6 @@ impl RunSummary {
 
 /// The CSV outputs of a run and the status series, written together at every status time.
 struct Rows {
-    probe_ids: Vec<u64>,
     status: CsvOut,
     probes: Option<CsvOut>,
     removed: CsvOut,
@@ -121,7 +123,6 @@ impl Rows {
         };
         Ok(Rows {
             status: CsvOut::create(&dir.join("status.csv"), &scene.output.status.join(","))?,
-            probe_ids: scene.output.probes.clone(),
             probes,
             removed: CsvOut::create(&dir.join("removed.csv"), Self::REMOVED_HEADER)?,
             rows: Vec::new(),
@@ -133,7 +134,6 @@ impl Rows {
     fn resume(dir: &Path, scene: &Scene, ck: &Checkpoint) -> Result<Rows> {
         let [ls, lp, lr] = ck.csv_len;
         Ok(Rows {
-            probe_ids: scene.output.probes.clone(),
             status: CsvOut::append(&dir.join("status.csv"), ls)?,
             probes: if scene.output.probes.is_empty() {
                 None
@@ -146,21 +146,20 @@ impl Rows {
         })
     }
 
-    /// Write the status row `row` of the quantities `names`, the probes among the
-    /// particles `p` at time `time` (s) and the particles `removed` since the last call.
+    /// Write the status row `row` of the quantities `names`, the rows of the probes
+    /// `probes` and the particles of `removed` (all removed so far) since the last call.
     fn write(
         &mut self,
         names: &[String],
         row: Vec<f64>,
-        time: f64,
-        p: &Particles,
+        probes: &[String],
         removed: &[Removed],
     ) -> Result<()> {
         self.status.line(&fmt_row(names, &row))?;
         self.rows.push(row);
         if let Some(pr) = self.probes.as_mut() {
-            for r in probe_rows(p, time, &self.probe_ids) {
-                pr.line(&r)?;
+            for r in probes {
+                pr.line(r)?;
             }
         }
         for r in &removed[self.written_removed..] {
@@ -311,23 +310,9 @@ fn rank_counts(c: &dyn Comm, mine: usize) -> Vec<usize> {
         .collect()
 }
 
-/// The whole state of the run gathered on rank 0 when it runs on several ranks (`None`
-/// on the other ranks, and on one rank, where the simulation itself holds it).
-fn gathered(c: &dyn Comm, sim: &Simulation) -> Result<Option<SimState>> {
-    if c.ranks().size == 1 {
-        return Ok(None);
-    }
-    Ok(sim.state_on(c)?)
-}
-
-/// The particles in the domain and the particles removed so far of the whole run: the
-/// gathered state's if there is one, else the simulation's own.
-fn whole<'a>(sim: &'a Simulation, g: &'a Option<SimState>) -> (&'a Particles, &'a [Removed]) {
-    match g {
-        Some(st) => (&st.particles, &st.removed),
-        None => (sim.particles(), sim.removed()),
-    }
-}
+/// The whole state of a run on several ranks, gathered once for a checkpoint and used by
+/// the frame and the status row of the same step: rank 0's (`None` on the others).
+type Whole = Option<SimState>;
 
 /// The output intervals of a run, in steps, and its last step.
 struct Plan {
@@ -489,6 +474,12 @@ pub fn run_on(
         plan,
         dir,
         last_status: opts.restart.then(|| sim.steps_done()),
+        removed_sent: sim.removed().len(),
+        removed: if c.ranks().size > 1 && c.ranks().rank == 0 {
+            sim.removed().to_vec()
+        } else {
+            Vec::new()
+        },
         sim,
         files,
         saved_at: None,
@@ -613,6 +604,11 @@ struct Run<'a> {
     last_status: Option<u64>,
     /// The step of the last checkpoint.
     saved_at: Option<u64>,
+    /// On several ranks: how many of this rank's removed particles went to rank 0 already.
+    removed_sent: usize,
+    /// On several ranks, rank 0's: the removed particles of all ranks so far, by step, then
+    /// id (on one process the simulation's own list).
+    removed: Vec<Removed>,
     /// Time spent writing the outputs.
     output_time: Duration,
 }
@@ -629,8 +625,8 @@ impl Run<'_> {
             0
         };
         if !restart {
-            self.status()?;
-            self.frame()?;
+            self.status(None)?;
+            self.frame(None)?;
         }
         let (interrupted, failure) = self.steps(stop)?;
         self.progress.bar.finish_and_clear();
@@ -638,7 +634,7 @@ impl Run<'_> {
         // failure the last good checkpoint stays
         if failure.is_none() && self.saved_at != Some(self.sim.steps_done()) {
             self.sim.drop_retired_on(self.c)?;
-            self.save()?;
+            self.save(None)?;
         }
         // whatever happened, close the files so every finished frame and row stays readable
         let names = &self.scene.output.status;
@@ -714,41 +710,59 @@ impl Run<'_> {
             // what is written holds only the particles in the domain
             self.sim.drop_retired_on(self.c)?;
         }
+        // on ranks, the checkpoint's whole state serves the frame and the status row
+        let mut whole = if checkpoint && self.c.ranks().size > 1 {
+            Some(self.sim.state_on(self.c)?)
+        } else {
+            None
+        };
         if frame {
-            self.frame()?;
+            self.frame(whole.as_ref())?;
         }
         if status {
-            self.status()?;
+            self.status(whole.as_ref())?;
         }
         if checkpoint {
-            self.save()?;
+            self.save(whole.take())?;
         }
         if closing && !frame {
-            self.frame()?;
+            self.frame(None)?;
         }
         if closing && !status {
-            self.status()?;
+            self.status(None)?;
         }
         Ok(())
     }
 
-    /// Write the current state as a frame (rank 0, from the whole run's particles), and
+    /// Write the current state as a frame (rank 0, from the whole run's particles: on
+    /// ranks those of `whole` if it was gathered, else the frame's fields gathered), and
     /// tell the simulation ([`Simulation::frame_written`]).
-    fn frame(&mut self) -> Result<()> {
-        let g = gathered(self.c, &self.sim)?;
-        let (p, _) = whole(&self.sim, &g);
-        let written = match self.files.as_mut() {
-            Some(f) => f.frames.write(&self.sim, p),
-            None => Ok(()),
+    fn frame(&mut self, whole: Option<&Whole>) -> Result<()> {
+        let (c, sim) = (self.c, &self.sim);
+        let written = if c.ranks().size == 1 {
+            self.files
+                .as_mut()
+                .map_or(Ok(()), |f| f.frames.write_particles(sim, sim.particles()))
+        } else if let Some(st) = whole {
+            match (self.files.as_mut(), st) {
+                (Some(f), Some(st)) => f.frames.write_particles(sim, &st.particles),
+                _ => Ok(()),
+            }
+        } else {
+            match (self.files.as_mut(), sim.frame_on(c)?) {
+                (Some(f), Some(p)) => f.frames.write(sim, &p.frame()),
+                _ => Ok(()),
+            }
         };
-        agree(self.c, written)?;
+        agree(c, written)?;
         self.sim.frame_written();
         Ok(())
     }
 
     /// The status row of the current step (once per step): its quantities over all ranks,
-    /// written by rank 0 with the probes and the newly removed particles, and shown.
-    fn status(&mut self) -> Result<()> {
+    /// written by rank 0 with the probes and the newly removed particles (on ranks from
+    /// `whole` if it was gathered), and shown.
+    fn status(&mut self, whole: Option<&Whole>) -> Result<()> {
         let (c, sim) = (self.c, &self.sim);
         if self.last_status == Some(sim.steps_done()) {
             return Ok(());
@@ -759,24 +773,58 @@ impl Run<'_> {
             .iter()
             .map(|n| sim.quantity_on(c, n).unwrap_or(f64::NAN))
             .collect();
-        let g = gathered(c, sim)?;
-        let (p, removed) = whole(sim, &g);
+        let ids = &self.scene.output.probes;
+        // the particle count, the probes' rows and the removed particles of the whole run
+        // (on ranks, rank 0's; the other ranks write nothing)
+        let (count, probes, removed): (usize, Vec<String>, &[Removed]) = if c.ranks().size == 1 {
+            let p = sim.particles();
+            (p.len(), probe_rows(p, sim.time(), ids), sim.removed())
+        } else if let Some(st) = whole {
+            // the gathered state holds every removed particle: none is left to send
+            self.removed_sent = sim.removed().len();
+            match st {
+                Some(st) => {
+                    self.removed.clone_from(&st.removed);
+                    let p = &st.particles;
+                    (p.len(), probe_rows(p, sim.time(), ids), &self.removed)
+                }
+                None => (0, Vec::new(), &self.removed),
+            }
+        } else {
+            let parts = sim.status_on(c, ids, self.removed_sent)?;
+            self.removed_sent = sim.removed().len();
+            match parts {
+                Some(parts) => {
+                    self.removed.extend(parts.removed);
+                    self.removed.sort_by_key(|r| (r.step, r.id));
+                    (parts.particles, parts.probes, &self.removed)
+                }
+                None => (0, Vec::new(), &self.removed),
+            }
+        };
         if let Some(i) = names.iter().position(|n| n == "mass_flow_rate") {
             let every = self.plan.status_every;
             row[i] = mass_flow_rate(removed, sim.steps_done(), sim.dt(), every);
         }
-        self.progress.show(names, &row, p.len());
+        self.progress.show(names, &row, count);
         let written = match self.files.as_mut() {
-            Some(f) => f.rows.write(names, row, sim.time(), p, removed),
+            Some(f) => f.rows.write(names, row, &probes, removed),
             None => Ok(()),
         };
         agree(c, written)
     }
 
-    /// A checkpoint of the whole run's state, written by rank 0.
-    fn save(&mut self) -> Result<()> {
+    /// A checkpoint of the whole run's state, written by rank 0: on ranks `whole` if it
+    /// was gathered at this step (with the walls' state of now: a frame since resets
+    /// their tallies), else gathered now.
+    fn save(&mut self, whole: Option<Whole>) -> Result<()> {
         let st = if self.c.ranks().size == 1 {
             Some(self.sim.state())
+        } else if let Some(st) = whole {
+            st.map(|mut st| {
+                st.walls = self.sim.wall_states();
+                st
+            })
         } else {
             self.sim.state_on(self.c)?
         };
@@ -820,11 +868,9 @@ impl Frames {
         })
     }
 
-    /// Write the current state as a frame, the particles `p` (the simulation's, or the
-    /// whole run's gathered from its ranks) with the simulation's walls; the heat flux is
-    /// the energy received since the previous frame over the triangle area and the
-    /// elapsed time (the caller then tells the simulation, [`Simulation::frame_written`]).
-    pub fn write(&mut self, sim: &Simulation, p: &Particles) -> Result<()> {
+    /// [`Frames::write`] of the particles `p` (the simulation's, or the whole run's
+    /// gathered from its ranks).
+    pub fn write_particles(&mut self, sim: &Simulation, p: &Particles) -> Result<()> {
         let arr = |v: &[crate::laws::V3]| -> Vec<[f64; 3]> {
             v.iter().map(|x| [x.x, x.y, x.z]).collect()
         };
@@ -841,6 +887,18 @@ impl Frames {
             compaction: p.compaction.as_deref(),
             breakage: p.breakage.as_deref(),
         };
+        self.write(sim, &frame)
+    }
+
+    /// Write the current state as a frame, the particles of `frame` with the simulation's
+    /// walls; the heat flux is the energy received since the previous frame over the
+    /// triangle area and the elapsed time (the caller then tells the simulation,
+    /// [`Simulation::frame_written`]).
+    pub fn write(
+        &mut self,
+        sim: &Simulation,
+        frame: &crate::output::ParticleFrame<'_>,
+    ) -> Result<()> {
         let elapsed = sim.time() - self.last_time;
         struct WallData {
             vertices: Vec<[f64; 3]>,
@@ -906,7 +964,7 @@ impl Frames {
             })
             .collect();
         self.writer
-            .write_frame(sim.time(), sim.steps_done(), &frame, &walls)?;
+            .write_frame(sim.time(), sim.steps_done(), frame, &walls)?;
         self.last_time = sim.time();
         Ok(())
     }

@@ -32,9 +32,10 @@ use std::process::ExitCode;
 use thermogran_engine::contact::history::{ContactHistory, Layout, PairTable, WallTable};
 use thermogran_engine::laws::V3;
 use thermogran_engine::parallel::comm::{all_f64, any, Comm, Local};
-use thermogran_engine::parallel::decomp::{DecompError, Packet, Slabs};
+use thermogran_engine::parallel::decomp::{Packet, Slabs};
 use thermogran_engine::parallel::exchange::{cut, gather, migrate, sum_by_key, Domain};
 use thermogran_engine::parallel::mpi::World;
+use thermogran_engine::parallel::step::AcrossError;
 use thermogran_engine::parallel::Ranks;
 use thermogran_engine::particles::{ParticleThermal, Particles};
 
@@ -280,7 +281,7 @@ fn operations(
     full: &ContactHistory,
     (lo, hi): (&V3, &V3),
     start: Start,
-) -> Result<Held, DecompError> {
+) -> Result<Held, AcrossError> {
     let c = Counted {
         inner: comm,
         sent: Cell::new(0),
@@ -299,9 +300,9 @@ fn operations(
     } = Packet::of(all, full, &idx);
     let s = cut(&c, &p.x, &vec![true; p.len()], lo, hi, REACH)?;
     let cut_bytes = c.take();
-    let h = migrate(&c, &s, &mut p, &h);
+    let h = migrate(&c, &s, &mut p, &h)?;
     let migrate_bytes = c.take();
-    let mut d = Domain::build(&c, s.clone(), &p);
+    let mut d = Domain::build(&c, s.clone(), &p)?;
     let build_bytes = c.take();
     for k in 0..p.len() {
         let (v, r, t) = moved(p.id[k]);
@@ -311,12 +312,12 @@ fn operations(
             th.temperature[k] = t;
         }
     }
-    d.refresh(&c, &p);
+    d.refresh(&c, &p)?;
     let refresh_bytes = c.take();
     let contrib: Vec<(u32, u64, f64)> = p.id.iter().map(|&i| contribution(i)).collect();
     let sums = sum_by_key(&c, &contrib, KEYS);
     let sum_bytes = c.take();
-    let root = gather(&c, &p, &h).map(|(particles, contacts)| Packet {
+    let root = gather(&c, &p, &h)?.map(|(particles, contacts)| Packet {
         particles,
         contacts,
     });

@@ -750,15 +750,7 @@ impl Simulation {
                 pairs: self.pp.export(&self.nl, &self.particles.id),
                 walls: self.wall.export(&self.particles.id),
             },
-            walls: self
-                .meshes
-                .iter()
-                .map(|m| WallState {
-                    id: m.id.clone(),
-                    removed: m.removed,
-                    thermal: m.thermal.as_ref().map(WallThermalState::of),
-                })
-                .collect(),
+            walls: self.wall_states(),
             tally: self.tally,
             stiffness_work: self.stiffness_work,
             rolling_dissipation: self.rolling_dissipation,
@@ -767,6 +759,19 @@ impl Simulation {
             attrition_energy: self.attrition_energy,
             breakage: self.breakage.clone(),
         }
+    }
+
+    /// The dynamic state of each mesh, in the scene's mesh order (what [`SimState::walls`]
+    /// holds).
+    pub fn wall_states(&self) -> Vec<WallState> {
+        self.meshes
+            .iter()
+            .map(|m| WallState {
+                id: m.id.clone(),
+                removed: m.removed,
+                thermal: m.thermal.as_ref().map(WallThermalState::of),
+            })
+            .collect()
     }
 
     /// Continue from a checkpointed state of a run of the same scene. The error says what
@@ -1006,7 +1011,7 @@ impl Simulation {
                 warm = KeepWarm::start();
             }
             self.start_step(c, pending)?;
-            self.contacts(c, k + 1 == steps);
+            self.contacts(c, k + 1 == steps)?;
             self.step += 1;
             pending = self.after_forces(c)?;
         }
@@ -1017,10 +1022,10 @@ impl Simulation {
     /// The contact stage of a step: the forces, the compaction under them, the impacts of
     /// the step and, on the `last` step of a call, the loads on the meshes (what a status
     /// row or a frame reads).
-    fn contacts(&mut self, c: &dyn Comm, last: bool) {
+    fn contacts(&mut self, c: &dyn Comm, last: bool) -> Result<()> {
         let record = last && !self.meshes.is_empty();
         self.wall.record_loads(record);
-        self.forces(c);
+        self.forces(c)?;
         self.compact();
         self.count_impacts(self.step + 1);
         if record {
@@ -1028,6 +1033,7 @@ impl Simulation {
                 .gather(self.step + 1, &self.meshes, self.wall.loads().iter());
             self.sum_loads(c);
         }
+        Ok(())
     }
 
     /// Complete the step that `pending` leaves unfinished, so that the state is that of a
@@ -1148,12 +1154,12 @@ impl Simulation {
     /// the wall pass: it runs on the calling thread beside the pair passes (one serial stretch
     /// less per step: on two threads a worker left idle that long falls asleep, and waking
     /// it costs more than the stretch).
-    fn forces(&mut self, c: &dyn Comm) {
+    fn forces(&mut self, c: &dyn Comm) -> Result<()> {
         // the ghosts' state of this step from their owners (counted with the neighbour
         // stage): on ranks, the other ranks' particles near this slab first
         let t0 = Instant::now();
         if let Some(d) = self.across.as_mut() {
-            d.refresh(c, &self.particles);
+            d.refresh(c, &self.particles)?;
             self.nl.ghosts.refresh(&d.remote);
         } else if !self.nl.ghosts.is_empty() {
             self.nl.ghosts.refresh(&self.particles);
@@ -1189,7 +1195,7 @@ impl Simulation {
         // triangles' accumulators over the ranks)
         if beside && self.across.is_some() {
             let update = self.thermal_substeps == 1;
-            self.wall_side_across(c, update);
+            self.wall_side_across(c, update)?;
         }
         self.stiffness_work += pair_work + wall_work;
         self.rolling_dissipation += pair_rolled + wall_rolled;
@@ -1200,6 +1206,7 @@ impl Simulation {
         }
         self.times.walls += t2 - t1;
         self.times.pairs += t2.elapsed();
+        Ok(())
     }
 
     /// After the forces, with surface heating: the second half-kick and the heat of the step
@@ -1249,7 +1256,7 @@ impl Simulation {
         );
         // the ghosts' end-of-step velocities
         if let Some(d) = self.across.as_mut() {
-            d.refresh(c, &self.particles);
+            d.refresh(c, &self.particles)?;
             self.nl.ghosts.refresh_motion(&d.remote);
         } else if !self.nl.ghosts.is_empty() {
             self.nl.ghosts.refresh_motion(&self.particles);
@@ -1266,7 +1273,7 @@ impl Simulation {
             // on ranks the walls' side follows on this thread (it sums the triangles'
             // accumulators over the ranks)
             let cols = pp.heat(ctx, p, nl, hn, ht);
-            self.wall_side_across(c, !sub_stepped);
+            self.wall_side_across(c, !sub_stepped)?;
             cols
         };
         for (t, c) in self.tally.particle_columns.iter_mut().zip(cols) {

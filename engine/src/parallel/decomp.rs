@@ -193,9 +193,9 @@ impl Packet {
         postcard::to_stdvec(self).expect("a packet of plain numbers serialises")
     }
 
-    /// A packet from its bytes; `None` if they are not one.
-    pub fn from_bytes(b: &[u8]) -> Option<Packet> {
-        postcard::from_bytes(b).ok()
+    /// A packet from its bytes; postcard's error if they are not one.
+    pub fn from_bytes(b: &[u8]) -> Result<Packet, postcard::Error> {
+        postcard::from_bytes(b)
     }
 }
 

@@ -11,8 +11,11 @@
 
 use super::comm::{bytes_f64, f64_bytes, Comm};
 use super::decomp::{append, history_of, merge_history, DecompError, Packet, Slabs};
+use super::step::{AcrossError, Fault};
 use crate::contact::history::ContactHistory;
 use crate::laws::V3;
+use crate::neighbor::spatial_order;
+use crate::output::ParticleFrame;
 use crate::particles::Particles;
 use std::collections::HashSet;
 
@@ -56,11 +59,17 @@ pub fn cut(
 /// history of its contacts (`h`), and take in the particles sent here: `p` becomes this
 /// rank's particles (those it kept, in their order, then those received, in rank order),
 /// and the returned history holds every contact of them (a pair entry on both ranks of a
-/// pair across a cut, each contact once, sorted by key).
-pub fn migrate(c: &dyn Comm, s: &Slabs, p: &mut Particles, h: &ContactHistory) -> ContactHistory {
+/// pair across a cut, each contact once, sorted by key). A packet that cannot be read is
+/// [`AcrossError::Message`].
+pub fn migrate(
+    c: &dyn Comm,
+    s: &Slabs,
+    p: &mut Particles,
+    h: &ContactHistory,
+) -> Result<ContactHistory, AcrossError> {
     let me = c.ranks().rank;
     if c.ranks().size == 1 {
-        return h.clone();
+        return Ok(h.clone());
     }
     let mut idx = vec![Vec::new(); s.ranks()];
     for (k, x) in p.x.iter().enumerate() {
@@ -84,13 +93,54 @@ pub fn migrate(c: &dyn Comm, s: &Slabs, p: &mut Particles, h: &ContactHistory) -
         if r == me {
             continue;
         }
-        let pk = Packet::from_bytes(b).expect("a packet sent by another rank of this run");
+        let pk = packet(b, r, "migrating particles")?;
         append(&mut q, pk.particles);
         hist = merge_history(&hist, &pk.contacts);
     }
     let ids: HashSet<u64> = q.id.iter().copied().collect();
     *p = q;
-    history_of(&hist, &ids)
+    Ok(history_of(&hist, &ids))
+}
+
+/// The packet in the bytes `b` that rank `rank` sent as `what`.
+fn packet(b: &[u8], rank: usize, what: &'static str) -> Result<Packet, AcrossError> {
+    Packet::from_bytes(b).map_err(|e| AcrossError::Message {
+        rank,
+        what,
+        fault: Fault::Postcard(e),
+    })
+}
+
+/// Whole records of `w` `f64`s in the bytes `b` that rank `rank` sent as `what`.
+pub(crate) fn records(
+    b: &[u8],
+    w: usize,
+    rank: usize,
+    what: &'static str,
+) -> Result<Vec<f64>, AcrossError> {
+    if !b.len().is_multiple_of(8 * w) {
+        return Err(AcrossError::Message {
+            rank,
+            what,
+            fault: Fault::Length {
+                bytes: b.len(),
+                record: 8 * w,
+            },
+        });
+    }
+    Ok(bytes_f64(b))
+}
+
+/// `mine` sent to rank 0, which gets every rank's in rank order (`None` on the others).
+pub fn to_root(c: &dyn Comm, mine: Vec<u8>) -> Option<Vec<Vec<u8>>> {
+    let r = c.ranks();
+    if r.size == 1 {
+        return Some(vec![mine]);
+    }
+    let mut out = vec![Vec::new(); r.size];
+    out[0] = mine;
+    let got = c.exchange(out);
+    (r.rank == 0).then_some(got)
 }
 
 /// What a rank keeps between two builds for its ghosts: the slabs, which of its particles
@@ -131,14 +181,15 @@ impl Domain {
     /// its particles within the reach of a neighbouring slab is sent there whole (a slab
     /// is at least a reach thick, so only the two neighbours can need it). `p` is in the
     /// order the rank keeps until the next build (its spatial order): `sends` indexes it.
-    pub fn build(c: &dyn Comm, s: Slabs, p: &Particles) -> Domain {
+    /// A packet that cannot be read is [`AcrossError::Message`].
+    pub fn build(c: &dyn Comm, s: Slabs, p: &Particles) -> Result<Domain, AcrossError> {
         let me = c.ranks().rank;
         if s.ranks() == 1 {
-            return Domain {
+            return Ok(Domain {
                 slabs: s,
                 sends: vec![Vec::new()],
                 remote: empty_like(p),
-            };
+            });
         }
         let mut sends = vec![Vec::new(); s.ranks()];
         for (k, x) in p.x.iter().enumerate() {
@@ -160,24 +211,27 @@ impl Domain {
                 }
             })
             .collect();
-        for b in c.exchange(out).iter().filter(|b| !b.is_empty()) {
-            let pk = Packet::from_bytes(b).expect("a packet sent by another rank of this run");
-            append(&mut remote, pk.particles);
+        for (r, b) in c.exchange(out).iter().enumerate() {
+            if !b.is_empty() {
+                append(&mut remote, packet(b, r, "ghosts")?.particles);
+            }
         }
-        Domain {
+        Ok(Domain {
             slabs: s,
             sends,
             remote,
-        }
+        })
     }
 
     /// The step's refresh of the ghosts' owners from the ranks that own them: position,
     /// velocity, angular velocity, radius (0 once an owner has left the domain) and
     /// temperature, what the force and heat passes read. The ghosts themselves then
-    /// gather from `remote` ([`crate::neighbor::ghost::Ghosts::refresh`]).
-    pub fn refresh(&mut self, c: &dyn Comm, p: &Particles) {
+    /// gather from `remote` ([`crate::neighbor::ghost::Ghosts::refresh`]). Messages that
+    /// are not whole records, or not as many as the build sent, are
+    /// [`AcrossError::Message`].
+    pub fn refresh(&mut self, c: &dyn Comm, p: &Particles) -> Result<(), AcrossError> {
         if self.slabs.ranks() == 1 {
-            return;
+            return Ok(());
         }
         let th = p.thermal.as_ref();
         let w = stride(th.is_some());
@@ -199,10 +253,29 @@ impl Domain {
                 f64_bytes(&v)
             })
             .collect();
+        let got = c.exchange(out);
+        let mut all = Vec::with_capacity(got.len());
+        for (r, b) in got.iter().enumerate() {
+            all.push(records(b, w, r, "ghosts' refresh")?);
+        }
+        let n: usize = all.iter().map(|v| v.len() / w).sum();
         let q = &mut self.remote;
+        if n != q.len() {
+            let fault = Fault::Count {
+                got: n,
+                want: q.len(),
+            };
+            // the first rank whose message does not fit what it sent at the build
+            let rank = (0..all.len()).find(|&r| !all[r].is_empty()).unwrap_or(0);
+            return Err(AcrossError::Message {
+                rank,
+                what: "ghosts' refresh",
+                fault,
+            });
+        }
         let mut k = 0;
-        for b in c.exchange(out) {
-            for g in bytes_f64(&b).chunks_exact(w) {
+        for v in &all {
+            for g in v.chunks_exact(w) {
                 q.x[k] = V3::new(g[0], g[1], g[2]);
                 q.v[k] = V3::new(g[3], g[4], g[5]);
                 q.omega[k] = V3::new(g[6], g[7], g[8]);
@@ -214,6 +287,7 @@ impl Domain {
             }
         }
         debug_assert_eq!(k, q.len(), "every ghost refreshed once");
+        Ok(())
     }
 }
 
@@ -259,34 +333,137 @@ pub fn sum_by_key(c: &dyn Comm, contrib: &[(u32, u64, f64)], n: usize) -> Vec<f6
 
 /// All ranks' particles and contact histories on rank 0 (`None` on the others): the
 /// particles in rank order, each rank's in its own order, and every contact once, sorted
-/// by key. The outputs and the checkpoint are written from it; a checkpoint holds the
-/// whole state, so a run continues from it on any number of ranks.
+/// by key. The checkpoint is written from it; it holds the whole state, so a run
+/// continues from it on any number of ranks. A packet that cannot be read is
+/// [`AcrossError::Message`].
 pub fn gather(
     c: &dyn Comm,
     p: &Particles,
     h: &ContactHistory,
-) -> Option<(Particles, ContactHistory)> {
-    let r = c.ranks();
-    if r.size == 1 {
-        return Some((p.clone(), h.clone()));
+) -> Result<Option<(Particles, ContactHistory)>, AcrossError> {
+    if c.ranks().size == 1 {
+        return Ok(Some((p.clone(), h.clone())));
     }
     let all: Vec<u32> = (0..p.len() as u32).collect();
-    let mut out = vec![Vec::new(); r.size];
-    out[0] = Packet::of(p, h, &all).to_bytes();
-    let got = c.exchange(out);
-    if r.rank != 0 {
-        return None;
-    }
-    let mut packets = got
-        .iter()
-        .map(|b| Packet::from_bytes(b).expect("a packet sent by another rank of this run"));
-    let first = packets.next().expect("rank 0 sends to itself");
+    let Some(got) = to_root(c, Packet::of(p, h, &all).to_bytes()) else {
+        return Ok(None);
+    };
+    let first = packet(&got[0], 0, "gathered state")?;
     let (mut q, mut hist) = (first.particles, first.contacts);
-    for pk in packets {
+    for (r, b) in got.iter().enumerate().skip(1) {
+        let pk = packet(b, r, "gathered state")?;
         append(&mut q, pk.particles);
         hist = merge_history(&hist, &pk.contacts);
     }
-    Some((q, hist))
+    Ok(Some((q, hist)))
+}
+
+/// The particle fields a frame writes, of all ranks, on rank 0 ([`gather_frame`]).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct FrameFields {
+    /// Particle ids.
+    pub id: Vec<u64>,
+    /// Centre positions (m).
+    pub x: Vec<[f64; 3]>,
+    /// Translational velocities (m/s).
+    pub v: Vec<[f64; 3]>,
+    /// Angular velocities (rad/s).
+    pub omega: Vec<[f64; 3]>,
+    /// Radii (m).
+    pub radius: Vec<f64>,
+    /// Temperatures (K), with heat transfer.
+    pub temperature: Option<Vec<f64>>,
+    /// The six energies of `track_heating` (J).
+    pub heating: Option<Vec<[f64; 6]>>,
+}
+
+impl FrameFields {
+    /// The frame of these particles (the effects that run on one rank only, attrition,
+    /// compaction and breakage, have no fields here).
+    pub fn frame(&self) -> ParticleFrame<'_> {
+        ParticleFrame {
+            ids: &self.id,
+            position: &self.x,
+            velocity: &self.v,
+            omega: &self.omega,
+            radius: &self.radius,
+            temperature: self.temperature.as_deref(),
+            surface_heating: self.heating.as_deref(),
+            removed_mass_attrition: None,
+            compaction: None,
+            breakage: None,
+        }
+    }
+}
+
+/// The `f64`s per particle of [`gather_frame`]: the id (its bits), the position at the
+/// last build, position, velocity, angular velocity, radius; the temperature with heat
+/// transfer; the six energies of `track_heating`.
+fn frame_stride(thermal: bool, heating: bool) -> usize {
+    14 + thermal as usize + 6 * heating as usize
+}
+
+/// The fields a frame writes of all ranks' particles `p` on rank 0 (`None` on the
+/// others), in the order one process holds them: the spatial order of the last build
+/// (cells of size `h` from `lo` at the positions `x_build` of that build, then ids), the
+/// order of the whole state a checkpoint holds. Only those fields travel, as `f64`s.
+/// Messages that are not whole records are [`AcrossError::Message`].
+pub fn gather_frame(
+    c: &dyn Comm,
+    p: &Particles,
+    x_build: &[V3],
+    lo: &V3,
+    h: f64,
+) -> Result<Option<FrameFields>, AcrossError> {
+    let th = p.thermal.as_ref().map(|t| &t.temperature);
+    let w = frame_stride(th.is_some(), p.heating.is_some());
+    let mut mine = Vec::with_capacity(p.len() * w);
+    for k in 0..p.len() {
+        mine.push(f64::from_bits(p.id[k]));
+        for a in [&x_build[k], &p.x[k], &p.v[k], &p.omega[k]] {
+            mine.extend_from_slice(a.as_slice());
+        }
+        mine.push(p.radius[k]);
+        if let Some(t) = th {
+            mine.push(t[k]);
+        }
+        if let Some(e) = &p.heating {
+            mine.extend_from_slice(&e[k]);
+        }
+    }
+    let Some(got) = to_root(c, f64_bytes(&mine)) else {
+        return Ok(None);
+    };
+    let mut all = Vec::new();
+    for (r, b) in got.iter().enumerate() {
+        all.extend(records(b, w, r, "frame's particles")?);
+    }
+    let recs: Vec<&[f64]> = all.chunks_exact(w).collect();
+    let v3 = |g: &[f64], at: usize| [g[at], g[at + 1], g[at + 2]];
+    let id: Vec<u64> = recs.iter().map(|g| g[0].to_bits()).collect();
+    let xb: Vec<V3> = recs.iter().map(|g| V3::from(v3(g, 1))).collect();
+    let order = spatial_order(&xb, &id, &vec![true; id.len()], lo, h);
+    let sorted: Vec<&[f64]> = order.iter().map(|&k| recs[k as usize]).collect();
+    let t_at = 14;
+    let e_at = t_at + th.is_some() as usize;
+    Ok(Some(FrameFields {
+        id: sorted.iter().map(|g| g[0].to_bits()).collect(),
+        x: sorted.iter().map(|g| v3(g, 4)).collect(),
+        v: sorted.iter().map(|g| v3(g, 7)).collect(),
+        omega: sorted.iter().map(|g| v3(g, 10)).collect(),
+        radius: sorted.iter().map(|g| g[13]).collect(),
+        temperature: th.map(|_| sorted.iter().map(|g| g[t_at]).collect()),
+        heating: p.heating.as_ref().map(|_| {
+            sorted
+                .iter()
+                .map(|g| {
+                    let mut e = [0.0; 6];
+                    e.copy_from_slice(&g[e_at..e_at + 6]);
+                    e
+                })
+                .collect()
+        }),
+    }))
 }
 
 #[cfg(test)]
@@ -415,16 +592,16 @@ mod tests {
                 let (mut p, h) = dealt(&all, c);
                 let keep = vec![true; p.len()];
                 let s = cut(c, &p.x, &keep, &lo, &hi, REACH).unwrap();
-                let h = migrate(c, &s, &mut p, &h);
-                let mut d = Domain::build(c, s.clone(), &p);
+                let h = migrate(c, &s, &mut p, &h).unwrap();
+                let mut d = Domain::build(c, s.clone(), &p).unwrap();
                 // the owners move: the refresh brings their new state to the ghosts
                 for k in 0..p.len() {
                     p.v[k] = V3::new(p.id[k] as f64, 1.0, 2.0);
                     p.radius[k] = 0.9 * R;
                 }
-                d.refresh(c, &p);
+                d.refresh(c, &p).unwrap();
                 let pairs = pairs_across(c, &s, &mut p, &d);
-                let root = gather(c, &p, &h);
+                let root = gather(c, &p, &h).unwrap();
                 (s, p, h, d, root, pairs)
             });
             let slabs = &got[0].0;
@@ -505,14 +682,14 @@ mod tests {
         let (lo, hi) = (V3::zeros(), V3::new(0.01, 0.01, 0.06));
         let build = |c: &dyn Comm, mut p: Particles, h: ContactHistory| {
             let s = cut(c, &p.x, &vec![true; p.len()], &lo, &hi, REACH).unwrap();
-            let h = migrate(c, &s, &mut p, &h);
+            let h = migrate(c, &s, &mut p, &h).unwrap();
             (s, p, h)
         };
         // a run of 2 ranks writes its checkpoint from rank 0
         let on_two = Local::run(2, |c| {
             let (p, h) = dealt(&all, c);
             let (_, p, h) = build(c, p, h);
-            gather(c, &p, &h)
+            gather(c, &p, &h).unwrap()
         });
         let (saved, saved_h) = on_two[0].clone().unwrap();
         assert_eq!(saved_h, full);
@@ -537,6 +714,97 @@ mod tests {
                 assert!(size == 1 || !p.is_empty());
             }
         }
+    }
+
+    /// The frame's fields of `p` in the spatial order of `x_build` (cells of [`REACH`]),
+    /// as one process holds them.
+    fn frame_of(p: &Particles, x_build: &[V3], lo: &V3) -> FrameFields {
+        let order = spatial_order(x_build, &p.id, &vec![true; p.len()], lo, REACH);
+        let mut q = p.clone();
+        q.permute(&order);
+        let a = |v: &[V3]| v.iter().map(|x| [x.x, x.y, x.z]).collect::<Vec<_>>();
+        FrameFields {
+            id: q.id.clone(),
+            x: a(&q.x),
+            v: a(&q.v),
+            omega: a(&q.omega),
+            radius: q.radius.clone(),
+            temperature: None,
+            heating: q.heating.clone(),
+        }
+    }
+
+    #[test]
+    fn a_frame_gathered_from_1_to_3_ranks_is_the_single_process_frame() {
+        let mut all = column(600);
+        // tracked heating, values made from the ids
+        all.heating = Some(all.id.iter().map(|&i| [i as f64 * 0.5; 6]).collect());
+        let (lo, hi) = (V3::zeros(), V3::new(0.01, 0.01, 0.06));
+        // positions of the last build: the particles have moved since (not by a cell)
+        let moved = |p: &Particles| -> Vec<V3> {
+            p.x.iter()
+                .zip(&p.id)
+                .map(|(x, &i)| x + V3::new(0.0, 0.0, 1e-5 * (i % 3) as f64))
+                .collect()
+        };
+        let want = frame_of(&all, &moved(&all), &lo);
+        for size in 1..=3 {
+            let got = Local::run(size, |c| {
+                let (mut p, h) = dealt(&all, c);
+                let s = cut(c, &p.x, &vec![true; p.len()], &lo, &hi, REACH).unwrap();
+                migrate(c, &s, &mut p, &h).unwrap();
+                gather_frame(c, &p, &moved(&p), &lo, REACH).unwrap()
+            });
+            assert_eq!(got[0].as_ref(), Some(&want), "{size} ranks");
+            assert!(got[1..].iter().all(Option::is_none));
+        }
+    }
+
+    /// A [`Local`] rank whose messages from rank 1 lose their last byte on the way.
+    struct Damaging<'a>(&'a Local);
+
+    impl Comm for Damaging<'_> {
+        fn ranks(&self) -> super::super::Ranks {
+            self.0.ranks()
+        }
+        fn exchange(&self, out: Vec<Vec<u8>>) -> Vec<Vec<u8>> {
+            let mut got = self.0.exchange(out);
+            got[1].pop();
+            got
+        }
+        fn all_gather(&self, mine: Vec<u8>) -> Vec<Vec<u8>> {
+            let mut got = self.0.all_gather(mine);
+            got[1].pop();
+            got
+        }
+    }
+
+    #[test]
+    fn a_damaged_message_is_an_error_naming_its_rank_not_a_panic() {
+        let all = column(600);
+        let (lo, hi) = (V3::zeros(), V3::new(0.01, 0.01, 0.06));
+        let got = Local::run(2, |l| {
+            let (mut p, h) = dealt(&all, l);
+            let s = cut(l, &p.x, &vec![true; p.len()], &lo, &hi, REACH).unwrap();
+            let h = migrate(l, &s, &mut p, &h).unwrap();
+            let mut d = Domain::build(l, s.clone(), &p).unwrap();
+            let c = Damaging(l);
+            let rank = |r: Result<(), AcrossError>| match r {
+                Err(AcrossError::Message { rank, .. }) => Some(rank),
+                _ => None,
+            };
+            [
+                rank(migrate(&c, &s, &mut p.clone(), &h).map(|_| ())),
+                rank(Domain::build(&c, s.clone(), &p).map(|_| ())),
+                rank(d.refresh(&c, &p)),
+                rank(gather(&c, &p, &h).map(|_| ())),
+                rank(gather_frame(&c, &p, &p.x, &lo, REACH).map(|_| ())),
+            ]
+        });
+        // rank 0 receives rank 1's messages damaged: each operation names rank 1
+        assert_eq!(got[0], [Some(1); 5]);
+        // rank 1 reads its own packets whole (what it sends itself is kept, not sent)
+        assert_eq!(got[1][3..], [None, None]);
     }
 
     #[test]

@@ -21,15 +21,19 @@
 //!
 //! With one rank ([`super::comm::Single`]) none of this runs.
 
+use super::comm::f64_bytes;
 use super::comm::{all_f64, any, Comm};
 use super::decomp::DecompError;
-use super::exchange::{cut, empty_like, gather, migrate, Domain};
+use super::exchange::{
+    cut, empty_like, gather, gather_frame, migrate, records, to_root, Domain, FrameFields,
+};
 use crate::contact::history::{ContactHistory, HistoryMismatch};
 use crate::contact::wall_stage::{add_wall_shares, WallShare};
 use crate::error::{Error, Result};
 use crate::heat::HeatTally;
 use crate::neighbor::ghost::Grid;
 use crate::neighbor::{spatial_order, Across, NeighborList};
+use crate::output::csv::probe_rows;
 use crate::setup::Scene;
 use crate::sim::{Removed, SimState, Simulation};
 use std::collections::HashMap;
@@ -57,14 +61,16 @@ pub enum AcrossError {
     /// (a rank of another run, or a damaged message).
     #[error("the contact history received from another rank does not fit the case: {0}")]
     History(HistoryMismatch),
-    /// The removed particles sent by a rank to rank 0 for the gathered state could not be
-    /// read (a rank of another build, or a damaged message).
-    #[error("the removed particles sent by rank {rank} for the gathered state could not be read: {cause}")]
-    Removed {
-        /// The rank that sent them.
+    /// A message from another rank could not be read (a rank of another build, or a
+    /// damaged message).
+    #[error("the {what} sent by rank {rank} could not be read: {fault}")]
+    Message {
+        /// The rank that sent it.
         rank: usize,
-        /// postcard's reason.
-        cause: postcard::Error,
+        /// What it holds.
+        what: &'static str,
+        /// What is wrong with it.
+        fault: Fault,
     },
     /// Another rank failed where this one did not (rank 0 prints the failing rank's
     /// message).
@@ -75,6 +81,48 @@ pub enum AcrossError {
         /// Its error, as it printed it.
         message: String,
     },
+}
+
+/// What is wrong with a message from another rank ([`AcrossError::Message`]).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum Fault {
+    /// Its bytes are not what postcard wrote.
+    #[error(transparent)]
+    Postcard(#[from] postcard::Error),
+    /// Its length is not that of whole records.
+    #[error("{bytes} bytes are not a whole number of records of {record} bytes")]
+    Length {
+        /// The message's length.
+        bytes: usize,
+        /// A record's length.
+        record: usize,
+    },
+    /// It holds another number of records than this rank expects.
+    #[error("{got} records where {want} were expected")]
+    Count {
+        /// The records it holds.
+        got: usize,
+        /// The records this rank expects.
+        want: usize,
+    },
+}
+
+/// `v` as postcard writes it (plain numbers, which always serialise).
+fn to_bytes<T: serde::Serialize>(v: &T) -> Vec<u8> {
+    postcard::to_stdvec(v).expect("plain numbers serialise")
+}
+
+/// The value postcard wrote into `b`, sent by rank `rank` as `what`.
+pub(crate) fn read<T: serde::de::DeserializeOwned>(
+    b: &[u8],
+    rank: usize,
+    what: &'static str,
+) -> std::result::Result<T, AcrossError> {
+    postcard::from_bytes(b).map_err(|e| AcrossError::Message {
+        rank,
+        what,
+        fault: Fault::Postcard(e),
+    })
 }
 
 impl Simulation {
@@ -198,7 +246,7 @@ impl Simulation {
         let keep = vec![true; p.len()];
         let (lo, hi) = (self.domain_min, self.domain_max);
         let slabs = cut(c, &p.x, &keep, &lo, &hi, self.cell)?;
-        let hist = migrate(c, &slabs, p, &hist);
+        let hist = migrate(c, &slabs, p, &hist)?;
         // this rank's particles in spatial order
         let order = spatial_order(&p.x, &p.id, &vec![true; p.len()], &lo, self.cell);
         p.permute(&order);
@@ -211,7 +259,7 @@ impl Simulation {
         self.wall
             .import(&hist.walls)
             .map_err(AcrossError::History)?;
-        let d = Domain::build(c, slabs, &self.particles);
+        let d = Domain::build(c, slabs, &self.particles)?;
         let builds = self.nl.builds;
         let grid = Grid {
             origin: &lo,
@@ -271,17 +319,20 @@ impl Simulation {
     /// ranks and added to the triangles' accumulators in (mesh, triangle, particle id)
     /// order, as one process adds them ([`add_wall_shares`]): the field all ranks share,
     /// bit for bit the single process's; then the walls' temperature update (unless
-    /// `update` is false: sub-stepped).
-    pub(crate) fn wall_side_across(&mut self, c: &dyn Comm, update: bool) {
+    /// `update` is false: sub-stepped). Shares that cannot be read are
+    /// [`AcrossError::Message`].
+    pub(crate) fn wall_side_across(
+        &mut self,
+        c: &dyn Comm,
+        update: bool,
+    ) -> std::result::Result<(), AcrossError> {
         let mine = self
             .wall
             .wall_shares(&self.ctx, &self.meshes, &mut self.tally);
-        let bytes = postcard::to_stdvec(&mine).expect("plain numbers");
-        let mut all: Vec<WallShare> = c
-            .all_gather(bytes)
-            .iter()
-            .flat_map(|b| postcard::from_bytes::<Vec<WallShare>>(b).expect("sent by a rank"))
-            .collect();
+        let mut all: Vec<WallShare> = Vec::new();
+        for (rank, b) in c.all_gather(to_bytes(&mine)).iter().enumerate() {
+            all.extend(read::<Vec<WallShare>>(b, rank, "wall shares")?);
+        }
         add_wall_shares(&mut self.meshes, &mut all, true);
         if update {
             let dt = self.ctx.dt;
@@ -289,6 +340,7 @@ impl Simulation {
                 m.update_temperature(dt);
             }
         }
+        Ok(())
     }
 
     /// The walls' accumulators, mesh by mesh: per triangle the heat received per mode,
@@ -410,25 +462,39 @@ impl Simulation {
     /// contacts, the removed particles of all ranks (by step, then id), the tallies summed
     /// over the ranks. A checkpoint of it continues on any number of ranks
     /// ([`Simulation::from_state_on`]). On one rank it is [`Simulation::state`]. Fails
-    /// with [`AcrossError::Removed`] if what a rank sent cannot be read.
+    /// with [`AcrossError::Message`] if what a rank sent cannot be read.
     pub fn state_on(&self, c: &dyn Comm) -> std::result::Result<Option<SimState>, AcrossError> {
         let mut st = self.state();
         if self.across.is_none() {
             return Ok(Some(st));
         }
-        let whole = gather(c, &st.particles, &st.contacts);
+        let whole = gather(c, &st.particles, &st.contacts)?;
         // the positions of the last build, in the gathered order (rank order)
         let x_build: Vec<f64> = st.x_build.iter().flat_map(|x| x.iter().copied()).collect();
-        let x_build = all_f64(c, &x_build);
-        let removed = c.all_gather(postcard::to_stdvec(&st.removed).expect("plain numbers"));
-        let sums = all_f64(c, &totals(&st));
-        let Some((mut p, h)) = whole else {
+        let x_build = to_root(c, f64_bytes(&x_build));
+        let removed = to_root(c, to_bytes(&st.removed));
+        let mine = totals(&st);
+        let sums = to_root(c, f64_bytes(&mine));
+        let (Some((mut p, h)), Some(x_build), Some(removed), Some(sums)) =
+            (whole, x_build, removed, sums)
+        else {
             return Ok(None);
         };
-        let mut xb: Vec<crate::laws::V3> = x_build
-            .iter()
-            .flat_map(|r| r.chunks_exact(3).map(crate::laws::V3::from_column_slice))
-            .collect();
+        let mut xb: Vec<crate::laws::V3> = Vec::with_capacity(p.len());
+        for (rank, b) in x_build.iter().enumerate() {
+            let v = records(b, 3, rank, "positions of the last build")?;
+            xb.extend(v.chunks_exact(3).map(crate::laws::V3::from_column_slice));
+        }
+        if xb.len() != p.len() {
+            return Err(AcrossError::Message {
+                rank: 0,
+                what: "positions of the last build",
+                fault: Fault::Count {
+                    got: xb.len(),
+                    want: p.len(),
+                },
+            });
+        }
         // the order of one process: the spatial order of the last build (all ranks build
         // at the same steps), so that the list a restart builds from `x_build` is the one
         // of the run
@@ -446,20 +512,107 @@ impl Simulation {
         st.x_build = xb;
         let mut all: Vec<Removed> = Vec::new();
         for (rank, b) in removed.iter().enumerate() {
-            let r: Vec<Removed> =
-                postcard::from_bytes(b).map_err(|cause| AcrossError::Removed { rank, cause })?;
-            all.extend(r);
+            all.extend(read::<Vec<Removed>>(b, rank, "removed particles")?);
         }
         all.sort_by_key(|r| (r.step, r.id));
         st.removed = all;
-        let mut sum = vec![0.0; sums[0].len()];
-        for r in &sums {
-            for (s, a) in sum.iter_mut().zip(r) {
+        let mut sum = vec![0.0; mine.len()];
+        for (rank, b) in sums.iter().enumerate() {
+            let r = records(b, mine.len(), rank, "totals")?;
+            if r.len() != mine.len() {
+                return Err(AcrossError::Message {
+                    rank,
+                    what: "totals",
+                    fault: Fault::Count {
+                        got: r.len() / mine.len(),
+                        want: 1,
+                    },
+                });
+            }
+            for (s, a) in sum.iter_mut().zip(&r) {
                 *s += a;
             }
         }
         set_totals(&mut st, &sum);
         Ok(Some(st))
+    }
+}
+
+/// What a status row needs of the whole run besides its quantities, on rank 0
+/// ([`Simulation::status_on`]).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct StatusParts {
+    /// The particles in the domain on all ranks.
+    pub particles: usize,
+    /// The rows of `probes.csv` for the probed ids in the domain, in the order of the ids.
+    pub probes: Vec<String>,
+    /// The particles removed on all ranks since the last call, by step, then id.
+    pub removed: Vec<Removed>,
+}
+
+/// A rank's part of [`StatusParts`]: its particle count, its probes' rows with their
+/// places in the list of probed ids, its newly removed particles.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct StatusPart {
+    particles: u64,
+    probes: Vec<(u32, String)>,
+    removed: Vec<Removed>,
+}
+
+impl Simulation {
+    /// The particle fields of a frame of the whole run on rank 0 (`None` on the others),
+    /// in the order of one process: only those fields are gathered
+    /// ([`gather_frame`]).
+    pub fn frame_on(&self, c: &dyn Comm) -> std::result::Result<Option<FrameFields>, AcrossError> {
+        gather_frame(
+            c,
+            &self.particles,
+            &self.nl.x_build,
+            &self.domain_min,
+            self.cell,
+        )
+    }
+
+    /// The parts of a status row that are not summed quantities, on rank 0 (`None` on the
+    /// others): the particle count, the rows of the probed ids `probes` (each computed by
+    /// the rank that holds the particle: the single process's numbers) and the particles
+    /// removed since this rank's first `removed_from` (those it sent before). Only these
+    /// travel; what a rank sent that cannot be read is [`AcrossError::Message`].
+    pub fn status_on(
+        &self,
+        c: &dyn Comm,
+        probes: &[u64],
+        removed_from: usize,
+    ) -> std::result::Result<Option<StatusParts>, AcrossError> {
+        let p = &self.particles;
+        let mut rows = Vec::new();
+        for (i, &id) in probes.iter().enumerate() {
+            rows.extend(
+                probe_rows(p, self.time, &[id])
+                    .into_iter()
+                    .map(|r| (i as u32, r)),
+            );
+        }
+        let mine = StatusPart {
+            particles: p.len() as u64,
+            probes: rows,
+            removed: self.removed[removed_from.min(self.removed.len())..].to_vec(),
+        };
+        let Some(got) = to_root(c, to_bytes(&mine)) else {
+            return Ok(None);
+        };
+        let mut all = StatusParts::default();
+        let mut rows = Vec::new();
+        for (rank, b) in got.iter().enumerate() {
+            let part: StatusPart = read(b, rank, "status row's parts")?;
+            all.particles += part.particles as usize;
+            rows.extend(part.probes);
+            all.removed.extend(part.removed);
+        }
+        rows.sort_by_key(|r| r.0);
+        all.probes = rows.into_iter().map(|r| r.1).collect();
+        all.removed.sort_by_key(|r| (r.step, r.id));
+        Ok(Some(all))
     }
 }
 
