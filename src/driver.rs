@@ -14,7 +14,7 @@
 use crate::error::{Error, RestartError, Result};
 use crate::output::checkpoint::{self, Checkpoint};
 use crate::output::csv::{fmt_row, probe_rows, probes_header, CsvOut};
-use crate::parallel::comm::{all_f64, any, Comm, Single};
+use crate::parallel::comm::{all_f64, any, Comm, Single, Tally};
 use crate::parallel::step::AcrossError;
 use crate::particles::Particles;
 use crate::setup::Scene;
@@ -425,10 +425,43 @@ pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<Ru
     run_on(&Single, scene, opts, stop)
 }
 
+/// The environment variable that makes a run on ranks print, per rank at its end, the
+/// calls it made to the other ranks, their bytes and the time spent in them (per step),
+/// a profile of the communication.
+pub const COMM_TIMES_VAR: &str = "THERMOGRAN_COMM_TIMES";
+
 /// [`run`] on this rank of `c`: every rank calls it with the same scene and options; rank
 /// 0 writes the outputs and the progress. The summary's counts are the whole run's, its
-/// stage times this rank's.
+/// stage times this rank's. With [`COMM_TIMES_VAR`] set, on several ranks, each rank
+/// prints its calls to the others at the end (on stderr).
 pub fn run_on(
+    c: &dyn Comm,
+    scene: &Scene,
+    opts: &RunOptions,
+    stop: Arc<AtomicBool>,
+) -> Result<RunSummary> {
+    if c.ranks().size == 1 || std::env::var_os(COMM_TIMES_VAR).is_none() {
+        return run_ranks(c, scene, opts, stop);
+    }
+    let t = Tally::new(c);
+    let r = run_ranks(&t, scene, opts, stop);
+    let steps = r.as_ref().map_or(0, |s| s.steps).max(1) as f64;
+    let mut line = format!("rank {}: per step of {steps}:", c.ranks().rank);
+    for (name, k) in Tally::NAMES.iter().zip(t.kinds()) {
+        line.push_str(&format!(
+            " {name} {:.2} calls, {:.0} B sent, {:.0} B received, {:.1} µs;",
+            k.calls as f64 / steps,
+            k.sent as f64 / steps,
+            k.received as f64 / steps,
+            k.time.as_secs_f64() * 1e6 / steps
+        ));
+    }
+    eprintln!("{line}");
+    r
+}
+
+/// [`run_on`] without the tally.
+fn run_ranks(
     c: &dyn Comm,
     scene: &Scene,
     opts: &RunOptions,

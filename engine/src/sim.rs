@@ -330,6 +330,9 @@ pub struct Simulation {
     /// sends as ghosts and its copy of the other ranks' particles near its slab (`None`
     /// for a run of one process).
     pub(crate) across: Option<Domain>,
+    /// On ranks: whether the ghosts hold the state of this step already (refreshed with
+    /// the agreement of the step's start, or sent whole by a build since).
+    pub(crate) refreshed: bool,
 }
 
 fn with_heat<S, FC, FD, FH, FT>(
@@ -560,6 +563,7 @@ impl Simulation {
             schedule: scene.schedule.clone(),
             loads: MeshLoads::new(&scene.meshes),
             across: None,
+            refreshed: false,
         };
         sim.schedule.apply(0.0, &mut sim.ctx.coeff);
         for m in &mut sim.meshes {
@@ -1110,8 +1114,13 @@ impl Simulation {
             start: true,
             ..pending
         });
-        let start = self.start_checks(&rep);
-        self.agree(c, start)?;
+        let mut start = self.start_checks(&rep);
+        if self.across.is_none() {
+            // on one process a failed check stops here; across ranks it is agreed with the
+            // build decision below, in one exchange
+            start?;
+            start = Ok(());
+        }
         let drift = rep.drift;
         self.time = (self.step + 1) as f64 * dt;
         if !self.schedule.is_empty() {
@@ -1124,7 +1133,12 @@ impl Simulation {
         self.times.integrate += t0.elapsed();
         let disp = drift.max_disp_sq.sqrt();
         let wanted = 2.0 * disp > self.skin || disp + self.mesh_displacement() > self.skin;
-        if self.any_rank(c, wanted) {
+        // on ranks the ghosts' refresh of the step goes with the agreement (counted with
+        // the neighbour stage, as the refresh)
+        let t1 = Instant::now();
+        let build = self.agree_refresh(c, start, wanted);
+        self.times.neighbor += t1.elapsed();
+        if build? {
             self.build_on(c, false)?;
         }
         Ok(())
@@ -1159,7 +1173,10 @@ impl Simulation {
         // stage): on ranks, the other ranks' particles near this slab first
         let t0 = Instant::now();
         if let Some(d) = self.across.as_mut() {
-            d.refresh(c, &self.particles)?;
+            // refreshed at the start of the step, or sent whole by its build
+            if !std::mem::take(&mut self.refreshed) {
+                d.refresh(c, &self.particles)?;
+            }
             self.nl.ghosts.refresh(&d.remote);
         } else if !self.nl.ghosts.is_empty() {
             self.nl.ghosts.refresh(&self.particles);

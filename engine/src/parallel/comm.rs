@@ -23,6 +23,20 @@ pub trait Comm {
 
     /// Every rank's `mine`, in rank order, on every rank.
     fn all_gather(&self, mine: Vec<u8>) -> Vec<Vec<u8>>;
+
+    /// [`Comm::exchange`] where this rank knows how many bytes each rank sends it
+    /// (`recv[r]` from rank `r`, as the senders' `out` have them): the byte counts need not
+    /// travel (with MPI one collective instead of two).
+    fn exchange_sized(&self, out: Vec<Vec<u8>>, recv: &[usize]) -> Vec<Vec<u8>> {
+        let _ = recv;
+        self.exchange(out)
+    }
+
+    /// [`Comm::all_gather`] of buffers of the same length on every rank: the lengths need
+    /// not travel (with MPI one collective instead of two).
+    fn all_gather_sized(&self, mine: Vec<u8>) -> Vec<Vec<u8>> {
+        self.all_gather(mine)
+    }
 }
 
 /// One process: the run is its own only rank.
@@ -75,6 +89,102 @@ pub fn max(c: &dyn Comm, mine: f64) -> f64 {
         .iter()
         .map(|v| v[0])
         .fold(f64::NEG_INFINITY, f64::max)
+}
+
+/// What a [`Tally`] counts of one kind of call.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct CallTally {
+    /// Calls made.
+    pub calls: u64,
+    /// Bytes this rank sent to the other ranks.
+    pub sent: u64,
+    /// Bytes this rank received from the other ranks.
+    pub received: u64,
+    /// Time spent in the calls, the waiting for the other ranks included.
+    pub time: std::time::Duration,
+}
+
+/// A [`Comm`] that passes every call on to another and counts, per kind of call, the
+/// calls, the bytes and the time spent in them: a profile of what a run on ranks
+/// exchanges. The kinds, in [`Tally::kinds`] order: `exchange`, `exchange_sized`,
+/// `all_gather`, `all_gather_sized`.
+pub struct Tally<'a> {
+    inner: &'a dyn Comm,
+    kinds: std::cell::RefCell<[CallTally; 4]>,
+}
+
+impl<'a> Tally<'a> {
+    /// The names of the kinds of call, in the order of [`Tally::kinds`].
+    pub const NAMES: [&'static str; 4] = [
+        "exchange",
+        "exchange_sized",
+        "all_gather",
+        "all_gather_sized",
+    ];
+
+    /// Count the calls made to `inner`.
+    pub fn new(inner: &'a dyn Comm) -> Tally<'a> {
+        Tally {
+            inner,
+            kinds: Default::default(),
+        }
+    }
+
+    /// The counts so far, per kind of call.
+    pub fn kinds(&self) -> [CallTally; 4] {
+        *self.kinds.borrow()
+    }
+
+    /// `f`'s call of kind `k`, with what this rank sends (`sent` bytes, `own` of them to
+    /// itself), counted.
+    fn count(
+        &self,
+        k: usize,
+        sent: usize,
+        own: usize,
+        f: impl FnOnce() -> Vec<Vec<u8>>,
+    ) -> Vec<Vec<u8>> {
+        let t0 = std::time::Instant::now();
+        let got = f();
+        let me = self.inner.ranks().rank;
+        let received: usize = (got.iter().enumerate())
+            .filter(|(r, _)| *r != me)
+            .map(|(_, b)| b.len())
+            .sum();
+        let mut all = self.kinds.borrow_mut();
+        let t = &mut all[k];
+        t.calls += 1;
+        t.sent += (sent - own) as u64;
+        t.received += received as u64;
+        t.time += t0.elapsed();
+        got
+    }
+}
+
+impl Comm for Tally<'_> {
+    fn ranks(&self) -> Ranks {
+        self.inner.ranks()
+    }
+
+    fn exchange(&self, out: Vec<Vec<u8>>) -> Vec<Vec<u8>> {
+        let (n, own) = (out.iter().map(Vec::len).sum(), out[self.ranks().rank].len());
+        self.count(0, n, own, || self.inner.exchange(out))
+    }
+
+    fn exchange_sized(&self, out: Vec<Vec<u8>>, recv: &[usize]) -> Vec<Vec<u8>> {
+        let (n, own) = (out.iter().map(Vec::len).sum(), out[self.ranks().rank].len());
+        self.count(1, n, own, || self.inner.exchange_sized(out, recv))
+    }
+
+    fn all_gather(&self, mine: Vec<u8>) -> Vec<Vec<u8>> {
+        let n = mine.len() * (self.ranks().size - 1);
+        self.count(2, n, 0, || self.inner.all_gather(mine))
+    }
+
+    fn all_gather_sized(&self, mine: Vec<u8>) -> Vec<Vec<u8>> {
+        let n = mine.len() * (self.ranks().size - 1);
+        self.count(3, n, 0, || self.inner.all_gather_sized(mine))
+    }
 }
 
 /// Ranks as threads of one process: [`Local::run`] starts `size` threads, each with its

@@ -156,6 +156,8 @@ pub struct Domain {
     /// The other ranks' particles within the reach of this rank's slab: those of the rank
     /// below, then those of the rank above, each in its sender's order.
     pub remote: Particles,
+    /// Per rank, how many of `remote` it owns.
+    pub from: Vec<usize>,
 }
 
 /// No particles, with the optional per-particle fields `p` has (what [`append`] extends).
@@ -189,6 +191,7 @@ impl Domain {
                 slabs: s,
                 sends: vec![Vec::new()],
                 remote: empty_like(p),
+                from: vec![0],
             });
         }
         let mut sends = vec![Vec::new(); s.ranks()];
@@ -211,15 +214,19 @@ impl Domain {
                 }
             })
             .collect();
+        let mut from = vec![0; s.ranks()];
         for (r, b) in c.exchange(out).iter().enumerate() {
             if !b.is_empty() {
-                append(&mut remote, packet(b, r, "ghosts")?.particles);
+                let q = packet(b, r, "ghosts")?.particles;
+                from[r] = q.len();
+                append(&mut remote, q);
             }
         }
         Ok(Domain {
             slabs: s,
             sends,
             remote,
+            from,
         })
     }
 
@@ -230,8 +237,21 @@ impl Domain {
     /// are not whole records, or not as many as the build sent, are
     /// [`AcrossError::Message`].
     pub fn refresh(&mut self, c: &dyn Comm, p: &Particles) -> Result<(), AcrossError> {
+        self.refresh_with(c, p, &[]).map(|_| ())
+    }
+
+    /// [`Domain::refresh`] with the bytes `head` of this rank in front of each of its
+    /// messages, to every rank: every rank's `head` (the same length on every rank), in
+    /// rank order. The step sends its agreement of the checks and its build decision so,
+    /// in the one exchange of the refresh.
+    pub fn refresh_with(
+        &mut self,
+        c: &dyn Comm,
+        p: &Particles,
+        head: &[u8],
+    ) -> Result<Vec<Vec<u8>>, AcrossError> {
         if self.slabs.ranks() == 1 {
-            return Ok(());
+            return Ok(vec![head.to_vec()]);
         }
         let th = p.thermal.as_ref();
         let w = stride(th.is_some());
@@ -239,7 +259,7 @@ impl Domain {
             .sends
             .iter()
             .map(|i| {
-                let mut v = Vec::with_capacity(i.len() * w);
+                let mut v: Vec<f64> = Vec::with_capacity(i.len() * w);
                 for &k in i {
                     let k = k as usize;
                     v.extend_from_slice(p.x[k].as_slice());
@@ -250,13 +270,30 @@ impl Domain {
                         v.push(t.temperature[k]);
                     }
                 }
-                f64_bytes(&v)
+                [head, &f64_bytes(&v)].concat()
             })
             .collect();
-        let got = c.exchange(out);
+        // the counts are those of the build: only the bytes travel
+        let h = head.len();
+        let recv: Vec<usize> = self.from.iter().map(|&n| h + n * w * 8).collect();
+        let got = c.exchange_sized(out, &recv);
         let mut all = Vec::with_capacity(got.len());
+        let mut heads = Vec::with_capacity(got.len());
         for (r, b) in got.iter().enumerate() {
-            all.push(records(b, w, r, "ghosts' refresh")?);
+            if b.len() < h {
+                let fault = Fault::Length {
+                    bytes: b.len(),
+                    record: h,
+                };
+                let what = "ghosts' refresh";
+                return Err(AcrossError::Message {
+                    rank: r,
+                    what,
+                    fault,
+                });
+            }
+            heads.push(b[..h].to_vec());
+            all.push(records(&b[h..], w, r, "ghosts' refresh")?);
         }
         let n: usize = all.iter().map(|v| v.len() / w).sum();
         let q = &mut self.remote;
@@ -287,7 +324,7 @@ impl Domain {
             }
         }
         debug_assert_eq!(k, q.len(), "every ghost refreshed once");
-        Ok(())
+        Ok(heads)
     }
 }
 

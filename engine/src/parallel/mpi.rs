@@ -67,18 +67,25 @@ impl super::comm::Comm for World {
         let send_counts = counts(out.iter().map(Vec::len));
         let mut recv_counts: Vec<Count> = vec![0; self.ranks.size];
         w.all_to_all_into(&send_counts[..], &mut recv_counts[..]);
-        let mut send = allocated(total(&send_counts));
-        for b in &out {
-            send.extend_from_slice(b);
+        self.all_to_all(out, &send_counts, &recv_counts)
+    }
+
+    /// `MPI_Alltoallv` of the bytes, the counts known.
+    fn exchange_sized(&self, out: Vec<Vec<u8>>, recv: &[usize]) -> Vec<Vec<u8>> {
+        let send_counts = counts(out.iter().map(Vec::len));
+        self.all_to_all(out, &send_counts, &counts(recv.iter().copied()))
+    }
+
+    /// `MPI_Allgather` of the bytes, every rank's as long.
+    fn all_gather_sized(&self, mine: Vec<u8>) -> Vec<Vec<u8>> {
+        let w = self._universe.world();
+        let n = mine.len();
+        if n == 0 {
+            return vec![Vec::new(); self.ranks.size];
         }
-        let (sd, rd) = (offsets(&send_counts), offsets(&recv_counts));
-        let mut recv = zeros(total(&recv_counts));
-        {
-            let s = Partition::new(&send[..], &send_counts[..], &sd[..]);
-            let mut r = PartitionMut::new(&mut recv[..], &recv_counts[..], &rd[..]);
-            w.all_to_all_varcount_into(&s, &mut r);
-        }
-        split(&recv, &recv_counts)
+        let mut recv = zeros(n * self.ranks.size);
+        w.all_gather_into(&mine[..], &mut recv[..]);
+        recv.chunks_exact(n).map(<[u8]>::to_vec).collect()
     }
 
     /// `MPI_Allgather` of the byte counts, then `MPI_Allgatherv` of the bytes.
@@ -99,6 +106,31 @@ impl super::comm::Comm for World {
             w.all_gather_varcount_into(&send[..], &mut r);
         }
         split(&recv, &recv_counts)
+    }
+}
+
+impl World {
+    /// `MPI_Alltoallv` of the buffers `out` of `send_counts` bytes, `recv_counts` bytes
+    /// from each rank.
+    fn all_to_all(
+        &self,
+        out: Vec<Vec<u8>>,
+        send_counts: &[Count],
+        recv_counts: &[Count],
+    ) -> Vec<Vec<u8>> {
+        let w = self._universe.world();
+        let mut send = allocated(total(send_counts));
+        for b in &out {
+            send.extend_from_slice(b);
+        }
+        let (sd, rd) = (offsets(send_counts), offsets(recv_counts));
+        let mut recv = zeros(total(recv_counts));
+        {
+            let s = Partition::new(&send[..], send_counts, &sd[..]);
+            let mut r = PartitionMut::new(&mut recv[..], recv_counts, &rd[..]);
+            w.all_to_all_varcount_into(&s, &mut r);
+        }
+        split(&recv, recv_counts)
     }
 }
 

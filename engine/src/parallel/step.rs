@@ -10,8 +10,11 @@
 //!   contacts' history ([`migrate`]), the ghosts exchanged ([`Domain::build`]) and the
 //!   list built over this rank's particles and the ghosts
 //!   ([`NeighborList::build_remote`]).
-//! - Every step: the ghosts refreshed from their owners before the force pass (and, with
-//!   surface heating, their end-of-step velocities before the heat pass). A pair across a
+//! - Every step: the ghosts refreshed from their owners before the force pass, in the
+//!   exchange that also agrees the checks of the step's start and the build decision
+//!   (`Simulation::agree_refresh`: one collective call for a step without a build or
+//!   surface heating), and, with surface heating, their end-of-step velocities before the
+//!   heat pass. A pair across a
 //!   cut is evaluated by both of its ranks, each keeping its own particle's force, torque
 //!   and heat; nothing is sent back. Each rank computes its own particles' wall contacts
 //!   against the replicated meshes; what they gave the triangles in the step is summed
@@ -96,6 +99,14 @@ pub enum Fault {
         bytes: usize,
         /// A record's length.
         record: usize,
+    },
+    /// It names a triangle the case does not have.
+    #[error("it names triangle {tri} of mesh {mesh}, which the case does not have")]
+    Triangle {
+        /// The mesh's index.
+        mesh: u16,
+        /// The triangle's index.
+        tri: u32,
     },
     /// It holds another number of records than this rank expects.
     #[error("{got} records where {want} were expected")]
@@ -281,6 +292,7 @@ impl Simulation {
         self.pp.restore(&self.nl, &all_ids);
         self.wall.restore(&self.particles.id);
         self.across = Some(d);
+        self.refreshed = true;
         self.retired = 0;
         self.times.neighbor += t0.elapsed();
         Ok(())
@@ -295,11 +307,52 @@ impl Simulation {
     }
 
     /// `r` on one rank; on several, an error on any rank is an error on all: the failing
-    /// rank's own, the others the message of the first failing rank.
+    /// rank's own, the others the message of the first failing rank. One byte per rank
+    /// travels (whether it failed); the messages only when one did.
     pub(crate) fn agree(&self, c: &dyn Comm, r: Result<()>) -> Result<()> {
+        self.agree_any(c, r, false).map(|_| ())
+    }
+
+    /// [`Simulation::agree`] of `r` and [`Simulation::any_rank`] of `mine` in one
+    /// exchange of two bytes per rank: whether `mine` holds on any rank, once no rank
+    /// failed.
+    pub(crate) fn agree_any(&self, c: &dyn Comm, r: Result<()>, mine: bool) -> Result<bool> {
         if self.across.is_none() {
-            return r;
+            return r.map(|_| mine);
         }
+        let flags = c.all_gather_sized(vec![r.is_err() as u8, mine as u8]);
+        let set = |f: &Vec<u8>, k: usize| f.get(k).is_some_and(|&b| b != 0);
+        if flags.iter().any(|f| set(f, 0)) {
+            self.messages(c, r)?;
+        }
+        Ok(flags.iter().any(|f| set(f, 1)))
+    }
+
+    /// [`Simulation::agree_any`] of `r` and `mine` sent with the ghosts' refresh of the
+    /// step, in its one exchange (on one rank `r` and `mine` as they are): after it the
+    /// ghosts hold the state the force pass reads, unless a build follows (which sends
+    /// the ghosts whole).
+    pub(crate) fn agree_refresh(
+        &mut self,
+        c: &dyn Comm,
+        r: Result<()>,
+        mine: bool,
+    ) -> Result<bool> {
+        let Some(d) = self.across.as_mut() else {
+            return r.map(|_| mine);
+        };
+        let heads = d.refresh_with(c, &self.particles, &[r.is_err() as u8, mine as u8])?;
+        self.refreshed = true;
+        let set = |f: &Vec<u8>, k: usize| f.get(k).is_some_and(|&b| b != 0);
+        if heads.iter().any(|f| set(f, 0)) {
+            self.messages(c, r)?;
+        }
+        Ok(heads.iter().any(|f| set(f, 1)))
+    }
+
+    /// The errors of the ranks, each rank's message to all: the failing rank's own error,
+    /// the others the message of the first failing rank.
+    fn messages(&self, c: &dyn Comm, r: Result<()>) -> Result<()> {
         let text = match &r {
             Ok(()) => String::new(),
             Err(Error::Stopped { message, .. }) => message.clone(),
@@ -326,14 +379,34 @@ impl Simulation {
         c: &dyn Comm,
         update: bool,
     ) -> std::result::Result<(), AcrossError> {
-        let mine = self
+        let mut mine = self
             .wall
             .wall_shares(&self.ctx, &self.meshes, &mut self.tally);
-        let mut all: Vec<WallShare> = Vec::new();
-        for (rank, b) in c.all_gather(to_bytes(&mine)).iter().enumerate() {
-            all.extend(read::<Vec<WallShare>>(b, rank, "wall shares")?);
+        // only the meshes with a temperature field take shares (the same on every rank:
+        // the meshes are replicated); without one nothing travels
+        let tracked: Vec<bool> = self.meshes.iter().map(|m| m.thermal.is_some()).collect();
+        if tracked.contains(&true) {
+            mine.retain(|s| tracked[s.mesh as usize]);
+            let mut all: Vec<WallShare> = Vec::new();
+            for (rank, b) in c.all_gather(to_bytes(&mine)).iter().enumerate() {
+                let got = read::<Vec<WallShare>>(b, rank, "wall shares")?;
+                let fits = |s: &WallShare| {
+                    let m = self.meshes.get(s.mesh as usize);
+                    m.is_some_and(|m| (s.tri as usize) < m.triangle_count())
+                };
+                if let Some(s) = got.iter().find(|s| !fits(s)) {
+                    let (mesh, tri) = (s.mesh, s.tri);
+                    let fault = Fault::Triangle { mesh, tri };
+                    return Err(AcrossError::Message {
+                        rank,
+                        what: "wall shares",
+                        fault,
+                    });
+                }
+                all.extend(got);
+            }
+            add_wall_shares(&mut self.meshes, &mut all, true);
         }
-        add_wall_shares(&mut self.meshes, &mut all, true);
         if update {
             let dt = self.ctx.dt;
             for m in self.meshes.iter_mut() {
