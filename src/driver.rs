@@ -427,7 +427,7 @@ pub fn run(scene: &Scene, opts: &RunOptions, stop: Arc<AtomicBool>) -> Result<Ru
 
 /// The environment variable that makes a run on ranks print, per rank at its end, the
 /// calls it made to the other ranks, their bytes and the time spent in them (per step),
-/// a profile of the communication.
+/// and its own stage times: a profile of the communication and of the balance of work.
 pub const COMM_TIMES_VAR: &str = "THERMOGRAN_COMM_TIMES";
 
 /// [`run`] on this rank of `c`: every rank calls it with the same scene and options; rank
@@ -454,6 +454,19 @@ pub fn run_on(
             k.sent as f64 / steps,
             k.received as f64 / steps,
             k.time.as_secs_f64() * 1e6 / steps
+        ));
+    }
+    if let Ok(sum) = &r {
+        let t = &sum.stage_times;
+        let st = [t.neighbor, t.walls, t.pairs, t.integrate, t.heat];
+        let st: Vec<String> = st
+            .iter()
+            .map(|d| format!("{:.2}", d.as_secs_f64()))
+            .collect();
+        line.push_str(&format!(
+            " stages (lists, walls, pairs, integration, heat, output) s: {}, {:.2}",
+            st.join(", "),
+            sum.output_seconds
         ));
     }
     eprintln!("{line}");
