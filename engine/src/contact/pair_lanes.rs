@@ -158,8 +158,7 @@ impl Sides for PairRows {
 /// The frame of a pair contact of two spheres of radii `ri`, `rj` whose centres are `d`
 /// apart (`d = x_i − x_j`): the distance `r = |d|`, the unit normal `n = d / r`, the
 /// overlap `δ = R_i + R_j − r` and the lever arms `c = R − δ/2`, as
-/// `(n, r, δ, c_i, c_j)`. The force pass and the heat pass both take them from here, so
-/// that the heat pass's numbers are the force pass's to the bit.
+/// `(n, r, δ, c_i, c_j)`.
 #[inline(always)]
 pub fn pair_frame(d: V3, r2: f64, ri: f64, rj: f64) -> (V3, f64, f64, f64, f64) {
     let r = r2.sqrt();
@@ -286,11 +285,14 @@ impl Lanes {
     pub fn heat_records(&self, out: &mut HeatRecords) {
         let len = self.batch.len.min(LANES);
         out.pair.extend_from_slice(&self.k[..len]);
-        let b = &self.batch.r;
+        let (b, o) = (&self.batch.r, &self.pair.out);
         let mut src: [&[f64; LANES]; HEAT_ROWS] = [&b[row::F_ND]; HEAT_ROWS];
         for c in 0..3 {
+            src[rec::N + c] = &b[row::N + c];
             src[rec::F_TD + c] = &b[row::F_TD + c];
         }
+        src[rec::CI] = &o[CI];
+        src[rec::CJ] = &o[CJ];
         src[rec::F_ND] = &b[row::F_ND];
         src[rec::E_SLIP] = &b[row::E_SLIP];
         src[rec::BETA] = &b[row::BETA];
@@ -580,11 +582,9 @@ mod tests {
                     if H::HEATING {
                         let (pair, h) = recs.record(l);
                         assert_eq!(pair, l as u32);
-                        // the frame as the heat pass computes it again
-                        let (n, _, _, ci, cj) = pair_frame(p.d, p.r2, p.ri, p.rj);
                         let flat = [
-                            n.x, n.y, n.z, ci, cj, h.f_nd, h.f_td.x, h.f_td.y, h.f_td.z, h.e_slip,
-                            h.beta,
+                            h.n.x, h.n.y, h.n.z, h.ci, h.cj, h.f_nd, h.f_td.x, h.f_td.y, h.f_td.z,
+                            h.e_slip, h.beta,
                         ];
                         let b = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
                         assert_eq!(b(&flat), b(&rec), "record of lane {l}");

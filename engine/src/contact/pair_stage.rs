@@ -34,10 +34,9 @@
 //! slot, which the next sweep adds with the temperature update).
 
 use super::history::{IdIndex, Layout, PairEntry, PairTable};
-use super::pair_lanes::{pair_frame, KernelCtx, Lanes, PairIn, PooledLanes, LANES};
+use super::pair_lanes::{KernelCtx, Lanes, PairIn, PooledLanes, LANES};
 use crate::heat::{
-    add_modes, dissipated, heat_view_placed, split, with_heating_modes, HeatMode, ModeEnergies,
-    MODES,
+    add_modes, dissipated, heat_view, split, with_heating_modes, HeatMode, ModeEnergies, MODES,
 };
 use crate::laws::attrition::wear_energies;
 use crate::laws::normal::NormalLaw;
@@ -49,7 +48,7 @@ use crate::laws::state::{ContactState, SpringState};
 use crate::laws::tangential::{TangentialCap, TangentialLaw, TangentialSpring};
 use crate::laws::tempdep::TempFriction;
 use crate::laws::V3;
-use crate::neighbor::ghost::{body, Ghosts};
+use crate::neighbor::ghost::body;
 use crate::neighbor::{NeighborList, PartnerOrder, IN_PLACE, NEWTON_BLOCK as BLOCK, NO_SLOT};
 use crate::particles::{take_front, Particles};
 use crate::pool::SlotWriter;
@@ -143,12 +142,16 @@ pub struct Reverse<'a> {
     pub owner: &'a [u8],
 }
 
-/// What the heat pass needs of one pair in contact besides its frame (allocated only with
-/// surface heating). The frame (normal, lever arms) is computed again from the positions,
-/// which do not change between the force pass and the heat pass
-/// ([`super::pair_lanes::pair_frame`], the same operations: the same numbers).
+/// What the heat pass needs of one pair in contact, in the kernel's roles (allocated only
+/// with surface heating).
 #[derive(Debug, Clone, Copy, Default)]
 pub struct PairHeat {
+    /// Unit normal from the kernel's second body to its first.
+    pub n: V3,
+    /// Lever arm `c = R − δ/2` of the first body (m).
+    pub ci: f64,
+    /// Lever arm of the second body (m).
+    pub cj: f64,
     /// Normal damping force along n (N).
     pub f_nd: f64,
     /// Tangential damping force (N).
@@ -172,19 +175,25 @@ pub struct HeatRecords {
 }
 
 /// Scalars of a [`PairHeat`] record.
-pub const HEAT_ROWS: usize = 6;
+pub const HEAT_ROWS: usize = 11;
 
 /// The rows of [`HeatRecords`], by the scalar of [`PairHeat`] each holds (a vector takes
 /// three rows from its first).
 pub mod rec {
+    /// The unit normal n (3 rows).
+    pub const N: usize = 0;
+    /// Lever arm c_i.
+    pub const CI: usize = 3;
+    /// Lever arm c_j.
+    pub const CJ: usize = 4;
     /// Normal damping force F_nd.
-    pub const F_ND: usize = 0;
+    pub const F_ND: usize = 5;
     /// Tangential damping force F_td (3 rows).
-    pub const F_TD: usize = 1;
+    pub const F_TD: usize = 6;
     /// Slip energy e_slip.
-    pub const E_SLIP: usize = 4;
+    pub const E_SLIP: usize = 9;
     /// Body i's share β_ij.
-    pub const BETA: usize = 5;
+    pub const BETA: usize = 10;
 }
 
 impl HeatRecords {
@@ -212,6 +221,9 @@ impl HeatRecords {
         let r = &self.rows;
         let v3 = |q: usize| V3::new(r[q][m], r[q + 1][m], r[q + 2][m]);
         let h = PairHeat {
+            n: v3(rec::N),
+            ci: r[rec::CI][m],
+            cj: r[rec::CJ][m],
             f_nd: r[rec::F_ND][m],
             f_td: v3(rec::F_TD),
             e_slip: r[rec::E_SLIP][m],
@@ -364,17 +376,6 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> PairStage<N, T
     }
 }
 
-/// The frame of pair contact (a, c), the bodies in the kernel's roles, from the positions
-/// and radii (a ghost's from the ghost layer `gh`), as the force pass computed it: the unit
-/// normal and the lever arms `(n, c_a, c_c)` ([`pair_frame`]).
-#[inline(always)]
-fn frame_of(x: &[V3], radius: &[f64], gh: &Ghosts, a: usize, c: usize) -> (V3, f64, f64) {
-    let d = body(x, &gh.x, a) - body(x, &gh.x, c);
-    let (ra, rc) = (body(radius, &gh.radius, a), body(radius, &gh.radius, c));
-    let (n, _, _, ca, cc) = pair_frame(d, d.norm_squared(), ra, rc);
-    (n, ca, cc)
-}
-
 /// Contact velocity of i relative to j at the contact point:
 /// `v_c = v_i − v_j − (c_i ω_i + c_j ω_j) × n`.
 #[inline(always)]
@@ -402,7 +403,7 @@ fn heat_pass<H: HeatMode, const HEAT_N: bool, const HEAT_T: bool>(
 ) -> [f64; 3] {
     let dt = ctx.dt;
     let n = p.len();
-    let (x, radius, (v, omega, th, heating)) = heat_view_placed(p, H::TRACK);
+    let (v, omega, th, heating) = heat_view(p, H::TRACK);
     let w = SlotWriter::new(rev);
     // the tracked columns by block (empty slices when not tracked)
     let tracks: Vec<&mut [[f64; 6]]> = match heating {
@@ -433,9 +434,8 @@ fn heat_pass<H: HeatMode, const HEAT_N: bool, const HEAT_T: bool>(
                 let (a, c) = order.roles(k, i as usize, j as usize);
                 let (va, wa) = (body(v, &gh.v, a), body(omega, &gh.omega, a));
                 let (vc_, wc) = (body(v, &gh.v, c), body(omega, &gh.omega, c));
-                let (nrm, ca, cc) = frame_of(x, radius, gh, a, c);
-                let vc = contact_velocity(va, vc_, wa, wc, &nrm, ca, cc);
-                let e = dissipated::<HEAT_N, HEAT_T>(h.f_nd, &h.f_td, h.e_slip, &vc, &nrm, dt);
+                let vc = contact_velocity(va, vc_, wa, wc, &h.n, h.ci, h.cj);
+                let e = dissipated::<HEAT_N, HEAT_T>(h.f_nd, &h.f_td, h.e_slip, &vc, &h.n, dt);
                 let (sa, sc) = split(&e, h.beta);
                 for ((&slot, s), q) in order.by_role(k).iter().zip([sa, sc]).zip([a, c]) {
                     // a remote ghost's share is tallied by its own rank
@@ -1037,9 +1037,8 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> PairStageDyn
             let (a, b) = self.order.roles(k as usize, i, j);
             let (va, wa) = (body(&p.v, &gh.v, a), body(&p.omega, &gh.omega, a));
             let (vb, wb) = (body(&p.v, &gh.v, b), body(&p.omega, &gh.omega, b));
-            let (n, ca, cb) = frame_of(&p.x, &p.radius, gh, a, b);
-            let vc = contact_velocity(va, vb, wa, wb, &n, ca, cb);
-            let e = dissipated::<true, true>(h.f_nd, &h.f_td, h.e_slip, &vc, &n, ctx.dt);
+            let vc = contact_velocity(va, vb, wa, wb, &h.n, h.ci, h.cj);
+            let e = dissipated::<true, true>(h.f_nd, &h.f_td, h.e_slip, &vc, &h.n, ctx.dt);
             let e = wear_energies(&e);
             // a ghost's wear is its owner's
             for b in [i, nl.owner_of(j)] {

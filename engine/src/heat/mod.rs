@@ -120,15 +120,7 @@ pub type HeatView<'a> = (
 
 /// The [`HeatView`] of `p`, with the tracked energies if `track`.
 pub fn heat_view(p: &mut Particles, track: bool) -> HeatView<'_> {
-    heat_view_placed(p, track).2
-}
-
-/// The particles' positions and radii (read) with the [`HeatView`] of `p`: for a heat
-/// pass that computes its contacts' frames from the positions.
-pub fn heat_view_placed(p: &mut Particles, track: bool) -> (&[V3], &[f64], HeatView<'_>) {
     let Particles {
-        x,
-        radius,
         v,
         omega,
         thermal,
@@ -136,11 +128,7 @@ pub fn heat_view_placed(p: &mut Particles, track: bool) -> (&[V3], &[f64], HeatV
         ..
     } = p;
     let th = thermal.as_mut().expect("thermal state with heat transfer");
-    (
-        x,
-        radius,
-        (v, omega, th, heating.as_deref_mut().filter(|_| track)),
-    )
+    (v, omega, th, heating.as_deref_mut().filter(|_| track))
 }
 
 /// Running totals of the heat of a run (J).
