@@ -279,12 +279,21 @@ impl Lanes {
         self.batch.r[row::STIFF][l]
     }
 
-    /// Append the heat record of every filled lane, with its pair, to `out` (after
-    /// [`Lanes::eval`] with surface heating), row by row.
+    /// Append the heat record of every filled lane to `out` (after [`Lanes::eval`] with
+    /// surface heating), row by row, with the bodies and the share slots `place(k)` of the
+    /// lane's pair `k` ([`HeatRecords::bodies`], [`HeatRecords::slots`]).
     #[inline(always)]
-    pub fn heat_records(&self, out: &mut HeatRecords) {
+    pub fn heat_records(
+        &self,
+        out: &mut HeatRecords,
+        place: impl Fn(usize) -> ([u32; 2], [u32; 2]),
+    ) {
         let len = self.batch.len.min(LANES);
-        out.pair.extend_from_slice(&self.k[..len]);
+        for &k in &self.k[..len] {
+            let (bodies, slots) = place(k as usize);
+            out.bodies.push(bodies);
+            out.slots.push(slots);
+        }
         let (b, o) = (&self.batch.r, &self.pair.out);
         let mut src: [&[f64; LANES]; HEAT_ROWS] = [&b[row::F_ND]; HEAT_ROWS];
         for c in 0..3 {
@@ -544,7 +553,9 @@ mod tests {
                     lanes.eval_baseline::<N, T, H, R>(&k);
                 }
                 let mut recs = HeatRecords::default();
-                lanes.heat_records(&mut recs);
+                // the bodies and slots the stage would give pair l
+                let place = |l: usize| ([l as u32, l as u32 + 1], [2 * l as u32, 7]);
+                lanes.heat_records(&mut recs, place);
                 let (mut w_got, mut w_want) = (0.0, 0.0);
                 if k.stiffness_work {
                     for l in 0..chunk.len() {
@@ -580,8 +591,8 @@ mod tests {
                         "lane {l}, dispatched {dispatched}, reused {reused}"
                     );
                     if H::HEATING {
-                        let (pair, h) = recs.record(l);
-                        assert_eq!(pair, l as u32);
+                        let (bodies, slots, h) = recs.record(l);
+                        assert_eq!((bodies, slots), place(l));
                         let flat = [
                             h.n.x, h.n.y, h.n.z, h.ci, h.cj, h.f_nd, h.f_td.x, h.f_td.y, h.f_td.z,
                             h.e_slip, h.beta,

@@ -163,13 +163,17 @@ pub struct PairHeat {
 }
 
 /// The [`PairHeat`] records of one block's pair contacts, kept as rows (one row per
-/// scalar of the record, structure of arrays) with the pair of each: the force pass
-/// appends a batch of lanes row by row (a copy of contiguous values, no per-contact
-/// transposition), the heat pass reads the rows in order.
+/// scalar of the record, structure of arrays) with the bodies and share slots of each:
+/// the force pass appends a batch of lanes row by row (a copy of contiguous values, no
+/// per-contact transposition), the heat pass reads the rows in order (and no pair of the
+/// list: what it needs of the pair is in the record).
 #[derive(Debug, Clone, Default)]
 pub struct HeatRecords {
-    /// The pair (its index in the neighbour list) of each record.
-    pub pair: Vec<u32>,
+    /// The two bodies of each record in the kernel's roles (first, second), as indices of
+    /// the pair list's bodies (a ghost after the owners).
+    pub bodies: Vec<[u32; 2]>,
+    /// The share slots of the two bodies, by role ([`PartnerOrder::by_role`]).
+    pub slots: Vec<[u32; 2]>,
     /// The rows, indexed by [`rec`].
     pub rows: [Vec<f64>; HEAT_ROWS],
 }
@@ -199,25 +203,27 @@ pub mod rec {
 impl HeatRecords {
     /// Number of records.
     pub fn len(&self) -> usize {
-        self.pair.len()
+        self.bodies.len()
     }
 
     /// Whether there is no record.
     pub fn is_empty(&self) -> bool {
-        self.pair.is_empty()
+        self.bodies.is_empty()
     }
 
     /// Drop every record, keeping the allocations.
     pub fn clear(&mut self) {
-        self.pair.clear();
+        self.bodies.clear();
+        self.slots.clear();
         for r in &mut self.rows {
             r.clear();
         }
     }
 
-    /// Record `m`: its pair and what the heat pass needs of it.
+    /// Record `m`: its bodies and their share slots (by role), and what the heat pass needs
+    /// of it.
     #[inline(always)]
-    pub fn record(&self, m: usize) -> (u32, PairHeat) {
+    pub fn record(&self, m: usize) -> ([u32; 2], [u32; 2], PairHeat) {
         let r = &self.rows;
         let v3 = |q: usize| V3::new(r[q][m], r[q + 1][m], r[q + 2][m]);
         let h = PairHeat {
@@ -229,11 +235,11 @@ impl HeatRecords {
             e_slip: r[rec::E_SLIP][m],
             beta: r[rec::BETA][m],
         };
-        (self.pair[m], h)
+        (self.bodies[m], self.slots[m], h)
     }
 
     /// Every record in order.
-    pub fn iter(&self) -> impl Iterator<Item = (u32, PairHeat)> + '_ {
+    pub fn iter(&self) -> impl Iterator<Item = ([u32; 2], [u32; 2], PairHeat)> + '_ {
         (0..self.len()).map(|m| self.record(m))
     }
 }
@@ -397,7 +403,6 @@ fn heat_pass<H: HeatMode, const HEAT_N: bool, const HEAT_T: bool>(
     ctx: &StepCtx,
     p: &mut Particles,
     nl: &NeighborList,
-    order: &PartnerOrder,
     lists: &[HeatRecords],
     rev: &mut [ModeEnergies],
 ) -> [f64; 3] {
@@ -425,19 +430,17 @@ fn heat_pass<H: HeatMode, const HEAT_N: bool, const HEAT_T: bool>(
                     add_modes(&mut track[l], e);
                 }
             };
-            for (k, h) in list.iter() {
-                let k = k as usize;
-                let [i, j] = nl.pairs[k];
+            for ([a, c], slots, h) in list.iter() {
+                let (a, c) = (a as usize, c as usize);
                 // a body may be a ghost (a periodic image or another rank's particle): its
                 // state from the ghost layer
                 let gh = &nl.ghosts;
-                let (a, c) = order.roles(k, i as usize, j as usize);
                 let (va, wa) = (body(v, &gh.v, a), body(omega, &gh.omega, a));
                 let (vc_, wc) = (body(v, &gh.v, c), body(omega, &gh.omega, c));
                 let vc = contact_velocity(va, vc_, wa, wc, &h.n, h.ci, h.cj);
                 let e = dissipated::<HEAT_N, HEAT_T>(h.f_nd, &h.f_td, h.e_slip, &vc, &h.n, dt);
                 let (sa, sc) = split(&e, h.beta);
-                for ((&slot, s), q) in order.by_role(k).iter().zip([sa, sc]).zip([a, c]) {
+                for ((&slot, s), q) in slots.iter().zip([sa, sc]).zip([a, c]) {
                     // a remote ghost's share is tallied by its own rank
                     if slot == NO_SLOT {
                         continue;
@@ -641,7 +644,12 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> ForcePass<'_, 
                 // lanes, they do not add to the live values of the force loop
                 if H::HEATING {
                     if let Some(hl) = b.heat.as_deref_mut() {
-                        lanes.heat_records(hl);
+                        let (nl, order) = (self.nl, self.order);
+                        lanes.heat_records(hl, |kk| {
+                            let [i, j] = nl.pairs[kk];
+                            let (a, c) = order.roles(kk, i as usize, j as usize);
+                            ([a as u32, c as u32], order.by_role(kk))
+                        });
                     }
                 }
                 if self.heat_rolling {
@@ -1017,31 +1025,25 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> PairStageDyn
         // the force pass keeps rev_heat at one entry per share slot, zero for pairs out of
         // contact
         debug_assert_eq!(self.rev_heat.len(), self.order.len());
-        let (lists, rev, order) = (&self.heat[..], &mut self.rev_heat[..], &self.order);
-        with_heating_modes!(
-            heat_n,
-            heat_t,
-            heat_pass::<H>(ctx, p, nl, order, lists, rev)
-        )
+        let (lists, rev) = (&self.heat[..], &mut self.rev_heat[..]);
+        with_heating_modes!(heat_n, heat_t, heat_pass::<H>(ctx, p, nl, lists, rev))
     }
 
     fn wear_energies(&self, ctx: &StepCtx, p: &Particles, nl: &NeighborList, w: &mut [[f64; 2]]) {
         if !H::HEATING {
             return;
         }
-        for (k, h) in self.heat.iter().flat_map(HeatRecords::iter) {
-            let [i, j] = nl.pairs[k as usize];
-            let (i, j) = (i as usize, j as usize);
+        for ([a, b], _, h) in self.heat.iter().flat_map(HeatRecords::iter) {
+            let (a, b) = (a as usize, b as usize);
             let gh = &nl.ghosts;
-            // the record's roles (the smaller id first)
-            let (a, b) = self.order.roles(k as usize, i, j);
             let (va, wa) = (body(&p.v, &gh.v, a), body(&p.omega, &gh.omega, a));
             let (vb, wb) = (body(&p.v, &gh.v, b), body(&p.omega, &gh.omega, b));
             let vc = contact_velocity(va, vb, wa, wb, &h.n, h.ci, h.cj);
             let e = dissipated::<true, true>(h.f_nd, &h.f_td, h.e_slip, &vc, &h.n, ctx.dt);
             let e = wear_energies(&e);
-            // a ghost's wear is its owner's
-            for b in [i, nl.owner_of(j)] {
+            // a ghost's wear is its owner's (the two bodies' owners differ, or the same
+            // energies go twice to one particle: the same sums in either order)
+            for b in [nl.owner_of(a), nl.owner_of(b)] {
                 w[b][0] += e[0];
                 w[b][1] += e[1];
             }
