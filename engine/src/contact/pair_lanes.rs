@@ -174,6 +174,11 @@ pub struct Lanes {
     pub k: [u32; LANES],
     /// Index of each lane's first body within the block.
     pub li: [u32; LANES],
+    /// Each lane's two bodies in the kernel's roles (indices of the pair list's bodies),
+    /// for its heat record.
+    pub bodies: [[u32; 2]; LANES],
+    /// Each lane's share slots of its two bodies, by role, for its heat record.
+    pub slots: [[u32; 2]; LANES],
     pair: PairRows,
     batch: Batch,
 }
@@ -184,6 +189,8 @@ impl Lanes {
         Lanes {
             k: [0; LANES],
             li: [0; LANES],
+            bodies: [[0; 2]; LANES],
+            slots: [[0; 2]; LANES],
             pair: PairRows {
                 inp: [[0.0; LANES]; N_IN],
                 out: [[0.0; LANES]; N_OUT],
@@ -212,12 +219,22 @@ impl Lanes {
         self.batch.is_full()
     }
 
-    /// Fill the next lane (`is_full` must be false).
+    /// Fill the next lane (`is_full` must be false): pair `k`, its first body's index `li`
+    /// within the block, its bodies and share slots by role (`place`), the contact `p` and
+    /// its coefficients.
     #[inline(always)]
-    pub fn push(&mut self, k: usize, li: usize, p: &PairIn, pc: &PairCoeff) {
+    pub fn push(
+        &mut self,
+        k: usize,
+        li: usize,
+        place: ([u32; 2], [u32; 2]),
+        p: &PairIn,
+        pc: &PairCoeff,
+    ) {
         let l = self.batch.len;
         self.k[l] = k as u32;
         self.li[l] = li as u32;
+        (self.bodies[l], self.slots[l]) = place;
         let r = &mut self.pair.inp;
         put3(r, DX, l, &p.d);
         r[R2][l] = p.r2;
@@ -279,21 +296,13 @@ impl Lanes {
         self.batch.r[row::STIFF][l]
     }
 
-    /// Append the heat record of every filled lane to `out` (after [`Lanes::eval`] with
-    /// surface heating), row by row, with the bodies and the share slots `place(k)` of the
-    /// lane's pair `k` ([`HeatRecords::bodies`], [`HeatRecords::slots`]).
+    /// Append the heat record of every filled lane, with its bodies and share slots, to
+    /// `out` (after [`Lanes::eval`] with surface heating), row by row.
     #[inline(always)]
-    pub fn heat_records(
-        &self,
-        out: &mut HeatRecords,
-        place: impl Fn(usize) -> ([u32; 2], [u32; 2]),
-    ) {
+    pub fn heat_records(&self, out: &mut HeatRecords) {
         let len = self.batch.len.min(LANES);
-        for &k in &self.k[..len] {
-            let (bodies, slots) = place(k as usize);
-            out.bodies.push(bodies);
-            out.slots.push(slots);
-        }
+        out.bodies.extend_from_slice(&self.bodies[..len]);
+        out.slots.extend_from_slice(&self.slots[..len]);
         let (b, o) = (&self.batch.r, &self.pair.out);
         let mut src: [&[f64; LANES]; HEAT_ROWS] = [&b[row::F_ND]; HEAT_ROWS];
         for c in 0..3 {
@@ -544,8 +553,10 @@ mod tests {
                     lanes.pair.inp = [[f64::NAN; LANES]; N_IN];
                     lanes.pair.out = [[f64::NAN; LANES]; N_OUT];
                 }
+                // the bodies and slots the stage would give pair l
+                let place = |l: usize| ([l as u32, l as u32 + 1], [2 * l as u32, 7]);
                 for (l, (p, pc)) in chunk.iter().enumerate() {
-                    lanes.push(l, l, p, pc);
+                    lanes.push(l, l, place(l), p, pc);
                 }
                 if dispatched {
                     lanes.eval::<N, T, H, R>(&k);
@@ -553,9 +564,7 @@ mod tests {
                     lanes.eval_baseline::<N, T, H, R>(&k);
                 }
                 let mut recs = HeatRecords::default();
-                // the bodies and slots the stage would give pair l
-                let place = |l: usize| ([l as u32, l as u32 + 1], [2 * l as u32, 7]);
-                lanes.heat_records(&mut recs, place);
+                lanes.heat_records(&mut recs);
                 let (mut w_got, mut w_want) = (0.0, 0.0);
                 if k.stiffness_work {
                     for l in 0..chunk.len() {

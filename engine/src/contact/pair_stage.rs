@@ -644,12 +644,7 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> ForcePass<'_, 
                 // lanes, they do not add to the live values of the force loop
                 if H::HEATING {
                     if let Some(hl) = b.heat.as_deref_mut() {
-                        let (nl, order) = (self.nl, self.order);
-                        lanes.heat_records(hl, |kk| {
-                            let [i, j] = nl.pairs[kk];
-                            let (a, c) = order.roles(kk, i as usize, j as usize);
-                            ([a as u32, c as u32], order.by_role(kk))
-                        });
+                        lanes.heat_records(hl);
                     }
                 }
                 if self.heat_rolling {
@@ -776,7 +771,13 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> ForcePass<'_, 
                 body(bd.material, &gh.material, a),
                 body(bd.material, &gh.material, c),
             );
-            lanes.push(kk, i as usize - b.i0, &input, pc);
+            // the bodies and slots of the heat record (surface heating only)
+            let place = if H::HEATING {
+                ([a as u32, c as u32], self.order.by_role(kk))
+            } else {
+                ([0; 2], [0; 2])
+            };
+            lanes.push(kk, i as usize - b.i0, place, &input, pc);
         }
         if let Some(tf) = &ctx.pair_friction {
             lanes.temperature_friction(tf);
