@@ -158,8 +158,7 @@ impl Sides for PairRows {
 /// The frame of a pair contact of two spheres of radii `ri`, `rj` whose centres are `d`
 /// apart (`d = x_i − x_j`): the distance `r = |d|`, the unit normal `n = d / r`, the
 /// overlap `δ = R_i + R_j − r` and the lever arms `c = R − δ/2`, as
-/// `(n, r, δ, c_i, c_j)`. The force pass and the heat pass both take them from here, so
-/// that the heat pass's numbers are the force pass's to the bit.
+/// `(n, r, δ, c_i, c_j)`.
 #[inline(always)]
 pub fn pair_frame(d: V3, r2: f64, ri: f64, rj: f64) -> (V3, f64, f64, f64, f64) {
     let r = r2.sqrt();
@@ -175,6 +174,11 @@ pub struct Lanes {
     pub k: [u32; LANES],
     /// Index of each lane's first body within the block.
     pub li: [u32; LANES],
+    /// Each lane's two bodies in the kernel's roles (indices of the pair list's bodies),
+    /// for its heat record.
+    pub bodies: [[u32; 2]; LANES],
+    /// Each lane's share slots of its two bodies, by role, for its heat record.
+    pub slots: [[u32; 2]; LANES],
     pair: PairRows,
     batch: Batch,
 }
@@ -185,6 +189,8 @@ impl Lanes {
         Lanes {
             k: [0; LANES],
             li: [0; LANES],
+            bodies: [[0; 2]; LANES],
+            slots: [[0; 2]; LANES],
             pair: PairRows {
                 inp: [[0.0; LANES]; N_IN],
                 out: [[0.0; LANES]; N_OUT],
@@ -213,12 +219,22 @@ impl Lanes {
         self.batch.is_full()
     }
 
-    /// Fill the next lane (`is_full` must be false).
+    /// Fill the next lane (`is_full` must be false): pair `k`, its first body's index `li`
+    /// within the block, its bodies and share slots by role (`place`), the contact `p` and
+    /// its coefficients.
     #[inline(always)]
-    pub fn push(&mut self, k: usize, li: usize, p: &PairIn, pc: &PairCoeff) {
+    pub fn push(
+        &mut self,
+        k: usize,
+        li: usize,
+        place: ([u32; 2], [u32; 2]),
+        p: &PairIn,
+        pc: &PairCoeff,
+    ) {
         let l = self.batch.len;
         self.k[l] = k as u32;
         self.li[l] = li as u32;
+        (self.bodies[l], self.slots[l]) = place;
         let r = &mut self.pair.inp;
         put3(r, DX, l, &p.d);
         r[R2][l] = p.r2;
@@ -280,17 +296,21 @@ impl Lanes {
         self.batch.r[row::STIFF][l]
     }
 
-    /// Append the heat record of every filled lane, with its pair, to `out` (after
-    /// [`Lanes::eval`] with surface heating), row by row.
+    /// Append the heat record of every filled lane, with its bodies and share slots, to
+    /// `out` (after [`Lanes::eval`] with surface heating), row by row.
     #[inline(always)]
     pub fn heat_records(&self, out: &mut HeatRecords) {
         let len = self.batch.len.min(LANES);
-        out.pair.extend_from_slice(&self.k[..len]);
-        let b = &self.batch.r;
+        out.bodies.extend_from_slice(&self.bodies[..len]);
+        out.slots.extend_from_slice(&self.slots[..len]);
+        let (b, o) = (&self.batch.r, &self.pair.out);
         let mut src: [&[f64; LANES]; HEAT_ROWS] = [&b[row::F_ND]; HEAT_ROWS];
         for c in 0..3 {
+            src[rec::N + c] = &b[row::N + c];
             src[rec::F_TD + c] = &b[row::F_TD + c];
         }
+        src[rec::CI] = &o[CI];
+        src[rec::CJ] = &o[CJ];
         src[rec::F_ND] = &b[row::F_ND];
         src[rec::E_SLIP] = &b[row::E_SLIP];
         src[rec::BETA] = &b[row::BETA];
@@ -533,8 +553,10 @@ mod tests {
                     lanes.pair.inp = [[f64::NAN; LANES]; N_IN];
                     lanes.pair.out = [[f64::NAN; LANES]; N_OUT];
                 }
+                // the bodies and slots the stage would give pair l
+                let place = |l: usize| ([l as u32, l as u32 + 1], [2 * l as u32, 7]);
                 for (l, (p, pc)) in chunk.iter().enumerate() {
-                    lanes.push(l, l, p, pc);
+                    lanes.push(l, l, place(l), p, pc);
                 }
                 if dispatched {
                     lanes.eval::<N, T, H, R>(&k);
@@ -578,13 +600,11 @@ mod tests {
                         "lane {l}, dispatched {dispatched}, reused {reused}"
                     );
                     if H::HEATING {
-                        let (pair, h) = recs.record(l);
-                        assert_eq!(pair, l as u32);
-                        // the frame as the heat pass computes it again
-                        let (n, _, _, ci, cj) = pair_frame(p.d, p.r2, p.ri, p.rj);
+                        let (bodies, slots, h) = recs.record(l);
+                        assert_eq!((bodies, slots), place(l));
                         let flat = [
-                            n.x, n.y, n.z, ci, cj, h.f_nd, h.f_td.x, h.f_td.y, h.f_td.z, h.e_slip,
-                            h.beta,
+                            h.n.x, h.n.y, h.n.z, h.ci, h.cj, h.f_nd, h.f_td.x, h.f_td.y, h.f_td.z,
+                            h.e_slip, h.beta,
                         ];
                         let b = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
                         assert_eq!(b(&flat), b(&rec), "record of lane {l}");
