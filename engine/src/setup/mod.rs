@@ -374,88 +374,14 @@ pub fn build_scene(case: Case) -> Result<Scene> {
         file: &case.path,
         materials: &materials,
     };
-    let (pairs, cor_tables) = r.pair_table()?;
-    let particle_model = model(&f.particle_contact_model);
-    let wall_model = model(&f.wall_contact_model);
-    let heat = r.heat_spec()?;
+    let (mut c, planned) = r.contacts(&case.dir)?;
+    let periodic = r.refuse_planned(&c, planned)?;
+    let next_id = r.populate(&mut c)?;
+    let ts = r.time_step(&c)?;
     let s = &f.simulation;
-    let gravity = V3::from(s.gravity.unwrap_or([0.0, 0.0, -9.81]));
-    let (domain_min, domain_max) = (V3::from(s.domain.min), V3::from(s.domain.max));
-    let t0 = heat.map(|h| h.initial_temperature).unwrap_or(293.15);
-    let (meshes, mesh_reports) = r.meshes(&case.dir, heat.is_some(), t0)?;
-    let (mut particles, mut temps) = r.explicit_particles(t0)?;
-    explicit_mesh_overlaps(r.file, &particles, &meshes)?;
-    let mut planned = r.planned_sizes(&particles, heat.is_some())?;
-    // the particle materials, of the explicit and the inserted particles
-    let pmats: Vec<u16> = (0..materials.len() as u16)
-        .filter(|&m| planned.count[m as usize] > 0)
-        .collect();
-    r.check_interactions(&pairs, &pmats, &meshes)?;
-    let laws = timestep::NormalLaws {
-        particle: particle_model.normal,
-        wall: wall_model.normal,
-        hooke_velocity: s.characteristic_velocity.unwrap_or(1.0),
-    };
-    let contacts = Contacts {
-        pmats: &pmats,
-        meshes: &meshes,
-        particle: particle_model,
-        wall: wall_model,
-    };
-    let schedule = r.schedule(&pairs, &contacts)?;
-    // the time step for the stiffest moduli the run reaches, the impact overlap and the
-    // thermal limits for the softest (the largest overlaps and conductances)
-    let (stiff_materials, stiff_pairs) =
-        extreme_moduli(f, &materials, &pairs, &schedule, Table::max);
-    let (_, soft_pairs) = extreme_moduli(f, &materials, &pairs, &schedule, Table::min);
-    let setting = timestep::Setting {
-        materials: &stiff_materials,
-        pairs: &stiff_pairs,
-        soft_pairs: &soft_pairs,
-        domain_min,
-        domain_max,
-        gravity,
-        laws,
-    };
-    let analyse = |sizes: &ParticleSizes| timestep::analyse(f, r.file, &setting, sizes, &meshes);
-    // the analysis of the planned sizes refuses what the inserted particles would; the
-    // time step is that of the radii actually drawn (the analysis below)
-    let wear = attrition(f);
-    shrink_for_wear(&mut planned, wear.as_ref());
-    let breakage = fragmentation(f);
-    shrink_for_fragments(&mut planned, breakage.as_ref());
-    analyse(&planned)?;
-    let periodic = periodic_axes(f, r.file, &planned, &meshes, domain_min, domain_max)?;
-    if heat.is_some() {
-        r.check_capacities(&pmats)?;
-    }
-    let next_id = r.insert_all(&meshes, gravity, t0, &mut particles, &mut temps)?;
-    let compaction = powder(f);
-    per_particle_states(
-        &mut particles,
-        &materials,
-        Optional {
-            heat,
-            temperatures: temps,
-            compaction: compaction.as_ref(),
-            wear: wear.as_ref(),
-            breakage: breakage.as_ref(),
-        },
-    );
-    let mut sizes = ParticleSizes::of(&particles, materials.len());
-    shrink_for_wear(&mut sizes, wear.as_ref());
-    shrink_for_fragments(&mut sizes, breakage.as_ref());
-    let mut ts = analyse(&sizes)?;
-    let r_max = particles.radius.iter().cloned().fold(0.0, f64::max);
+    let r_max = c.particles.radius.iter().cloned().fold(0.0, f64::max);
     let skin = s.skin.unwrap_or(0.5) * if r_max > 0.0 { r_max } else { 1e-3 };
     let output = output_spec(f, &case.path);
-    if let Some(t) = ts.thermal.as_mut() {
-        let mut used = pmats.clone();
-        used.extend(meshes.iter().map(|m| m.material));
-        used.sort_unstable();
-        used.dedup();
-        t.note = softened_conduction_note(f, &materials, &used);
-    }
     let mut warnings = ts.warnings.clone();
     warnings.extend(crate::case::validate::temperature_warnings(f));
     warnings.extend(interval_warnings(&output, &ts));
@@ -466,12 +392,12 @@ pub fn build_scene(case: Case) -> Result<Scene> {
             .and_then(|s| s.id.clone())
             .unwrap_or_else(|| "surfaceHeating".into()),
         materials,
-        pairs,
-        particle_model,
-        wall_model,
-        gravity,
-        domain_min,
-        domain_max,
+        pairs: c.pairs,
+        particle_model: c.particle_model,
+        wall_model: c.wall_model,
+        gravity: c.gravity,
+        domain_min: c.domain_min,
+        domain_max: c.domain_max,
         periodic,
         sum_by_partner: s.sum_order.as_deref() == Some("partner"),
         dt: ts.dt,
@@ -479,23 +405,96 @@ pub fn build_scene(case: Case) -> Result<Scene> {
         timestep: ts,
         skin,
         clip_normal_force: s.clip_normal_force.unwrap_or(false),
-        hooke_velocity: laws.hooke_velocity,
-        cor_tables: crate::laws::hertz_vel_dependent::intern(cor_tables),
-        heat,
-        particles,
+        hooke_velocity: c.laws.hooke_velocity,
+        cor_tables: crate::laws::hertz_vel_dependent::intern(c.cor_tables),
+        heat: c.heat,
+        particles: c.particles,
         next_id,
-        meshes,
-        mesh_reports,
+        meshes: c.meshes,
+        mesh_reports: c.mesh_reports,
         output,
         warnings,
-        schedule,
+        schedule: c.schedule,
         pair_friction: friction(&f.particle_contact_model),
-        attrition: wear,
-        fragmentation: breakage,
+        attrition: c.wear,
+        fragmentation: c.breakage,
         wall_friction: friction(&f.wall_contact_model),
-        powder: compaction,
+        powder: c.compaction,
         case,
     })
+}
+
+/// What a case resolves to before its insertions run: the contact setup, the meshes, the
+/// explicit particles and the laws' parameters.
+struct Checked {
+    /// The pair table, in interaction order.
+    pairs: Vec<Option<PairCoeff>>,
+    /// The restitution tables of `hertz/vel_dependent`.
+    cor_tables: CorTables,
+    /// The particle–particle contact model.
+    particle_model: ModelSpec,
+    /// The particle–wall contact model.
+    wall_model: ModelSpec,
+    /// Heat transfer, `None` without.
+    heat: Option<HeatSpec>,
+    /// Gravitational acceleration (m/s²).
+    gravity: V3,
+    /// Lower corner of the domain (m).
+    domain_min: V3,
+    /// Upper corner of the domain (m).
+    domain_max: V3,
+    /// The initial temperature of particles and walls that name none (K).
+    t0: f64,
+    /// The wall meshes.
+    meshes: Vec<WallMesh>,
+    /// The mesh doctor's report of each mesh.
+    mesh_reports: Vec<DoctorReport>,
+    /// The explicit particles; the inserted ones follow them once inserted.
+    particles: Particles,
+    /// The particles' initial temperatures (K), in particle order.
+    temps: Vec<f64>,
+    /// The materials of the explicit and the inserted particles.
+    pmats: Vec<u16>,
+    /// The normal laws of the two contact models.
+    laws: timestep::NormalLaws,
+    /// The time-dependent coefficients.
+    schedule: CoeffSchedule,
+    /// The moduli the time-step analysis takes.
+    extremes: Extremes,
+    /// `history/attrition`.
+    wear: Option<Attrition>,
+    /// `hertz/fragmentation/bruchmueller`.
+    breakage: Option<Fragmentation>,
+    /// `history/powder`.
+    compaction: Option<Powder>,
+}
+
+/// The materials and pair tables of the time-step analysis: the time step for the stiffest
+/// moduli the run reaches, the impact overlap and the thermal limits for the softest (the
+/// largest overlaps and conductances).
+struct Extremes {
+    /// The materials at the stiffest moduli.
+    materials: Vec<MaterialProps>,
+    /// The pair table at the stiffest moduli.
+    pairs: Vec<Option<PairCoeff>>,
+    /// The pair table at the softest moduli.
+    soft_pairs: Vec<Option<PairCoeff>>,
+}
+
+impl Checked {
+    /// The time-step analysis of the particle sizes `sizes` at the extreme moduli.
+    fn analyse(&self, r: &Resolve, sizes: &ParticleSizes) -> Result<timestep::TimestepReport> {
+        let setting = timestep::Setting {
+            materials: &self.extremes.materials,
+            pairs: &self.extremes.pairs,
+            soft_pairs: &self.extremes.soft_pairs,
+            domain_min: self.domain_min,
+            domain_max: self.domain_max,
+            gravity: self.gravity,
+            laws: self.laws,
+        };
+        timestep::analyse(r.f, r.file, &setting, sizes, &self.meshes)
+    }
 }
 
 /// The case's materials, in case order.
@@ -942,6 +941,126 @@ impl Resolve<'_> {
             }
         }
         Ok(())
+    }
+
+    /// The contact setup and the explicit particles, refused in this order: the pair
+    /// table, the heat transfer, the meshes, the explicit particles and their overlaps with
+    /// the meshes, the planned sizes, the interactions the run has and the time-dependent
+    /// schedule. Returns them with the planned particle sizes (explicit and inserted).
+    fn contacts(&self, dir: &Path) -> Result<(Checked, ParticleSizes)> {
+        let f = self.f;
+        let (pairs, cor_tables) = self.pair_table()?;
+        let particle_model = model(&f.particle_contact_model);
+        let wall_model = model(&f.wall_contact_model);
+        let heat = self.heat_spec()?;
+        let s = &f.simulation;
+        let t0 = heat.map(|h| h.initial_temperature).unwrap_or(293.15);
+        let (meshes, mesh_reports) = self.meshes(dir, heat.is_some(), t0)?;
+        let (particles, temps) = self.explicit_particles(t0)?;
+        explicit_mesh_overlaps(self.file, &particles, &meshes)?;
+        let planned = self.planned_sizes(&particles, heat.is_some())?;
+        let pmats: Vec<u16> = (0..self.materials.len() as u16)
+            .filter(|&m| planned.count[m as usize] > 0)
+            .collect();
+        self.check_interactions(&pairs, &pmats, &meshes)?;
+        let contacts = Contacts {
+            pmats: &pmats,
+            meshes: &meshes,
+            particle: particle_model,
+            wall: wall_model,
+        };
+        let schedule = self.schedule(&pairs, &contacts)?;
+        let (stiff_materials, stiff_pairs) =
+            extreme_moduli(f, self.materials, &pairs, &schedule, Table::max);
+        let (_, soft_pairs) = extreme_moduli(f, self.materials, &pairs, &schedule, Table::min);
+        let checked = Checked {
+            extremes: Extremes {
+                materials: stiff_materials,
+                pairs: stiff_pairs,
+                soft_pairs,
+            },
+            pairs,
+            cor_tables,
+            particle_model,
+            wall_model,
+            heat,
+            gravity: V3::from(s.gravity.unwrap_or([0.0, 0.0, -9.81])),
+            domain_min: V3::from(s.domain.min),
+            domain_max: V3::from(s.domain.max),
+            t0,
+            meshes,
+            mesh_reports,
+            particles,
+            temps,
+            pmats,
+            laws: timestep::NormalLaws {
+                particle: particle_model.normal,
+                wall: wall_model.normal,
+                hooke_velocity: s.characteristic_velocity.unwrap_or(1.0),
+            },
+            schedule,
+            wear: attrition(f),
+            breakage: fragmentation(f),
+            compaction: powder(f),
+        };
+        Ok((checked, planned))
+    }
+
+    /// The refusals of the planned sizes, shrunk as wear and breakage can shrink them: the
+    /// time-step analysis refuses what the inserted particles would, then the periodic axes
+    /// and, with heat transfer, the heat capacities. Returns the periodic axes.
+    fn refuse_planned(&self, c: &Checked, mut planned: ParticleSizes) -> Result<[bool; 3]> {
+        shrink_for_wear(&mut planned, c.wear.as_ref());
+        shrink_for_fragments(&mut planned, c.breakage.as_ref());
+        c.analyse(self, &planned)?;
+        let periodic = periodic_axes(
+            self.f,
+            self.file,
+            &planned,
+            &c.meshes,
+            c.domain_min,
+            c.domain_max,
+        )?;
+        if c.heat.is_some() {
+            self.check_capacities(&c.pmats)?;
+        }
+        Ok(periodic)
+    }
+
+    /// The insertions' particles after the explicit ones and every particle's optional
+    /// states at t = 0. Returns the id after the last inserted particle's.
+    fn populate(&self, c: &mut Checked) -> Result<u64> {
+        let next_id =
+            self.insert_all(&c.meshes, c.gravity, c.t0, &mut c.particles, &mut c.temps)?;
+        per_particle_states(
+            &mut c.particles,
+            self.materials,
+            Optional {
+                heat: c.heat,
+                temperatures: std::mem::take(&mut c.temps),
+                compaction: c.compaction.as_ref(),
+                wear: c.wear.as_ref(),
+                breakage: c.breakage.as_ref(),
+            },
+        );
+        Ok(next_id)
+    }
+
+    /// The time step of the radii actually drawn (shrunk as wear and breakage can shrink
+    /// them), its thermal limits with the note on a softened conduction.
+    fn time_step(&self, c: &Checked) -> Result<timestep::TimestepReport> {
+        let mut sizes = ParticleSizes::of(&c.particles, self.materials.len());
+        shrink_for_wear(&mut sizes, c.wear.as_ref());
+        shrink_for_fragments(&mut sizes, c.breakage.as_ref());
+        let mut ts = c.analyse(self, &sizes)?;
+        if let Some(t) = ts.thermal.as_mut() {
+            let mut used = c.pmats.clone();
+            used.extend(c.meshes.iter().map(|m| m.material));
+            used.sort_unstable();
+            used.dedup();
+            t.note = softened_conduction_note(self.f, self.materials, &used);
+        }
+        Ok(ts)
     }
 
     /// The insertions' particles after the explicit ones in `particles` (their
