@@ -84,15 +84,23 @@ impl<T> SlotWriter<T> {
     #[inline(always)]
     pub(crate) unsafe fn put(self, slot: usize, v: T) {
         debug_assert!(slot < self.len, "slot {slot} of {}", self.len);
+        // SAFETY: the caller guarantees `slot < len` (inside the buffer `new` took, which
+        // outlives the pass) and that this task alone writes the slot.
         unsafe { *self.ptr.add(slot) = v };
     }
     /// # Safety
     /// `slot < len` (asserted in debug builds) and the slot is used by this task only (see
     /// above); the reference must not outlive the pass.
     #[inline(always)]
-    #[allow(clippy::mut_from_ref)]
+    #[allow(
+        clippy::mut_from_ref,
+        reason = "the writer is a copy of a pointer to a buffer the pass borrows mutably; each task gets the slots it alone uses"
+    )]
     pub(crate) unsafe fn get<'a>(self, slot: usize) -> &'a mut T {
         debug_assert!(slot < self.len, "slot {slot} of {}", self.len);
+        // SAFETY: the caller guarantees `slot < len`, so the pointer stays inside the buffer
+        // `new` took, which outlives the pass, and that no other task uses this slot while
+        // the reference lives, so it is the only reference to it.
         unsafe { &mut *self.ptr.add(slot) }
     }
 }

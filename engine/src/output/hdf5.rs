@@ -1030,7 +1030,10 @@ pub fn read_wall_info(path: &Path, mesh: &str) -> Result<WallSeries, OutputError
 /// "pressure" (the normal load over the triangle's area, Pa). `frame`: the position in
 /// this mesh's frame list (0-based, see [`WallSeries::frame_numbers`]), or `None` for
 /// the last. Returns (time, vertices of that frame, per-triangle values).
-#[allow(clippy::type_complexity)] // the signature the map command was promised
+#[allow(
+    clippy::type_complexity,
+    reason = "a plain tuple of the frame's time, vertices and values is what the map command destructures; a named type would add nothing"
+)]
 pub fn read_wall_frame(
     path: &Path,
     mesh: &str,
