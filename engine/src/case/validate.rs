@@ -1438,99 +1438,114 @@ impl Checker<'_> {
     fn insertions(&self, file: &CaseFile) -> R {
         for (i, ins) in file.insertion.iter().enumerate() {
             let k = |f: &str| format!("insertion[{i}].{f}");
-            match (&ins.region.box_, &ins.region.cylinder) {
-                (Some(_), Some(_)) => {
-                    return Err(self.err(
-                        k("region"),
-                        "give exactly one of `box` and `cylinder` (found both)",
-                    ))
-                }
-                (None, None) => {
-                    return Err(self.err(
-                        k("region"),
-                        "give exactly one of `box` and `cylinder` (found neither)",
-                    ))
-                }
-                (Some(b), None) => self.min_below_max(&k("region.box"), &b.min, &b.max)?,
-                (None, Some(c)) => {
-                    if !AXES.contains(&c.axis.as_str()) {
-                        return Err(self.err(
-                            k("region.cylinder.axis"),
-                            format!("must be \"x\", \"y\" or \"z\" (found \"{}\")", c.axis),
-                        ));
-                    }
-                    self.finite3(&k("region.cylinder.center"), &c.center)?;
-                    self.positive(&k("region.cylinder.radius"), c.radius)?;
-                    self.finite(&k("region.cylinder.zmin"), c.zmin)?;
-                    self.finite(&k("region.cylinder.zmax"), c.zmax)?;
-                    if c.zmin >= c.zmax {
-                        return Err(self.err(
-                            k("region.cylinder"),
-                            format!(
-                                "zmin must be below zmax (found zmin = {}, zmax = {})",
-                                num(c.zmin),
-                                num(c.zmax)
-                            ),
-                        ));
-                    }
-                }
-            }
+            self.insertion_region(i, &ins.region)?;
             self.region_in_domain(&k("region"), &ins.region, &file.simulation)?;
             if ins.count < 1 {
                 return Err(self.err(k("count"), "must be at least 1 (found 0)"));
             }
             self.material_exists(&k("material"), &ins.material, file)?;
-            let r = &ins.radius;
-            let given = [
-                r.constant.is_some(),
-                r.uniform.is_some(),
-                r.discrete.is_some(),
-            ]
-            .iter()
-            .filter(|b| **b)
-            .count();
-            if given != 1 {
-                return Err(self.err(
-                    k("radius"),
-                    format!(
-                        "give exactly one of `constant`, `uniform` and `discrete` (found {})",
-                        if given == 0 { "none" } else { "several" }
-                    ),
-                ));
-            }
-            if let Some(c) = r.constant {
-                self.positive(&k("radius.constant"), c)?;
-            }
-            if let Some([lo, hi]) = r.uniform {
-                self.positive(&k("radius.uniform[0]"), lo)?;
-                self.positive(&k("radius.uniform[1]"), hi)?;
-                if lo > hi {
-                    return Err(self.err(
-                        k("radius.uniform"),
-                        format!(
-                            "is [lo, hi] with lo ≤ hi, but lo = {} > hi = {}",
-                            num(lo),
-                            num(hi)
-                        ),
-                    ));
-                }
-            }
-            if let Some(d) = &r.discrete {
-                if d.is_empty() {
-                    return Err(self.err(
-                        k("radius.discrete"),
-                        "must list at least one [radius, weight] pair",
-                    ));
-                }
-                for (j, [rad, w]) in d.iter().enumerate() {
-                    self.positive(&k(&format!("radius.discrete[{j}][0]")), *rad)?;
-                    self.positive(&k(&format!("radius.discrete[{j}][1]")), *w)?;
-                }
-            }
+            self.insertion_radius(i, &ins.radius)?;
             if let Some(v) = &ins.velocity {
                 self.finite3(&k("velocity"), v)?;
             }
             self.opt(&k("temperature"), ins.temperature, Self::kelvin)?;
+        }
+        Ok(())
+    }
+
+    /// `insertion[i].region`: exactly one of a box (min below max) and a cylinder (an axis
+    /// x, y or z, a finite centre, a positive radius, finite zmin below zmax).
+    fn insertion_region(&self, i: usize, region: &Region) -> R {
+        let k = |f: &str| format!("insertion[{i}].{f}");
+        match (&region.box_, &region.cylinder) {
+            (Some(_), Some(_)) => {
+                return Err(self.err(
+                    k("region"),
+                    "give exactly one of `box` and `cylinder` (found both)",
+                ))
+            }
+            (None, None) => {
+                return Err(self.err(
+                    k("region"),
+                    "give exactly one of `box` and `cylinder` (found neither)",
+                ))
+            }
+            (Some(b), None) => self.min_below_max(&k("region.box"), &b.min, &b.max)?,
+            (None, Some(c)) => {
+                if !AXES.contains(&c.axis.as_str()) {
+                    return Err(self.err(
+                        k("region.cylinder.axis"),
+                        format!("must be \"x\", \"y\" or \"z\" (found \"{}\")", c.axis),
+                    ));
+                }
+                self.finite3(&k("region.cylinder.center"), &c.center)?;
+                self.positive(&k("region.cylinder.radius"), c.radius)?;
+                self.finite(&k("region.cylinder.zmin"), c.zmin)?;
+                self.finite(&k("region.cylinder.zmax"), c.zmax)?;
+                if c.zmin >= c.zmax {
+                    return Err(self.err(
+                        k("region.cylinder"),
+                        format!(
+                            "zmin must be below zmax (found zmin = {}, zmax = {})",
+                            num(c.zmin),
+                            num(c.zmax)
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// `insertion[i].radius`: exactly one of `constant` (positive), `uniform` (positive
+    /// lo ≤ hi) and `discrete` (a non-empty list of positive [radius, weight] pairs).
+    fn insertion_radius(&self, i: usize, r: &RadiusDistribution) -> R {
+        let k = |f: &str| format!("insertion[{i}].{f}");
+        let given = [
+            r.constant.is_some(),
+            r.uniform.is_some(),
+            r.discrete.is_some(),
+        ]
+        .iter()
+        .filter(|b| **b)
+        .count();
+        if given != 1 {
+            return Err(self.err(
+                k("radius"),
+                format!(
+                    "give exactly one of `constant`, `uniform` and `discrete` (found {})",
+                    if given == 0 { "none" } else { "several" }
+                ),
+            ));
+        }
+        if let Some(c) = r.constant {
+            self.positive(&k("radius.constant"), c)?;
+        }
+        if let Some([lo, hi]) = r.uniform {
+            self.positive(&k("radius.uniform[0]"), lo)?;
+            self.positive(&k("radius.uniform[1]"), hi)?;
+            if lo > hi {
+                return Err(self.err(
+                    k("radius.uniform"),
+                    format!(
+                        "is [lo, hi] with lo ≤ hi, but lo = {} > hi = {}",
+                        num(lo),
+                        num(hi)
+                    ),
+                ));
+            }
+        }
+        if let Some(d) = &r.discrete {
+            if d.is_empty() {
+                return Err(self.err(
+                    k("radius.discrete"),
+                    "must list at least one [radius, weight] pair",
+                ));
+            }
+            for (j, [rad, w]) in d.iter().enumerate() {
+                self.positive(&k(&format!("radius.discrete[{j}][0]")), *rad)?;
+                self.positive(&k(&format!("radius.discrete[{j}][1]")), *w)?;
+            }
         }
         Ok(())
     }
