@@ -1225,6 +1225,19 @@ impl Checker<'_> {
                 ));
             }
         }
+        self.wear_settings(section, settings)?;
+        if file.enable_surface_heating.is_none() {
+            return Err(self.err(
+                format!("{section}.tangential"),
+                "\"history/attrition\" wears the particles by the energies the contacts dissipate, which the surface-heating pass evaluates: it needs surface heating; add `[enable_surface_heating]` (and `[enable_heat_transfer]`)",
+            ));
+        }
+        self.shared_wear(file, section)
+    }
+
+    /// The wear settings of `section`: each "on" or "off", and changeParticleSize "on"
+    /// only with changeParticleMass "on".
+    fn wear_settings(&self, section: &str, settings: [(&str, Option<&String>); 2]) -> R {
         for (name, v) in &settings {
             let Some(v) = v else { continue };
             if *v != "on" && *v != "off" {
@@ -1242,12 +1255,12 @@ impl Checker<'_> {
                 ));
             }
         }
-        if file.enable_surface_heating.is_none() {
-            return Err(self.err(
-                format!("{section}.tangential"),
-                "\"history/attrition\" wears the particles by the energies the contacts dissipate, which the surface-heating pass evaluates: it needs surface heating; add `[enable_surface_heating]` (and `[enable_heat_transfer]`)",
-            ));
-        }
+        Ok(())
+    }
+
+    /// When both contact models wear (checked at `wall_contact_model`), the particles have
+    /// one attrition limit and one mode: the two models must give the same.
+    fn shared_wear(&self, file: &CaseFile, section: &str) -> R {
         // both models wear: one limit and one mode for the particles
         let (pm, wm) = (&file.particle_contact_model, &file.wall_contact_model);
         if let (Some(p), Some(w)) = (pm, wm) {
