@@ -219,22 +219,21 @@ impl Lanes {
         self.batch.is_full()
     }
 
-    /// Fill the next lane (`is_full` must be false): pair `k`, its first body's index `li`
-    /// within the block, its bodies and share slots by role (`place`), the contact `p` and
-    /// its coefficients.
+    /// The bodies and share slots by role of the lane that [`Lanes::push`] fills next, for
+    /// its heat record: set only with surface heating (the records are its only reader).
     #[inline(always)]
-    pub fn push(
-        &mut self,
-        k: usize,
-        li: usize,
-        place: ([u32; 2], [u32; 2]),
-        p: &PairIn,
-        pc: &PairCoeff,
-    ) {
+    pub fn place_next(&mut self, bodies: [u32; 2], slots: [u32; 2]) {
+        let l = self.batch.len;
+        (self.bodies[l], self.slots[l]) = (bodies, slots);
+    }
+
+    /// Fill the next lane (`is_full` must be false): pair `k`, its first body's index `li`
+    /// within the block, the contact `p` and its coefficients.
+    #[inline(always)]
+    pub fn push(&mut self, k: usize, li: usize, p: &PairIn, pc: &PairCoeff) {
         let l = self.batch.len;
         self.k[l] = k as u32;
         self.li[l] = li as u32;
-        (self.bodies[l], self.slots[l]) = place;
         let r = &mut self.pair.inp;
         put3(r, DX, l, &p.d);
         r[R2][l] = p.r2;
@@ -556,7 +555,9 @@ mod tests {
                 // the bodies and slots the stage would give pair l
                 let place = |l: usize| ([l as u32, l as u32 + 1], [2 * l as u32, 7]);
                 for (l, (p, pc)) in chunk.iter().enumerate() {
-                    lanes.push(l, l, place(l), p, pc);
+                    let (bodies, slots) = place(l);
+                    lanes.place_next(bodies, slots);
+                    lanes.push(l, l, p, pc);
                 }
                 if dispatched {
                     lanes.eval::<N, T, H, R>(&k);

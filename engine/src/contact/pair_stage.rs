@@ -772,12 +772,10 @@ impl<N: NormalLaw, T: TangentialLaw, H: HeatMode, R: RollingMode> ForcePass<'_, 
                 body(bd.material, &gh.material, c),
             );
             // the bodies and slots of the heat record (surface heating only)
-            let place = if H::HEATING {
-                ([a as u32, c as u32], self.order.by_role(kk))
-            } else {
-                ([0; 2], [0; 2])
-            };
-            lanes.push(kk, i as usize - b.i0, place, &input, pc);
+            if H::HEATING {
+                lanes.place_next([a as u32, c as u32], self.order.by_role(kk));
+            }
+            lanes.push(kk, i as usize - b.i0, &input, pc);
         }
         if let Some(tf) = &ctx.pair_friction {
             lanes.temperature_friction(tf);
