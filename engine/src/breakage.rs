@@ -51,9 +51,21 @@ impl Simulation {
         if pairs.is_empty() && walls.is_empty() {
             return;
         }
-        let p = &mut self.particles;
-        // each impact's energy and restitution; a wall impact's the largest of the
-        // particle's material against the meshes (the least dissipation)
+        let hits = self.impact_hits(pairs, walls);
+        self.break_particles(&hits, step_no);
+    }
+
+    /// Each body's impacts of the step, from the pairs' `(i, j, impact speed)` and the wall
+    /// contacts' `(i, impact speed)`: `(particle, (impact energy, restitution))`, sorted by
+    /// particle, a particle's in the order found (pairs first). A wall impact's
+    /// restitution is the largest of the particle's material against the meshes (the least
+    /// dissipation).
+    fn impact_hits(
+        &self,
+        pairs: Vec<(u32, u32, f64)>,
+        walls: Vec<(u32, f64)>,
+    ) -> Vec<(u32, (f64, f64))> {
+        let p = &self.particles;
         let mut hits: Vec<(u32, (f64, f64))> = Vec::with_capacity(2 * pairs.len() + walls.len());
         for (i, j, v) in pairs {
             let (i_, j_) = (i as usize, j as usize);
@@ -75,6 +87,20 @@ impl Simulation {
         );
         // stable: a particle's impacts in the order found
         hits.sort_by_key(|h| h.0);
+        hits
+    }
+
+    /// The breakage of the step from `hits` ([`Simulation::impact_hits`]), particle by
+    /// particle in index order: its breakage state advanced by its impacts' energies
+    /// ([`step`]), the fracture energy taken from its heat of the step, and a broken
+    /// particle counted (and in the resolved mode queued for its replacement). A fragment
+    /// or a particle already waiting for its build does not break again in the resolved
+    /// mode.
+    fn break_particles(&mut self, hits: &[(u32, (f64, f64))], step_no: u64) {
+        let Some(fr) = &self.fragmentation else {
+            return;
+        };
+        let p = &mut self.particles;
         let Some(states) = p.breakage.as_mut() else {
             return;
         };

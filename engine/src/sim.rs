@@ -472,6 +472,57 @@ fn in_domain(x: &V3, lo: &V3, hi: &V3) -> bool {
     x.iter().all(|c| c.is_finite()) && (0..3).all(|a| x[a] >= lo[a] && x[a] <= hi[a])
 }
 
+/// The step context of `scene`: its time step, force clip and per-step switches, and the
+/// pair table, in which a pair without an `[[interaction]]` (the set-up has made sure such
+/// a pair never touches) gets placeholder coefficients (unit moduli, ν = 0, e = 1, μ = 0,
+/// an even partition, no conductance).
+fn step_ctx(scene: &Scene) -> StepCtx {
+    let zero = PairCoeff::mix(1.0, 0.0, 1.0, 0.0, 1.0, 0.0, 0.5, 0.0);
+    StepCtx {
+        dt: scene.dt,
+        clip: scene.clip_normal_force,
+        coeff: scene.pairs.iter().map(|p| p.unwrap_or(zero)).collect(),
+        nm: scene.materials.len(),
+        stiffness_work: scene.output.status.iter().any(|q| q == "stiffness_work"),
+        pair_friction: scene.pair_friction.clone(),
+        wall_friction: scene.wall_friction.clone(),
+        powder: scene.powder.clone(),
+        sum_by_partner: scene.sum_by_partner,
+    }
+}
+
+/// Sets the thermal substeps of mesh `m`'s tracked temperature field (if it has one) to
+/// what its link to the particles needs at the time step `dt` ([`link_substeps`]).
+fn set_link_substeps(m: &mut WallMesh, dt: f64) {
+    let tracked = m.thermal.as_ref().and_then(|t| t.tracked.as_ref());
+    let k = tracked.map(|tr| link_substeps(m, tr, dt).0);
+    if let (Some(tr), Some(k)) = (m.thermal.as_mut().and_then(|t| t.tracked.as_mut()), k) {
+        tr.substeps = k;
+    }
+}
+
+/// The heat a wall's thermal field has received so far (J): the three heating modes' and
+/// the conduction's sums over its triangles.
+fn heat_received(t: &WallThermal) -> f64 {
+    t.heat_received
+        .iter()
+        .map(|h| h[0] + h[1] + h[2])
+        .sum::<f64>()
+        + t.conduction.iter().sum::<f64>()
+}
+
+/// `mean_temperature` (the mean of `t`, NaN without particles) or `max_temperature` (its
+/// largest, −∞ without particles) of the particle temperatures `t`.
+fn temperature_quantity(t: &[f64], name: &str) -> f64 {
+    if name == "max_temperature" {
+        t.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
+    } else if t.is_empty() {
+        f64::NAN
+    } else {
+        t.iter().sum::<f64>() / t.len() as f64
+    }
+}
+
 impl Simulation {
     /// Set the simulation up from a scene: the contact stages composed from its models, the pair table, the first neighbour build.
     pub fn new(scene: &Scene) -> Simulation {
@@ -494,20 +545,7 @@ impl Simulation {
 
     /// The simulation of `scene` with `particles`, before its first neighbour build.
     pub(crate) fn set_up(scene: &Scene, particles: Particles) -> Simulation {
-        let nm = scene.materials.len();
-        let zero = PairCoeff::mix(1.0, 0.0, 1.0, 0.0, 1.0, 0.0, 0.5, 0.0);
-        let coeff = scene.pairs.iter().map(|p| p.unwrap_or(zero)).collect();
-        let ctx = StepCtx {
-            dt: scene.dt,
-            clip: scene.clip_normal_force,
-            coeff,
-            nm,
-            stiffness_work: scene.output.status.iter().any(|q| q == "stiffness_work"),
-            pair_friction: scene.pair_friction.clone(),
-            wall_friction: scene.wall_friction.clone(),
-            powder: scene.powder.clone(),
-            sum_by_partner: scene.sum_by_partner,
-        };
+        let ctx = step_ctx(scene);
         let (mut pp, wall) = compose(
             scene.particle_model,
             scene.wall_model,
@@ -567,11 +605,7 @@ impl Simulation {
         };
         sim.schedule.apply(0.0, &mut sim.ctx.coeff);
         for m in &mut sim.meshes {
-            let tracked = m.thermal.as_ref().and_then(|t| t.tracked.as_ref());
-            let k = tracked.map(|tr| link_substeps(m, tr, scene.dt).0);
-            if let (Some(tr), Some(k)) = (m.thermal.as_mut().and_then(|t| t.tracked.as_mut()), k) {
-                tr.substeps = k;
-            }
+            set_link_substeps(m, scene.dt);
         }
         sim.update_meshes();
         sim
@@ -1259,6 +1293,33 @@ impl Simulation {
             return self.sub_stepped_temperatures(pending);
         }
         let t4 = Instant::now();
+        self.heat_passes(c, sub_stepped)?;
+        // the shares in the share slots: added by the sweep with the temperature update,
+        // or now when the update is sub-stepped
+        pending.heat = true;
+        if sub_stepped {
+            let rep = self.sweep(Parts {
+                heat: true,
+                ..Parts::default()
+            });
+            self.check_end(&rep)?;
+            pending.heat = false;
+        }
+        self.wear();
+        self.times.heat += t4.elapsed();
+        if sub_stepped {
+            return self.sub_stepped_temperatures(pending);
+        }
+        self.check_walls()?;
+        Ok(pending)
+    }
+
+    /// The heat passes of a step with surface heating, after the second half-kick: the
+    /// wall stage's heat to the particles, then the ghosts' end-of-step velocities and the
+    /// pair stage's heat pass beside the walls' side (which updates the walls'
+    /// temperatures unless `sub_stepped`); on ranks the walls' side follows the pair pass.
+    /// The pair pass's column sums are added to the heat tally.
+    fn heat_passes(&mut self, c: &dyn Comm, sub_stepped: bool) -> Result<()> {
         let (hn, ht) = (self.wall_model.heat_normal, self.wall_model.heat_tangential);
         self.wall.heat_particles(
             &self.ctx,
@@ -1297,24 +1358,7 @@ impl Simulation {
         for (t, c) in self.tally.particle_columns.iter_mut().zip(cols) {
             *t += c;
         }
-        // the shares in the share slots: added by the sweep with the temperature update,
-        // or now when the update is sub-stepped
-        pending.heat = true;
-        if sub_stepped {
-            let rep = self.sweep(Parts {
-                heat: true,
-                ..Parts::default()
-            });
-            self.check_end(&rep)?;
-            pending.heat = false;
-        }
-        self.wear();
-        self.times.heat += t4.elapsed();
-        if sub_stepped {
-            return self.sub_stepped_temperatures(pending);
-        }
-        self.check_walls()?;
-        Ok(pending)
+        Ok(())
     }
 
     /// The compaction of the step (`history/powder`), after the forces: each particle's
@@ -1533,7 +1577,6 @@ impl Simulation {
     /// A status quantity by name (cases/README.md, docs/output.md).
     pub fn quantity(&self, name: &str) -> Option<f64> {
         let p = &self.particles;
-        let th = p.thermal.as_ref();
         Some(match name {
             "time" => self.time,
             "step" => self.step as f64,
@@ -1550,27 +1593,11 @@ impl Simulation {
                 .meshes
                 .iter()
                 .filter_map(|m| m.thermal.as_ref())
-                .map(|t| {
-                    t.heat_received
-                        .iter()
-                        .map(|h| h[0] + h[1] + h[2])
-                        .sum::<f64>()
-                        + t.conduction.iter().sum::<f64>()
-                })
+                .map(heat_received)
                 .sum(),
-            "mean_temperature" => {
-                let t = &th?.temperature;
-                if t.is_empty() {
-                    f64::NAN
-                } else {
-                    t.iter().sum::<f64>() / t.len() as f64
-                }
+            "mean_temperature" | "max_temperature" => {
+                temperature_quantity(&p.thermal.as_ref()?.temperature, name)
             }
-            "max_temperature" => th?
-                .temperature
-                .iter()
-                .cloned()
-                .fold(f64::NEG_INFINITY, f64::max),
             "removed" => self.removed.iter().filter(|r| !r.broken).count() as f64,
             "removed_mass" => self
                 .removed
@@ -1583,26 +1610,7 @@ impl Simulation {
             "breakage_energy" => self.breakage.energy,
             "removed_mass_attrition" => self.attrition_removed,
             "attrition_energy" => self.attrition_energy,
-            s if s.starts_with("mesh:") => {
-                // mesh:<id>:heat, the heat the mesh received (J); force, torque and power
-                // of the last step
-                let (id, what) = s["mesh:".len()..].rsplit_once(':')?;
-                let k = self.meshes.iter().position(|m| m.id == id)?;
-                if what != "heat" {
-                    return self.loads.quantity(k, what);
-                }
-                let t = self.meshes[k].thermal.as_ref()?;
-                match what {
-                    "heat" => {
-                        t.heat_received
-                            .iter()
-                            .map(|h| h[0] + h[1] + h[2])
-                            .sum::<f64>()
-                            + t.conduction.iter().sum::<f64>()
-                    }
-                    _ => return None,
-                }
-            }
+            s if s.starts_with("mesh:") => return self.mesh_quantity(&s["mesh:".len()..]),
             "contacts" => self.pp.contacts() as f64,
             "wall_contacts" => self.wall.contacts() as f64,
             "ghosts" => self.nl.ghosts.len() as f64,
@@ -1616,5 +1624,18 @@ impl Simulation {
             }
             _ => return None,
         })
+    }
+
+    /// The status quantity `mesh:<id>:<what>` (`rest` is `<id>:<what>`): `heat`, the heat
+    /// the mesh received (J), or a load of the last step ([`MeshLoads::quantity`]: force,
+    /// torque, power). `None` for an unknown mesh or quantity, and for `heat` on a mesh
+    /// without a thermal field.
+    fn mesh_quantity(&self, rest: &str) -> Option<f64> {
+        let (id, what) = rest.rsplit_once(':')?;
+        let k = self.meshes.iter().position(|m| m.id == id)?;
+        if what != "heat" {
+            return self.loads.quantity(k, what);
+        }
+        Some(heat_received(self.meshes[k].thermal.as_ref()?))
     }
 }

@@ -61,41 +61,71 @@ pub enum PlotError {
     Render { path: PathBuf, message: String },
 }
 
+/// A panel to draw: its title and the series in it.
+type Panel<'a> = (String, Vec<&'a StatusSeries>);
+
 /// Plot `quantities` (empty: the default panels) of `series` against its `time` to `out`.
 pub fn render_plot(
     series: &[StatusSeries],
     quantities: &[String],
     title: &str,
-    (width, height): (u32, u32),
+    size: (u32, u32),
     out: &Path,
 ) -> Result<PlotInfo, PlotError> {
     let invalid = |message: String| PlotError::Invalid {
         path: out.to_path_buf(),
         message,
     };
-    if out.extension().and_then(|e| e.to_str()) != Some("png") {
-        return Err(invalid("the output file name must end in .png".into()));
-    }
-    if !(400..=16384).contains(&width) || !(300..=16384).contains(&height) {
-        return Err(invalid(format!(
-            "image size {width}x{height} is out of range (400x300 to 16384x16384)"
-        )));
-    }
-    let find = |q: &str| series.iter().find(|s| s.name == q);
-    let names = || {
-        series
-            .iter()
-            .map(|s| s.name.as_str())
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
-    let time = find("time").ok_or_else(|| {
+    check_image(out, size).map_err(invalid)?;
+    let time = series.iter().find(|s| s.name == "time").ok_or_else(|| {
         invalid(format!(
             "the run's status has no `time` (it has {}): add \"time\" to [output] status",
-            names()
+            series_names(series)
         ))
     })?;
-    let mut panels: Vec<(String, Vec<&StatusSeries>)> = Vec::new();
+    let (panels, missing) = choose_panels(series, quantities).map_err(invalid)?;
+    crate::post::map::ensure_font().map_err(invalid)?;
+    let panels =
+        draw_panels(&panels, &time.values, title, size, out).map_err(|e| PlotError::Render {
+            path: out.to_path_buf(),
+            message: e.to_string(),
+        })?;
+    Ok(PlotInfo { panels, missing })
+}
+
+/// Refuses an output name without `.png` and an image size outside 400x300 to
+/// 16384x16384, with the message of [`PlotError::Invalid`].
+fn check_image(out: &Path, (width, height): (u32, u32)) -> Result<(), String> {
+    if out.extension().and_then(|e| e.to_str()) != Some("png") {
+        return Err("the output file name must end in .png".into());
+    }
+    if !(400..=16384).contains(&width) || !(300..=16384).contains(&height) {
+        return Err(format!(
+            "image size {width}x{height} is out of range (400x300 to 16384x16384)"
+        ));
+    }
+    Ok(())
+}
+
+/// The names of the recorded series, comma separated (for the messages).
+fn series_names(series: &[StatusSeries]) -> String {
+    series
+        .iter()
+        .map(|s| s.name.as_str())
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// The panels to draw and the default panels left out: without `quantities` the
+/// [`DEFAULT_PANELS`] with what the run recorded of each (one with nothing recorded is
+/// named in the second list), else one panel per quantity, each of which must have been
+/// recorded. At least one panel, else the message of [`PlotError::Invalid`].
+fn choose_panels<'a>(
+    series: &'a [StatusSeries],
+    quantities: &[String],
+) -> Result<(Vec<Panel<'a>>, Vec<String>), String> {
+    let find = |q: &str| series.iter().find(|s| s.name == q);
+    let mut panels: Vec<Panel> = Vec::new();
     let mut missing = Vec::new();
     if quantities.is_empty() {
         for (title, qs) in DEFAULT_PANELS {
@@ -109,39 +139,44 @@ pub fn render_plot(
     } else {
         for q in quantities {
             let s = find(q).ok_or_else(|| {
-                invalid(format!("the run's status has no `{q}`; it has {}", names()))
+                format!(
+                    "the run's status has no `{q}`; it has {}",
+                    series_names(series)
+                )
             })?;
             panels.push((q.clone(), vec![s]));
         }
     }
     if panels.is_empty() {
-        return Err(invalid(format!(
+        return Err(format!(
             "none of the default quantities is in the run's status (it has {}): name some, or add them to [output] status",
-            names()
-        )));
+            series_names(series)
+        ));
     }
-    crate::post::map::ensure_font().map_err(invalid)?;
-    let render = |m: String| PlotError::Render {
-        path: out.to_path_buf(),
-        message: m,
-    };
-    let root = BitMapBackend::new(out, (width, height)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| render(e.to_string()))?;
-    let root = root
-        .titled(title, (FontFamily::SansSerif, 24).into_font().color(&BLACK))
-        .map_err(|e| render(e.to_string()))?;
+    Ok((panels, missing))
+}
+
+/// Draws the titled image of `panels` against `time`, in two columns when there are
+/// several, and writes it to `out`.
+fn draw_panels(
+    panels: &[Panel],
+    time: &[f64],
+    title: &str,
+    size: (u32, u32),
+    out: &Path,
+) -> DrawResult<Vec<PanelInfo>> {
+    let root = BitMapBackend::new(out, size).into_drawing_area();
+    root.fill(&WHITE)?;
+    let root = root.titled(title, (FontFamily::SansSerif, 24).into_font().color(&BLACK))?;
     let cols = if panels.len() > 1 { 2 } else { 1 };
     let rows = panels.len().div_ceil(cols);
     let areas = root.split_evenly((rows, cols));
     let mut info = Vec::new();
     for ((title, list), area) in panels.iter().zip(&areas) {
-        info.push(draw_panel(area, title, list, &time.values).map_err(|e| render(e.to_string()))?);
+        info.push(draw_panel(area, title, list, time)?);
     }
-    root.present().map_err(|e| render(e.to_string()))?;
-    Ok(PlotInfo {
-        panels: info,
-        missing,
-    })
+    root.present()?;
+    Ok(info)
 }
 
 type DrawResult<T> = std::result::Result<T, Box<dyn std::error::Error>>;
@@ -175,6 +210,8 @@ fn label(v: f64, span: f64) -> String {
     format!("{v:.decimals$}")
 }
 
+/// Draws one panel of `list` against `time` in `area`: its caption with the units, the
+/// axes with their labels, the lines and, with several series, their legend.
 fn draw_panel(
     area: &DrawingArea<BitMapBackend, plotters::coord::Shift>,
     title: &str,
@@ -182,7 +219,59 @@ fn draw_panel(
     time: &[f64],
 ) -> DrawResult<PanelInfo> {
     let lines: Vec<Vec<Vec<(f64, f64)>>> = list.iter().map(|s| runs(time, &s.values)).collect();
-    // every panel spans the whole run in time
+    let ((x0, x1), (y0, y1)) = panel_ranges(time, &lines);
+    let units = list[0].units.clone();
+    let unitless = units.is_empty() || units == "1";
+    let with_units = if unitless {
+        title.to_string()
+    } else {
+        format!("{title} ({units})")
+    };
+    let mut chart = ChartBuilder::on(area)
+        .caption(&with_units, (FontFamily::SansSerif, 20).into_font())
+        .margin(14)
+        .margin_right(24)
+        .x_label_area_size(46)
+        .y_label_area_size(92)
+        .build_cartesian_2d(x0..x1, y0..y1)?;
+    let (xs, ys) = (x1 - x0, y1 - y0);
+    let y_desc = if unitless {
+        "count".to_string()
+    } else {
+        units.clone()
+    };
+    chart
+        .configure_mesh()
+        .x_desc("time (s)")
+        .y_desc(y_desc)
+        .x_label_formatter(&|v| label(*v, xs))
+        .y_label_formatter(&|v| label(*v, ys))
+        .label_style((FontFamily::SansSerif, 14))
+        .axis_desc_style((FontFamily::SansSerif, 15))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()?;
+    draw_lines(&mut chart, list, &lines)?;
+    let (px, py) = chart.plotting_area().get_pixel_range();
+    Ok(PanelInfo {
+        title: with_units,
+        quantities: list.iter().map(|s| s.name.clone()).collect(),
+        units,
+        plot_area: PixelRect {
+            left: px.start,
+            top: py.start,
+            right: px.end,
+            bottom: py.end,
+        },
+        x_range: (x0, x1),
+        y_range: (y0, y1),
+    })
+}
+
+/// The axes' ranges of a panel, time and value: the whole run in time (0 to 1, or one
+/// second from the first time, when the times do not span an interval); the lines' values
+/// with 5 % room above and below, or a narrow band around a constant value (up to
+/// rounding: a mean of equal temperatures), which is then drawn mid-panel.
+fn panel_ranges(time: &[f64], lines: &[Vec<Vec<(f64, f64)>>]) -> ((f64, f64), (f64, f64)) {
     let finite = |v: &mut dyn Iterator<Item = f64>| {
         v.filter(|x| x.is_finite())
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
@@ -198,47 +287,30 @@ fn draw_panel(
             (0.0, 1.0)
         };
     }
-    // a constant series (up to rounding: a mean of equal temperatures) is drawn mid-panel
     let spread = y1 - y0 > 1e-9 * y0.abs().max(y1.abs()); // false for NaN too
     if !spread {
         let c = if y0.is_finite() { 0.5 * (y0 + y1) } else { 0.0 };
         let h = (c.abs() * 1e-4).max(1e-12);
         (y0, y1) = (c - h, c + h);
     } else {
-        // a little room above and below the lines
         let pad = 0.05 * (y1 - y0);
         (y0, y1) = (y0 - pad, y1 + pad);
     }
-    let units = list[0].units.clone();
-    let with_units = if units.is_empty() || units == "1" {
-        title.to_string()
-    } else {
-        format!("{title} ({units})")
-    };
-    let mut chart = ChartBuilder::on(area)
-        .caption(&with_units, (FontFamily::SansSerif, 20).into_font())
-        .margin(14)
-        .margin_right(24)
-        .x_label_area_size(46)
-        .y_label_area_size(92)
-        .build_cartesian_2d(x0..x1, y0..y1)?;
-    let (xs, ys) = (x1 - x0, y1 - y0);
-    let y_desc = if units.is_empty() || units == "1" {
-        "count".to_string()
-    } else {
-        units.clone()
-    };
-    chart
-        .configure_mesh()
-        .x_desc("time (s)")
-        .y_desc(y_desc)
-        .x_label_formatter(&|v| label(*v, xs))
-        .y_label_formatter(&|v| label(*v, ys))
-        .label_style((FontFamily::SansSerif, 14))
-        .axis_desc_style((FontFamily::SansSerif, 15))
-        .light_line_style(RGBColor(235, 235, 235))
-        .draw()?;
-    for (k, (s, runs)) in list.iter().zip(&lines).enumerate() {
+    ((x0, x1), (y0, y1))
+}
+
+/// Draws each series' finite runs (`lines`, by series) in its colour of [`LINE_COLOURS`]
+/// and, with several series, a legend of their names in the upper left.
+fn draw_lines<'a>(
+    chart: &mut ChartContext<
+        'a,
+        BitMapBackend<'a>,
+        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+    >,
+    list: &[&StatusSeries],
+    lines: &[Vec<Vec<(f64, f64)>>],
+) -> DrawResult<()> {
+    for (k, (s, runs)) in list.iter().zip(lines).enumerate() {
         let [r, g, b] = LINE_COLOURS[k % LINE_COLOURS.len()];
         let colour = RGBColor(r, g, b);
         for (j, run) in runs.iter().enumerate() {
@@ -262,20 +334,7 @@ fn draw_panel(
             .position(SeriesLabelPosition::UpperLeft)
             .draw()?;
     }
-    let (px, py) = chart.plotting_area().get_pixel_range();
-    Ok(PanelInfo {
-        title: with_units,
-        quantities: list.iter().map(|s| s.name.clone()).collect(),
-        units,
-        plot_area: PixelRect {
-            left: px.start,
-            top: py.start,
-            right: px.end,
-            bottom: py.end,
-        },
-        x_range: (x0, x1),
-        y_range: (y0, y1),
-    })
+    Ok(())
 }
 
 #[cfg(test)]

@@ -563,6 +563,9 @@ fn cheapest(w: &mut String, records: &[Record], series: &[Series], floors: &[Flo
     let _ = writeln!(w);
 }
 
+/// The table of one family (nothing when it has no quantities): its cases, a header with
+/// a column per quantity, a row per normal law and time step of the `dt` sweeps
+/// ([`family_row`]) and the seed-to-seed floors of its quantities.
 fn family_table(
     w: &mut String,
     records: &[Record],
@@ -575,15 +578,12 @@ fn family_table(
         return;
     }
     let _ = writeln!(w, "## {}\n", family.title());
-    let labels: Vec<&str> = {
-        let mut v: Vec<&str> = Vec::new();
-        for r in records.iter().filter(|r| r.family == family) {
-            if !v.contains(&r.label.as_str()) {
-                v.push(&r.label);
-            }
+    let mut labels: Vec<&str> = Vec::new();
+    for r in records.iter().filter(|r| r.family == family) {
+        if !labels.contains(&r.label.as_str()) {
+            labels.push(&r.label);
         }
-        v
-    };
+    }
     let _ = writeln!(
         w,
         "Cases: {}. Error: worst over the cases; cost: summed over them.\n",
@@ -603,46 +603,7 @@ fn family_table(
             continue;
         };
         for p in &first.points {
-            let mut row = format!(
-                "| {} | {} | {} | {} |",
-                n.name(),
-                dt_label(p.setting.dt),
-                sig(p.fraction, 2),
-                sig(p.min_steps_per_contact, 3)
-            );
-            let (mut secs, mut wall, mut ps) = (0.0, 0.0, 0.0);
-            for q in &qs {
-                let pt = find(series, q, n, Sweep::Dt)
-                    .and_then(|s| s.points.iter().find(|x| x.setting == p.setting));
-                match pt {
-                    Some(x) => {
-                        let is_ref = family.self_referenced() && x.error == 0.0;
-                        let _ = write!(
-                            row,
-                            " {} |",
-                            if is_ref {
-                                "reference".into()
-                            } else {
-                                pct(x.error)
-                            }
-                        );
-                        if x.seconds > secs {
-                            secs = x.seconds;
-                            wall = x.wall_seconds;
-                            ps = x.particle_steps;
-                        }
-                    }
-                    None => row += " – |",
-                }
-            }
-            let _ = writeln!(
-                row,
-                " {} | {} | {} |",
-                sig(secs, 3),
-                sig(wall, 3),
-                sig(ps / secs, 3)
-            );
-            w.push_str(&row);
+            w.push_str(&family_row(series, family, &qs, n, p));
         }
     }
     let fl: Vec<String> = floors
@@ -658,6 +619,59 @@ fn family_table(
         );
     }
     let _ = writeln!(w);
+}
+
+/// One row of [`family_table`], for normal law `n` at the setting of `p`: the time step,
+/// its fraction of the Rayleigh time and the fewest steps per contact, each quantity's
+/// error (`reference` for the reference run of a self-referenced family, `–` where it was
+/// not measured), and the cost of the quantity's run that took the most CPU time.
+fn family_row(
+    series: &[Series],
+    family: Family,
+    qs: &[String],
+    n: Normal,
+    p: &super::series::Point,
+) -> String {
+    let mut row = format!(
+        "| {} | {} | {} | {} |",
+        n.name(),
+        dt_label(p.setting.dt),
+        sig(p.fraction, 2),
+        sig(p.min_steps_per_contact, 3)
+    );
+    let (mut secs, mut wall, mut ps) = (0.0, 0.0, 0.0);
+    for q in qs {
+        let pt = find(series, q, n, Sweep::Dt)
+            .and_then(|s| s.points.iter().find(|x| x.setting == p.setting));
+        match pt {
+            Some(x) => {
+                let is_ref = family.self_referenced() && x.error == 0.0;
+                let _ = write!(
+                    row,
+                    " {} |",
+                    if is_ref {
+                        "reference".into()
+                    } else {
+                        pct(x.error)
+                    }
+                );
+                if x.seconds > secs {
+                    secs = x.seconds;
+                    wall = x.wall_seconds;
+                    ps = x.particle_steps;
+                }
+            }
+            None => row += " – |",
+        }
+    }
+    let _ = writeln!(
+        row,
+        " {} | {} | {} |",
+        sig(secs, 3),
+        sig(wall, 3),
+        sig(ps / secs, 3)
+    );
+    row
 }
 
 fn skin_table(w: &mut String, records: &[Record], series: &[Series]) {

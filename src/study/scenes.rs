@@ -14,7 +14,7 @@
 //! * Hopper discharge and drum heating: small versions of `cases/hopper_short.toml` and
 //!   `cases/drum_short.toml`, referred to the finest time step of the same model.
 
-use super::setting::{Normal, DEFAULT_SKIN};
+use super::setting::{Dt, Normal, Setting, DEFAULT_SKIN};
 use super::StudyError;
 use crate::error::{Error, Result};
 use crate::mesh::generate::{box_open_top, flat_plate, write_project_meshes};
@@ -377,64 +377,52 @@ fn write_mesh(dir: &Path, mesh: &crate::mesh::import::RawMesh, file: &str) -> Re
     write_binary_stl(&path, mesh, file).map_err(|e| Error::io(&path, e))
 }
 
+/// A labelled impact scene of a family.
+type LabelledImpact = (Family, String, Impact);
+
 /// The impact scenes, in table order.
-pub fn impacts(plan: &Plan) -> Vec<(Family, String, Impact)> {
-    use ImpactKind::{Heat, Restitution, Shape};
+pub fn impacts(plan: &Plan) -> Vec<LabelledImpact> {
     let full = !plan.quick;
     let mut out = Vec::new();
-    let mut add = |on: bool, family, label: &str, imp| {
-        if on {
-            out.push((family, label.to_string(), imp));
-        }
-    };
+    shape_impacts(full, &mut out);
+    restitution_impacts(full, &mut out);
+    heat_impacts(&mut out);
+    out
+}
+
+/// Adds the scene `imp` with its family and label to `out` when `on`.
+fn add_impact(out: &mut Vec<LabelledImpact>, on: bool, family: Family, label: &str, imp: Impact) {
+    if on {
+        out.push((family, label.to_string(), imp));
+    }
+}
+
+/// Chung & Ooi's shape tests: T1 (equal spheres: glass, and with `full` limestone) and
+/// T2 (a sphere on a rigid wall: Al alloy, and with `full` Mg alloy).
+fn shape_impacts(full: bool, out: &mut Vec<LabelledImpact>) {
+    use ImpactKind::Shape;
     let co = Family::ChungOoi;
-    add(
-        true,
-        co,
-        "T1 glass",
-        Impact::new(Shape, material("glass"), None, 0.01, 10.0, 1.0),
-    );
-    add(
-        full,
-        co,
-        "T1 limestone",
-        Impact::new(Shape, material("limestone"), None, 0.01, 10.0, 1.0),
-    );
-    add(
-        true,
-        co,
-        "T2 Al alloy",
-        Impact::new(
-            Shape,
-            material("al_alloy"),
-            Some(material("rigid")),
-            0.1,
-            0.2,
-            1.0,
-        ),
-    );
-    add(
-        full,
-        co,
-        "T2 Mg alloy",
-        Impact::new(
-            Shape,
-            material("mg_alloy"),
-            Some(material("rigid")),
-            0.1,
-            0.2,
-            1.0,
-        ),
-    );
+    let t1 = |m: &str| Impact::new(Shape, material(m), None, 0.01, 10.0, 1.0);
+    add_impact(out, true, co, "T1 glass", t1("glass"));
+    add_impact(out, full, co, "T1 limestone", t1("limestone"));
+    let t2 = |m: &str| Impact::new(Shape, material(m), Some(material("rigid")), 0.1, 0.2, 1.0);
+    add_impact(out, true, co, "T2 Al alloy", t2("al_alloy"));
+    add_impact(out, full, co, "T2 Mg alloy", t2("mg_alloy"));
+}
+
+/// Chung & Ooi's T3 restitution tests: Al oxide and cast iron at e = 0.1, 0.5, 0.9, on a
+/// rigid wall and as a pair; without `full` only cast iron at e = 0.5.
+fn restitution_impacts(full: bool, out: &mut Vec<LabelledImpact>) {
     for (m, name) in [
         (material("al_oxide"), "Al oxide"),
         (material("cast_iron"), "cast iron"),
     ] {
         for e in [0.1, 0.5, 0.9] {
             for (wall, on) in [(Some(material("rigid")), "wall"), (None, "pair")] {
-                let imp = Impact::new(Restitution, m.clone(), wall, 0.0025, 3.9, e);
+                let imp = Impact::new(ImpactKind::Restitution, m.clone(), wall, 0.0025, 3.9, e);
                 let quick = name == "cast iron" && e == 0.5;
-                add(
+                add_impact(
+                    out,
                     full || quick,
                     Family::Restitution,
                     &format!("T3 {name} {on} e={e}"),
@@ -443,56 +431,51 @@ pub fn impacts(plan: &Plan) -> Vec<(Family, String, Impact)> {
             }
         }
     }
+}
+
+/// The impact-heat scenes: a glass pair at ±10 m/s and a steel sphere on copper at 1 m/s.
+fn heat_impacts(out: &mut Vec<LabelledImpact>) {
+    use ImpactKind::Heat;
     let h = Family::ImpactHeat;
-    add(
-        true,
-        h,
-        "glass pair ±10 m/s",
-        Impact::new(Heat, material("glass"), None, 0.01, 10.0, 0.5),
-    );
-    add(
-        true,
-        h,
-        "steel on copper 1 m/s",
-        Impact::new(
-            Heat,
-            material("steel"),
-            Some(material("copper")),
-            0.005,
-            1.0,
-            0.5,
-        ),
-    );
-    out
+    let glass = Impact::new(Heat, material("glass"), None, 0.01, 10.0, 0.5);
+    add_impact(out, true, h, "glass pair ±10 m/s", glass);
+    let copper = Some(material("copper"));
+    let steel = Impact::new(Heat, material("steel"), copper, 0.005, 1.0, 0.5);
+    add_impact(out, true, h, "steel on copper 1 m/s", steel);
+}
+
+/// The settings of an impact scene: for each normal law the time steps at the Rayleigh
+/// fractions `fr`, then `auto`.
+fn impact_settings(fr: Vec<f64>) -> Vec<Setting> {
+    let mut v = Vec::new();
+    for n in Normal::ALL {
+        v.extend(fr.iter().map(|&f| Setting::new(n, Dt::Rayleigh(f))));
+        v.push(Setting::new(n, Dt::Auto));
+    }
+    v
+}
+
+/// The settings of a dense scene: those of an impact at the plan's dense fractions, the
+/// plan's skins (hertz, `auto`) and, with `seed2`, the second insertion seed.
+fn dense_settings(plan: &Plan, seed2: bool) -> Vec<Setting> {
+    let mut v = impact_settings(plan.fractions(true));
+    for &skin in &plan.skins() {
+        v.push(Setting {
+            skin,
+            ..Setting::new(Normal::Hertz, Dt::Auto)
+        });
+    }
+    if seed2 {
+        v.push(Setting {
+            seed: 2,
+            ..Setting::new(Normal::Hertz, Dt::Auto)
+        });
+    }
+    v
 }
 
 /// Every scene of the plan, with its files written under `scratch`.
 pub fn scenarios(plan: &Plan, scratch: &Path) -> Result<Vec<Scenario>> {
-    use super::setting::{Dt, Setting};
-    let impact_settings = |fr: Vec<f64>| -> Vec<Setting> {
-        let mut v = Vec::new();
-        for n in Normal::ALL {
-            v.extend(fr.iter().map(|&f| Setting::new(n, Dt::Rayleigh(f))));
-            v.push(Setting::new(n, Dt::Auto));
-        }
-        v
-    };
-    let dense_settings = |seed2: bool| -> Vec<Setting> {
-        let mut v = impact_settings(plan.fractions(true));
-        for &skin in &plan.skins() {
-            v.push(Setting {
-                skin,
-                ..Setting::new(Normal::Hertz, Dt::Auto)
-            });
-        }
-        if seed2 {
-            v.push(Setting {
-                seed: 2,
-                ..Setting::new(Normal::Hertz, Dt::Auto)
-            });
-        }
-        v
-    };
     let mut out = Vec::new();
     let dir = scratch.join("impacts");
     for (k, (family, label, imp)) in impacts(plan).into_iter().enumerate() {
@@ -509,6 +492,13 @@ pub fn scenarios(plan: &Plan, scratch: &Path) -> Result<Vec<Scenario>> {
             settings: impact_settings(plan.fractions(false)),
         });
     }
+    pile_scenarios(plan, scratch, &mut out)?;
+    shipped_scenarios(plan, scratch, &mut out)?;
+    Ok(out)
+}
+
+/// The energy-budget piles (μ = 0.5 and 0), in an open box written under `scratch`.
+fn pile_scenarios(plan: &Plan, scratch: &Path, out: &mut Vec<Scenario>) -> Result<()> {
     let pile = scratch.join("pile");
     write_mesh(
         &pile,
@@ -523,9 +513,15 @@ pub fn scenarios(plan: &Plan, scratch: &Path) -> Result<Vec<Scenario>> {
             case: parse_table(&pile_case(count, end, mu), "pile")?,
             dir: pile.clone(),
             probe: Probe::Budget,
-            settings: dense_settings(false),
+            settings: dense_settings(plan, false),
         });
     }
+    Ok(())
+}
+
+/// The shipped `hopper_short` and `drum_short` with the plan's counts (and the drum's
+/// end time), in `scratch/cases` beside the project meshes in `scratch/meshes`.
+fn shipped_scenarios(plan: &Plan, scratch: &Path, out: &mut Vec<Scenario>) -> Result<()> {
     // the shipped cases name their meshes as ../meshes/…
     let cases = scratch.join("cases");
     std::fs::create_dir_all(&cases).map_err(|e| Error::io(&cases, e))?;
@@ -543,7 +539,7 @@ pub fn scenarios(plan: &Plan, scratch: &Path) -> Result<Vec<Scenario>> {
         case: h,
         dir: cases.clone(),
         probe: Probe::Hopper,
-        settings: dense_settings(true),
+        settings: dense_settings(plan, true),
     });
     let mut d = shipped_case(include_str!("../../cases/drum_short.toml"), "drum_short")?;
     set_count(&mut d, drum);
@@ -556,9 +552,9 @@ pub fn scenarios(plan: &Plan, scratch: &Path) -> Result<Vec<Scenario>> {
         case: d,
         dir: cases,
         probe: Probe::Drum,
-        settings: dense_settings(true),
+        settings: dense_settings(plan, true),
     });
-    Ok(out)
+    Ok(())
 }
 
 /// A shipped case without its `[output]` (its probes name ids of the full count).

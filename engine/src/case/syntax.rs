@@ -251,40 +251,7 @@ pub(crate) fn message(text: &str, err: &toml::de::Error) -> String {
     let where_ = format!("line {line}, column {col}");
 
     let body = if let Some(rest) = raw.strip_prefix("unknown field ") {
-        // "unknown field `x`, expected one of `a`, `b`" / "expected `a`" / "there are no fields"
-        let names = backticked(rest);
-        let unknown = names.first().copied().unwrap_or("?");
-        let expected: Vec<&str> = names.iter().skip(1).copied().collect();
-        let parent = path
-            .as_ref()
-            .map(|p| {
-                let mut p = p.clone();
-                if matches!(p.last(), Some(Seg::Key(k)) if k == unknown) {
-                    p.pop();
-                }
-                p
-            })
-            .map(|p| format_path(&p))
-            .unwrap_or_default();
-        let in_ = if parent.is_empty() {
-            "at the top level".to_string()
-        } else {
-            format!("in `{parent}`")
-        };
-        let mut m = format!("unknown key `{unknown}` {in_}");
-        match super::validate::nearest(unknown, &expected) {
-            Some(near) => m.push_str(&format!("; did you mean `{near}`?")),
-            None if expected.is_empty() => m.push_str("; this table takes no keys"),
-            None => m.push_str(&format!(
-                "; known keys: {}",
-                expected
-                    .iter()
-                    .map(|k| format!("`{k}`"))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            )),
-        }
-        m
+        unknown_key_message(rest, path.as_deref())
     } else if let Some(rest) = raw.strip_prefix("missing field ") {
         let table = path.as_ref().map(|p| format_path(p)).unwrap_or_default();
         if table.is_empty() {
@@ -306,6 +273,42 @@ pub(crate) fn message(text: &str, err: &toml::de::Error) -> String {
         }
     };
     format!("{where_}: {body}{}", snippet(text, &span))
+}
+
+/// The message of toml's "unknown field `x`, expected one of `a`, `b`" (or "expected `a`",
+/// "there are no fields"; `rest` is what follows "unknown field "), at the key path `path`
+/// of the error: the unknown key, the table it is in, and the nearest known key, or the
+/// known keys, or that the table takes none.
+fn unknown_key_message(rest: &str, path: Option<&[Seg]>) -> String {
+    let names = backticked(rest);
+    let unknown = names.first().copied().unwrap_or("?");
+    let expected: Vec<&str> = names.iter().skip(1).copied().collect();
+    let parent = path
+        .map(|p| match p.last() {
+            Some(Seg::Key(k)) if k == unknown => &p[..p.len() - 1],
+            _ => p,
+        })
+        .map(format_path)
+        .unwrap_or_default();
+    let in_ = if parent.is_empty() {
+        "at the top level".to_string()
+    } else {
+        format!("in `{parent}`")
+    };
+    let mut m = format!("unknown key `{unknown}` {in_}");
+    match super::validate::nearest(unknown, &expected) {
+        Some(near) => m.push_str(&format!("; did you mean `{near}`?")),
+        None if expected.is_empty() => m.push_str("; this table takes no keys"),
+        None => m.push_str(&format!(
+            "; known keys: {}",
+            expected
+                .iter()
+                .map(|k| format!("`{k}`"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        )),
+    }
+    m
 }
 
 #[cfg(test)]

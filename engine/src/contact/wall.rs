@@ -79,60 +79,80 @@ pub fn sphere_mesh_contacts(
 ) {
     raw.clear();
     out.clear();
-    let r2 = r * r;
-    let topo = &mesh.topo;
     for &t in cands {
-        // exact rejections before the closest point: the triangle lies inside its bounding
-        // sphere and in its plane, so if either is out of reach the triangle is too
-        let to_c = c_ref - topo.centroid[t as usize];
-        let reach = r + topo.bound_radius[t as usize];
-        if to_c.norm_squared() >= reach * reach {
-            continue;
+        if let Some(h) = raw_hit(mesh, c_ref, r, t) {
+            raw.push(h);
         }
-        let h = to_c.dot(&topo.normal[t as usize]);
-        if h * h >= r2 * (1.0 + 1e-12) {
-            continue;
-        }
-        let tri = &mesh.triangles[t as usize];
-        let (a, b, c) = (
-            &mesh.ref_vertices[tri[0] as usize],
-            &mesh.ref_vertices[tri[1] as usize],
-            &mesh.ref_vertices[tri[2] as usize],
-        );
-        let n = &topo.normal[t as usize];
-        let cl = closest_point(c_ref, a, b, c, n);
-        if cl.dist_sq >= r2 {
-            continue;
-        }
-        let owned = match cl.feature {
-            Feature::Face => true,
-            Feature::Edge(k) => topo.edge_active[t as usize][k as usize],
-            Feature::Vertex(k) => topo.vertex_active[t as usize][k as usize],
-        };
-        let dist = cl.dist_sq.sqrt();
-        let d = c_ref - cl.point;
-        let normal = if dist > 1e-12 * r {
-            d / dist
-        } else if (c_ref - a).dot(n) >= 0.0 {
-            *n
-        } else {
-            -*n
-        };
-        raw.push(WallHit {
-            tri: t,
-            patch: topo.patch[t as usize],
-            point: cl.point,
-            normal,
-            dist,
-            feature: cl.feature,
-            owned,
-        });
     }
     if raw.is_empty() {
         return;
     }
-    // rule 2: drop features adjacent to a face contact or to a closer contact; distances
-    // of one shared point seen from two triangles differ by rounding only
+    keep_owned(mesh, r, raw, out);
+    keep_unowned(mesh, raw, out);
+}
+
+/// The closest point of triangle `t` to the sphere (`c_ref`, radius `r`) if it lies
+/// within the radius, before the rules: its feature, whether `t` owns it, the distance
+/// `d = |c − p|` and the normal `(c − p)/d` (for a centre on the triangle, `d ≤ 10⁻¹² r`,
+/// the face normal on the centre's side).
+#[inline]
+fn raw_hit(mesh: &WallMesh, c_ref: &V3, r: f64, t: u32) -> Option<WallHit> {
+    let r2 = r * r;
+    let topo = &mesh.topo;
+    // exact rejections before the closest point: the triangle lies inside its bounding
+    // sphere and in its plane, so if either is out of reach the triangle is too
+    let to_c = c_ref - topo.centroid[t as usize];
+    let reach = r + topo.bound_radius[t as usize];
+    if to_c.norm_squared() >= reach * reach {
+        return None;
+    }
+    let h = to_c.dot(&topo.normal[t as usize]);
+    if h * h >= r2 * (1.0 + 1e-12) {
+        return None;
+    }
+    let tri = &mesh.triangles[t as usize];
+    let (a, b, c) = (
+        &mesh.ref_vertices[tri[0] as usize],
+        &mesh.ref_vertices[tri[1] as usize],
+        &mesh.ref_vertices[tri[2] as usize],
+    );
+    let n = &topo.normal[t as usize];
+    let cl = closest_point(c_ref, a, b, c, n);
+    if cl.dist_sq >= r2 {
+        return None;
+    }
+    let owned = match cl.feature {
+        Feature::Face => true,
+        Feature::Edge(k) => topo.edge_active[t as usize][k as usize],
+        Feature::Vertex(k) => topo.vertex_active[t as usize][k as usize],
+    };
+    let dist = cl.dist_sq.sqrt();
+    let d = c_ref - cl.point;
+    let normal = if dist > 1e-12 * r {
+        d / dist
+    } else if (c_ref - a).dot(n) >= 0.0 {
+        *n
+    } else {
+        -*n
+    };
+    Some(WallHit {
+        tri: t,
+        patch: topo.patch[t as usize],
+        point: cl.point,
+        normal,
+        dist,
+        feature: cl.feature,
+        owned,
+    })
+}
+
+/// Rules 2 and 3 over the owned hits of `raw` (sphere radius `r`): an Edge or Vertex hit
+/// is dropped when a triangle adjacent to its feature has a Face hit or a hit closer by
+/// more than `10⁻¹² r` (the distances of one shared point seen from two triangles differ
+/// by rounding only); of the rest, the closest of each patch is kept in `out`.
+#[inline]
+fn keep_owned(mesh: &WallMesh, r: f64, raw: &[WallHit], out: &mut Vec<WallHit>) {
+    let topo = &mesh.topo;
     let eps = 1e-12 * r;
     let beaten = |t: u32, d: f64| {
         raw.iter()
@@ -150,13 +170,16 @@ pub fn sphere_mesh_contacts(
                 !topo.fan(v).iter().any(|&o| beaten(o, h.dist))
             }
         };
-        if !keep {
-            continue;
+        if keep {
+            keep_closest(out, 0, *h);
         }
-        // rule 3: one per patch, the closest
-        keep_closest(out, 0, *h);
     }
-    // rule 4: patches left without a contact, from features nobody owns
+}
+
+/// Rule 4: for each patch that has no contact in `out` after rules 2 and 3, the closest of
+/// its hits on a feature that no triangle owns is appended to `out`, as owned.
+#[inline]
+fn keep_unowned(mesh: &WallMesh, raw: &[WallHit], out: &mut Vec<WallHit>) {
     let first_fallback = out.len();
     for h in raw.iter().filter(|h| !h.owned) {
         if out[..first_fallback].iter().any(|o| o.patch == h.patch) {

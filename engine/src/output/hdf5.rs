@@ -346,6 +346,70 @@ impl std::fmt::Debug for ResultWriter {
     }
 }
 
+/// Refuses a wall whose id is empty, contains `/` or repeats another's, or one with a
+/// triangle vertex index out of range (the error names the result file `h5_path`).
+fn check_walls(h5_path: &Path, walls: &[WallGeometry]) -> Result<(), OutputError> {
+    let mut seen = BTreeSet::new();
+    for w in walls {
+        if w.id.is_empty() || w.id.contains('/') || !seen.insert(w.id) {
+            return Err(OutputError::invalid(
+                h5_path,
+                format!(
+                    "wall mesh id `{}` is empty, contains `/` or is repeated",
+                    w.id
+                ),
+            ));
+        }
+        if let Some(t) = w
+            .triangles
+            .iter()
+            .flatten()
+            .find(|&&v| v as usize >= w.vertices.len())
+        {
+            return Err(OutputError::invalid(
+                h5_path,
+                format!("wall mesh `{}`: triangle vertex {t} out of range", w.id),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// A new result file's skeleton: the version, case text and format attributes, the empty
+/// `particles/frames`, each wall's `geometry` (vertices and triangles) and empty `frames`
+/// under `walls/<id>`, and the empty `status`.
+fn skeleton(case_text: &str, walls: &[WallGeometry]) -> FileBuilder {
+    let mut b = FileBuilder::new();
+    b.set_attr("thermogran_version", vstr(env!("CARGO_PKG_VERSION")));
+    b.set_attr("case", vstr(case_text));
+    b.set_attr("format_version", AttrValue::I64(FORMAT_VERSION));
+    let mut particles = b.create_group("particles");
+    let frames = particles.create_group("frames").finish();
+    particles.add_group(frames);
+    b.add_group(particles.finish());
+    let mut wg = b.create_group("walls");
+    for w in walls {
+        let mut mesh = wg.create_group(w.id);
+        let mut geo = mesh.create_group("geometry");
+        geo.create_dataset("vertices")
+            .with_f64_data(w.vertices.as_flattened())
+            .with_shape(&[w.vertices.len() as u64, 3])
+            .set_attr("units", vstr("m"));
+        geo.create_dataset("triangles")
+            .with_u32_data(w.triangles.as_flattened())
+            .with_shape(&[w.triangles.len() as u64, 3])
+            .set_attr("units", vstr("1"));
+        mesh.add_group(geo.finish());
+        let frames = mesh.create_group("frames").finish();
+        mesh.add_group(frames);
+        wg.add_group(mesh.finish());
+    }
+    b.add_group(wg.finish());
+    let status = b.create_group("status").finish();
+    b.add_group(status);
+    b
+}
+
 fn open_session(path: &Path) -> Result<File, OutputError> {
     // The metadata cache matters: every commit that rebuilds a group walks the
     // file's whole link graph (hdf5-pure's hard-link count), so without a cache each
@@ -370,59 +434,8 @@ impl ResultWriter {
             return Err(OutputError::AlreadyExists { path: h5_path });
         }
         std::fs::create_dir_all(dir).map_err(ioerr(dir))?;
-        let mut seen = BTreeSet::new();
-        for w in walls {
-            if w.id.is_empty() || w.id.contains('/') || !seen.insert(w.id) {
-                return Err(OutputError::invalid(
-                    &h5_path,
-                    format!(
-                        "wall mesh id `{}` is empty, contains `/` or is repeated",
-                        w.id
-                    ),
-                ));
-            }
-            if let Some(t) = w
-                .triangles
-                .iter()
-                .flatten()
-                .find(|&&v| v as usize >= w.vertices.len())
-            {
-                return Err(OutputError::invalid(
-                    &h5_path,
-                    format!("wall mesh `{}`: triangle vertex {t} out of range", w.id),
-                ));
-            }
-        }
-
-        let mut b = FileBuilder::new();
-        b.set_attr("thermogran_version", vstr(env!("CARGO_PKG_VERSION")));
-        b.set_attr("case", vstr(case_text));
-        b.set_attr("format_version", AttrValue::I64(FORMAT_VERSION));
-        let mut particles = b.create_group("particles");
-        let frames = particles.create_group("frames").finish();
-        particles.add_group(frames);
-        b.add_group(particles.finish());
-        let mut wg = b.create_group("walls");
-        for w in walls {
-            let mut mesh = wg.create_group(w.id);
-            let mut geo = mesh.create_group("geometry");
-            geo.create_dataset("vertices")
-                .with_f64_data(w.vertices.as_flattened())
-                .with_shape(&[w.vertices.len() as u64, 3])
-                .set_attr("units", vstr("m"));
-            geo.create_dataset("triangles")
-                .with_u32_data(w.triangles.as_flattened())
-                .with_shape(&[w.triangles.len() as u64, 3])
-                .set_attr("units", vstr("1"));
-            mesh.add_group(geo.finish());
-            let frames = mesh.create_group("frames").finish();
-            mesh.add_group(frames);
-            wg.add_group(mesh.finish());
-        }
-        b.add_group(wg.finish());
-        let status = b.create_group("status").finish();
-        b.add_group(status);
-
+        check_walls(&h5_path, walls)?;
+        let b = skeleton(case_text, walls);
         // Written beside, then renamed: a kill here never leaves a half result.h5.
         let tmp = dir.join(format!("{RESULT_FILE}.tmp"));
         b.write(&tmp).map_err(h5err(&tmp))?;
@@ -1059,7 +1072,44 @@ pub fn read_wall_frame(
     }
     let file = open_read(path)?;
     check_mesh(&file, path, mesh)?;
-    let frames = frame_groups(&file, &format!("walls/{mesh}/frames"), path)?;
+    let g = wall_frame_group(&file, path, mesh, frame)?;
+    let time = attr_f64(&file, &g, "time", path)?;
+    let vds = format!("{g}/vertices");
+    let (vshape, vdata) = read_f64(&file, &vds, path)?;
+    let vertices = to_rows3(path, &vds, &vshape, &vdata)?;
+    let values = match quantity {
+        "heat_received_total" => heat_received_total(&file, path, &g)?,
+        "pressure" => {
+            let ds = format!("{g}/normal_load");
+            let (_, load) = read_f64(&file, &ds, path)?;
+            let triangles = read_wall_info(path, mesh)?.triangles;
+            if load.len() != triangles.len() {
+                return Err(OutputError::invalid(
+                    path,
+                    format!(
+                        "{ds}: {} values, the mesh has {} triangles",
+                        load.len(),
+                        triangles.len()
+                    ),
+                ));
+            }
+            pressures(&load, &vertices, &triangles)
+        }
+        _ => read_f64(&file, &format!("{g}/{quantity}"), path)?.1,
+    };
+    Ok((time, vertices, values))
+}
+
+/// The group `walls/<mesh>/frames/<name>` of the mesh's frame at position `frame` of its
+/// frame list (`None`: the last); a position past the list is refused with the number of
+/// frames the file holds.
+fn wall_frame_group(
+    file: &File,
+    path: &Path,
+    mesh: &str,
+    frame: Option<usize>,
+) -> Result<String, OutputError> {
+    let frames = frame_groups(file, &format!("walls/{mesh}/frames"), path)?;
     let (_, name) = match frame {
         None => frames.last(),
         Some(i) => frames.get(i),
@@ -1074,65 +1124,53 @@ pub fn read_wall_frame(
             ),
         )
     })?;
-    let g = format!("walls/{mesh}/frames/{name}");
-    let time = attr_f64(&file, &g, "time", path)?;
-    let vds = format!("{g}/vertices");
-    let (vshape, vdata) = read_f64(&file, &vds, path)?;
-    let vertices = to_rows3(path, &vds, &vshape, &vdata)?;
-    let values = if quantity == "heat_received_total" {
-        let mut total = Vec::new();
-        for name in HEAT_RECEIVED_NAMES {
-            let ds = format!("{g}/{name}");
-            let (_, data) = read_f64(&file, &ds, path)?;
-            if total.is_empty() {
-                total = data;
-            } else if data.len() != total.len() {
-                return Err(OutputError::invalid(
-                    path,
-                    format!(
-                        "{ds}: {} values, {} in the other modes",
-                        data.len(),
-                        total.len()
-                    ),
-                ));
-            } else {
-                total.iter_mut().zip(&data).for_each(|(t, d)| *t += d);
-            }
-        }
-        total
-    } else if quantity == "pressure" {
-        let ds = format!("{g}/normal_load");
-        let (_, load) = read_f64(&file, &ds, path)?;
-        let triangles = read_wall_info(path, mesh)?.triangles;
-        if load.len() != triangles.len() {
+    Ok(format!("walls/{mesh}/frames/{name}"))
+}
+
+/// The sum over the heating modes of a wall frame's (group `g`) per-triangle
+/// `heat_received_*` columns, in the order of [`HEAT_RECEIVED_NAMES`]; columns of unequal
+/// length are refused.
+fn heat_received_total(file: &File, path: &Path, g: &str) -> Result<Vec<f64>, OutputError> {
+    let mut total = Vec::new();
+    for name in HEAT_RECEIVED_NAMES {
+        let ds = format!("{g}/{name}");
+        let (_, data) = read_f64(file, &ds, path)?;
+        if total.is_empty() {
+            total = data;
+        } else if data.len() != total.len() {
             return Err(OutputError::invalid(
                 path,
                 format!(
-                    "{ds}: {} values, the mesh has {} triangles",
-                    load.len(),
-                    triangles.len()
+                    "{ds}: {} values, {} in the other modes",
+                    data.len(),
+                    total.len()
                 ),
             ));
+        } else {
+            total.iter_mut().zip(&data).for_each(|(t, d)| *t += d);
         }
-        let mut p = Vec::with_capacity(load.len());
-        for (f, t) in load.iter().zip(&triangles) {
-            let corner = |k: usize| {
-                let v = vertices
-                    .get(t[k] as usize)
-                    .copied()
-                    .unwrap_or([f64::NAN; 3]);
-                crate::laws::V3::from(v)
-            };
-            let (a, b, c) = (corner(0), corner(1), corner(2));
-            let area = 0.5 * (b - a).cross(&(c - a)).norm();
-            // a degenerate triangle (or one naming a missing vertex) carries no pressure
-            p.push(if area > 0.0 { f / area } else { 0.0 });
-        }
-        p
-    } else {
-        read_f64(&file, &format!("{g}/{quantity}"), path)?.1
-    };
-    Ok((time, vertices, values))
+    }
+    Ok(total)
+}
+
+/// Each triangle's pressure `p = F_n / A`, its normal load over its area
+/// `A = ½ |(b − a) × (c − a)|` at the frame's `vertices`; 0 for a degenerate triangle
+/// or one naming a missing vertex.
+fn pressures(load: &[f64], vertices: &[[f64; 3]], triangles: &[[u32; 3]]) -> Vec<f64> {
+    let mut p = Vec::with_capacity(load.len());
+    for (f, t) in load.iter().zip(triangles) {
+        let corner = |k: usize| {
+            let v = vertices
+                .get(t[k] as usize)
+                .copied()
+                .unwrap_or([f64::NAN; 3]);
+            crate::laws::V3::from(v)
+        };
+        let (a, b, c) = (corner(0), corner(1), corner(2));
+        let area = 0.5 * (b - a).cross(&(c - a)).norm();
+        p.push(if area > 0.0 { f / area } else { 0.0 });
+    }
+    p
 }
 
 #[cfg(test)]
