@@ -11,7 +11,7 @@
 //! which also serves the frame and the status row of its step. An error on any rank (a
 //! failed step, a file rank 0 cannot write) fails every rank at the same point.
 
-use crate::error::{Error, RestartError, Result};
+use crate::error::{Error, OutputDirError, RestartError, Result};
 use crate::output::checkpoint::{self, Checkpoint};
 use crate::output::csv::{fmt_row, probe_rows, probes_header, CsvOut};
 use crate::parallel::comm::{all_f64, any, Comm, Single, Tally};
@@ -486,10 +486,7 @@ fn run_ranks(
         .unwrap_or_else(|| scene.output.directory.clone());
     on_rank_zero(c, || {
         if dir.exists() && !dir.is_dir() {
-            return Err(Error::io(
-                &dir,
-                "is a file, not a directory: the output directory ([output] directory or --output) must be a directory or not exist yet",
-            ));
+            return Err(Error::output_dir(&dir, OutputDirError::NotADirectory));
         }
         Ok(())
     })?;
@@ -576,10 +573,10 @@ fn start(
 ) -> Result<(Simulation, Option<Files>)> {
     on_rank_zero(c, || {
         if dir.join("status.csv").exists() && !opts.overwrite {
-            return Err(Error::io(dir, "holds the output of an earlier run; choose another --output directory, pass --overwrite, or continue it with --restart"));
+            return Err(Error::output_dir(dir, OutputDirError::EarlierRun));
         }
         std::fs::create_dir_all(dir)
-            .map_err(|e| Error::io(dir, format!("cannot create the output directory: {e}")))?;
+            .map_err(|e| Error::output_dir(dir, OutputDirError::Create(e)))?;
         // a checkpoint of the run being replaced must not be continued later
         let old = dir.join(checkpoint::CHECKPOINT_FILE);
         if old.exists() {

@@ -26,13 +26,41 @@ pub enum Error {
         /// What went wrong, naming the particle or triangle.
         message: String,
     },
-    /// A file could not be read or written.
-    #[error("{file}: {message}")]
+    /// A file could not be read or written (`cause` is in the message, not in the error
+    /// chain: printed once).
+    #[error("{}: {cause}", file.display())]
     Io {
         /// The file concerned.
         file: PathBuf,
-        /// What went wrong.
-        message: String,
+        /// The operating system's error.
+        cause: std::io::Error,
+    },
+    /// The output directory of a run cannot be used.
+    #[error("{}: {problem}", dir.display())]
+    OutputDir {
+        /// The output directory (`[output] directory` or `--output`).
+        dir: PathBuf,
+        /// Why not.
+        problem: OutputDirError,
+    },
+    /// A CSV output of the run being continued is shorter than the checkpoint recorded:
+    /// it was changed after the checkpoint was written.
+    #[error("{}: is {have} bytes long, but the checkpoint expects at least {expected}: it was changed after the checkpoint", file.display())]
+    OutputShortened {
+        /// The CSV file.
+        file: PathBuf,
+        /// Its length (bytes).
+        have: u64,
+        /// The length the checkpoint recorded (bytes).
+        expected: u64,
+    },
+    /// A mesh read from `file` was refused by the collision library.
+    #[error("{}: {cause}", file.display())]
+    WallBuild {
+        /// The STL file.
+        file: PathBuf,
+        /// The mesh and the library's reason.
+        cause: crate::mesh::wall::WallBuildError,
     },
     /// Writing or reading `result.h5` (and its XDMF) failed.
     #[error(transparent)]
@@ -97,12 +125,34 @@ pub enum RestartError {
     State(crate::sim::StateMismatch),
 }
 
+/// Why the output directory of a run cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum OutputDirError {
+    /// A file stands where the directory should be.
+    #[error("is a file, not a directory: the output directory ([output] directory or --output) must be a directory or not exist yet")]
+    NotADirectory,
+    /// It holds an earlier run's output and the run was not asked to replace or continue it.
+    #[error("holds the output of an earlier run; choose another --output directory, pass --overwrite, or continue it with --restart")]
+    EarlierRun,
+    /// It could not be created (the operating system's error is in the message).
+    #[error("cannot create the output directory: {0}")]
+    Create(std::io::Error),
+}
+
 impl Error {
-    /// An [`Error::Io`] for `file` with the message of `e`.
-    pub fn io(file: impl Into<PathBuf>, e: impl std::fmt::Display) -> Self {
+    /// An [`Error::Io`] for `file` with the operating system's error `cause`.
+    pub fn io(file: impl Into<PathBuf>, cause: std::io::Error) -> Self {
         Error::Io {
             file: file.into(),
-            message: e.to_string(),
+            cause,
+        }
+    }
+
+    /// An [`Error::OutputDir`] for the output directory `dir`.
+    pub fn output_dir(dir: impl Into<PathBuf>, problem: OutputDirError) -> Self {
+        Error::OutputDir {
+            dir: dir.into(),
+            problem,
         }
     }
 }

@@ -32,6 +32,17 @@ pub enum CaseError {
         /// The rule it breaks, in words (with the value found where it helps).
         rule: String,
     },
+    /// The STL file a key names cannot be read or used (`cause` is in the message, not the
+    /// error chain: printed once).
+    #[error("{file}: `{key}`: {cause}")]
+    Mesh {
+        /// The case file.
+        file: PathBuf,
+        /// The key that names the STL file, e.g. `mesh[0].file`.
+        key: String,
+        /// What is wrong with the STL file (naming it; boxed: the case errors stay small).
+        cause: Box<crate::mesh::import::MeshError>,
+    },
 }
 
 impl CaseError {

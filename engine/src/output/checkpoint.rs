@@ -69,8 +69,8 @@ pub enum CheckpointError {
     Damaged {
         /// The checkpoint file.
         path: PathBuf,
-        /// What could not be read (magic, length, decoding).
-        why: String,
+        /// What could not be read (signature, encoding, decoding).
+        why: Damage,
     },
     /// The checkpoint was written in another format version than [`FORMAT`].
     #[error("{path}: checkpoint format {found}; this thermogran reads format {expected} only (the file was written by another version of thermogran: continue the run with that version, or start it again from the case)")]
@@ -91,6 +91,21 @@ fn io(path: &Path) -> impl Fn(std::io::Error) -> CheckpointError + '_ {
     }
 }
 
+/// Why a checkpoint cannot be encoded or read (postcard's reason is in the message, not
+/// in the error chain: printed once).
+#[derive(Debug, thiserror::Error)]
+pub enum Damage {
+    /// The file does not begin with the checkpoint signature and format number.
+    #[error("it does not start with the checkpoint signature")]
+    Signature,
+    /// The state could not be serialised.
+    #[error("cannot encode: {0}")]
+    Encode(postcard::Error),
+    /// The body does not decode as a checkpoint of this format.
+    #[error("{0}")]
+    Decode(postcard::Error),
+}
+
 /// Write `dir/checkpoint.bin` atomically (temporary file, fsync, rename, fsync of the
 /// directory).
 pub fn write(dir: &Path, ck: &Checkpoint) -> Result<(), CheckpointError> {
@@ -98,7 +113,7 @@ pub fn write(dir: &Path, ck: &Checkpoint) -> Result<(), CheckpointError> {
     let tmp = dir.join(format!("{CHECKPOINT_FILE}.tmp"));
     let body = postcard::to_stdvec(ck).map_err(|e| CheckpointError::Damaged {
         path: path.clone(),
-        why: format!("cannot encode: {e}"),
+        why: Damage::Encode(e),
     })?;
     {
         let mut f = std::fs::File::create(&tmp).map_err(io(&tmp))?;
@@ -120,15 +135,13 @@ pub fn write(dir: &Path, ck: &Checkpoint) -> Result<(), CheckpointError> {
 pub fn read(dir: &Path) -> Result<Checkpoint, CheckpointError> {
     let path = dir.join(CHECKPOINT_FILE);
     let bytes = std::fs::read(&path).map_err(io(&path))?;
-    let damaged = |why: String| CheckpointError::Damaged {
+    let damaged = |why: Damage| CheckpointError::Damaged {
         path: path.clone(),
         why,
     };
     let n = MAGIC.len();
     if bytes.len() < n + 4 || &bytes[..n] != MAGIC {
-        return Err(damaged(
-            "it does not start with the checkpoint signature".into(),
-        ));
+        return Err(damaged(Damage::Signature));
     }
     let format = u32::from_le_bytes(bytes[n..n + 4].try_into().expect("4 bytes"));
     if format != FORMAT {
@@ -138,7 +151,7 @@ pub fn read(dir: &Path) -> Result<Checkpoint, CheckpointError> {
             expected: FORMAT,
         });
     }
-    postcard::from_bytes(&bytes[n + 4..]).map_err(|e| damaged(e.to_string()))
+    postcard::from_bytes(&bytes[n + 4..]).map_err(|e| damaged(Damage::Decode(e)))
 }
 
 #[cfg(test)]

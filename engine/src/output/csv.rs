@@ -93,10 +93,11 @@ impl CsvOut {
             .map_err(|e| Error::io(path, e))?;
         let have = f.metadata().map_err(|e| Error::io(path, e))?.len();
         if have < len {
-            return Err(Error::io(
-                path,
-                format!("is {have} bytes long, but the checkpoint expects at least {len}: it was changed after the checkpoint"),
-            ));
+            return Err(Error::OutputShortened {
+                file: path.to_path_buf(),
+                have,
+                expected: len,
+            });
         }
         f.set_len(len).map_err(|e| Error::io(path, e))?;
         let mut f = f;

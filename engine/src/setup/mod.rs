@@ -743,11 +743,21 @@ impl Resolve<'_> {
                 weld_tolerance: m.weld_tolerance,
             };
             // a missing or corrupt file is named with the case file and the key that points to it
-            let (raw, report) = load_stl(&path, &opts)
-                .map_err(|e| self.invalid(format!("mesh[{k}].file"), e.to_string()))?;
+            let (raw, report) = load_stl(&path, &opts).map_err(|cause| {
+                Error::Case(CaseError::Mesh {
+                    file: self.file.into(),
+                    key: format!("mesh[{k}].file"),
+                    cause: Box::new(cause),
+                })
+            })?;
             let motion = self.motion(m, k)?;
-            let mut wall = WallMesh::new(m.id.clone(), material, &raw, coplanar, motion)
-                .map_err(|e| Error::io(&path, e))?;
+            let mut wall =
+                WallMesh::new(m.id.clone(), material, &raw, coplanar, motion).map_err(|cause| {
+                    Error::WallBuild {
+                        file: path.clone(),
+                        cause,
+                    }
+                })?;
             wall.remove_at = m.remove_at;
             if heat_on {
                 let temp = m.temperature.unwrap_or(t0);
