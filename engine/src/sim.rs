@@ -407,7 +407,7 @@ fn wall_stage<T: TangentialLaw, R: RollingMode>(
 /// (tangential spring or not, rolling spring or not, the heat mode), and the normal law is
 /// a value of [`AnyNormal`] inside them, so the number of compiled stages does not grow
 /// with the number of normal laws.
-pub fn compose(
+pub(crate) fn compose(
     pm: ModelSpec,
     wm: ModelSpec,
     heat: Option<HeatSpec>,
@@ -523,6 +523,10 @@ fn temperature_quantity(t: &[f64], name: &str) -> f64 {
     }
 }
 
+/// Building a simulation from a [`Scene`] ([`Simulation::new`], [`Simulation::take`]);
+/// from a checkpoint it is [`Simulation::from_state`]. A built simulation is stepped
+/// (below) and read; the few changes from outside are the named methods of their own
+/// block, which keep the state consistent.
 impl Simulation {
     /// Set the simulation up from a scene: the contact stages composed from its models, the pair table, the first neighbour build.
     pub fn new(scene: &Scene) -> Simulation {
@@ -610,7 +614,11 @@ impl Simulation {
         sim.update_meshes();
         sim
     }
+}
 
+/// Reading the state between steps (nothing here changes it); the energies and the status
+/// quantities by name are at the end ([`Simulation::quantity`]).
+impl Simulation {
     /// The time step (s).
     pub fn dt(&self) -> f64 {
         self.ctx.dt
@@ -709,7 +717,13 @@ impl Simulation {
     pub fn stage_times(&self) -> StageTimes {
         self.times
     }
+}
 
+/// Changes from outside between steps: a perturbation of a settled scene (a temperature,
+/// a spin, a new domain box), the start of the next frame's wall energies after a frame
+/// is written, and the diagnostics a caller may ask for on a built scene (stage times
+/// from zero, the stiffness work, the thermal sub-step count).
+impl Simulation {
     /// Give particle `id` the temperature `t` (K) between steps, e.g. a hot particle in a
     /// settled bed (the heat it holds then differs from the tallies by the change). False,
     /// and nothing changed, if no particle has that id or there is no heat transfer.
@@ -774,7 +788,11 @@ impl Simulation {
     pub fn set_thermal_substeps(&mut self, k: u32) {
         self.thermal_substeps = k.clamp(1, MAX_SUBSTEPS);
     }
+}
 
+/// The checkpoint: the dynamic state ([`Simulation::state`]) and a simulation continued
+/// from it ([`Simulation::from_state`]).
+impl Simulation {
     /// The dynamic state, for a checkpoint.
     pub fn state(&self) -> SimState {
         SimState {
@@ -863,7 +881,13 @@ impl Simulation {
         sim.breakage = st.breakage;
         Ok(sim)
     }
+}
 
+/// Stepping: [`Simulation::step`], [`Simulation::advance`], [`Simulation::run_steps`] (and
+/// [`Simulation::advance_on`] on one rank of several); a neighbour build on demand
+/// ([`Simulation::rebuild`], [`Simulation::drop_retired`]). The stages of a step are
+/// private.
+impl Simulation {
     pub(crate) fn update_meshes(&mut self) {
         for m in &mut self.meshes {
             if !m.motion.is_static() {
@@ -1550,7 +1574,10 @@ impl Simulation {
         self.drop_retired();
         Ok(())
     }
+}
 
+/// The energies and the status quantities by name.
+impl Simulation {
     /// Stored elastic energy of all contacts (normal springs + tangential springs) (J).
     pub fn elastic_energy(&self) -> f64 {
         self.pp.stored_energy(&self.ctx, &self.particles, &self.nl)
