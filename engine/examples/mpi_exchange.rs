@@ -298,7 +298,7 @@ fn operations(
         particles: mut p,
         contacts: h,
     } = Packet::of(all, full, &idx);
-    let s = cut(&c, &p.x, &vec![true; p.len()], lo, hi, REACH)?;
+    let s = cut(&c, &p.x, &vec![1; p.len()], lo, hi, REACH, None)?;
     let cut_bytes = c.take();
     let h = migrate(&c, &s, &mut p, &h)?;
     let migrate_bytes = c.take();

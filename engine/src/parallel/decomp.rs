@@ -1,7 +1,8 @@
-//! Spatial decomposition of the particles over ranks: slabs along the domain's longest
-//! axis, cut at neighbour builds so that each slab holds the same number of particles, the
-//! ghosts each rank needs from the others, and the packets that carry particles with their
-//! contact history from one rank to another.
+//! Spatial decomposition of the particles over ranks: slabs along one axis of the domain,
+//! cut at neighbour builds so that each slab holds the same number of particles, the axis
+//! chosen so that equal counts also mean equal work; the ghosts each rank needs from the
+//! others; and the packets that carry particles with their contact history from one rank
+//! to another.
 //!
 //! Cuts: the particles' coordinates along the axis are sorted and slab `r` of `R` starts
 //! between the particles of rank `⌊r n / R⌋ − 1` and `⌊r n / R⌋` in that order, so the
@@ -10,6 +11,23 @@
 //! A slab is never thinner than the ghost reach (cutoff + skin, the neighbour grid's
 //! cell), so a rank's ghosts come only from its two neighbouring slabs; a domain shorter
 //! than `R` reaches along its longest axis cannot be cut into `R` slabs and is refused.
+//!
+//! The axis ([`Slabs::balance_work`]): equal counts are not equal work when the work sits
+//! in one part of the domain (a settling bed's floor contacts and its compacted base are
+//! all in the lowest slab of a cut along gravity). At each build every axis long enough
+//! for `R` slabs is cut by count, and each slab's work is estimated from an integer weight
+//! per particle that every rank computes from what its last list and force pass know
+//! ([`work_weight`]: [`PARTICLE_WORK`] for the particle, [`WALL_CANDIDATE_WORK`] per
+//! triangle listed for it, [`WALL_CONTACT_WORK`] per wall contact, [`CONTACT_WORK`] per
+//! pair contact it is a body of). The axis whose count cut gives the smallest spread of
+//! work (largest slab over the mean, minus one) is taken if it beats the axis of the last
+//! build by more than [`AXIS_MARGIN`], so that the cut does not flip axes (which migrates
+//! most particles) for a small gain; the first build starts from the longest axis, and
+//! ties stay on the current axis. The
+//! weights are gathered from every rank and the choice depends on them only, so it is the
+//! same on every rank and does not depend on timing. The cut is chosen at the builds the
+//! skin rule asks for only (the builds of one process), so the ranks' builds, and the
+//! state they gather, stay those of the single process.
 //!
 //! Ghosts: a rank's ghosts are the other ranks' particles within the reach of its slab
 //! (the slab widened by the reach on both sides), the same [`Ghosts`] as the periodic
@@ -56,6 +74,82 @@ pub struct Slabs {
     pub reach: f64,
 }
 
+/// Work units of a particle itself in the weight of [`work_weight`] (its integration, its
+/// share of the list build and of its listed pairs' distance checks).
+pub const PARTICLE_WORK: u64 = 4;
+/// Work units per wall triangle listed for a particle (the wall pass's closest point of
+/// each candidate triangle, every step).
+pub const WALL_CANDIDATE_WORK: u64 = 4;
+/// Work units per wall contact of a particle (the wall contact law, its history and the
+/// contact's record), beyond the candidate's closest point.
+pub const WALL_CONTACT_WORK: u64 = 64;
+/// Work units per pair contact a particle is a body of (the contact law's kernel and its
+/// history, beyond the distance check of a listed pair).
+pub const CONTACT_WORK: u64 = 20;
+/// How much smaller the spread of work of another axis's cut must be than the current
+/// axis's for the cut to move to that axis (spread: largest slab's work over the mean,
+/// minus one).
+pub const AXIS_MARGIN: f64 = 0.05;
+/// The estimated work of a particle with `candidates` wall triangles listed, `walls` wall
+/// contacts and `contacts` pair contacts, in integer units:
+/// `w = PARTICLE_WORK + WALL_CANDIDATE_WORK · candidates + WALL_CONTACT_WORK · walls +
+/// CONTACT_WORK · contacts`. A unit is about 10 ns of a step on one core: the stage
+/// times of the settling benchmark box of 10⁵ spheres (on one process, and on the two
+/// slabs of 2 ranks) give about 40 ns per particle and step (integration and listed
+/// pairs), 40 ns per wall candidate, 650 ns per wall contact and 220 ns per body of a pair
+/// contact.
+pub fn work_weight(candidates: usize, walls: usize, contacts: usize) -> u64 {
+    PARTICLE_WORK
+        + WALL_CANDIDATE_WORK * candidates as u64
+        + WALL_CONTACT_WORK * walls as u64
+        + CONTACT_WORK * contacts as u64
+}
+
+/// The spread of the ranks' work `w`: the largest over the mean, minus one (0 without
+/// work).
+pub fn work_spread(w: &[u64]) -> f64 {
+    let total: u64 = w.iter().sum();
+    let max = w.iter().copied().max().unwrap_or(0);
+    if total == 0 {
+        0.0
+    } else {
+        max as f64 * w.len() as f64 / total as f64 - 1.0
+    }
+}
+
+/// The domain's longest axis (the first of equal ones).
+fn longest(lo: &V3, hi: &V3) -> usize {
+    let ext = hi - lo;
+    (0..3).fold(0, |b, a| if ext[a] > ext[b] { a } else { b })
+}
+
+/// The most slabs of at least `reach` the domain allows along `axis`.
+fn most_slabs(lo: &V3, hi: &V3, axis: usize, reach: f64) -> usize {
+    (((hi[axis] - lo[axis]) / reach).floor() as usize).max(1)
+}
+
+/// The `ranks − 1` cuts of the sorted coordinates `c` along an axis from `lo` to `hi`:
+/// each between the particles of ranks `⌊r n / R⌋ − 1` and `⌊r n / R⌋` (equal widths
+/// without particles), no slab thinner than `reach`.
+fn count_cuts(c: &[f64], lo: f64, hi: f64, ranks: usize, reach: f64) -> Vec<f64> {
+    let n = c.len();
+    let mut cuts = Vec::with_capacity(ranks - 1);
+    for r in 1..ranks {
+        let k = r * n / ranks;
+        let at = match (k.checked_sub(1).and_then(|j| c.get(j)), c.get(k)) {
+            (Some(&a), Some(&b)) => 0.5 * (a + b),
+            // no particles: equal widths
+            _ => lo + (hi - lo) * r as f64 / ranks as f64,
+        };
+        // at least `reach` above the previous cut (or the domain's start) and room
+        // for the slabs still to come
+        let floor = cuts.last().copied().unwrap_or(lo) + reach;
+        let ceil = hi - reach * (ranks - r) as f64;
+        cuts.push(at.clamp(floor, ceil.max(floor)));
+    }
+    cuts
+}
+
 impl Slabs {
     /// Cut the domain `lo`..`hi` into `ranks` slabs along its longest axis, by the particle
     /// count of the positions `x` (those with `keep` true), no slab thinner than `reach`.
@@ -68,19 +162,8 @@ impl Slabs {
         reach: f64,
     ) -> Result<Slabs, DecompError> {
         let ranks = ranks.max(1);
-        let ext = hi - lo;
-        let axis = (0..3).fold(0, |b, a| if ext[a] > ext[b] { a } else { b });
-        let length = ext[axis];
-        let max = ((length / reach).floor() as usize).max(1);
-        if ranks > max {
-            return Err(DecompError {
-                ranks,
-                axis: ['x', 'y', 'z'][axis],
-                length,
-                reach,
-                max,
-            });
-        }
+        let axis = longest(lo, hi);
+        Self::fits(lo, hi, ranks, reach)?;
         let mut c: Vec<f64> = x
             .iter()
             .zip(keep)
@@ -88,22 +171,81 @@ impl Slabs {
             .map(|(p, _)| p[axis].clamp(lo[axis], hi[axis]))
             .collect();
         c.sort_unstable_by(f64::total_cmp);
-        let n = c.len();
-        let mut cuts = Vec::with_capacity(ranks - 1);
-        for r in 1..ranks {
-            let k = r * n / ranks;
-            let at = match (k.checked_sub(1).and_then(|j| c.get(j)), c.get(k)) {
-                (Some(&a), Some(&b)) => 0.5 * (a + b),
-                // no particles: equal widths
-                _ => lo[axis] + length * r as f64 / ranks as f64,
-            };
-            // at least `reach` above the previous cut (or the domain's start) and room
-            // for the slabs still to come
-            let floor = cuts.last().copied().unwrap_or(lo[axis]) + reach;
-            let ceil = hi[axis] - reach * (ranks - r) as f64;
-            cuts.push(at.clamp(floor, ceil.max(floor)));
-        }
+        let cuts = count_cuts(&c, lo[axis], hi[axis], ranks, reach);
         Ok(Slabs { axis, cuts, reach })
+    }
+
+    /// Whether the domain can be cut into `ranks` slabs of at least `reach` (along its
+    /// longest axis, which allows the most).
+    fn fits(lo: &V3, hi: &V3, ranks: usize, reach: f64) -> Result<(), DecompError> {
+        let axis = longest(lo, hi);
+        let max = most_slabs(lo, hi, axis, reach);
+        if ranks > max {
+            return Err(DecompError {
+                ranks,
+                axis: ['x', 'y', 'z'][axis],
+                length: hi[axis] - lo[axis],
+                reach,
+                max,
+            });
+        }
+        Ok(())
+    }
+
+    /// Cut the domain `lo`..`hi` into `ranks` slabs by the particle count of the positions
+    /// `x`, along the axis where that cut balances the work of the weights `w` (one per
+    /// position, [`work_weight`]) best: of the axes long enough for `ranks` slabs of at
+    /// least `reach`, the one with the smallest spread of the slabs' work
+    /// ([`work_spread`]), unless it beats `current` (the axis of the last build; the
+    /// longest axis at the first) by [`AXIS_MARGIN`] or less, where the cut stays on
+    /// `current`. The slabs and the spread of their work.
+    pub fn balance_work(
+        x: &[V3],
+        w: &[u64],
+        lo: &V3,
+        hi: &V3,
+        ranks: usize,
+        reach: f64,
+        current: Option<usize>,
+    ) -> Result<(Slabs, f64), DecompError> {
+        let ranks = ranks.max(1);
+        Self::fits(lo, hi, ranks, reach)?;
+        let fits = |a: usize| most_slabs(lo, hi, a, reach) >= ranks;
+        let current = current
+            .filter(|&a| a < 3 && fits(a))
+            .unwrap_or(longest(lo, hi));
+        let cut = |axis: usize| {
+            let mut c: Vec<(f64, u64)> = x
+                .iter()
+                .zip(w)
+                .map(|(p, &w)| (p[axis].clamp(lo[axis], hi[axis]), w))
+                .collect();
+            c.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+            let at: Vec<f64> = c.iter().map(|e| e.0).collect();
+            let s = Slabs {
+                axis,
+                cuts: count_cuts(&at, lo[axis], hi[axis], ranks, reach),
+                reach,
+            };
+            // each slab's work: its coordinates are a run of the sorted ones, so the
+            // sums do not depend on the order of equal coordinates
+            let mut work = vec![0u64; ranks];
+            for &(a, w) in &c {
+                work[s.cuts.partition_point(|&cut| cut <= a)] += w;
+            }
+            let spread = work_spread(&work);
+            (s, spread)
+        };
+        let stay = cut(current);
+        // the best other axis (the first of equal spreads)
+        let other = (0..3)
+            .filter(|&a| a != current && fits(a))
+            .map(cut)
+            .reduce(|a, b| if b.1 < a.1 { b } else { a });
+        Ok(match other {
+            Some(o) if o.1 + AXIS_MARGIN < stay.1 => o,
+            _ => stay,
+        })
     }
 
     /// The number of ranks.
@@ -361,5 +503,91 @@ impl Ghosts {
         };
         g.refresh(p);
         g
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A 10 × 10 × 20 lattice in a box twice as tall as wide, whose lowest four layers
+    /// carry `heavy` units per particle and the others 1: a settled bed's floor contacts.
+    fn bed(heavy: u64) -> (Vec<V3>, Vec<u64>, V3, V3) {
+        let (mut x, mut w) = (Vec::new(), Vec::new());
+        for k in 0..20 {
+            for j in 0..10 {
+                for i in 0..10 {
+                    x.push(V3::new(i as f64 + 0.5, j as f64 + 0.5, k as f64 + 0.5));
+                    w.push(if k < 4 { heavy } else { 1 });
+                }
+            }
+        }
+        (x, w, V3::zeros(), V3::new(10.0, 10.0, 20.0))
+    }
+
+    #[test]
+    fn the_count_cut_moves_to_the_axis_that_balances_the_work() {
+        // equal weights: the count cut of every axis balances, and the cut stays on the
+        // longest axis (z)
+        let (x, w, lo, hi) = bed(1);
+        let (s, spread) = Slabs::balance_work(&x, &w, &lo, &hi, 2, 1.0, None).unwrap();
+        assert_eq!((s.axis, spread), (2, 0.0));
+        assert_eq!(
+            s.cuts,
+            Slabs::balance(&x, &[true; 2000], &lo, &hi, 2, 1.0)
+                .unwrap()
+                .cuts
+        );
+        // a heavy floor: along z the lower slab holds all of it, 400 × 5 + 600 units
+        // against 1000 (spread 2600 / 1800 − 1); along x each slab holds half
+        let (x, w, lo, hi) = bed(5);
+        let z = Slabs::balance(&x, &[true; 2000], &lo, &hi, 2, 1.0).unwrap();
+        assert_eq!(z.axis, 2);
+        let (s, spread) = Slabs::balance_work(&x, &w, &lo, &hi, 2, 1.0, None).unwrap();
+        assert_eq!((s.axis, spread), (0, 0.0));
+        assert_eq!(s.cuts, vec![5.0]);
+        // still equal counts
+        assert_eq!(s.counts(&x, &[true; 2000]), vec![1000, 1000]);
+        // from x it stays on x (the first of the equally good axes)
+        let (s, _) = Slabs::balance_work(&x, &w, &lo, &hi, 2, 1.0, Some(0)).unwrap();
+        assert_eq!(s.axis, 0);
+    }
+
+    #[test]
+    fn an_axis_that_is_better_by_the_margin_or_less_is_not_taken() {
+        // floor weight 1.1 per particle: along z the spread is 40 / 2040 (under the
+        // margin), so the cut stays on z; from y it stays on y
+        let (x, _, lo, hi) = bed(1);
+        let w: Vec<u64> = (0..2000).map(|k| if k < 400 { 11 } else { 10 }).collect();
+        let (s, spread) = Slabs::balance_work(&x, &w, &lo, &hi, 2, 1.0, None).unwrap();
+        assert_eq!(s.axis, 2);
+        assert!(
+            (spread - (1040.0 * 2.0 / 2040.0 - 1.0)).abs() < 1e-12,
+            "{spread}"
+        );
+        assert!(spread < AXIS_MARGIN);
+        let (s, _) = Slabs::balance_work(&x, &w, &lo, &hi, 2, 1.0, Some(1)).unwrap();
+        assert_eq!(s.axis, 1);
+    }
+
+    #[test]
+    fn axes_too_short_for_the_ranks_are_not_cut() {
+        // 10 wide with slabs of at least 4: x and y take 2 slabs, not 3; z (20) takes 5
+        let (x, w, lo, hi) = bed(5);
+        let (s, _) = Slabs::balance_work(&x, &w, &lo, &hi, 3, 4.0, None).unwrap();
+        assert_eq!(s.axis, 2);
+        let e = Slabs::balance_work(&x, &w, &lo, &hi, 6, 4.0, None).unwrap_err();
+        assert_eq!((e.axis, e.max), ('z', 5));
+    }
+
+    #[test]
+    fn the_spread_of_work_is_the_largest_over_the_mean() {
+        assert_eq!(work_spread(&[3, 1]), 0.5);
+        assert_eq!(work_spread(&[2, 2, 2]), 0.0);
+        assert_eq!(work_spread(&[0, 0]), 0.0);
+        assert_eq!(
+            work_weight(2, 1, 3),
+            PARTICLE_WORK + 2 * WALL_CANDIDATE_WORK + WALL_CONTACT_WORK + 3 * CONTACT_WORK
+        );
     }
 }

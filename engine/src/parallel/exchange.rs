@@ -19,40 +19,35 @@ use crate::output::ParticleFrame;
 use crate::particles::Particles;
 use std::collections::HashSet;
 
-/// The slabs of all ranks' particles at `x` (those with `keep` true), the same on every
-/// rank: each rank's coordinates along the cut axis are gathered in rank order and cut by
-/// [`Slabs::balance`], which sorts them, so the cuts do not depend on which rank held
-/// which particle. A domain that cannot be cut into the ranks is refused on every rank.
+/// The slabs of all ranks' particles at `x` with their work weights `w`, the same on
+/// every rank: each rank's positions and weights are
+/// gathered in rank order and cut by [`Slabs::balance_work`] (from the axis `current` of
+/// the last build), which sorts them, so the cuts do not depend on which rank held which
+/// particle. A domain that cannot be cut into the ranks is refused on every rank.
 pub fn cut(
     c: &dyn Comm,
     x: &[V3],
-    keep: &[bool],
+    w: &[u64],
     lo: &V3,
     hi: &V3,
     reach: f64,
+    current: Option<usize>,
 ) -> Result<Slabs, DecompError> {
     let size = c.ranks().size;
     if size == 1 {
         return Slabs::balance(&[], &[], lo, hi, 1, reach);
     }
-    let ext = hi - lo;
-    let axis = (0..3).fold(0, |b, a| if ext[a] > ext[b] { a } else { b });
+    // a weight is a small integer: exact as an f64
     let mine: Vec<f64> = x
         .iter()
-        .zip(keep)
-        .filter(|(_, &k)| k)
-        .map(|(p, _)| p[axis])
+        .zip(w)
+        .flat_map(|(p, &w)| [p[0], p[1], p[2], w as f64])
         .collect();
-    let all: Vec<V3> = super::comm::all_f64(c, &mine)
-        .iter()
-        .flatten()
-        .map(|&a| {
-            let mut p = *lo;
-            p[axis] = a;
-            p
-        })
-        .collect();
-    Slabs::balance(&all, &vec![true; all.len()], lo, hi, size, reach)
+    let all = super::comm::all_f64(c, &mine);
+    let rec = all.iter().flat_map(|r| r.chunks_exact(4));
+    let xs: Vec<V3> = rec.clone().map(|e| V3::new(e[0], e[1], e[2])).collect();
+    let ws: Vec<u64> = rec.map(|e| e[3] as u64).collect();
+    Slabs::balance_work(&xs, &ws, lo, hi, size, reach, current).map(|(s, _)| s)
 }
 
 /// Send each of this rank's particles `p` that `s` gives to another rank there, with the
@@ -627,8 +622,8 @@ mod tests {
         for size in 1..=3 {
             let got = Local::run(size, |c| {
                 let (mut p, h) = dealt(&all, c);
-                let keep = vec![true; p.len()];
-                let s = cut(c, &p.x, &keep, &lo, &hi, REACH).unwrap();
+                let w = vec![1; p.len()];
+                let s = cut(c, &p.x, &w, &lo, &hi, REACH, None).unwrap();
                 let h = migrate(c, &s, &mut p, &h).unwrap();
                 let mut d = Domain::build(c, s.clone(), &p).unwrap();
                 // the owners move: the refresh brings their new state to the ghosts
@@ -718,7 +713,7 @@ mod tests {
         let full = contacts(&all);
         let (lo, hi) = (V3::zeros(), V3::new(0.01, 0.01, 0.06));
         let build = |c: &dyn Comm, mut p: Particles, h: ContactHistory| {
-            let s = cut(c, &p.x, &vec![true; p.len()], &lo, &hi, REACH).unwrap();
+            let s = cut(c, &p.x, &vec![1; p.len()], &lo, &hi, REACH, None).unwrap();
             let h = migrate(c, &s, &mut p, &h).unwrap();
             (s, p, h)
         };
@@ -788,7 +783,7 @@ mod tests {
         for size in 1..=3 {
             let got = Local::run(size, |c| {
                 let (mut p, h) = dealt(&all, c);
-                let s = cut(c, &p.x, &vec![true; p.len()], &lo, &hi, REACH).unwrap();
+                let s = cut(c, &p.x, &vec![1; p.len()], &lo, &hi, REACH, None).unwrap();
                 migrate(c, &s, &mut p, &h).unwrap();
                 gather_frame(c, &p, &moved(&p), &lo, REACH).unwrap()
             });
@@ -822,7 +817,7 @@ mod tests {
         let (lo, hi) = (V3::zeros(), V3::new(0.01, 0.01, 0.06));
         let got = Local::run(2, |l| {
             let (mut p, h) = dealt(&all, l);
-            let s = cut(l, &p.x, &vec![true; p.len()], &lo, &hi, REACH).unwrap();
+            let s = cut(l, &p.x, &vec![1; p.len()], &lo, &hi, REACH, None).unwrap();
             let h = migrate(l, &s, &mut p, &h).unwrap();
             let mut d = Domain::build(l, s.clone(), &p).unwrap();
             let c = Damaging(l);
@@ -851,12 +846,12 @@ mod tests {
         // 1 cm at a reach of 2.75 mm: three slabs, not four
         let got = Local::run(4, |c| {
             let (p, _) = dealt(&all, c);
-            cut(c, &p.x, &vec![true; p.len()], &lo, &hi, REACH).map_err(|e| e.max)
+            cut(c, &p.x, &vec![1; p.len()], &lo, &hi, REACH, None).map_err(|e| e.max)
         });
         assert_eq!(got, vec![Err(3); 4]);
         let three = Local::run(3, |c| {
             let (p, _) = dealt(&all, c);
-            cut(c, &p.x, &vec![true; p.len()], &lo, &hi, REACH).is_ok()
+            cut(c, &p.x, &vec![1; p.len()], &lo, &hi, REACH, None).is_ok()
         });
         assert_eq!(three, vec![true; 3]);
     }

@@ -26,7 +26,7 @@
 
 use super::comm::f64_bytes;
 use super::comm::{all_f64, any, Comm};
-use super::decomp::DecompError;
+use super::decomp::{work_weight, DecompError};
 use super::exchange::{
     cut, empty_like, gather, gather_frame, migrate, records, to_root, Domain, FrameFields,
 };
@@ -116,6 +116,40 @@ pub enum Fault {
         /// The records this rank expects.
         want: usize,
     },
+}
+
+/// The work weights ([`work_weight`]) of the particles at the indices `kept` (`was`: a
+/// kept particle's index by its id), in that order: their wall candidates in the list
+/// `nl` of the last build (none before a first list) and the pair contacts of `hist`
+/// they are a body of, and their wall contacts in `hist`.
+fn weights(
+    nl: &NeighborList,
+    kept: &[u32],
+    was: &HashMap<u64, u32>,
+    hist: &ContactHistory,
+) -> Vec<u64> {
+    let len = kept.iter().max().map_or(0, |&k| k as usize + 1);
+    let (mut contacts, mut walls) = (vec![0usize; len], vec![0usize; len]);
+    for id in hist.pairs.ids.iter().flatten() {
+        if let Some(&k) = was.get(id) {
+            contacts[k as usize] += 1;
+        }
+    }
+    for key in &hist.walls.keys {
+        if let Some(&k) = was.get(&key.0) {
+            walls[k as usize] += 1;
+        }
+    }
+    let listed = |k: usize| match (nl.wall_start.get(k), nl.wall_start.get(k + 1)) {
+        (Some(&a), Some(&b)) => b.saturating_sub(a) as usize,
+        _ => 0,
+    };
+    kept.iter()
+        .map(|&k| {
+            let k = k as usize;
+            work_weight(listed(k), walls[k], contacts[k])
+        })
+        .collect()
 }
 
 /// `v` as postcard writes it (plain numbers, which always serialise).
@@ -253,10 +287,11 @@ impl Simulation {
             .filter(|&k| p.radius[k as usize] > 0.0)
             .collect();
         let was: HashMap<u64, u32> = kept.iter().map(|&k| (p.id[k as usize], k)).collect();
+        let w = weights(&self.nl, &kept, &was, &hist);
         p.permute(&kept);
-        let keep = vec![true; p.len()];
         let (lo, hi) = (self.domain_min, self.domain_max);
-        let slabs = cut(c, &p.x, &keep, &lo, &hi, self.cell)?;
+        let axis = self.across.as_ref().map(|d| d.slabs.axis);
+        let slabs = cut(c, &p.x, &w, &lo, &hi, self.cell, axis)?;
         let hist = migrate(c, &slabs, p, &hist)?;
         // this rank's particles in spatial order
         let order = spatial_order(&p.x, &p.id, &vec![true; p.len()], &lo, self.cell);
