@@ -253,6 +253,13 @@ pub fn bench_simulation(n: usize, heat: &str) -> Result<Simulation> {
 
 /// Build the simulation of a benchmark scene in a scratch directory.
 pub fn scene_simulation(scene: &BenchScene) -> Result<Simulation> {
+    let (_, mut built) = built_scene(scene)?;
+    Ok(Simulation::take(&mut built))
+}
+
+/// The engine's scene of a benchmark scene, built from its case in a scratch directory;
+/// with that directory.
+fn built_scene(scene: &BenchScene) -> Result<(PathBuf, crate::setup::Scene)> {
     static RUN: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
     let run = RUN.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     let dir: PathBuf =
@@ -260,8 +267,7 @@ pub fn scene_simulation(scene: &BenchScene) -> Result<Simulation> {
     let case_path = write_scene(scene, &dir)?;
     let text = scene.case_text()?;
     let case = crate::case::parse_case(&text, &case_path)?;
-    let mut scene = crate::setup::build_scene(case)?;
-    Ok(Simulation::take(&mut scene))
+    Ok((dir, crate::setup::build_scene(case)?))
 }
 
 /// Write the scene's case (`bench.toml`) and its box (`box.stl`) into `dir`, so that the
@@ -321,27 +327,37 @@ pub fn scene_benchmark_best_of(
 /// stretch of `steps` steps per scene per round, the order of the scenes reversed every
 /// other round (A B C, C B A, A B C, …), the fastest stretch of each scene kept. Every scene
 /// sees the same minutes of the machine, so the ratios of their costs do not depend on how
-/// busy the machine was while one of them ran. Returns one result per scene, in order.
+/// busy the machine was while one of them ran. Every stretch starts from the scene's
+/// settled state (restored as a restart restores it, bit for bit), so every round of a
+/// scene times the same steps, and scenes whose mechanics agree (the heat variants) time
+/// the same contacts and neighbour builds. Returns one result per scene, in order.
 pub fn interleaved_best_of(
     scenes: &[BenchScene],
     steps: u64,
     repeats: usize,
 ) -> Result<Vec<BenchResult>> {
-    let mut sims = Vec::with_capacity(scenes.len());
+    let mut settled = Vec::with_capacity(scenes.len());
     for scene in scenes {
-        let mut sim = scene_simulation(scene)?;
+        let (dir, built) = built_scene(scene)?;
+        let mut sim = Simulation::new(&built);
         sim.run_steps(scene.settle_steps)?;
-        sims.push(sim);
+        settled.push((dir, built, sim.state()));
     }
     let mut best: Vec<Option<BenchResult>> = vec![None; scenes.len()];
     for round in 0..repeats.max(1) {
         let order: Vec<usize> = if round % 2 == 0 {
-            (0..sims.len()).collect()
+            (0..settled.len()).collect()
         } else {
-            (0..sims.len()).rev().collect()
+            (0..settled.len()).rev().collect()
         };
         for k in order {
-            keep_fastest(&mut best[k], timed_stretch(&mut sims[k], steps)?);
+            let (dir, built, state) = &settled[k];
+            let mut sim =
+                Simulation::from_state(built, state.clone()).map_err(|m| Error::Restart {
+                    dir: dir.clone(),
+                    reason: crate::error::RestartError::State(m),
+                })?;
+            keep_fastest(&mut best[k], timed_stretch(&mut sim, steps)?);
         }
     }
     Ok(best.into_iter().flatten().collect())
@@ -488,4 +504,29 @@ pub fn time_in_turns(
         r.listed_pairs = sim.neighbor_list().pairs.len();
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The heat variants share their mechanics, and every stretch starts from the settled
+    /// state as a restart restores it: every round of every variant times the contacts and
+    /// list builds of the first stretch after settling.
+    #[test]
+    fn interleaved_stretches_time_the_same_steps() {
+        let mut scenes = vec![BenchScene::new(300, "off"), BenchScene::new(300, "tracked")];
+        for s in &mut scenes {
+            s.settle_steps = 2000;
+        }
+        let r = interleaved_best_of(&scenes, 400, 2).unwrap();
+        let seen = |r: &BenchResult| (r.pair_contacts, r.wall_contacts, r.builds);
+        assert_eq!(seen(&r[0]), seen(&r[1]));
+        // the first stretch after settling, run straight on
+        let mut sim = scene_simulation(&scenes[0]).unwrap();
+        sim.run_steps(scenes[0].settle_steps).unwrap();
+        let first = timed_stretch(&mut sim, 400).unwrap();
+        assert!(first.pair_contacts > 0, "a settling bed has contacts");
+        assert_eq!(seen(&first), seen(&r[0]));
+    }
 }

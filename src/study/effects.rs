@@ -67,7 +67,9 @@ fn markdown(
          dt = 1e-5 s, poured into an open STL box and settled for 10,000 steps), then {steps} steps \
          timed {REPEATS} times on **one thread** (the fastest kept), the variants in turn (each \
          variant's scene settled first, then one stretch of each per round, the order reversed \
-         every other round, so that every variant sees the same minutes of the machine); each \
+         every other round, so that every variant sees the same minutes of the machine; every \
+         stretch starts from the settled state, so every variant times the same steps, contacts \
+         and neighbour builds); each \
          row adds one effect to the row above. \
          The rate is per CPU second of the thread (`clock_gettime(CLOCK_THREAD_CPUTIME_ID)`), so it is \
          what an idle core would do; the machine is a shared 2-core one (1-minute load average {} at \
