@@ -511,12 +511,9 @@ fn heat_received(t: &WallThermal) -> f64 {
         + t.conduction.iter().sum::<f64>()
 }
 
-/// `mean_temperature` (the mean of `t`, NaN without particles) or `max_temperature` (its
-/// largest, −∞ without particles) of the particle temperatures `t`.
-fn temperature_quantity(t: &[f64], name: &str) -> f64 {
-    if name == "max_temperature" {
-        t.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
-    } else if t.is_empty() {
+/// The mean of the particle temperatures `t` (`mean_temperature`; NaN without particles).
+fn mean_temperature(t: &[f64]) -> f64 {
+    if t.is_empty() {
         f64::NAN
     } else {
         t.iter().sum::<f64>() / t.len() as f64
@@ -1622,9 +1619,14 @@ impl Simulation {
                 .filter_map(|m| m.thermal.as_ref())
                 .map(heat_received)
                 .sum(),
-            "mean_temperature" | "max_temperature" => {
-                temperature_quantity(&p.thermal.as_ref()?.temperature, name)
-            }
+            "mean_temperature" => mean_temperature(&p.thermal.as_ref()?.temperature),
+            "max_temperature" => p
+                .thermal
+                .as_ref()?
+                .temperature
+                .iter()
+                .cloned()
+                .fold(f64::NEG_INFINITY, f64::max),
             "removed" => self.removed.iter().filter(|r| !r.broken).count() as f64,
             "removed_mass" => self
                 .removed

@@ -23,9 +23,8 @@
 //! work (largest slab over the mean, minus one) is taken if it beats the axis of the last
 //! build by more than [`AXIS_MARGIN`], so that the cut does not flip axes (which migrates
 //! most particles) for a small gain; the first build starts from the longest axis, and
-//! ties stay on the current axis. The
-//! weights are gathered from every rank and the choice depends on them only, so it is the
-//! same on every rank and does not depend on timing. The cut is chosen at the builds the
+//! ties stay on the current axis. The weights are gathered from every rank and the choice
+//! depends on them only, so it is the same on every rank and does not depend on timing. The cut is chosen at the builds the
 //! skin rule asks for only (the builds of one process), so the ranks' builds, and the
 //! state they gather, stay those of the single process.
 //!
@@ -585,9 +584,8 @@ mod tests {
         assert_eq!(work_spread(&[3, 1]), 0.5);
         assert_eq!(work_spread(&[2, 2, 2]), 0.0);
         assert_eq!(work_spread(&[0, 0]), 0.0);
-        assert_eq!(
-            work_weight(2, 1, 3),
-            PARTICLE_WORK + 2 * WALL_CANDIDATE_WORK + WALL_CONTACT_WORK + 3 * CONTACT_WORK
-        );
+        // the units calibrated on the settling box (about 10 ns each): a particle 4, a
+        // listed wall triangle 4, a wall contact 64, a body of a pair contact 20
+        assert_eq!(work_weight(2, 1, 3), 4 + 2 * 4 + 64 + 3 * 20);
     }
 }
