@@ -520,14 +520,34 @@ fn mean_temperature(t: &[f64]) -> f64 {
     }
 }
 
-/// Building a simulation from a [`Scene`] ([`Simulation::new`], [`Simulation::take`]);
-/// from a checkpoint it is [`Simulation::from_state`]. A built simulation is stepped
-/// (below) and read; the few changes from outside are the named methods of their own
-/// block, which keep the state consistent.
+/// Choices for a simulation that its case does not make, taken when it is built
+/// ([`Simulation::with_options`]); the default is the case as written.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Options {
+    /// Sum the stiffness work ([`Simulation::stiffness_work`]) as a case does whose status
+    /// quantities include `stiffness_work`: for the energy budget of a case without it.
+    pub stiffness_work: bool,
+    /// Sub-step the coupled thermal update this many times per step (clamped to 1 ..=
+    /// [`MAX_SUBSTEPS`]) instead of the count predicted from the case: `Some(1)` runs the
+    /// plain explicit update without sub-steps, to show what the prediction guards
+    /// against; above 1 it is the least count, and a step whose bodies need more takes
+    /// more.
+    pub thermal_substeps: Option<u32>,
+}
+
+/// Building a simulation from a [`Scene`] ([`Simulation::new`], [`Simulation::take`],
+/// [`Simulation::with_options`]); from a checkpoint it is [`Simulation::from_state`]. A
+/// built simulation is stepped (below) and read; the few changes from outside are the
+/// named methods of their own block, which keep the state consistent.
 impl Simulation {
     /// Set the simulation up from a scene: the contact stages composed from its models, the pair table, the first neighbour build.
     pub fn new(scene: &Scene) -> Simulation {
-        Self::with_particles(scene, scene.particles.clone())
+        Self::with_options(scene, Options::default())
+    }
+
+    /// [`Simulation::new`] with the choices of `options` on top of the case's.
+    pub fn with_options(scene: &Scene, options: Options) -> Simulation {
+        Self::with_particles(scene, scene.particles.clone(), options)
     }
 
     /// [`Simulation::new`], taking the particles out of the scene (left with none) instead
@@ -535,11 +555,15 @@ impl Simulation {
     /// once, which is the peak of the set-up's memory for a large scene.
     pub fn take(scene: &mut Scene) -> Simulation {
         let particles = std::mem::take(&mut scene.particles);
-        Self::with_particles(scene, particles)
+        Self::with_particles(scene, particles, Options::default())
     }
 
-    fn with_particles(scene: &Scene, particles: Particles) -> Simulation {
+    fn with_particles(scene: &Scene, particles: Particles, options: Options) -> Simulation {
         let mut sim = Self::set_up(scene, particles);
+        sim.ctx.stiffness_work |= options.stiffness_work;
+        if let Some(k) = options.thermal_substeps {
+            sim.thermal_substeps = k.clamp(1, MAX_SUBSTEPS);
+        }
         sim.rebuild();
         sim
     }
@@ -686,8 +710,7 @@ impl Simulation {
 
     /// Energy put into the contacts by the overlap dependence of the tangential stiffness
     /// (J, cumulative; docs/physics.md#stiffness-work); zero unless it is summed (the case
-    /// asks for the status quantity `stiffness_work`, or
-    /// [`Simulation::track_stiffness_work`]).
+    /// asks for the status quantity `stiffness_work`, or [`Options::stiffness_work`]).
     pub fn stiffness_work(&self) -> f64 {
         self.stiffness_work
     }
@@ -716,10 +739,12 @@ impl Simulation {
     }
 }
 
-/// Changes from outside between steps: a perturbation of a settled scene (a temperature,
-/// a spin, a new domain box), the start of the next frame's wall energies after a frame
-/// is written, and the diagnostics a caller may ask for on a built scene (stage times
-/// from zero, the stiffness work, the thermal sub-step count).
+/// Changes from outside between steps, each of which only a caller can time: a
+/// perturbation of a settled scene (a temperature, a spin, a new domain box), the start
+/// of the next frame's wall energies once the caller has written a frame (the output
+/// schedule is the caller's), and the stage times from zero for a stretch the caller
+/// times. What is chosen once, before the first step, is an [`Options`] of the
+/// constructor instead.
 impl Simulation {
     /// Give particle `id` the temperature `t` (K) between steps, e.g. a hot particle in a
     /// settled bed (the heat it holds then differs from the tallies by the change). False,
@@ -748,7 +773,8 @@ impl Simulation {
 
     /// Move the domain box to `lo`..`hi` (m) and build the neighbour list again: the
     /// particles outside the new box leave now (recorded in [`Simulation::removed`]), and
-    /// the periodic axes wrap at the new faces.
+    /// the periodic axes wrap at the new faces. A change in the middle of a run (a cut
+    /// through a settled bed); the box a run starts with is the case's `domain`.
     pub fn set_domain(&mut self, lo: V3, hi: V3) {
         (self.domain_min, self.domain_max) = (lo, hi);
         (self.periodic.lo, self.periodic.hi) = (lo, hi);
@@ -757,7 +783,8 @@ impl Simulation {
 
     /// The current state has been written as an output frame: the energy each wall in
     /// place has received since the last frame (the heat-flux density of a frame) counts
-    /// from now.
+    /// from now. The caller's output schedule decides which steps are frames, so the
+    /// caller says when one has been written.
     pub fn frame_written(&mut self) {
         for m in self.meshes.iter_mut().filter(|m| !m.removed) {
             if let Some(th) = m.thermal.as_mut() {
@@ -766,24 +793,10 @@ impl Simulation {
         }
     }
 
-    /// Start the stage times from zero (to time a stretch of steps).
+    /// Start the stage times from zero, to time the stretch of steps that follows (a
+    /// benchmark times stretches in the middle of a run); the state is not changed.
     pub fn reset_stage_times(&mut self) {
         self.times = StageTimes::default();
-    }
-
-    /// Sum the stiffness work ([`Simulation::stiffness_work`]) from the next step on, as a
-    /// case does whose status quantities include `stiffness_work`: for an energy budget
-    /// of a scene built without it.
-    pub fn track_stiffness_work(&mut self) {
-        self.ctx.stiffness_work = true;
-    }
-
-    /// Sub-step the coupled thermal update `k` times per step (at least 1, at most
-    /// [`MAX_SUBSTEPS`]) instead of the count predicted from the case: `1` runs the plain
-    /// explicit update without sub-steps, to show what the prediction guards against;
-    /// above 1 it is the least count, and a step whose bodies need more takes more.
-    pub fn set_thermal_substeps(&mut self, k: u32) {
-        self.thermal_substeps = k.clamp(1, MAX_SUBSTEPS);
     }
 }
 

@@ -6,7 +6,7 @@ use super::setting::{apply, Dt, Normal, Setting};
 use super::StudyError;
 use crate::bench::thread_cpu_seconds;
 use crate::error::Result;
-use crate::sim::Simulation;
+use crate::sim::{Options, Simulation};
 use std::time::Instant;
 
 /// What the stepping cost (scene building excluded).
@@ -206,8 +206,13 @@ pub fn run(s: &Scenario, setting: &Setting, base: &Base) -> Result<Record> {
     } else {
         1
     };
+    // the energy budget sums the stiffness work, which its cases do not ask for
+    let options = Options {
+        stiffness_work: matches!(s.probe, Probe::Budget),
+        ..Options::default()
+    };
     for k in 0..repeats {
-        let mut sim = Simulation::new(&scene);
+        let mut sim = Simulation::with_options(&scene, options);
         let mut cost = Cost::default();
         let measured = match &s.probe {
             Probe::Impact(imp) => impact(&mut sim, imp, setting.normal, &mut cost),
@@ -319,9 +324,9 @@ fn impact(
 /// Largest |KE + PE + elastic + heat − stiffness work − initial| over the run (sampled
 /// every 0.2 ms), relative to the initial KE plus the potential energy released. The
 /// stiffness work is the energy the Hertz–Mindlin spring F = −k_t(δ) s puts in
-/// (`docs/physics.md#stiffness-work`), which the engine reports.
+/// (`docs/physics.md#stiffness-work`), which the engine reports when `sim` is built with
+/// [`Options::stiffness_work`].
 fn budget(sim: &mut Simulation, label: &str, cost: &mut Cost) -> Result<Vec<Measure>> {
-    sim.track_stiffness_work();
     let total = |s: &Simulation| {
         s.kinetic_energy() + s.potential_energy() + s.elastic_energy() + s.tally().generated()
             - s.stiffness_work()

@@ -834,8 +834,7 @@ fn heated_impacts() -> [(&'static str, PlaneImpact); 5] {
 fn oblique_impacts_heat_what_the_motion_loses() {
     for (what, i) in heated_impacts() {
         let (dir, text) = plane_case(&heated_models(), &i);
-        let mut sim = sim_in(&dir, &text);
-        sim.track_stiffness_work();
+        let mut sim = Simulation::with_options(&scene_in(&dir, &text), STIFFNESS_WORK);
         let ke0 = sim.kinetic_energy();
         impact(&mut sim, what);
         let lost = ke0 - sim.kinetic_energy();

@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 use thermogran::setup::{build_scene, Scene};
-use thermogran::sim::Simulation;
+use thermogran::sim::{Options, Simulation};
 
 /// A scratch directory unique to the test.
 pub fn scratch(name: &str) -> PathBuf {
@@ -31,6 +31,12 @@ pub fn scene_in(dir: &std::path::Path, text: &str) -> Scene {
 pub fn sim_in(dir: &std::path::Path, text: &str) -> Simulation {
     Simulation::new(&scene_in(dir, text))
 }
+
+/// The options of an energy budget: the stiffness work summed, whatever the case's status.
+pub const STIFFNESS_WORK: Options = Options {
+    stiffness_work: true,
+    thermal_substeps: None,
+};
 
 /// Two materials, one interaction each way; `extra` is appended (meshes, particles, models).
 pub fn material(name: &str, e: f64, nu: f64, rho: f64) -> String {

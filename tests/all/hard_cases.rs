@@ -17,7 +17,7 @@ use thermogran::laws::V3;
 use thermogran::mesh::generate::{box_open_top, drum, flat_plate};
 use thermogran::mesh::import::{write_binary_stl, RawMesh};
 use thermogran::setup::{build_scene, Scene};
-use thermogran::sim::Simulation;
+use thermogran::sim::{Options, Simulation};
 
 // ---------------------------------------------------------------------------------------
 // helpers
@@ -1004,11 +1004,16 @@ fn conductive_pair(plain: bool, mut each: impl FnMut(u64, f64, f64)) -> Option<S
         a = particle(1, [-r, 0.0, 0.0], [0.02, 0.0, 0.0], r, "m"),
         b = particle(2, [r, 0.0, 0.0], [-0.02, 0.0, 0.0], r, "m"),
     );
-    let mut sim = sim_in(&dir, &text);
-    assert!(sim.thermal_substeps() > 1, "the limit is predicted");
-    if plain {
-        sim.set_thermal_substeps(1);
-    }
+    let scene = scene_in(&dir, &text);
+    assert!(
+        Simulation::new(&scene).thermal_substeps() > 1,
+        "the limit is predicted"
+    );
+    let options = Options {
+        thermal_substeps: plain.then_some(1),
+        ..Options::default()
+    };
+    let mut sim = Simulation::with_options(&scene, options);
     while sim.steps_done() < 3000 {
         if let Err(e) = sim.step() {
             return Some(e.to_string());

@@ -5,6 +5,7 @@
 
 use crate::common::*;
 use std::f64::consts::PI;
+use thermogran::setup::Scene;
 use thermogran::sim::Simulation;
 
 /// A material with all thermal properties given.
@@ -561,6 +562,11 @@ impl Default for Pile<'_> {
 
 /// `count` spheres thrown into an open steel box, all heating on.
 fn pile(tag: &str, knobs: &Pile) -> Simulation {
+    Simulation::new(&pile_scene(tag, knobs))
+}
+
+/// The scene of [`pile`].
+fn pile_scene(tag: &str, knobs: &Pile) -> Scene {
     let Pile {
         count,
         end,
@@ -592,7 +598,7 @@ fn pile(tag: &str, knobs: &Pile) -> Simulation {
         i = interaction("glass", "glass", rest, mu) + &interaction("glass", "steel", rest, mu),
         heat = heating_on(t0).replace("hertz", normal),
     );
-    sim_in(&dir, &text)
+    scene_in(&dir, &text)
 }
 
 const PILE_DT: f64 = 5e-6;
@@ -652,17 +658,14 @@ fn particle_and_triangle_shares_sum_to_generated() {
 /// Largest |KE + PE + elastic + heat − initial| over the run, and the initial kinetic
 /// energy (the budget must close to 0.5 % of it).
 fn budget(dt: f64, tag: &str, mu: f64, normal: &str) -> (f64, f64) {
-    let mut sim = pile(
-        tag,
-        &Pile {
-            dt,
-            mu,
-            normal,
-            ..Pile::default()
-        },
-    );
+    let knobs = Pile {
+        dt,
+        mu,
+        normal,
+        ..Pile::default()
+    };
     // the energy the tangential stiffness change put in is reported, not hidden (docs/physics.md#stiffness-work)
-    sim.track_stiffness_work();
+    let mut sim = Simulation::with_options(&pile_scene(tag, &knobs), STIFFNESS_WORK);
     let total = |s: &Simulation| {
         s.kinetic_energy() + s.potential_energy() + s.elastic_energy() + s.tally().generated()
             - s.stiffness_work()

@@ -8,6 +8,7 @@
 //! on 1 and 2 threads.
 
 use crate::common::*;
+use thermogran::setup::Scene;
 use thermogran::sim::Simulation;
 
 /// E, ν, ρ of the spheres (glass) and the wall (steel).
@@ -79,9 +80,9 @@ impl Energies {
     }
 }
 
-/// Runs `sim` to its end time with the stiffness work summed.
-fn energies(mut sim: Simulation) -> (Energies, Simulation) {
-    sim.track_stiffness_work();
+/// Runs `scene` to its end time with the stiffness work summed.
+fn energies(scene: Scene) -> (Energies, Simulation) {
+    let mut sim = Simulation::with_options(&scene, STIFFNESS_WORK);
     let e0 = sim.kinetic_energy() + sim.potential_energy();
     while sim.time() < sim.end_time() {
         sim.step().unwrap_or_else(|e| panic!("{e}"));
@@ -127,7 +128,7 @@ fn pair_impact(spring: &str) -> Energies {
         mvx = -vx,
         mvy = -vy,
     );
-    energies(sim_in(&dir, &text)).0
+    energies(scene_in(&dir, &text)).0
 }
 
 /// A glass sphere onto a steel plate at V, 30° from the normal; μ = 0.5, e = 0.6.
@@ -151,12 +152,12 @@ fn wall_impact(spring: &str) -> Energies {
         vx = V * ANGLE.to_radians().sin(),
         vz = -v_n,
     );
-    energies(sim_in(&dir, &text)).0
+    energies(scene_in(&dir, &text)).0
 }
 
 /// `count` glass spheres thrown into an open steel box under gravity (μ = 0.5, e = 0.6),
 /// for `end` seconds.
-fn bed(spring: &str, tag: &str, count: usize, end: f64) -> Simulation {
+fn bed(spring: &str, tag: &str, count: usize, end: f64) -> Scene {
     let dir = scratch(&format!("rescale-bed-{tag}-{spring}"));
     let bx = thermogran::mesh::generate::box_open_top([-0.03, -0.03, 0.0], [0.03, 0.03, 0.04], 4);
     thermogran::mesh::import::write_binary_stl(&dir.join("box.stl"), &bx, "box").unwrap();
@@ -169,7 +170,7 @@ fn bed(spring: &str, tag: &str, count: usize, end: f64) -> Simulation {
         i = interaction("glass", "glass", 0.6, 0.5) + &interaction("glass", "steel", 0.6, 0.5),
         models = models(spring),
     );
-    sim_in(&dir, &text)
+    scene_in(&dir, &text)
 }
 
 /// The balance `heat = lost + stiffness work` within 0.5 % of the mechanical energy lost,
@@ -222,7 +223,8 @@ fn rescaled_run_is_bitwise_identical_on_1_and_2_threads() {
     // 600 spheres so that the parallel loops split
     let run = |threads: usize| {
         on_threads(threads, || {
-            let mut s = bed("mindlin_rescale", &format!("det{threads}"), 600, 0.03);
+            let mut s =
+                Simulation::new(&bed("mindlin_rescale", &format!("det{threads}"), 600, 0.03));
             while s.time() < s.end_time() {
                 s.step().unwrap();
             }

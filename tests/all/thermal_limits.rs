@@ -8,7 +8,7 @@
 use crate::common::*;
 use std::path::Path;
 use thermogran::setup::Scene;
-use thermogran::sim::Simulation;
+use thermogran::sim::{Options, Simulation};
 
 fn mat(name: &str, y: f64, rho: f64, lambda: f64, c: f64) -> String {
     format!(
@@ -174,8 +174,11 @@ fn thin_foil_is_sub_stepped_and_conserves_energy() {
 fn thin_foil_without_sub_steps_stops_naming_the_thermal_cause() {
     // 10 nm: the vertex under the particle at dt h_c / (3 C_v) ≈ 8, beyond stability
     let dir = scratch("thermal-foil-plain");
-    let mut sim = Simulation::new(&scene_in(&dir, &foil_of(&dir, "1.0e-5", 1e-8)));
-    sim.set_thermal_substeps(1);
+    let plain = Options {
+        thermal_substeps: Some(1),
+        ..Options::default()
+    };
+    let mut sim = Simulation::with_options(&scene_in(&dir, &foil_of(&dir, "1.0e-5", 1e-8)), plain);
     let err = sim
         .run_steps(3000)
         .expect_err("an unstable foil must stop")
