@@ -59,6 +59,8 @@ use plotters::coord::ranged1d::{DefaultFormatting, KeyPointHint};
 use plotters::prelude::*;
 use plotters::style::{FontFamily, FontStyle};
 
+use super::DrawError;
+
 /// The font shipped with the crate (DejaVu Sans, licence in `assets/FONT-LICENSE`).
 static FONT_TTF: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
 
@@ -205,8 +207,12 @@ pub enum MapError {
     NotPng { path: PathBuf },
     #[error("map {}: nothing to draw: {reason}", .path.display())]
     NothingToDraw { path: PathBuf, reason: String },
-    #[error("map {}: cannot draw or write the image: {message}", .path.display())]
-    Render { path: PathBuf, message: String },
+    #[error("map {}: cannot draw or write the image", .path.display())]
+    Render {
+        path: PathBuf,
+        #[source]
+        cause: DrawError,
+    },
 }
 
 const MIN_W: u32 = 200;
@@ -273,9 +279,9 @@ pub fn render_map(req: &MapRequest, out: &Path) -> Result<MapInfo, MapError> {
         hidden,
         edge_on,
     };
-    let drawn = ctx.draw(out).map_err(|message| MapError::Render {
+    let drawn = ctx.draw(out).map_err(|cause| MapError::Render {
         path: path(),
-        message,
+        cause,
     })?;
 
     Ok(MapInfo {
@@ -1030,13 +1036,16 @@ struct Drawn {
 }
 
 /// Register the shipped font with plotters once (the maps and the study plot draw with it).
-pub(crate) fn ensure_font() -> Result<(), String> {
-    static FONT: OnceLock<Result<(), String>> = OnceLock::new();
-    FONT.get_or_init(|| {
-        plotters::style::register_font("sans-serif", FontStyle::Normal, FONT_TTF)
-            .map_err(|_| "the shipped font assets/DejaVuSans.ttf could not be loaded".to_string())
-    })
-    .clone()
+pub(crate) fn ensure_font() -> Result<(), DrawError> {
+    static FONT: OnceLock<bool> = OnceLock::new();
+    let loaded = FONT.get_or_init(|| {
+        plotters::style::register_font("sans-serif", FontStyle::Normal, FONT_TTF).is_ok()
+    });
+    if *loaded {
+        Ok(())
+    } else {
+        Err(DrawError::Font)
+    }
 }
 
 /// An f64 axis with given tick positions (plotters' `WithKeyPoints` cannot take a label
@@ -1082,11 +1091,6 @@ fn rect_of(r: (std::ops::Range<i32>, std::ops::Range<i32>)) -> PixelRect {
 
 fn rgb(c: [u8; 3]) -> RGBColor {
     RGBColor(c[0], c[1], c[2])
-}
-
-/// A plotters error as the map's error message.
-fn plot_err(e: impl std::fmt::Display) -> String {
-    e.to_string()
 }
 
 /// The bitmap drawing area the map is drawn on.
@@ -1176,12 +1180,12 @@ struct MainDrawn {
 impl DrawCtx<'_> {
     /// Draw the map into `out`: the title, the map chart, the colour bar beside it and a
     /// note on triangles not shown.
-    fn draw(&self, out: &Path) -> Result<Drawn, String> {
+    fn draw(&self, out: &Path) -> Result<Drawn, DrawError> {
         ensure_font()?;
         let (w, h) = (self.req.width, self.req.height);
         let sz = Sizing::new(w, h);
         let root = BitMapBackend::new(out, (w, h)).into_drawing_area();
-        root.fill(&WHITE).map_err(plot_err)?;
+        root.fill(&WHITE)?;
         let body = self.titled(&root, &sz)?;
         // height of both plotting areas (the bar is aligned with the map)
         let ph = (body.dim_in_pixel().1 as i32 - 2 * sz.margin() as i32 - sz.xlab() as i32).max(1);
@@ -1191,7 +1195,7 @@ impl DrawCtx<'_> {
         let main_drawn = self.draw_main(&main, &sz, &layout)?;
         let bar_area = self.draw_bar(&bar, &sz, &bar_layout)?;
         self.draw_note(&root, &sz, h)?;
-        root.present().map_err(plot_err)?;
+        root.present()?;
         Ok(Drawn {
             xr: layout.xr,
             yr: layout.yr,
@@ -1203,7 +1207,7 @@ impl DrawCtx<'_> {
     }
 
     /// The title (mesh, quantity, time), shrunk to fit the width; returns the area below it.
-    fn titled<'b>(&self, root: &Area<'b>, sz: &Sizing) -> Result<Area<'b>, String> {
+    fn titled<'b>(&self, root: &Area<'b>, sz: &Sizing) -> Result<Area<'b>, DrawError> {
         let req = self.req;
         let title = format!(
             "{}: {} at t = {} s",
@@ -1220,7 +1224,7 @@ impl DrawCtx<'_> {
         }
         root.margin(sz.px(8.0), 0, 0, 0)
             .titled(&title, sz.font(title_size).color(&BLACK))
-            .map_err(plot_err)
+            .map_err(DrawError::from)
     }
 
     /// The colour bar's ticks first, then its width from the widest label (at most a
@@ -1288,7 +1292,12 @@ impl DrawCtx<'_> {
     }
 
     /// The map chart: every triangle filled in its colour, the axes and their labels.
-    fn draw_main(&self, main: &Area<'_>, sz: &Sizing, l: &MainLayout) -> Result<MainDrawn, String> {
+    fn draw_main(
+        &self,
+        main: &Area<'_>,
+        sz: &Sizing,
+        l: &MainLayout,
+    ) -> Result<MainDrawn, DrawError> {
         let (xr, yr) = (l.xr, l.yr);
         let (xstep, ystep) = (l.xstep, l.ystep);
         let xscale = xr.0.abs().max(xr.1.abs());
@@ -1303,8 +1312,7 @@ impl DrawCtx<'_> {
             .build_cartesian_2d(
                 Ticked::new(xr, l.xticks.clone()),
                 Ticked::new(yr, l.yticks.clone()),
-            )
-            .map_err(plot_err)?;
+            )?;
         let (lo, hi) = self.bar_range;
         let values = self.req.values;
         // Each triangle is filled and outlined in its colour: plotters' polygon fill
@@ -1313,12 +1321,10 @@ impl DrawCtx<'_> {
             let c = rgb(colormap((values[*t] - lo) / (hi - lo)));
             let mut ring = p.clone();
             ring.push(p[0]);
-            chart
-                .draw_series([
-                    Polygon::new(p.clone(), c.filled()).into_dyn(),
-                    PathElement::new(ring, c.stroke_width(1)).into_dyn(),
-                ])
-                .map_err(plot_err)?;
+            chart.draw_series([
+                Polygon::new(p.clone(), c.filled()).into_dyn(),
+                PathElement::new(ring, c.stroke_width(1)).into_dyn(),
+            ])?;
         }
         let (xdesc, ydesc) = self.proj.labels();
         chart
@@ -1331,8 +1337,7 @@ impl DrawCtx<'_> {
             .axis_desc_style(sz.desc_font.clone())
             .x_label_formatter(&xfmt)
             .y_label_formatter(&yfmt)
-            .draw()
-            .map_err(plot_err)?;
+            .draw()?;
         let p0 = chart.backend_coord(&(xr.0, yr.0));
         let p1 = chart.backend_coord(&(xr.1, yr.1));
         Ok(MainDrawn {
@@ -1344,7 +1349,7 @@ impl DrawCtx<'_> {
 
     /// The colour bar, aligned with the map's plotting area, one pixel row per colour,
     /// with a thin frame; returns its strip's pixel rectangle.
-    fn draw_bar(&self, bar: &Area<'_>, sz: &Sizing, b: &BarLayout) -> Result<PixelRect, String> {
+    fn draw_bar(&self, bar: &Area<'_>, sz: &Sizing, b: &BarLayout) -> Result<PixelRect, DrawError> {
         let (lo, hi) = self.bar_range;
         let (bstep, bscale) = (b.step, b.scale);
         let bfmt = move |v: &f64| fmt_tick(*v, bstep, bscale);
@@ -1355,8 +1360,7 @@ impl DrawCtx<'_> {
             .margin_right(sz.px(6.0))
             .x_label_area_size(sz.xlab())
             .right_y_label_area_size(b.label_area)
-            .build_cartesian_2d(0f64..1f64, Ticked::new((lo, hi), b.ticks.clone()))
-            .map_err(plot_err)?;
+            .build_cartesian_2d(0f64..1f64, Ticked::new((lo, hi), b.ticks.clone()))?;
         let strip_area = bchart.plotting_area().strip_coord_spec();
         let (sw, sh) = strip_area.dim_in_pixel();
         let (sw, sh) = (sw as i32, sh as i32);
@@ -1366,12 +1370,10 @@ impl DrawCtx<'_> {
             } else {
                 0.5
             };
-            strip_area
-                .draw(&Rectangle::new(
-                    [(0, row), (sw, row + 1)],
-                    rgb(colormap(t)).filled(),
-                ))
-                .map_err(plot_err)?;
+            strip_area.draw(&Rectangle::new(
+                [(0, row), (sw, row + 1)],
+                rgb(colormap(t)).filled(),
+            ))?;
         }
         bchart
             .configure_mesh()
@@ -1383,21 +1385,18 @@ impl DrawCtx<'_> {
             .label_style(sz.tick_font.clone())
             .axis_desc_style(sz.desc_font.clone())
             .y_label_formatter(&bfmt)
-            .draw()
-            .map_err(plot_err)?;
+            .draw()?;
         let bar_area = rect_of(bchart.plotting_area().get_pixel_range());
-        strip_area
-            .draw(&Rectangle::new(
-                [(0, 0), (sw - 1, sh - 1)],
-                BLACK.stroke_width(1),
-            ))
-            .map_err(plot_err)?;
+        strip_area.draw(&Rectangle::new(
+            [(0, 0), (sw - 1, sh - 1)],
+            BLACK.stroke_width(1),
+        ))?;
         Ok(bar_area)
     }
 
     /// A grey note at the bottom left on triangles not shown (end caps of an unrolled
     /// mesh, or triangles seen edge-on), if any.
-    fn draw_note(&self, root: &Area<'_>, sz: &Sizing, h: u32) -> Result<(), String> {
+    fn draw_note(&self, root: &Area<'_>, sz: &Sizing, h: u32) -> Result<(), DrawError> {
         let plural = |n: usize| if n == 1 { "" } else { "s" };
         let note = if self.hidden > 0 {
             format!(
@@ -1419,7 +1418,7 @@ impl DrawCtx<'_> {
             &sz.font(12.0).color(&RGBColor(90, 90, 90)),
             (sz.px(6.0) as i32, h as i32 - sz.px(16.0) as i32),
         )
-        .map_err(plot_err)
+        .map_err(DrawError::from)
     }
 }
 

@@ -14,6 +14,7 @@ use plotters::prelude::*;
 use plotters::style::FontFamily;
 
 use super::map::PixelRect;
+use super::DrawingError;
 use crate::output::StatusSeries;
 
 /// Default panels: title and the quantities drawn in it.
@@ -57,8 +58,12 @@ pub struct PlotInfo {
 pub enum PlotError {
     #[error("plot {}: {message}", .path.display())]
     Invalid { path: PathBuf, message: String },
-    #[error("plot {}: cannot draw or write the image: {message}", .path.display())]
-    Render { path: PathBuf, message: String },
+    #[error("plot {}: cannot draw or write the image", .path.display())]
+    Render {
+        path: PathBuf,
+        #[source]
+        cause: DrawingError,
+    },
 }
 
 /// A panel to draw: its title and the series in it.
@@ -84,12 +89,13 @@ pub fn render_plot(
         ))
     })?;
     let (panels, missing) = choose_panels(series, quantities).map_err(invalid)?;
-    crate::post::map::ensure_font().map_err(invalid)?;
-    let panels =
-        draw_panels(&panels, &time.values, title, size, out).map_err(|e| PlotError::Render {
+    crate::post::map::ensure_font().map_err(|e| invalid(e.to_string()))?;
+    let panels = draw_panels(&panels, &time.values, title, size, out).map_err(|cause| {
+        PlotError::Render {
             path: out.to_path_buf(),
-            message: e.to_string(),
-        })?;
+            cause,
+        }
+    })?;
     Ok(PlotInfo { panels, missing })
 }
 
@@ -179,7 +185,7 @@ fn draw_panels(
     Ok(info)
 }
 
-type DrawResult<T> = std::result::Result<T, Box<dyn std::error::Error>>;
+type DrawResult<T> = std::result::Result<T, DrawingError>;
 
 /// Finite (time, value) runs of a series: a non-finite value ends a run.
 fn runs(t: &[f64], v: &[f64]) -> Vec<Vec<(f64, f64)>> {

@@ -52,9 +52,13 @@ pub enum StudyError {
         end: f64,
         need: usize,
     },
-    /// The plot could not be drawn (the plotting library's message).
-    #[error("{}: {message}", file.display())]
-    Plot { file: PathBuf, message: String },
+    /// The plot could not be drawn or written.
+    #[error("{}", file.display())]
+    Plot {
+        file: PathBuf,
+        #[source]
+        cause: crate::post::DrawError,
+    },
 }
 
 impl From<StudyError> for Error {

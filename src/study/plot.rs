@@ -9,6 +9,7 @@ use super::series::{Series, SkinCost, Sweep};
 use super::setting::{Dt, Normal};
 use super::StudyError;
 use crate::error::{Error, Result};
+use crate::post::{DrawError, DrawingError};
 use plotters::chart::MeshStyle;
 use plotters::coord::ranged1d::Ranged;
 use plotters::coord::{CoordTranslate, Shift};
@@ -110,22 +111,29 @@ fn fmt_fraction(dt: Dt) -> String {
 
 /// Render the plot of `series` to `out` (PNG).
 pub fn render(series: &[Series], floors: &[Floor], skins: &[SkinCost], out: &Path) -> Result<()> {
-    let e = |x: &dyn std::fmt::Display| -> Error {
+    draw(series, floors, skins, out).map_err(|cause| -> Error {
         StudyError::Plot {
             file: out.to_path_buf(),
-            message: x.to_string(),
+            cause,
         }
         .into()
-    };
-    crate::post::map::ensure_font().map_err(|m| e(&m))?;
+    })
+}
+
+/// Draw the plot of `series` and write it to `out`.
+fn draw(
+    series: &[Series],
+    floors: &[Floor],
+    skins: &[SkinCost],
+    out: &Path,
+) -> std::result::Result<(), DrawError> {
+    crate::post::map::ensure_font()?;
     let root = BitMapBackend::new(out, (WIDTH, HEIGHT)).into_drawing_area();
-    root.fill(&WHITE).map_err(|x| e(&x))?;
-    let root = root
-        .titled(
-            "Error against cost: every line is one quantity and model, its points the time step (fraction of the Rayleigh time t_R)",
-            (FontFamily::SansSerif, 22).into_font().color(&BLACK),
-        )
-        .map_err(|x| e(&x))?;
+    root.fill(&WHITE)?;
+    let root = root.titled(
+        "Error against cost: every line is one quantity and model, its points the time step (fraction of the Rayleigh time t_R)",
+        (FontFamily::SansSerif, 22).into_font().color(&BLACK),
+    )?;
     let below_title = root.dim_in_pixel().1 as i32;
     let (body, foot) = root.split_vertically(below_title - 100);
     let lines = [
@@ -138,20 +146,20 @@ pub fn render(series: &[Series], floors: &[Floor], skins: &[SkinCost], out: &Pat
             text,
             &(FontFamily::SansSerif, *size).into_font().color(colour),
             (20, 8 + 30 * k as i32),
-        )
-        .map_err(|x| e(&x))?;
+        )?;
     }
     let areas = body.split_evenly((2, 3));
     for (area, panel) in areas.iter().zip(panels(series, floors)) {
-        draw_panel(area, &panel).map_err(|x| e(&x))?;
+        draw_panel(area, &panel)?;
     }
     if let Some(area) = areas.get(5) {
-        draw_skins(area, skins).map_err(|x| e(&x))?;
+        draw_skins(area, skins)?;
     }
-    root.present().map_err(|x| e(&x))
+    root.present()?;
+    Ok(())
 }
 
-type DrawResult = std::result::Result<(), Box<dyn std::error::Error>>;
+type DrawResult = std::result::Result<(), DrawingError>;
 
 /// The log-log chart of one time-step panel.
 type PanelChart<'a> =
