@@ -52,12 +52,39 @@ fn rate(r: &BenchResult) -> f64 {
     r.particles as f64 * r.steps as f64 / r.thread_cpu_seconds.unwrap_or(r.seconds)
 }
 
+/// The page `effects.md`: what was run, the table of the variants, what the rates show.
 fn markdown(
     particles: usize,
     steps: u64,
     rows: &[(&str, BenchResult)],
     load: Option<f64>,
 ) -> String {
+    let mut w = intro(particles, steps, load);
+    let base = rows.first().map(|r| rate(&r.1)).unwrap_or(f64::NAN);
+    let n = rows.len().min(HEAT_VARIANTS.len());
+    let (rows, again) = rows.split_at(n);
+    for (k, (v, r)) in rows.iter().chain(again).enumerate() {
+        let (name, what) = if k < n {
+            (format!("`{v}`"), describe(v))
+        } else {
+            (
+                format!("`{v}` again"),
+                "the first row's scene a second time, timed in the same rounds",
+            )
+        };
+        let _ = writeln!(w, "{}", table_row(&name, what, r, base));
+    }
+    let _ = writeln!(w, "\n{}", findings(rows, again, base));
+    let _ = writeln!(
+        w,
+        "\n`tracked` is what `thermogran bench --heat tracked` has always measured (the six energies \
+         and the wall field together); `tracked_no_wall` separates the two."
+    );
+    w
+}
+
+/// The page's title, how the figures were taken and the table's header.
+fn intro(particles: usize, steps: u64, load: Option<f64>) -> String {
     let mut w = String::new();
     let _ = writeln!(
         w,
@@ -79,38 +106,34 @@ fn markdown(
          |---|---|---|---|---|---|---|---|---|---|---|---|---|",
         load.map(|l| format!("{l:.2}")).unwrap_or("unknown".into())
     );
-    let base = rows.first().map(|r| rate(&r.1)).unwrap_or(f64::NAN);
-    let n = rows.len().min(HEAT_VARIANTS.len());
-    let (rows, again) = rows.split_at(n);
-    for (k, (v, r)) in rows.iter().chain(again).enumerate() {
-        let (name, what) = if k < n {
-            (format!("`{v}`"), describe(v))
-        } else {
-            (
-                format!("`{v}` again"),
-                "the first row's scene a second time, timed in the same rounds",
-            )
-        };
-        let t = &r.stages;
-        let share =
-            |d: std::time::Duration| format!("{:.0} %", 100.0 * d.as_secs_f64() / r.seconds);
-        let _ = writeln!(
-            w,
-            "| {name} | {what} | {:.3e} | {:.2} | {:.2} | {:.2} | {} | {} | {} | {} | {} | {} | {} / {} |",
-            rate(r),
-            rate(r) / base,
-            1e3 * r.thread_cpu_seconds.unwrap_or(r.seconds) / r.steps as f64,
-            r.seconds,
-            share(t.neighbor),
-            share(t.walls),
-            share(t.pairs),
-            share(t.integrate),
-            share(t.heat),
-            r.builds,
-            r.pair_contacts,
-            r.wall_contacts
-        );
-    }
+    w
+}
+
+/// The table's row of variant `name` (`what` it adds) timed as `r`; `base` is the first
+/// row's rate.
+fn table_row(name: &str, what: &str, r: &BenchResult, base: f64) -> String {
+    let t = &r.stages;
+    let share = |d: std::time::Duration| format!("{:.0} %", 100.0 * d.as_secs_f64() / r.seconds);
+    format!(
+        "| {name} | {what} | {:.3e} | {:.2} | {:.2} | {:.2} | {} | {} | {} | {} | {} | {} | {} / {} |",
+        rate(r),
+        rate(r) / base,
+        1e3 * r.thread_cpu_seconds.unwrap_or(r.seconds) / r.steps as f64,
+        r.seconds,
+        share(t.neighbor),
+        share(t.walls),
+        share(t.pairs),
+        share(t.integrate),
+        share(t.heat),
+        r.builds,
+        r.pair_contacts,
+        r.wall_contacts
+    )
+}
+
+/// Each effect's change of the rate against the row above, the timing scatter (the first
+/// variant timed `again`) and which effects cost more than it.
+fn findings(rows: &[(&str, BenchResult)], again: &[(&str, BenchResult)], base: f64) -> String {
     let change = |v: &str| {
         rows.iter()
             .position(|r| r.0 == v)
@@ -132,9 +155,8 @@ fn markdown(
         .map(|r| (rate(&r.1) / base - 1.0).abs())
         .unwrap_or(0.0);
     let noise = scatter.max(0.02);
-    let _ = writeln!(
-        w,
-        "\nEach effect's change of the rate against the row above: conduction {}, surface heating {}, \
+    format!(
+        "Each effect's change of the rate against the row above: conduction {}, surface heating {}, \
          the six energies {}, the wall temperature field {}. The same scene settled and timed twice \
          differs by {:.0} %: that is the timing scatter of this machine. {}",
         fmt("conduction"),
@@ -157,11 +179,5 @@ fn markdown(
                 _ => "The wall field costs more than that scatter; tracking the energies does not.",
             }
         }
-    );
-    let _ = writeln!(
-        w,
-        "\n`tracked` is what `thermogran bench --heat tracked` has always measured (the six energies \
-         and the wall field together); `tracked_no_wall` separates the two."
-    );
-    w
+    )
 }

@@ -249,44 +249,58 @@ fn same_results(name: &str, base: &Path, got: &Path, tol: &Tol) {
     let (fb, fg) = (frames(base), frames(got));
     assert_eq!(fb.len(), fg.len(), "{name}: frames");
     for (k, (b, g)) in fb.iter().zip(&fg).enumerate() {
-        assert_eq!((b.time, b.step), (g.time, g.step), "{name}: frame {k}");
-        assert_eq!(
-            b.bodies.keys().collect::<Vec<_>>(),
-            g.bodies.keys().collect::<Vec<_>>(),
-            "{name}: frame {k}'s particles"
-        );
-        assert_eq!(b.columns, g.columns, "{name}: frame {k}'s datasets");
-        let mut at = 0;
-        for (col, w) in &b.columns {
-            let s = scale(b.bodies.values().flat_map(|v| v[at..at + w].to_vec()));
-            for (id, vb) in &b.bodies {
-                let vg = &g.bodies[id];
-                for j in at..at + w {
-                    assert!(
-                        close(vg[j], vb[j], s, tol.values),
-                        "{name}: frame {k}, particle {id}, {col}: {} vs {}",
-                        vg[j],
-                        vb[j]
-                    );
-                }
-            }
-            at += w;
-        }
-        assert_eq!(
-            b.walls.keys().collect::<Vec<_>>(),
-            g.walls.keys().collect::<Vec<_>>(),
-            "{name}: frame {k}'s wall fields"
-        );
-        for (f, vb) in &b.walls {
-            let s = scale(vb.iter().copied());
-            for (x, y) in g.walls[f].iter().zip(vb) {
+        same_frame(&format!("{name}: frame {k}"), b, g, tol);
+    }
+    same_status(name, base, got, tol);
+    // the probes and the removed particles by id (the rows of one id in time order;
+    // particles that leave in the same step may be listed in another order)
+    for f in ["probes.csv", "removed.csv"] {
+        same_by_id(&format!("{name}: {f}"), &base.join(f), &got.join(f), tol);
+    }
+}
+
+/// Frame `g` is frame `b` to `tol`: time, step, particles by id, every particle value and
+/// wall field; `what` names the frame in the messages.
+fn same_frame(what: &str, b: &Frame, g: &Frame, tol: &Tol) {
+    assert_eq!((b.time, b.step), (g.time, g.step), "{what}");
+    assert_eq!(
+        b.bodies.keys().collect::<Vec<_>>(),
+        g.bodies.keys().collect::<Vec<_>>(),
+        "{what}'s particles"
+    );
+    assert_eq!(b.columns, g.columns, "{what}'s datasets");
+    let mut at = 0;
+    for (col, w) in &b.columns {
+        let s = scale(b.bodies.values().flat_map(|v| v[at..at + w].to_vec()));
+        for (id, vb) in &b.bodies {
+            let vg = &g.bodies[id];
+            for j in at..at + w {
                 assert!(
-                    close(*x, *y, s, tol.values),
-                    "{name}: frame {k}, {f}: {x} vs {y}"
+                    close(vg[j], vb[j], s, tol.values),
+                    "{what}, particle {id}, {col}: {} vs {}",
+                    vg[j],
+                    vb[j]
                 );
             }
         }
+        at += w;
     }
+    assert_eq!(
+        b.walls.keys().collect::<Vec<_>>(),
+        g.walls.keys().collect::<Vec<_>>(),
+        "{what}'s wall fields"
+    );
+    for (f, vb) in &b.walls {
+        let s = scale(vb.iter().copied());
+        for (x, y) in g.walls[f].iter().zip(vb) {
+            assert!(close(*x, *y, s, tol.values), "{what}, {f}: {x} vs {y}");
+        }
+    }
+}
+
+/// The status rows of the run in `got` are those of `base` to `tol` (the quantities that
+/// ranks count twice only with `tol.pairs_once`).
+fn same_status(name: &str, base: &Path, got: &Path, tol: &Tol) {
     let ((nb, rb), (ng, rg)) = (status(base), status(got));
     assert_eq!(nb, ng, "{name}: status columns");
     assert_eq!(rb.len(), rg.len(), "{name}: status rows");
@@ -304,26 +318,27 @@ fn same_results(name: &str, base: &Path, got: &Path, tol: &Tol) {
             );
         }
     }
-    // the probes and the removed particles by id (the rows of one id in time order;
-    // particles that leave in the same step may be listed in another order)
-    for f in ["probes.csv", "removed.csv"] {
-        let (b, g) = (by_id(&base.join(f)), by_id(&got.join(f)));
-        assert_eq!(
-            b.keys().collect::<Vec<_>>(),
-            g.keys().collect::<Vec<_>>(),
-            "{name}: the rows of {f}"
-        );
-        let width = b.values().next().map_or(0, Vec::len);
-        for c in 0..width {
-            let s = scale(b.values().map(|r| r[c]));
-            for (k, r) in &b {
-                assert!(
-                    close(g[k][c], r[c], s, tol.values),
-                    "{name}: {f}, particle {k:?}, column {c}: {} vs {}",
-                    g[k][c],
-                    r[c]
-                );
-            }
+}
+
+/// The CSV file `got` has the rows of `base` by id to `tol`; `what` names it in the
+/// messages.
+fn same_by_id(what: &str, base: &Path, got: &Path, tol: &Tol) {
+    let (b, g) = (by_id(base), by_id(got));
+    assert_eq!(
+        b.keys().collect::<Vec<_>>(),
+        g.keys().collect::<Vec<_>>(),
+        "{what}: the rows"
+    );
+    let width = b.values().next().map_or(0, Vec::len);
+    for c in 0..width {
+        let s = scale(b.values().map(|r| r[c]));
+        for (k, r) in &b {
+            assert!(
+                close(g[k][c], r[c], s, tol.values),
+                "{what}, particle {k:?}, column {c}: {} vs {}",
+                g[k][c],
+                r[c]
+            );
         }
     }
 }
