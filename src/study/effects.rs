@@ -77,7 +77,7 @@ fn markdown(
     let _ = writeln!(w, "\n{}", findings(rows, again, base));
     let _ = writeln!(
         w,
-        "\n`tracked` is what `thermogran bench --heat tracked` has always measured (the six energies \
+        "\n`tracked` is what `thermogran bench --heat tracked` measures (the six energies \
          and the wall field together); `tracked_no_wall` separates the two."
     );
     w
@@ -101,7 +101,7 @@ fn intro(particles: usize, steps: u64, load: Option<f64>) -> String {
          The rate is per CPU second of the thread (`clock_gettime(CLOCK_THREAD_CPUTIME_ID)`), so it is \
          what an idle core would do; the machine is a shared 2-core one (1-minute load average {} at \
          the end), which the wall time column shows. The stage columns are shares of the wall time of \
-         the timed steps (`Simulation::times`).\n\n\
+         the timed steps (`Simulation::stage_times`).\n\n\
          | variant | what is on | particle-steps/s | relative to off | CPU ms per step | wall time (s) | neighbour | walls | pairs | integrate | heat | list builds | pair / wall contacts |\n\
          |---|---|---|---|---|---|---|---|---|---|---|---|---|",
         load.map(|l| format!("{l:.2}")).unwrap_or("unknown".into())
