@@ -222,25 +222,47 @@ impl HeatRecords {
 
     /// Record `m`: its bodies and their share slots (by role), and what the heat pass needs
     /// of it.
-    #[inline(always)]
     pub fn record(&self, m: usize) -> ([u32; 2], [u32; 2], PairHeat) {
-        let r = &self.rows;
-        let v3 = |q: usize| V3::new(r[q][m], r[q + 1][m], r[q + 2][m]);
-        let h = PairHeat {
-            n: v3(rec::N),
-            ci: r[rec::CI][m],
-            cj: r[rec::CJ][m],
-            f_nd: r[rec::F_ND][m],
-            f_td: v3(rec::F_TD),
-            e_slip: r[rec::E_SLIP][m],
-            beta: r[rec::BETA][m],
-        };
-        (self.bodies[m], self.slots[m], h)
+        (
+            self.bodies[m],
+            self.slots[m],
+            pair_heat(&self.rows_cut(), m),
+        )
     }
 
-    /// Every record in order.
+    /// Every record in order. The rows are cut to the record count first, so that each
+    /// record's index is within every row by construction (no bounds test per scalar: the
+    /// heat pass reads thirteen values of each record).
     pub fn iter(&self) -> impl Iterator<Item = ([u32; 2], [u32; 2], PairHeat)> + '_ {
-        (0..self.len()).map(|m| self.record(m))
+        let len = self.len();
+        let r = self.rows_cut();
+        let (bodies, slots) = (&self.bodies[..len], &self.slots[..len]);
+        bodies
+            .iter()
+            .zip(slots)
+            .enumerate()
+            .map(move |(m, (&b, &s))| (b, s, pair_heat(&r, m)))
+    }
+
+    /// The rows, each cut to the record count.
+    fn rows_cut(&self) -> [&[f64]; HEAT_ROWS] {
+        let len = self.len();
+        std::array::from_fn(|q| &self.rows[q][..len])
+    }
+}
+
+/// Record `m` of the rows `r` (each at least `m + 1` long).
+#[inline(always)]
+fn pair_heat(r: &[&[f64]; HEAT_ROWS], m: usize) -> PairHeat {
+    let v3 = |q: usize| V3::new(r[q][m], r[q + 1][m], r[q + 2][m]);
+    PairHeat {
+        n: v3(rec::N),
+        ci: r[rec::CI][m],
+        cj: r[rec::CJ][m],
+        f_nd: r[rec::F_ND][m],
+        f_td: v3(rec::F_TD),
+        e_slip: r[rec::E_SLIP][m],
+        beta: r[rec::BETA][m],
     }
 }
 
