@@ -12,7 +12,7 @@
 //! failed step, a file rank 0 cannot write) fails every rank at the same point.
 
 use crate::error::{Error, OutputDirError, RestartError, Result};
-use crate::output::checkpoint::{self, Checkpoint};
+use crate::output::checkpoint::{self, Checkpoint, CheckpointRef};
 use crate::output::csv::{fmt_row, probe_rows, probes_header, CsvOut};
 use crate::parallel::comm::{all_f64, any, Comm, Single, Tally};
 use crate::parallel::step::AcrossError;
@@ -208,20 +208,20 @@ struct Files {
 impl Files {
     /// Write a checkpoint of the state `st`; everything it points to (the HDF5 frames,
     /// the CSV rows) goes to stable storage first.
-    fn save(&mut self, dir: &Path, scene: &Scene, st: SimState) -> Result<()> {
+    fn save(&mut self, dir: &Path, scene: &Scene, st: &SimState) -> Result<()> {
         self.frames.writer.sync()?;
         let csv_len = self.rows.sync()?;
-        let ck = Checkpoint {
-            version: env!("CARGO_PKG_VERSION").to_string(),
-            case_text: scene.case.text.clone(),
+        let ck = CheckpointRef {
+            version: env!("CARGO_PKG_VERSION"),
+            case_text: &scene.case.text,
             sim: st,
             next_frame: self.frames.writer.next_frame(),
             last_frame_time: self.frames.last_time,
-            rows: self.rows.rows.clone(),
+            rows: &self.rows.rows,
             csv_len,
             written_removed: self.rows.written_removed,
         };
-        Ok(checkpoint::write(dir, &ck)?)
+        Ok(checkpoint::write_parts(dir, &ck)?)
     }
 }
 
@@ -861,8 +861,14 @@ impl Run<'_> {
     /// was gathered at this step (with the walls' state of now: a frame since resets
     /// their tallies), else gathered now.
     fn save(&mut self, whole: Option<Whole>) -> Result<()> {
+        let (dir, scene) = (&self.dir, self.scene);
         let st = if self.c.ranks().size == 1 {
-            Some(self.sim.state())
+            // one process: the simulation's own particles, lent, not copied
+            let saved = match self.files.as_mut() {
+                Some(f) => self.sim.with_state(|st| f.save(dir, scene, st)),
+                None => Ok(()),
+            };
+            return self.saved(saved);
         } else if let Some(st) = whole {
             st.map(|mut st| {
                 st.walls = self.sim.wall_states();
@@ -872,13 +878,67 @@ impl Run<'_> {
             self.sim.state_on(self.c)?
         };
         let saved = match (self.files.as_mut(), st) {
-            (Some(f), Some(st)) => f.save(&self.dir, self.scene, st),
+            (Some(f), Some(st)) => f.save(dir, scene, &st),
             _ => Ok(()),
         };
+        self.saved(saved)
+    }
+
+    /// The checkpoint `saved` agreed over the ranks, and its step kept.
+    fn saved(&mut self, saved: Result<()>) -> Result<()> {
         agree(self.c, saved)?;
         self.saved_at = Some(self.sim.steps_done());
         Ok(())
     }
+}
+
+/// A wall's fields of a frame, owned: its vertices now and, per triangle, its
+/// temperature, the heat it received per mode, the heat conducted and the heat flux
+/// since the last frame (a mesh without a temperature field: NaN and zeros).
+struct WallData {
+    vertices: Vec<[f64; 3]>,
+    temperature: Vec<f64>,
+    heat: Vec<[f64; 3]>,
+    conduction: Vec<f64>,
+    flux: Vec<f64>,
+}
+
+/// The [`WallData`] of the meshes still in the run, `elapsed` seconds after the last frame.
+fn wall_data(sim: &Simulation, elapsed: f64) -> Vec<WallData> {
+    sim.meshes()
+        .iter()
+        .filter(|m| !m.removed)
+        .map(|m| {
+            let nt = m.triangle_count();
+            let vertices = m.current_vertices();
+            let Some(th) = m.thermal.as_ref() else {
+                return WallData {
+                    vertices,
+                    temperature: vec![f64::NAN; nt],
+                    heat: vec![[0.0; 3]; nt],
+                    conduction: vec![0.0; nt],
+                    flux: vec![0.0; nt],
+                };
+            };
+            // the energy received since the last frame over the area and the time
+            let flux = (th.since_frame.iter().zip(&m.topo.area))
+                .map(|(e, a)| {
+                    if elapsed > 0.0 && *a > 0.0 {
+                        e / (a * elapsed)
+                    } else {
+                        0.0
+                    }
+                })
+                .collect();
+            WallData {
+                vertices,
+                temperature: th.temperature.clone(),
+                heat: th.heat_received.clone(),
+                conduction: th.conduction.clone(),
+                flux,
+            }
+        })
+        .collect()
 }
 
 /// HDF5 frames of a running simulation.
@@ -942,53 +1002,7 @@ impl Frames {
         sim: &Simulation,
         frame: &crate::output::ParticleFrame<'_>,
     ) -> Result<()> {
-        let elapsed = sim.time() - self.last_time;
-        struct WallData {
-            vertices: Vec<[f64; 3]>,
-            temperature: Vec<f64>,
-            heat: Vec<[f64; 3]>,
-            conduction: Vec<f64>,
-            flux: Vec<f64>,
-        }
-        let data: Vec<WallData> = sim
-            .meshes()
-            .iter()
-            .filter(|m| !m.removed)
-            .map(|m| {
-                let nt = m.triangle_count();
-                let vertices = m.current_vertices();
-                match m.thermal.as_ref() {
-                    Some(th) => {
-                        let flux = th
-                            .since_frame
-                            .iter()
-                            .zip(&m.topo.area)
-                            .map(|(e, a)| {
-                                if elapsed > 0.0 && *a > 0.0 {
-                                    e / (a * elapsed)
-                                } else {
-                                    0.0
-                                }
-                            })
-                            .collect();
-                        WallData {
-                            vertices,
-                            temperature: th.temperature.clone(),
-                            heat: th.heat_received.clone(),
-                            conduction: th.conduction.clone(),
-                            flux,
-                        }
-                    }
-                    None => WallData {
-                        vertices,
-                        temperature: vec![f64::NAN; nt],
-                        heat: vec![[0.0; 3]; nt],
-                        conduction: vec![0.0; nt],
-                        flux: vec![0.0; nt],
-                    },
-                }
-            })
-            .collect();
+        let data = wall_data(sim, sim.time() - self.last_time);
         // the normal load of the step that led to this frame (zero before the first step)
         let walls: Vec<crate::output::WallFrame> = sim
             .meshes()

@@ -86,6 +86,13 @@ fn run(args: RunArgs) -> Result<()> {
                 sum.interrupted.then_some(EXIT_INTERRUPTED)
             }
             Err(e) => {
+                if world.ranks.size > 1 && unshared(&e) {
+                    // the other ranks do not know of it: this rank prints it and ends them
+                    let r = world.ranks.rank;
+                    let line = format!("error: {e:#} (found on rank {r}; all ranks stopped)\n");
+                    let _ = std::io::stderr().write_all(line.as_bytes());
+                    world.abort(1);
+                }
                 if rank0 {
                     print_error(&e);
                 }
@@ -101,6 +108,15 @@ fn run(args: RunArgs) -> Result<()> {
         }
         Ok(())
     })
+}
+
+/// Whether `e` is an error that one rank alone found
+/// ([`thermogran::parallel::step::AcrossError::unshared`]).
+#[cfg(feature = "mpi")]
+fn unshared(e: &anyhow::Error) -> bool {
+    use thermogran::error::Error;
+    e.chain()
+        .any(|c| matches!(c.downcast_ref::<Error>(), Some(Error::Across(a)) if a.unshared()))
 }
 
 /// The run of `args` on this rank of `c` (the scene set up on every rank alike).

@@ -144,6 +144,58 @@ impl Particles {
         self.material.reserve_exact(n);
     }
 
+    /// The particles at the indices `order`, in that order, as a new set (what
+    /// [`Particles::permute`] of a copy gives, without copying the others first). Every
+    /// field is named, so a new per-particle field does not compile until it is here.
+    pub fn picked(&self, order: &[u32]) -> Particles {
+        fn g<T: Copy>(v: &[T], order: &[u32]) -> Vec<T> {
+            order.iter().map(|&k| v[k as usize]).collect()
+        }
+        let Particles {
+            id,
+            x,
+            v,
+            omega,
+            force,
+            torque,
+            radius,
+            mass,
+            inertia,
+            inv_mass,
+            inv_inertia,
+            material,
+            thermal,
+            heating,
+            attrition,
+            compaction,
+            breakage,
+        } = self;
+        Particles {
+            id: g(id, order),
+            x: g(x, order),
+            v: g(v, order),
+            omega: g(omega, order),
+            force: g(force, order),
+            torque: g(torque, order),
+            radius: g(radius, order),
+            mass: g(mass, order),
+            inertia: g(inertia, order),
+            inv_mass: g(inv_mass, order),
+            inv_inertia: g(inv_inertia, order),
+            material: g(material, order),
+            thermal: thermal.as_ref().map(|t| ParticleThermal {
+                temperature: g(&t.temperature, order),
+                capacity: g(&t.capacity, order),
+                dq: g(&t.dq, order),
+                conductance: g(&t.conductance, order),
+            }),
+            heating: heating.as_deref().map(|h| g(h, order)),
+            attrition: attrition.as_deref().map(|h| g(h, order)),
+            compaction: compaction.as_deref().map(|h| g(h, order)),
+            breakage: breakage.as_deref().map(|h| g(h, order)),
+        }
+    }
+
     /// Reorder (and drop) particles: the new particle k is the old `order[k]`.
     pub fn permute(&mut self, order: &[u32]) {
         // the arrays in parallel, each gathered by one task: a build is a serial stretch of

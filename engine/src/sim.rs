@@ -330,9 +330,6 @@ pub struct Simulation {
     /// sends as ghosts and its copy of the other ranks' particles near its slab (`None`
     /// for a run of one process).
     pub(crate) across: Option<Domain>,
-    /// On ranks: whether the ghosts hold the state of this step already (refreshed with
-    /// the agreement of the step's start, or sent whole by a build since).
-    pub(crate) refreshed: bool,
 }
 
 fn with_heat<S, FC, FD, FH, FT>(
@@ -602,7 +599,6 @@ impl Simulation {
             schedule: scene.schedule.clone(),
             loads: MeshLoads::new(&scene.meshes),
             across: None,
-            refreshed: false,
         };
         sim.schedule.apply(0.0, &mut sim.ctx.coeff);
         for m in &mut sim.meshes {
@@ -792,16 +788,47 @@ impl Simulation {
 impl Simulation {
     /// The dynamic state, for a checkpoint.
     pub fn state(&self) -> SimState {
+        let contacts = self.contacts_by_id();
+        self.state_of(self.particles.clone(), self.nl.x_build.clone(), contacts)
+    }
+
+    /// [`Simulation::state`] lent to `f` without a copy of the particles and of the
+    /// positions of the last build: they are moved into the state for the call and back
+    /// after it (a checkpoint of a large run is written so without a second copy of its
+    /// largest arrays).
+    pub fn with_state<R>(&mut self, f: impl FnOnce(&SimState) -> R) -> R {
+        let contacts = self.contacts_by_id();
+        let p = std::mem::take(&mut self.particles);
+        let xb = std::mem::take(&mut self.nl.x_build);
+        let st = self.state_of(p, xb, contacts);
+        let r = f(&st);
+        (self.particles, self.nl.x_build) = (st.particles, st.x_build);
+        r
+    }
+
+    /// The live contacts' states by the particles' ids.
+    fn contacts_by_id(&self) -> ContactHistory {
+        ContactHistory {
+            pairs: self.pp.export(&self.nl, &self.particles.id),
+            walls: self.wall.export(&self.particles.id),
+        }
+    }
+
+    /// The dynamic state with these particles, positions of the last build and contacts
+    /// (the rest from the simulation, which it does not read the particles of).
+    fn state_of(
+        &self,
+        particles: Particles,
+        x_build: Vec<V3>,
+        contacts: ContactHistory,
+    ) -> SimState {
         SimState {
             time: self.time,
             step: self.step,
-            particles: self.particles.clone(),
-            x_build: self.nl.x_build.clone(),
+            particles,
+            x_build,
             t_build: self.nl.t_build,
-            contacts: ContactHistory {
-                pairs: self.pp.export(&self.nl, &self.particles.id),
-                walls: self.wall.export(&self.particles.id),
-            },
+            contacts,
             walls: self.wall_states(),
             tally: self.tally,
             stiffness_work: self.stiffness_work,
@@ -1228,11 +1255,9 @@ impl Simulation {
         // the ghosts' state of this step from their owners (counted with the neighbour
         // stage): on ranks, the other ranks' particles near this slab first
         let t0 = Instant::now();
-        if let Some(d) = self.across.as_mut() {
-            // refreshed at the start of the step, or sent whole by its build
-            if !std::mem::take(&mut self.refreshed) {
-                d.refresh(c, &self.particles)?;
-            }
+        if let Some(d) = self.across.as_ref() {
+            // the owners' state of this step came with the agreement of the step's start
+            // (`start_step`), or whole with its build
             self.nl.ghosts.refresh(&d.remote);
         } else if !self.nl.ghosts.is_empty() {
             self.nl.ghosts.refresh(&self.particles);

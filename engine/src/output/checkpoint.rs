@@ -52,6 +52,45 @@ pub struct Checkpoint {
     pub written_removed: usize,
 }
 
+/// A [`Checkpoint`] of borrowed parts, written as a [`Checkpoint`] is (the same fields in
+/// the same order, read back by [`read`]): the state of a running simulation written
+/// without a copy of it.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct CheckpointRef<'a> {
+    /// thermogran version that writes it.
+    pub version: &'a str,
+    /// The case text of the run.
+    pub case_text: &'a str,
+    /// The simulation's dynamic state.
+    pub sim: &'a SimState,
+    /// Number of the next HDF5 frame.
+    pub next_frame: usize,
+    /// Time of the last HDF5 frame written (s).
+    pub last_frame_time: f64,
+    /// The status time series so far.
+    pub rows: &'a [Vec<f64>],
+    /// Byte lengths of `status.csv`, `probes.csv`, `removed.csv`.
+    pub csv_len: [u64; 3],
+    /// Removed particles already written to `removed.csv`.
+    pub written_removed: usize,
+}
+
+impl Checkpoint {
+    /// The checkpoint's parts, borrowed.
+    pub fn parts(&self) -> CheckpointRef<'_> {
+        CheckpointRef {
+            version: &self.version,
+            case_text: &self.case_text,
+            sim: &self.sim,
+            next_frame: self.next_frame,
+            last_frame_time: self.last_frame_time,
+            rows: &self.rows,
+            csv_len: self.csv_len,
+            written_removed: self.written_removed,
+        }
+    }
+}
+
 /// Errors of reading or writing a checkpoint; every message names the file.
 #[derive(Debug, thiserror::Error)]
 pub enum CheckpointError {
@@ -107,19 +146,34 @@ pub enum Damage {
 }
 
 /// Write `dir/checkpoint.bin` atomically (temporary file, fsync, rename, fsync of the
-/// directory).
+/// directory). The state is encoded straight into the file through a buffer, so that the
+/// encoded bytes are never held in memory whole beside the state.
 pub fn write(dir: &Path, ck: &Checkpoint) -> Result<(), CheckpointError> {
+    write_parts(dir, &ck.parts())
+}
+
+/// [`write`] of a checkpoint of borrowed parts.
+pub fn write_parts(dir: &Path, ck: &CheckpointRef<'_>) -> Result<(), CheckpointError> {
     let path = dir.join(CHECKPOINT_FILE);
     let tmp = dir.join(format!("{CHECKPOINT_FILE}.tmp"));
-    let body = postcard::to_stdvec(ck).map_err(|e| CheckpointError::Damaged {
-        path: path.clone(),
-        why: Damage::Encode(e),
-    })?;
     {
-        let mut f = std::fs::File::create(&tmp).map_err(io(&tmp))?;
-        f.write_all(MAGIC).map_err(io(&tmp))?;
-        f.write_all(&FORMAT.to_le_bytes()).map_err(io(&tmp))?;
-        f.write_all(&body).map_err(io(&tmp))?;
+        let f = std::fs::File::create(&tmp).map_err(io(&tmp))?;
+        let mut w = Kept {
+            inner: std::io::BufWriter::new(f),
+            error: None,
+        };
+        w.write_all(MAGIC).map_err(io(&tmp))?;
+        w.write_all(&FORMAT.to_le_bytes()).map_err(io(&tmp))?;
+        let encoded = postcard::to_io(ck, &mut w).map(|_| ());
+        // postcard reports a failed write as a full buffer: the writer kept the cause
+        if let Some(e) = w.error.take() {
+            return Err(io(&tmp)(e));
+        }
+        encoded.map_err(|e| CheckpointError::Damaged {
+            path: path.clone(),
+            why: Damage::Encode(e),
+        })?;
+        let f = w.inner.into_inner().map_err(|e| io(&tmp)(e.into_error()))?;
         f.sync_all().map_err(io(&tmp))?;
     }
     std::fs::rename(&tmp, &path).map_err(io(&path))?;
@@ -129,6 +183,36 @@ pub fn write(dir: &Path, ck: &Checkpoint) -> Result<(), CheckpointError> {
         let _ = d.sync_all();
     }
     Ok(())
+}
+
+/// A writer that keeps the first error of its writes (postcard passes only that a write
+/// failed, not why).
+struct Kept<W: Write> {
+    inner: W,
+    error: Option<std::io::Error>,
+}
+
+impl<W: Write> Kept<W> {
+    /// `r`, its error kept if it is the first (a retried interruption is not one).
+    fn keep<T>(&mut self, r: std::io::Result<T>) -> std::io::Result<T> {
+        r.inspect_err(|e| {
+            if self.error.is_none() && e.kind() != std::io::ErrorKind::Interrupted {
+                self.error = Some(std::io::Error::new(e.kind(), e.to_string()));
+            }
+        })
+    }
+}
+
+impl<W: Write> Write for Kept<W> {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        let r = self.inner.write(buf);
+        self.keep(r)
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        let r = self.inner.flush();
+        self.keep(r)
+    }
 }
 
 /// Read `dir/checkpoint.bin`.

@@ -320,8 +320,7 @@ pub struct Packet {
 impl Packet {
     /// The packet of the particles at indices `idx` of `p`, with their entries of `h`.
     pub fn of(p: &Particles, h: &ContactHistory, idx: &[u32]) -> Packet {
-        let mut particles = p.clone();
-        particles.permute(idx);
+        let particles = p.picked(idx);
         let ids: HashSet<u64> = particles.id.iter().copied().collect();
         Packet {
             contacts: history_of(h, &ids),
@@ -337,6 +336,24 @@ impl Packet {
     /// A packet from its bytes; postcard's error if they are not one.
     pub fn from_bytes(b: &[u8]) -> Result<Packet, postcard::Error> {
         postcard::from_bytes(b)
+    }
+}
+
+/// A [`Packet`] of borrowed parts, written as a [`Packet`] is (the same fields in the same
+/// order, read back by [`Packet::from_bytes`]): a rank's whole state sent as it is,
+/// without a copy of it first.
+#[derive(Serialize)]
+pub struct PacketRef<'a> {
+    /// The particles.
+    pub particles: &'a Particles,
+    /// Their contacts by ids.
+    pub contacts: &'a ContactHistory,
+}
+
+impl PacketRef<'_> {
+    /// The bytes of the [`Packet`] of these parts.
+    pub fn to_bytes(&self) -> Vec<u8> {
+        postcard::to_stdvec(self).expect("a packet of plain numbers serialises")
     }
 }
 
@@ -587,5 +604,52 @@ mod tests {
         // the units calibrated on the settling box (about 10 ns each): a particle 4, a
         // listed wall triangle 4, a wall contact 64, a body of a pair contact 20
         assert_eq!(work_weight(2, 1, 3), 4 + 2 * 4 + 64 + 3 * 20);
+    }
+
+    #[test]
+    fn a_packet_holds_the_picked_particles_and_is_written_as_its_borrowed_parts() {
+        // 5 particles with heat transfer, ids 10..15, fields made from the index
+        let n = 5;
+        let f = |k: usize| k as f64 + 0.5;
+        let v = |k: usize| V3::new(f(k), 2.0 * f(k), -f(k));
+        let p = Particles {
+            id: (10..15).collect(),
+            x: (0..n).map(v).collect(),
+            v: (0..n).map(|k| 3.0 * v(k)).collect(),
+            omega: (0..n).map(|k| -v(k)).collect(),
+            force: (0..n).map(|k| 5.0 * v(k)).collect(),
+            torque: (0..n).map(|k| 7.0 * v(k)).collect(),
+            radius: (0..n).map(f).collect(),
+            mass: (0..n).map(|k| 2.0 * f(k)).collect(),
+            inertia: (0..n).map(|k| 3.0 * f(k)).collect(),
+            inv_mass: (0..n).map(|k| 1.0 / f(k)).collect(),
+            inv_inertia: (0..n).map(|k| 2.0 / f(k)).collect(),
+            material: (0..n as u16).collect(),
+            thermal: Some(ParticleThermal {
+                temperature: (0..n).map(|k| 300.0 + f(k)).collect(),
+                capacity: (0..n).map(|k| 10.0 * f(k)).collect(),
+                dq: (0..n).map(|k| -f(k)).collect(),
+                conductance: (0..n).map(|k| 0.1 * f(k)).collect(),
+            }),
+            heating: Some((0..n).map(|k| [f(k); 6]).collect()),
+            ..Particles::default()
+        };
+        let idx = [3, 0, 4];
+        // the picked particles are those of a reordered copy
+        let mut want = p.clone();
+        want.permute(&idx);
+        let pk = Packet::of(&p, &ContactHistory::default(), &idx);
+        let bytes = |q: &Particles| postcard::to_stdvec(q).unwrap();
+        assert_eq!(bytes(&pk.particles), bytes(&want));
+        assert_eq!(pk.particles.id, vec![13, 10, 14]);
+        // borrowed parts give the packet's bytes, which read back as the packet
+        let whole = PacketRef {
+            particles: &pk.particles,
+            contacts: &pk.contacts,
+        }
+        .to_bytes();
+        assert_eq!(whole, pk.to_bytes());
+        let back = Packet::from_bytes(&whole).unwrap();
+        assert_eq!(bytes(&back.particles), bytes(&want));
     }
 }

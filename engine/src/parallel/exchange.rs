@@ -10,7 +10,7 @@
 //! no particle is copied and no byte is sent.
 
 use super::comm::{bytes_f64, f64_bytes, Comm};
-use super::decomp::{append, history_of, merge_history, DecompError, Packet, Slabs};
+use super::decomp::{append, history_of, merge_history, DecompError, Packet, PacketRef, Slabs};
 use super::step::{AcrossError, Fault};
 use crate::contact::history::ContactHistory;
 use crate::laws::V3;
@@ -133,9 +133,15 @@ pub fn to_root(c: &dyn Comm, mine: Vec<u8>) -> Option<Vec<Vec<u8>>> {
         return Some(vec![mine]);
     }
     let mut out = vec![Vec::new(); r.size];
-    out[0] = mine;
-    let got = c.exchange(out);
-    (r.rank == 0).then_some(got)
+    if r.rank != 0 {
+        out[0] = mine;
+        c.exchange(out);
+        return None;
+    }
+    // rank 0's own part stays where it is: no copy of it in the exchange's buffers
+    let mut got = c.exchange(out);
+    got[0] = mine;
+    Some(got)
 }
 
 /// What a rank keeps between two builds for its ghosts: the slabs, which of its particles
@@ -248,25 +254,11 @@ impl Domain {
         if self.slabs.ranks() == 1 {
             return Ok(vec![head.to_vec()]);
         }
-        let th = p.thermal.as_ref();
-        let w = stride(th.is_some());
+        let w = stride(p.thermal.is_some());
         let out = self
             .sends
             .iter()
-            .map(|i| {
-                let mut v: Vec<f64> = Vec::with_capacity(i.len() * w);
-                for &k in i {
-                    let k = k as usize;
-                    v.extend_from_slice(p.x[k].as_slice());
-                    v.extend_from_slice(p.v[k].as_slice());
-                    v.extend_from_slice(p.omega[k].as_slice());
-                    v.push(p.radius[k]);
-                    if let Some(t) = th {
-                        v.push(t.temperature[k]);
-                    }
-                }
-                [head, &f64_bytes(&v)].concat()
-            })
+            .map(|i| refresh_message(p, i, head))
             .collect();
         // the counts are those of the build: only the bytes travel
         let h = head.len();
@@ -275,21 +267,18 @@ impl Domain {
         let mut all = Vec::with_capacity(got.len());
         let mut heads = Vec::with_capacity(got.len());
         for (r, b) in got.iter().enumerate() {
-            if b.len() < h {
-                let fault = Fault::Length {
-                    bytes: b.len(),
-                    record: h,
-                };
-                let what = "ghosts' refresh";
-                return Err(AcrossError::Message {
-                    rank: r,
-                    what,
-                    fault,
-                });
-            }
-            heads.push(b[..h].to_vec());
-            all.push(records(&b[h..], w, r, "ghosts' refresh")?);
+            let (head, recs) = split_refresh(b, h, w, r)?;
+            heads.push(head.to_vec());
+            all.push(recs);
         }
+        self.take_refresh(&all, w)?;
+        Ok(heads)
+    }
+
+    /// The ghosts' owners `remote` set from the records `all` of a refresh (`w` `f64`s
+    /// each, [`refresh_message`]), one rank's after another: as many as the build sent, or
+    /// [`AcrossError::Message`] naming the first rank that sent any.
+    fn take_refresh(&mut self, all: &[Vec<f64>], w: usize) -> Result<(), AcrossError> {
         let n: usize = all.iter().map(|v| v.len() / w).sum();
         let q = &mut self.remote;
         if n != q.len() {
@@ -305,22 +294,56 @@ impl Domain {
                 fault,
             });
         }
-        let mut k = 0;
-        for v in &all {
-            for g in v.chunks_exact(w) {
-                q.x[k] = V3::new(g[0], g[1], g[2]);
-                q.v[k] = V3::new(g[3], g[4], g[5]);
-                q.omega[k] = V3::new(g[6], g[7], g[8]);
-                q.radius[k] = g[9];
-                if let Some(t) = q.thermal.as_mut() {
-                    t.temperature[k] = g[10];
-                }
-                k += 1;
+        let recs = all.iter().flat_map(|v| v.chunks_exact(w));
+        for (k, g) in recs.enumerate() {
+            q.x[k] = V3::new(g[0], g[1], g[2]);
+            q.v[k] = V3::new(g[3], g[4], g[5]);
+            q.omega[k] = V3::new(g[6], g[7], g[8]);
+            q.radius[k] = g[9];
+            if let Some(t) = q.thermal.as_mut() {
+                t.temperature[k] = g[10];
             }
         }
-        debug_assert_eq!(k, q.len(), "every ghost refreshed once");
-        Ok(heads)
+        Ok(())
     }
+}
+
+/// A rank's refresh message to another: `head`, then the state of its particles `idx` of
+/// `p` that the other holds as ghosts ([`stride`] `f64`s each: position, velocity, angular
+/// velocity, radius, and the temperature with heat transfer).
+fn refresh_message(p: &Particles, idx: &[u32], head: &[u8]) -> Vec<u8> {
+    let th = p.thermal.as_ref();
+    let mut v: Vec<f64> = Vec::with_capacity(idx.len() * stride(th.is_some()));
+    for &k in idx {
+        let k = k as usize;
+        v.extend_from_slice(p.x[k].as_slice());
+        v.extend_from_slice(p.v[k].as_slice());
+        v.extend_from_slice(p.omega[k].as_slice());
+        v.push(p.radius[k]);
+        if let Some(t) = th {
+            v.push(t.temperature[k]);
+        }
+    }
+    [head, &f64_bytes(&v)].concat()
+}
+
+/// The head (`h` bytes) and the records (`w` `f64`s each) of the refresh message `b` from
+/// rank `rank`; [`AcrossError::Message`] if it is shorter than a head or not whole records.
+fn split_refresh(
+    b: &[u8],
+    h: usize,
+    w: usize,
+    rank: usize,
+) -> Result<(&[u8], Vec<f64>), AcrossError> {
+    let what = "ghosts' refresh";
+    if b.len() < h {
+        let fault = Fault::Length {
+            bytes: b.len(),
+            record: h,
+        };
+        return Err(AcrossError::Message { rank, what, fault });
+    }
+    Ok((&b[..h], records(&b[h..], w, rank, what)?))
 }
 
 /// The sums per key `0..n` of the contributions `(key, particle id, value)` of all ranks,
@@ -366,22 +389,37 @@ pub fn sum_by_key(c: &dyn Comm, contrib: &[(u32, u64, f64)], n: usize) -> Vec<f6
 /// All ranks' particles and contact histories on rank 0 (`None` on the others): the
 /// particles in rank order, each rank's in its own order, and every contact once, sorted
 /// by key. The checkpoint is written from it; it holds the whole state, so a run
-/// continues from it on any number of ranks. A packet that cannot be read is
-/// [`AcrossError::Message`].
+/// continues from it on any number of ranks. Each rank's part is taken, not copied: rank
+/// 0's becomes the front of the whole, the others' are sent as they are (every contact of
+/// a rank's history involves one of its particles) and dropped before the exchange. A
+/// packet that cannot be read is [`AcrossError::Message`].
 pub fn gather(
     c: &dyn Comm,
-    p: &Particles,
-    h: &ContactHistory,
+    p: Particles,
+    h: ContactHistory,
 ) -> Result<Option<(Particles, ContactHistory)>, AcrossError> {
-    if c.ranks().size == 1 {
-        return Ok(Some((p.clone(), h.clone())));
+    let r = c.ranks();
+    if r.size == 1 {
+        return Ok(Some((p, h)));
     }
-    let all: Vec<u32> = (0..p.len() as u32).collect();
-    let Some(got) = to_root(c, Packet::of(p, h, &all).to_bytes()) else {
+    let mine = if r.rank == 0 {
+        Vec::new()
+    } else {
+        PacketRef {
+            particles: &p,
+            contacts: &h,
+        }
+        .to_bytes()
+    };
+    let (mut q, mut hist) = if r.rank == 0 {
+        (p, h)
+    } else {
+        drop((p, h));
+        (Particles::default(), ContactHistory::default())
+    };
+    let Some(got) = to_root(c, mine) else {
         return Ok(None);
     };
-    let first = packet(&got[0], 0, "gathered state")?;
-    let (mut q, mut hist) = (first.particles, first.contacts);
     for (r, b) in got.iter().enumerate().skip(1) {
         let pk = packet(b, r, "gathered state")?;
         append(&mut q, pk.particles);
@@ -633,7 +671,7 @@ mod tests {
                 }
                 d.refresh(c, &p).unwrap();
                 let pairs = pairs_across(c, &s, &mut p, &d);
-                let root = gather(c, &p, &h).unwrap();
+                let root = gather(c, p.clone(), h.clone()).unwrap();
                 (s, p, h, d, root, pairs)
             });
             let slabs = &got[0].0;
@@ -721,7 +759,7 @@ mod tests {
         let on_two = Local::run(2, |c| {
             let (p, h) = dealt(&all, c);
             let (_, p, h) = build(c, p, h);
-            gather(c, &p, &h).unwrap()
+            gather(c, p, h).unwrap()
         });
         let (saved, saved_h) = on_two[0].clone().unwrap();
         assert_eq!(saved_h, full);
@@ -829,7 +867,7 @@ mod tests {
                 rank(migrate(&c, &s, &mut p.clone(), &h).map(|_| ())),
                 rank(Domain::build(&c, s.clone(), &p).map(|_| ())),
                 rank(d.refresh(&c, &p)),
-                rank(gather(&c, &p, &h).map(|_| ())),
+                rank(gather(&c, p.clone(), h.clone()).map(|_| ())),
                 rank(gather_frame(&c, &p, &p.x, &lo, REACH).map(|_| ())),
             ]
         });

@@ -40,6 +40,15 @@ impl World {
     }
 }
 
+impl World {
+    /// End every rank of the run now with the status `code` (`MPI_Abort`): after an error
+    /// that this rank alone found ([`super::step::AcrossError::unshared`]), which the other
+    /// ranks, waiting at their next collective call, would otherwise wait for forever.
+    pub fn abort(&self, code: i32) -> ! {
+        self._universe.world().abort(code)
+    }
+}
+
 /// Why a run cannot start on the ranks `mpirun` gave it.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum RanksError {

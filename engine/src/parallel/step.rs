@@ -86,6 +86,16 @@ pub enum AcrossError {
     },
 }
 
+impl AcrossError {
+    /// Whether this rank alone found the error: a message from another rank that it could
+    /// not read. The other ranks do not know of it and wait for this one at their next
+    /// collective call, so the run must be ended on all ranks at once (with MPI,
+    /// `MPI_Abort`), not returned from on this one.
+    pub fn unshared(&self) -> bool {
+        matches!(self, AcrossError::Message { .. } | AcrossError::History(_))
+    }
+}
+
 /// What is wrong with a message from another rank ([`AcrossError::Message`]).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum Fault {
@@ -327,7 +337,6 @@ impl Simulation {
         self.pp.restore(&self.nl, &all_ids);
         self.wall.restore(&self.particles.id);
         self.across = Some(d);
-        self.refreshed = true;
         self.retired = 0;
         self.times.neighbor += t0.elapsed();
         Ok(())
@@ -377,7 +386,6 @@ impl Simulation {
             return r.map(|_| mine);
         };
         let heads = d.refresh_with(c, &self.particles, &[r.is_err() as u8, mine as u8])?;
-        self.refreshed = true;
         let set = |f: &Vec<u8>, k: usize| f.get(k).is_some_and(|&b| b != 0);
         if heads.iter().any(|f| set(f, 0)) {
             self.messages(c, r)?;
@@ -576,7 +584,11 @@ impl Simulation {
         if self.across.is_none() {
             return Ok(Some(st));
         }
-        let whole = gather(c, &st.particles, &st.contacts)?;
+        let (own, contacts) = (
+            std::mem::take(&mut st.particles),
+            std::mem::take(&mut st.contacts),
+        );
+        let whole = gather(c, own, contacts)?;
         // the positions of the last build, in the gathered order (rank order)
         let x_build: Vec<f64> = st.x_build.iter().flat_map(|x| x.iter().copied()).collect();
         let x_build = to_root(c, f64_bytes(&x_build));
