@@ -130,7 +130,7 @@ impl BenchScene {
     /// spheres, and beyond that growing in all directions at a height of 2.2 sides (so the
     /// free fall from its top, and with it the fastest impact, grows as n^(1/6) and not as
     /// n). Lattice fill: the layers of the jittered lattice ([`crate::setup::insertion`])
-    /// in a box about as high as it is wide.
+    /// in a box about as high as it is wide, centred in it.
     pub fn extent(&self) -> (f64, f64) {
         let n = self.particles as f64;
         match self.fill {
@@ -142,8 +142,13 @@ impl BenchScene {
             }
             Fill::Lattice => {
                 let (d, margin) = crate::setup::insertion::lattice_pitch(BENCH_RADIUS);
-                let side = (n.cbrt() * d + 2.0 * margin).max(0.04);
-                let per_layer = ((side - 2.0 * margin) / d).floor() + 1.0;
+                // a whole number of lattice steps across (about n^(1/3), 4 cm at least):
+                // the sites span the box from one margin to the other, so the lattice is
+                // centred and each wall is as near to it as its opposite one (the slack
+                // of 1e-9 steps keeps the last site in when the division rounds down)
+                let steps = n.cbrt().round().max(((0.04 - 2.0 * margin) / d).ceil());
+                let side = steps * d * (1.0 + 1e-9) + 2.0 * margin;
+                let per_layer = steps + 1.0;
                 let layers = (n / (per_layer * per_layer)).ceil().max(1.0);
                 (side, (layers - 1.0) * d + 2.0 * margin + 1e-3 * d)
             }
