@@ -317,7 +317,7 @@ fn operations(
     let contrib: Vec<(u32, u64, f64)> = p.id.iter().map(|&i| contribution(i)).collect();
     let sums = sum_by_key(&c, &contrib, KEYS);
     let sum_bytes = c.take();
-    let root = gather(&c, &p, &h)?.map(|(particles, contacts)| Packet {
+    let root = gather(&c, p.clone(), h.clone())?.map(|(particles, contacts)| Packet {
         particles,
         contacts,
     });
