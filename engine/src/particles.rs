@@ -144,6 +144,39 @@ impl Particles {
         self.material.reserve_exact(n);
     }
 
+    /// The particles at the indices `order`, in that order, as a new set (what
+    /// [`Particles::permute`] of a copy gives, without copying the others first). Every
+    /// field is named, so a new per-particle field does not compile until it is here.
+    pub fn picked(&self, order: &[u32]) -> Particles {
+        fn g<T: Copy>(v: &[T], order: &[u32]) -> Vec<T> {
+            order.iter().map(|&k| v[k as usize]).collect()
+        }
+        Particles {
+            id: g(&self.id, order),
+            x: g(&self.x, order),
+            v: g(&self.v, order),
+            omega: g(&self.omega, order),
+            force: g(&self.force, order),
+            torque: g(&self.torque, order),
+            radius: g(&self.radius, order),
+            mass: g(&self.mass, order),
+            inertia: g(&self.inertia, order),
+            inv_mass: g(&self.inv_mass, order),
+            inv_inertia: g(&self.inv_inertia, order),
+            material: g(&self.material, order),
+            thermal: self.thermal.as_ref().map(|t| ParticleThermal {
+                temperature: g(&t.temperature, order),
+                capacity: g(&t.capacity, order),
+                dq: g(&t.dq, order),
+                conductance: g(&t.conductance, order),
+            }),
+            heating: self.heating.as_deref().map(|h| g(h, order)),
+            attrition: self.attrition.as_deref().map(|h| g(h, order)),
+            compaction: self.compaction.as_deref().map(|h| g(h, order)),
+            breakage: self.breakage.as_deref().map(|h| g(h, order)),
+        }
+    }
+
     /// Reorder (and drop) particles: the new particle k is the old `order[k]`.
     pub fn permute(&mut self, order: &[u32]) {
         // the arrays in parallel, each gathered by one task: a build is a serial stretch of
